@@ -1,0 +1,15 @@
+# The thin `safeprio` executable: one cmd_<name>.cpp per subcommand, each
+# registering itself (see command.hpp), so the glob below is the whole list.
+configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/safeprio/version.hpp @ONLY)
+file(GLOB SAFEPRIO_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+add_executable(safeprio main.cpp ${SAFEPRIO_CLI_COMMANDS})
+target_include_directories(safeprio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                                            ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(safeprio PRIVATE safeprio::warnings CLI11::CLI11)
+foreach(lib optimize control engine reports)
+  if(TARGET safeprio::${lib})
+    target_link_libraries(safeprio PRIVATE safeprio::${lib})
+  endif()
+endforeach()
+target_compile_definitions(safeprio PRIVATE SAFEPRIO_SOURCE_DIR="${SAFEPRIO_SOURCE_DIR}")
+set_target_properties(safeprio PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -1,0 +1,45 @@
+// Thin entry point: builds the CLI11 app from the subcommand table, parses,
+// runs the chosen subcommand and maps failures to exit codes.
+#include "command.hpp"
+#include "safeprio/version.hpp"
+
+#include <algorithm>
+#include <exception>
+#include <iostream>
+
+namespace safeprio::cli {
+std::vector<Command>& command_table() {
+  static std::vector<Command> table;
+  return table;
+}
+}  // namespace safeprio::cli
+
+int main(int argc, char** argv) {
+  using namespace safeprio::cli;
+  CLI::App app{"safeprio - learn safe soft task priorities for multi-task torque controllers"};
+  app.set_version_flag("--version", std::string("safeprio ") + safeprio::kVersion);
+  app.require_subcommand(1);
+
+  auto& table = command_table();
+  std::sort(table.begin(), table.end(),
+            [](const Command& a, const Command& b) { return a.name < b.name; });
+  RunFunction chosen;
+  for (auto& command : table) {
+    CLI::App* sub = app.add_subcommand(command.name, command.description);
+    auto run = std::make_shared<RunFunction>(command.setup(*sub));
+    sub->final_callback([run, &chosen] { chosen = *run; });
+  }
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kSuccess : kBadInput;
+  }
+  try {
+    return chosen ? chosen() : kBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "safeprio: error: " << e.what() << '\n';
+    return kBadInput;
+  }
+}

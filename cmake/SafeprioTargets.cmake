@@ -1,0 +1,41 @@
+# safeprio_add_library(NAME SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
+#   One library per top-level folder: target safeprio_NAME, alias safeprio::NAME,
+#   public headers under NAME/include/safeprio/NAME/.
+function(safeprio_add_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(safeprio_${name} STATIC ${ARG_SOURCES})
+  add_library(safeprio::${name} ALIAS safeprio_${name})
+  target_include_directories(safeprio_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(safeprio_${name} PUBLIC ${ARG_PUBLIC_DEPS}
+                                         PRIVATE safeprio::warnings ${ARG_PRIVATE_DEPS})
+  set_target_properties(safeprio_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
+
+# safeprio_add_gtest(NAME LIBRARY PREFIX LABEL SOURCES ... LIBS ...)
+#   A GoogleTest executable whose tests are discovered as PREFIX.Suite.Case
+#   and carry LABEL (unit, integration or slow).
+function(safeprio_add_gtest name)
+  cmake_parse_arguments(ARG "" "PREFIX;LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 600)
+  endif()
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE safeprio::warnings ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${name} PRIVATE
+    SAFEPRIO_SOURCE_DIR="${SAFEPRIO_SOURCE_DIR}"
+    SAFEPRIO_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} TEST_PREFIX "${ARG_PREFIX}." DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT})
+endfunction()
+
+# safeprio_add_benchmark(NAME SOURCES ... LIBS ...): a Google Benchmark program in bin/.
+function(safeprio_add_benchmark name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  if(NOT SAFEPRIO_BUILD_BENCHMARKS)
+    return()
+  endif()
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE safeprio::warnings ${ARG_LIBS} benchmark::benchmark benchmark::benchmark_main)
+  target_compile_definitions(${name} PRIVATE SAFEPRIO_SOURCE_DIR="${SAFEPRIO_SOURCE_DIR}")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+endfunction()

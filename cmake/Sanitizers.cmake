@@ -1,0 +1,5 @@
+# SAFEPRIO_SANITIZE=ON builds everything with ASan + UBSan (tests run the same way).
+if(SAFEPRIO_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()

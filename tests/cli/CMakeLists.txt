@@ -1,0 +1,10 @@
+# Smoke tests of the executable itself: exit codes of --help, --version, bad usage.
+set(SAFEPRIO_EXE $<TARGET_FILE:safeprio>)
+add_test(NAME cli.help COMMAND ${SAFEPRIO_EXE} --help)
+add_test(NAME cli.version COMMAND ${SAFEPRIO_EXE} --version)
+set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "safeprio ${PROJECT_VERSION}")
+add_test(NAME cli.unknown_subcommand COMMAND ${CMAKE_COMMAND} -DEXE=${SAFEPRIO_EXE}
+         -DARGS=no-such-command -DEXPECTED=2 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME cli.no_subcommand COMMAND ${CMAKE_COMMAND} -DEXE=${SAFEPRIO_EXE}
+         -DARGS= -DEXPECTED=2 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+set_tests_properties(cli.help cli.version cli.unknown_subcommand cli.no_subcommand PROPERTIES LABELS unit)
