@@ -1,0 +1,20 @@
+# safeprio::reports — PNG figures of runs and benchmarks (OpenCV). Never simulates.
+file(GLOB SAFEPRIO_REPORTS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+set(SAFEPRIO_OPENCV_LIBS opencv_core opencv_imgproc opencv_imgcodecs)
+if(TARGET opencv_freetype)
+  list(APPEND SAFEPRIO_OPENCV_LIBS opencv_freetype)
+  set(SAFEPRIO_HAVE_FREETYPE 1)
+endif()
+safeprio_add_library(reports
+  SOURCES ${SAFEPRIO_REPORTS_SOURCES}
+  PUBLIC_DEPS nlohmann_json::nlohmann_json Eigen3::Eigen
+  PRIVATE_DEPS ${SAFEPRIO_OPENCV_LIBS})
+if(TARGET safeprio_reports)
+  target_include_directories(safeprio_reports SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  if(SAFEPRIO_HAVE_FREETYPE)
+    target_compile_definitions(safeprio_reports PRIVATE SAFEPRIO_HAVE_FREETYPE=1)
+  endif()
+  if(TARGET safeprio::engine)
+    target_link_libraries(safeprio_reports PUBLIC safeprio::engine)
+  endif()
+endif()

@@ -1,0 +1,12 @@
+# Google Benchmark programs, one per *_bench.cpp, installed as bin/<name>.
+file(GLOB SAFEPRIO_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
+set(SAFEPRIO_BENCH_LIBS)
+foreach(lib optimize control engine reports)
+  if(TARGET safeprio::${lib})
+    list(APPEND SAFEPRIO_BENCH_LIBS safeprio::${lib})
+  endif()
+endforeach()
+foreach(source ${SAFEPRIO_BENCH_SOURCES})
+  get_filename_component(name ${source} NAME_WE)
+  safeprio_add_benchmark(${name} SOURCES ${source} LIBS ${SAFEPRIO_BENCH_LIBS})
+endforeach()
