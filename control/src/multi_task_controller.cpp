@@ -1,0 +1,44 @@
+#include "safeprio/control/multi_task_controller.hpp"
+
+#include <stdexcept>
+#include <string>
+
+namespace safeprio::control {
+
+MultiTaskController::MultiTaskController(int dof, std::vector<std::unique_ptr<Task>> tasks,
+                                         std::vector<TaskTorqueSettings> settings)
+    : dof_(dof), tasks_(std::move(tasks)), factor_(dof > 0 ? dof : 1) {
+  if (dof < 1) throw std::invalid_argument("controller: dof must be >= 1");
+  if (settings.size() != tasks_.size())
+    throw std::invalid_argument("controller: " + std::to_string(tasks_.size()) + " tasks but " +
+                                std::to_string(settings.size()) + " torque settings");
+  solvers_.reserve(tasks_.size());
+  for (std::size_t i = 0; i < tasks_.size(); ++i) {
+    if (!tasks_[i]) throw std::invalid_argument("controller: task " + std::to_string(i) + " is null");
+    const int m = tasks_[i]->dimension();
+    solvers_.emplace_back(m, dof, settings[i]);
+    any_needs_factor_ = any_needs_factor_ || solvers_.back().needs_factor();
+    a_.emplace_back(Eigen::MatrixXd::Zero(m, dof));
+    b_.emplace_back(Eigen::VectorXd::Zero(m));
+    task_torques_.emplace_back(Eigen::VectorXd::Zero(dof));
+  }
+}
+
+bool MultiTaskController::compute(const DynamicsView& view, const Eigen::VectorXd& alpha,
+                                  Eigen::Ref<Eigen::VectorXd> u) {
+  if (any_needs_factor_ && !factor_.factor(view.mass_matrix)) return false;
+  u = view.bias;
+  for (std::size_t i = 0; i < tasks_.size(); ++i) {
+    const double a = alpha(static_cast<Eigen::Index>(i));
+    if (a == 0.0) {
+      task_torques_[i].setZero();
+      continue;
+    }
+    tasks_[i]->compute(view, a_[i], b_[i]);
+    solvers_[i].solve(view.mass_matrix, factor_, a_[i], b_[i], tasks_[i]->jacobian_is_identity(), task_torques_[i]);
+    u += a * task_torques_[i];
+  }
+  return true;
+}
+
+}  // namespace safeprio::control

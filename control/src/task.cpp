@@ -1,0 +1,62 @@
+#include "safeprio/control/task.hpp"
+
+#include <stdexcept>
+
+namespace safeprio::control {
+namespace {
+
+void require_non_negative(const std::string& task, const char* what, const Eigen::VectorXd& gains) {
+  if ((gains.array() < 0.0).any() || !gains.allFinite())
+    throw std::invalid_argument("task '" + task + "': " + what + " gains must be finite and >= 0");
+}
+
+}  // namespace
+
+CartesianPositionTask::CartesianPositionTask(std::string name, int frame_index,
+                                             const Eigen::Vector3d& target_m,
+                                             const Eigen::Vector3d& kp_per_s2,
+                                             const Eigen::Vector3d& kd_per_s)
+    : Task(std::move(name)), frame_index_(frame_index), target_m_(target_m), kp_(kp_per_s2), kd_(kd_per_s) {
+  if (frame_index < 0) throw std::invalid_argument("task '" + this->name() + "': negative frame index");
+  require_non_negative(this->name(), "kp", kp_);
+  require_non_negative(this->name(), "kd", kd_);
+}
+
+void CartesianPositionTask::set_reference(const Eigen::Vector3d& target_m, const Eigen::Vector3d& velocity_mps,
+                                          const Eigen::Vector3d& acceleration_mps2) {
+  target_m_ = target_m;
+  target_velocity_mps_ = velocity_mps;
+  target_acceleration_mps2_ = acceleration_mps2;
+}
+
+void CartesianPositionTask::compute(const DynamicsView& view, Eigen::Ref<Eigen::MatrixXd> A,
+                                    Eigen::Ref<Eigen::VectorXd> b) const {
+  const FrameState& frame = view.frames[static_cast<std::size_t>(frame_index_)];
+  A = frame.jacobian;
+  b = target_acceleration_mps2_ + kd_.cwiseProduct(target_velocity_mps_ - frame.velocity_mps) +
+      kp_.cwiseProduct(target_m_ - frame.position_m) - frame.jdot_qdot_mps2;
+}
+
+void CartesianPositionTask::error(const DynamicsView& view, Eigen::Ref<Eigen::VectorXd> e) const {
+  e = target_m_ - view.frames[static_cast<std::size_t>(frame_index_)].position_m;
+}
+
+PostureTask::PostureTask(std::string name, const Eigen::VectorXd& target_rad, const Eigen::VectorXd& kp_per_s2,
+                         const Eigen::VectorXd& kd_per_s)
+    : Task(std::move(name)), target_(target_rad), kp_(kp_per_s2), kd_(kd_per_s) {
+  if (kp_.size() != target_.size() || kd_.size() != target_.size())
+    throw std::invalid_argument("task '" + this->name() + "': target, kp and kd must have the same size (" +
+                                std::to_string(target_.size()) + ")");
+  require_non_negative(this->name(), "kp", kp_);
+  require_non_negative(this->name(), "kd", kd_);
+}
+
+void PostureTask::compute(const DynamicsView& view, Eigen::Ref<Eigen::MatrixXd> A,
+                          Eigen::Ref<Eigen::VectorXd> b) const {
+  A.setIdentity();
+  b = kp_.cwiseProduct(target_ - view.q) - kd_.cwiseProduct(view.qd);
+}
+
+void PostureTask::error(const DynamicsView& view, Eigen::Ref<Eigen::VectorXd> e) const { e = target_ - view.q; }
+
+}  // namespace safeprio::control

@@ -1,0 +1,74 @@
+// Counts every global operator new in this test binary, to prove that a
+// control step (priorities + tasks + UF torques) allocates nothing.
+#include "safeprio/control/multi_task_controller.hpp"
+#include "safeprio/control/priority_profile.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <random>
+
+namespace {
+std::atomic<long> g_allocations{0};
+}
+
+// The replacement pair below is malloc/free on purpose; GCC cannot see that
+// they match once inlined into new-expressions.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace safeprio::control {
+namespace {
+
+TEST(NoAllocation, ControlStepOfSevenDofArmWithEveryMetric) {
+  constexpr int kDof = 7;
+  std::mt19937 gen(3);
+  std::normal_distribution<double> normal;
+  auto randn = [&](int r, int c) { return Eigen::MatrixXd(Eigen::MatrixXd::NullaryExpr(r, c, [&] { return normal(gen); })); };
+  DynamicsView view(kDof, 2);
+  const Eigen::MatrixXd R = randn(kDof, kDof);
+  view.mass_matrix = R * R.transpose() + Eigen::MatrixXd::Identity(kDof, kDof);
+  view.q = randn(kDof, 1);
+  view.qd = randn(kDof, 1);
+  view.bias = randn(kDof, 1);
+  for (auto& frame : view.frames) frame.jacobian = randn(3, kDof);
+  view.frames[1].jacobian.row(2) = view.frames[1].jacobian.row(0);  // rank 2, like the elbow
+
+  for (Metric metric : {Metric::kAuthors, Metric::kInertia, Metric::kIdentity}) {
+    for (double lambda : {0.0, 0.01}) {
+      std::vector<std::unique_ptr<Task>> tasks;
+      tasks.push_back(std::make_unique<CartesianPositionTask>("ee", 0, Eigen::Vector3d(0.1, 0.2, 0.3),
+                                                              Eigen::Vector3d::Constant(70), Eigen::Vector3d::Constant(110)));
+      tasks.push_back(std::make_unique<CartesianPositionTask>("elbow", 1, Eigen::Vector3d(0.1, 0.2, 0.3),
+                                                              Eigen::Vector3d::Constant(40), Eigen::Vector3d::Constant(90)));
+      tasks.push_back(std::make_unique<PostureTask>("posture", Eigen::VectorXd::Zero(kDof),
+                                                    Eigen::VectorXd::Constant(kDof, 40), Eigen::VectorXd::Constant(kDof, 90)));
+      const TaskTorqueSettings s{metric, lambda, 1e-10};
+      MultiTaskController controller(kDof, std::move(tasks), {s, s, s});
+      PriorityProfile profile(3, 5, 20.0);
+      profile.set_parameters(Eigen::VectorXd::LinSpaced(15, -14, 14));
+      Eigen::VectorXd alpha(3), u(kDof);
+
+      const long before = g_allocations.load();
+      for (int step = 0; step < 100; ++step) {
+        view.time_s = step * 1e-3;
+        profile.evaluate(view.time_s, alpha);
+        ASSERT_TRUE(controller.compute(view, alpha, u));
+      }
+      EXPECT_EQ(g_allocations.load() - before, 0) << metric_name(metric) << " lambda " << lambda;
+      EXPECT_TRUE(u.allFinite());
+    }
+  }
+}
+
+}  // namespace
+}  // namespace safeprio::control

@@ -1,0 +1,80 @@
+#include "safeprio/control/priority_profile.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace safeprio::control {
+namespace {
+
+TEST(AuthorsSigmoid, Endpoints) {
+  EXPECT_EQ(authors_sigmoid(0.0), 0.0);  // π = 0 switches a task off exactly
+  const double offset = 1.0 / (1.0 + std::exp(6.0));
+  EXPECT_NEAR(authors_sigmoid(1e3), 1.0 - offset, 1e-15);
+  EXPECT_NEAR(authors_sigmoid(-1e3), -offset, 1e-15);
+  EXPECT_NEAR(authors_sigmoid(6.0), 0.5 - offset, 1e-15);
+  EXPECT_NEAR(authors_sigmoid(14.0), 1.0 / (1.0 + std::exp(-8.0)) - offset, 1e-15);  // box corner
+  EXPECT_NEAR(1.0 - offset, 0.9975273768, 1e-9);
+}
+
+TEST(PriorityProfile, DefaultCentresAndWidthForTwentySeconds) {
+  const PriorityProfile profile(3, 5, 20.0);
+  EXPECT_EQ(profile.parameter_count(), 15);
+  EXPECT_DOUBLE_EQ(profile.width_s(), 2.5);
+  for (int k = 0; k < 5; ++k) EXPECT_DOUBLE_EQ(profile.centres_s()(k), 5.0 * k);
+}
+
+TEST(PriorityProfile, HandComputedRbfValues) {
+  PriorityProfile profile(1, 5, 20.0);
+  // At t = 2.5 s the distances in widths are 1, −1, −3, −5, −7.
+  const double psi[5] = {std::exp(-0.5), std::exp(-0.5), std::exp(-4.5), std::exp(-12.5), std::exp(-24.5)};
+  const double sum = psi[0] + psi[1] + psi[2] + psi[3] + psi[4];
+  Eigen::VectorXd w(5);
+  profile.basis(2.5, w);
+  for (int k = 0; k < 5; ++k) EXPECT_NEAR(w(k), psi[k] / sum, 1e-15);
+
+  const Eigen::VectorXd pi = (Eigen::VectorXd(5) << 14, -3, 2, 7, 0).finished();
+  profile.set_parameters(pi);
+  double r = 0;
+  for (int k = 0; k < 5; ++k) r += pi(k) * psi[k] / sum;
+  Eigen::VectorXd alpha(1);
+  profile.evaluate(2.5, alpha);
+  EXPECT_NEAR(alpha(0), 1.0 / (1.0 + std::exp(-(r - 6))) - 1.0 / (1.0 + std::exp(6)), 1e-14);
+  EXPECT_NEAR(r, ((14 - 3) * 0.6065306597126334 + 2 * 0.011108996538242306 + 7 * 3.726653172078671e-06) / sum, 1e-12);
+}
+
+TEST(PriorityProfile, ConstantParametersGiveConstantPriorityAndAreTaskMajor) {
+  PriorityProfile profile(3, 5, 20.0);
+  Eigen::VectorXd pi(15);
+  pi << 0, 0, 0, 0, 0, 14, 14, 14, 14, 14, -2, -2, -2, -2, -2;  // the RB start, third task negative
+  profile.set_parameters(pi);
+  Eigen::VectorXd alpha(3);
+  for (double t : {0.0, 1.234, 7.5, 20.0, 25.0}) {
+    profile.evaluate(t, alpha);
+    EXPECT_EQ(alpha(0), 0.0);
+    EXPECT_NEAR(alpha(1), authors_sigmoid(14.0), 1e-14);
+    EXPECT_NEAR(alpha(2), authors_sigmoid(-2.0), 1e-14);
+  }
+}
+
+TEST(PriorityProfile, BasisStaysNormalizedFarFromEveryCentre) {
+  const PriorityProfile profile(1, 5, 20.0, 0.01);  // Gaussians underflow without the shift
+  Eigen::VectorXd w(5);
+  profile.basis(2.5, w);
+  EXPECT_TRUE(w.allFinite());
+  EXPECT_NEAR(w.sum(), 1.0, 1e-15);
+  EXPECT_NEAR(w(0), 0.5, 1e-12);  // equidistant from the centres at 0 and 5
+  EXPECT_NEAR(w(1), 0.5, 1e-12);
+}
+
+TEST(PriorityProfile, RejectsBadInput) {
+  EXPECT_THROW(PriorityProfile(0, 5, 20.0), std::invalid_argument);
+  EXPECT_THROW(PriorityProfile(1, 0, 20.0), std::invalid_argument);
+  EXPECT_THROW(PriorityProfile(1, 5, 0.0), std::invalid_argument);
+  PriorityProfile profile(2, 5, 20.0);
+  EXPECT_THROW(profile.set_parameters(Eigen::VectorXd::Zero(9)), std::invalid_argument);
+  EXPECT_THROW(profile.set_parameters(Eigen::VectorXd::Constant(10, NAN)), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace safeprio::control
