@@ -1,0 +1,18 @@
+// Factories of the methods compiled into safeprio::optimize.
+//
+// The registry (optimizer.cpp) registers these explicitly on first use: a
+// static library drops object files nobody references, so self-registering
+// static initializers would silently lose methods. To add a built-in method,
+// declare its factory here and add one row to kBuiltinOptimizers in
+// optimizer.cpp (slsqp.cpp: `make_slsqp_optimizer`, row {"slsqp", ...}).
+#pragma once
+
+#include "safeprio/optimize/optimizer.hpp"
+
+#include <memory>
+
+namespace safeprio::optimize::detail {
+
+std::unique_ptr<Optimizer> make_cmaes11_constrained_optimizer(const OptimizerSettings& settings);
+
+}  // namespace safeprio::optimize::detail

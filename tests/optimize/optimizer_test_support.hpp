@@ -1,0 +1,173 @@
+// Shared test fixtures for the optimizers: smooth unconstrained functions with
+// known optima, a problem decorator that audits every evaluated point, and a
+// driver that records when a run first reaches a target.
+#pragma once
+
+#include "safeprio/optimize/analytic_problems.hpp"
+#include "safeprio/optimize/feasible_start.hpp"
+#include "safeprio/optimize/optimizer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <memory>
+#include <string>
+#include <utility>
+
+namespace safeprio::optimize::testing {
+
+/// Unconstrained f on the box [-5, 5]^n with its minimum f = 0.
+class SmoothFunction final : public Problem {
+ public:
+  enum class Kind { kSphere, kEllipsoid, kRosenbrock };
+  SmoothFunction(Kind kind, int n) : kind_(kind), n_(n) {}
+
+  std::string name() const override {
+    switch (kind_) {
+      case Kind::kSphere: return "sphere";
+      case Kind::kEllipsoid: return "ellipsoid";
+      case Kind::kRosenbrock: return "rosenbrock";
+    }
+    return "?";
+  }
+  int dimension() const override { return n_; }
+  int constraint_count() const override { return 0; }
+  Bounds bounds() const override {
+    return {Eigen::VectorXd::Constant(n_, -5.0), Eigen::VectorXd::Constant(n_, 5.0)};
+  }
+  Evaluation evaluate(const Eigen::VectorXd& x, EvaluationMode) const override {
+    Evaluation e;
+    double f = 0.0;
+    switch (kind_) {
+      case Kind::kSphere: f = x.squaredNorm(); break;
+      case Kind::kEllipsoid:  // condition number 1e6
+        for (int i = 0; i < n_; ++i) f += std::pow(1e6, static_cast<double>(i) / (n_ - 1)) * x[i] * x[i];
+        break;
+      case Kind::kRosenbrock:
+        for (int i = 0; i + 1 < n_; ++i) f += 100.0 * std::pow(x[i] * x[i] - x[i + 1], 2) + std::pow(x[i] - 1.0, 2);
+        break;
+    }
+    e.f = f;
+    return e;
+  }
+  std::optional<double> optimal_value() const override { return 0.0; }
+
+ private:
+  Kind kind_;
+  int n_;
+};
+
+/// Forwards to a problem and records whether any evaluated point left the box.
+class AuditedProblem final : public Problem {
+ public:
+  explicit AuditedProblem(const Problem& inner) : inner_(inner), box_(inner.bounds()) {}
+  std::string name() const override { return inner_.name(); }
+  int dimension() const override { return inner_.dimension(); }
+  int constraint_count() const override { return inner_.constraint_count(); }
+  Bounds bounds() const override { return box_; }
+  Evaluation evaluate(const Eigen::VectorXd& x, EvaluationMode mode) const override {
+    if (!box_.contains(x)) outside_box_ = true;
+    return inner_.evaluate(x, mode);
+  }
+  std::optional<Eigen::VectorXd> optimum() const override { return inner_.optimum(); }
+  std::optional<double> optimal_value() const override { return inner_.optimal_value(); }
+  std::optional<Eigen::VectorXd> published_start() const override { return inner_.published_start(); }
+  bool any_outside_box() const { return outside_box_; }
+
+ private:
+  const Problem& inner_;
+  Bounds box_;
+  mutable bool outside_box_ = false;
+};
+
+/// The paper's protocol: start at the (published or found) feasible start,
+/// initial step 0.1 × box width.
+inline OptimizerSettings settings_for(const Problem& problem, std::uint64_t seed, long budget,
+                                      nlohmann::json options = nlohmann::json::object()) {
+  OptimizerSettings s;
+  s.bounds = problem.bounds();
+  s.x0 = feasible_start(problem);
+  s.initial_step = 0.1 * s.bounds.width();
+  s.constraint_count = problem.constraint_count();
+  s.seed = seed;
+  s.max_evaluations = budget;
+  s.options = std::move(options);
+  return s;
+}
+
+/// Success as the issue defines it: f − f* <= tol·max(1, |f*|) at a feasible point.
+inline bool reached(const OptimizerResult& r, double f_star, double tol) {
+  return r.feasible && r.f_best - f_star <= tol * std::max(1.0, std::abs(f_star));
+}
+
+struct TargetRun {
+  OptimizerResult result;
+  long objective_evaluations_to_target = -1;  ///< -1: never reached
+  long evaluations_to_target = -1;
+  bool parent_always_feasible = true;  ///< mean() feasible after every tell (for (1+1))
+  bool any_outside_box = false;
+};
+
+/// Runs `algo` on `problem` until it stops, recording when the best feasible f
+/// first came within `tol` of f*.
+inline TargetRun run_to_target(const std::string& algo, const Problem& problem, const OptimizerSettings& settings,
+                               double tol, bool check_parent_feasible) {
+  AuditedProblem audited(problem);
+  const double f_star = problem.optimal_value().value();
+  auto optimizer = make_optimizer(algo, settings);
+  TargetRun out;
+  out.result = run(*optimizer, audited, [&](const Optimizer& o) {
+    if (check_parent_feasible) {
+      const Evaluation parent = problem.evaluate(o.mean(), EvaluationMode::kFull);
+      if (!parent.feasible() || !problem.bounds().contains(o.mean())) out.parent_always_feasible = false;
+    }
+    if (out.objective_evaluations_to_target < 0) {
+      const OptimizerResult r = o.result();
+      if (reached(r, f_star, tol)) {
+        out.objective_evaluations_to_target = r.objective_evaluations;
+        out.evaluations_to_target = r.evaluations;
+      }
+    }
+  });
+  out.any_outside_box = audited.any_outside_box();
+  return out;
+}
+
+inline double median(std::vector<double> v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(v.begin(), v.end());
+  const std::size_t h = v.size() / 2;
+  return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
+}
+
+/// Seeded repetitions of one method on one analytic problem.
+struct Study {
+  int runs = 0;
+  int successes = 0;            ///< reached the target within the objective budget
+  int parent_infeasible_runs = 0;
+  int outside_box_runs = 0;
+  double median_objective_evaluations = 0;  ///< over successful runs, to the target
+  std::vector<double> objective_evaluations;
+};
+
+inline Study study(const std::string& algo, const std::string& problem_name, int seeds, long budget, double tol,
+                   long objective_budget, bool check_parent_feasible,
+                   const nlohmann::json& options = nlohmann::json::object()) {
+  const auto problem = make_analytic_problem(problem_name);
+  Study st;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    const TargetRun r = run_to_target(algo, *problem, settings_for(*problem, static_cast<std::uint64_t>(seed), budget, options),
+                                      tol, check_parent_feasible);
+    ++st.runs;
+    if (r.objective_evaluations_to_target >= 0 && r.objective_evaluations_to_target <= objective_budget) {
+      ++st.successes;
+      st.objective_evaluations.push_back(static_cast<double>(r.objective_evaluations_to_target));
+    }
+    if (!r.parent_always_feasible) ++st.parent_infeasible_runs;
+    if (r.any_outside_box) ++st.outside_box_runs;
+  }
+  st.median_objective_evaluations = median(st.objective_evaluations);
+  return st;
+}
+
+}  // namespace safeprio::optimize::testing
