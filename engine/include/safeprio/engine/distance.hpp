@@ -10,11 +10,10 @@
 #include "safeprio/engine/obstacle.hpp"
 #include "safeprio/engine/robot_model.hpp"
 
+#include <BulletCollision/CollisionShapes/btConvexShape.h>
 #include <Eigen/Core>
 
 #include <memory>
-
-class btConvexShape;
 
 namespace safeprio::engine {
 

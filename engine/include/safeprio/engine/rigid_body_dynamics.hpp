@@ -28,7 +28,9 @@ struct BodyState {
   Eigen::Vector3d alpha_bias = Eigen::Vector3d::Zero();    ///< angular acceleration at q̈ = 0
   Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();    ///< origin acceleration at q̈ = 0, no gravity
   Eigen::Matrix3d inertia_world = Eigen::Matrix3d::Zero(); ///< about the COM, world axes
-  // Recursion scratch (forces and composite inertias).
+  // Recursion scratch (accelerations with q̈, forces, composite inertias).
+  Eigen::Vector3d alpha = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel = Eigen::Vector3d::Zero();
   Eigen::Vector3d force = Eigen::Vector3d::Zero();
   Eigen::Vector3d moment = Eigen::Vector3d::Zero();
   double composite_mass = 0.0;
