@@ -1,0 +1,345 @@
+#include "safeprio/optimize/benchmark_suite.hpp"
+
+#include "safeprio/optimize/analytic_problems.hpp"
+#include "safeprio/optimize/feasible_start.hpp"
+#include "safeprio/optimize/random.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+namespace safeprio::optimize {
+namespace {
+
+using nlohmann::json;
+
+std::string join(const std::vector<std::string>& items) {
+  std::string out;
+  for (const auto& item : items) out += (out.empty() ? "" : ",") + item;
+  return out;
+}
+
+void reject_duplicates(const std::vector<std::string>& names, const char* what) {
+  std::set<std::string> seen;
+  for (const auto& name : names) {
+    if (!seen.insert(name).second) throw std::invalid_argument(std::string("bench: ") + what + " '" + name + "' is listed twice");
+  }
+}
+
+std::uint64_t fnv1a(const std::string& text) {
+  std::uint64_t hash = 14695981039346656037ull;
+  for (unsigned char c : text) {
+    hash ^= c;
+    hash *= 1099511628211ull;
+  }
+  return hash;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+/// JSON cannot hold NaN/inf: they are written as null (docs/FORMATS.md).
+json number(double value) { return std::isfinite(value) ? json(value) : json(nullptr); }
+
+json vector_json(const Eigen::VectorXd& v) {
+  json out = json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(number(v[i]));
+  return out;
+}
+
+std::string join_reasons(const std::vector<std::string>& reasons) {
+  std::string out;
+  for (const auto& r : reasons) out += (out.empty() ? "" : ";") + r;
+  return out;
+}
+
+BenchmarkRun run_one(const Problem& problem, const std::string& algo, int rep, const Eigen::VectorXd& x0,
+                     const BenchmarkConfig& config) {
+  BenchmarkRun run;
+  run.problem = problem.name();
+  run.algo = algo;
+  run.rep = rep;
+  run.seed = benchmark_run_seed(config.seed, run.problem, algo, rep);
+  run.f_star = problem.optimal_value().value_or(std::numeric_limits<double>::quiet_NaN());
+
+  OptimizerSettings settings;
+  settings.bounds = problem.bounds();
+  settings.x0 = x0;
+  settings.initial_step = config.exploration * settings.bounds.width();
+  settings.constraint_count = problem.constraint_count();
+  settings.seed = run.seed;
+  settings.max_evaluations = config.budget;
+
+  const auto start = std::chrono::steady_clock::now();
+  auto optimizer = make_optimizer(algo, settings);
+  run.trace.reserve(static_cast<std::size_t>(config.budget));
+  run.result = optimize::run(*optimizer, problem, [&run](const Optimizer& o) {
+    const OptimizerResult now = o.result();
+    run.trace.push_back({now.evaluations, now.f_best, now.violation});
+  });
+  run.wall_s = seconds_since(start);
+  run.metrics = compute_metrics(problem, run.result, run.trace);
+  run.success = is_success(run.result.f_best, run.metrics.m2, run.f_star);
+  return run;
+}
+
+double median_of(const std::vector<BenchmarkRun>& runs, double (*field)(const BenchmarkRun&)) {
+  std::vector<double> values;
+  for (const auto& r : runs) values.push_back(field(r));
+  return quartiles(std::move(values)).median;
+}
+
+std::string format_number(double value) {
+  if (std::isnan(value)) return "nan";
+  std::ostringstream out;
+  out << std::setprecision(10) << value;
+  return out.str();
+}
+
+}  // namespace
+
+void validate(const BenchmarkConfig& config) {
+  if (config.problems.empty()) throw std::invalid_argument("bench: --problems is empty");
+  if (config.algos.empty()) throw std::invalid_argument("bench: --algos is empty");
+  reject_duplicates(config.problems, "problem");
+  reject_duplicates(config.algos, "algorithm");
+  for (const auto& p : config.problems) make_analytic_problem(p);  // throws listing the known names
+  const auto known = optimizer_names();
+  for (const auto& a : config.algos) {
+    if (std::find(known.begin(), known.end(), a) == known.end())
+      throw std::invalid_argument("bench: unknown algorithm '" + a + "' (known: " + join(known) + ")");
+  }
+  if (config.reps < 1) throw std::invalid_argument("bench: --reps must be >= 1, got " + std::to_string(config.reps));
+  if (config.budget < 1)
+    throw std::invalid_argument("bench: --budget must be >= 1 evaluation, got " + std::to_string(config.budget));
+  if (!(config.exploration > 0.0 && config.exploration <= 1.0))
+    throw std::invalid_argument("bench: --exploration must be in (0, 1], got " + format_number(config.exploration));
+  if (config.threads < 0) throw std::invalid_argument("bench: --threads must be >= 0 (0 = all)");
+  if (config.start) {
+    if (config.problems.size() != 1) throw std::invalid_argument("bench: --start needs exactly one problem");
+    const auto p = make_analytic_problem(config.problems.front());
+    if (config.start->size() != p->dimension())
+      throw std::invalid_argument("bench: --start has " + std::to_string(config.start->size()) +
+                                  " coordinates, problem " + p->name() + " has dimension " +
+                                  std::to_string(p->dimension()));
+    if (!p->bounds().contains(*config.start))
+      throw std::invalid_argument("bench: --start lies outside the box of problem " + p->name());
+  }
+}
+
+std::uint64_t benchmark_run_seed(std::uint64_t seed, const std::string& problem, const std::string& algo, int rep) {
+  std::uint64_t state = seed;
+  state = splitmix64_next(state) ^ fnv1a(problem);
+  state = splitmix64_next(state) ^ fnv1a(algo);
+  state = splitmix64_next(state) ^ static_cast<std::uint64_t>(rep);
+  return splitmix64_next(state);
+}
+
+BenchmarkResults run_benchmark(const BenchmarkConfig& config) {
+  validate(config);
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<std::unique_ptr<Problem>> problems;
+  std::vector<Eigen::VectorXd> starts;
+  for (const auto& name : config.problems) {
+    problems.push_back(make_analytic_problem(name));
+    starts.push_back(config.start ? *config.start : feasible_start(*problems.back()));
+  }
+  const std::size_t per_problem = config.algos.size() * static_cast<std::size_t>(config.reps);
+  const std::size_t total = problems.size() * per_problem;
+
+  BenchmarkResults results;
+  results.config = config;
+  results.runs.resize(total);
+  std::vector<std::exception_ptr> errors(total);
+  std::atomic<bool> failed{false};
+  // Each index writes only its own slot: the outcome is independent of scheduling.
+  auto body = [&](std::size_t index) {
+    if (failed.load(std::memory_order_relaxed)) return;
+    const std::size_t p = index / per_problem;
+    const std::size_t a = (index % per_problem) / static_cast<std::size_t>(config.reps);
+    const int rep = static_cast<int>(index % static_cast<std::size_t>(config.reps));
+    try {
+      results.runs[index] = run_one(*problems[p], config.algos[a], rep, starts[p], config);
+    } catch (...) {
+      errors[index] = std::current_exception();
+      failed = true;
+    }
+  };
+  tbb::task_arena arena(config.threads > 0 ? config.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, total, 1), [&](const tbb::blocked_range<std::size_t>& range) {
+      for (std::size_t i = range.begin(); i != range.end(); ++i) body(i);
+    });
+  });
+  for (std::size_t index = 0; index < total; ++index) {
+    if (!errors[index]) continue;
+    const std::size_t p = index / per_problem;
+    const std::size_t a = (index % per_problem) / static_cast<std::size_t>(config.reps);
+    const std::string where = config.problems[p] + " x " + config.algos[a] + " rep " +
+                              std::to_string(index % static_cast<std::size_t>(config.reps)) + ": ";
+    try {
+      std::rethrow_exception(errors[index]);
+    } catch (const std::exception& e) {
+      throw std::invalid_argument(where + e.what());
+    }
+  }
+  results.wall_s = seconds_since(start);
+  return results;
+}
+
+std::vector<BenchmarkSummaryRow> summarize(const BenchmarkResults& results) {
+  std::vector<BenchmarkSummaryRow> rows;
+  for (const auto& problem : results.config.problems) {
+    for (const auto& algo : results.config.algos) {
+      std::vector<BenchmarkRun> runs;
+      for (const auto& r : results.runs) {
+        if (r.problem == problem && r.algo == algo) runs.push_back(r);
+      }
+      BenchmarkSummaryRow row;
+      row.problem = problem;
+      row.algo = algo;
+      row.n = static_cast<int>(runs.size());
+      int successes = 0;
+      std::vector<double> m1, m2, m3, m4;
+      for (const auto& r : runs) {
+        successes += r.success ? 1 : 0;
+        m1.push_back(r.metrics.m1);
+        m2.push_back(r.metrics.m2);
+        m3.push_back(static_cast<double>(r.metrics.m3));
+        m4.push_back(r.metrics.m4);
+      }
+      row.success_rate = runs.empty() ? 0.0 : static_cast<double>(successes) / static_cast<double>(runs.size());
+      row.m1 = quartiles(m1);
+      row.m2 = quartiles(m2);
+      row.m3 = quartiles(m3);
+      row.m4 = quartiles(m4);
+      row.objective_evaluations_median =
+          median_of(runs, [](const BenchmarkRun& r) { return static_cast<double>(r.result.objective_evaluations); });
+      row.constraint_evaluations_median =
+          median_of(runs, [](const BenchmarkRun& r) { return static_cast<double>(r.result.constraint_evaluations); });
+      row.wall_s_median = median_of(runs, [](const BenchmarkRun& r) { return r.wall_s; });
+      rows.push_back(std::move(row));
+    }
+  }
+  return rows;
+}
+
+std::string reproducing_command(const BenchmarkConfig& c) {
+  std::ostringstream out;
+  out << "safeprio bench analytic --problems " << join(c.problems) << " --algos " << join(c.algos) << " --reps "
+      << c.reps << " --budget " << c.budget << " --exploration " << format_number(c.exploration) << " --seed "
+      << c.seed;
+  if (c.start) {
+    out << " --start ";
+    for (Eigen::Index i = 0; i < c.start->size(); ++i) out << (i ? "," : "") << format_number((*c.start)[i]);
+  }
+  return out.str();
+}
+
+json results_to_json(const BenchmarkResults& results, std::size_t max_trace_rows) {
+  const BenchmarkConfig& c = results.config;
+  json runs = json::array();
+  for (const auto& r : results.runs) {
+    json trace = json::array();
+    const std::size_t rows = r.trace.size();
+    const std::size_t keep = std::min(rows, std::max<std::size_t>(max_trace_rows, 2));
+    std::size_t last = std::numeric_limits<std::size_t>::max();
+    for (std::size_t k = 0; k < keep; ++k) {
+      // Evenly spaced rows, always including the first and the last.
+      const std::size_t i = keep == 1 ? 0 : k * (rows - 1) / (keep - 1);
+      if (i == last) continue;
+      last = i;
+      trace.push_back({r.trace[i].evaluations, number(r.trace[i].f_best), number(r.trace[i].violation)});
+    }
+    runs.push_back({{"problem", r.problem},
+                    {"algo", r.algo},
+                    {"rep", r.rep},
+                    {"seed", r.seed},
+                    {"m1", number(r.metrics.m1)},
+                    {"m2", number(r.metrics.m2)},
+                    {"m3", r.metrics.m3},
+                    {"m4", number(r.metrics.m4)},
+                    {"f_best", number(r.result.f_best)},
+                    {"f_star", number(r.f_star)},
+                    {"x_best", vector_json(r.result.x_best)},
+                    {"objective_evaluations", r.result.objective_evaluations},
+                    {"constraint_evaluations", r.result.constraint_evaluations},
+                    {"evaluations", r.result.evaluations},
+                    {"iterations", r.result.iterations},
+                    {"feasible", r.result.feasible},
+                    {"success", r.success},
+                    {"stop_reason", join_reasons(r.result.stop_reasons)},
+                    {"wall_s", r.wall_s},
+                    {"trace", trace}});
+  }
+  return {{"version", 1},
+          {"command", reproducing_command(c)},
+          {"problems", c.problems},
+          {"algos", c.algos},
+          {"reps", c.reps},
+          {"budget", c.budget},
+          {"exploration", c.exploration},
+          {"seed", c.seed},
+          {"success_tolerance", 1e-6},
+          {"wall_s", results.wall_s},
+          {"runs", runs}};
+}
+
+std::string summary_csv(const std::vector<BenchmarkSummaryRow>& rows) {
+  std::ostringstream out;
+  out << "problem,algo,n,success_rate,m1_q1,m1_median,m1_q3,m2_q1,m2_median,m2_q3,m3_q1,m3_median,m3_q3,"
+         "m4_q1,m4_median,m4_q3,objective_evaluations_median,constraint_evaluations_median,wall_s_median\n";
+  for (const auto& r : rows) {
+    out << r.problem << ',' << r.algo << ',' << r.n << ',' << format_number(r.success_rate);
+    for (const Quartiles& q : {r.m1, r.m2, r.m3, r.m4})
+      out << ',' << format_number(q.q1) << ',' << format_number(q.median) << ',' << format_number(q.q3);
+    out << ',' << format_number(r.objective_evaluations_median) << ','
+        << format_number(r.constraint_evaluations_median) << ',' << format_number(r.wall_s_median) << '\n';
+  }
+  return out.str();
+}
+
+std::string summary_table(const std::vector<BenchmarkSummaryRow>& rows) {
+  std::ostringstream out;
+  out << std::left << std::setw(6) << "prob" << std::setw(21) << "algo" << std::right << std::setw(9) << "success"
+      << std::setw(11) << "m1 med" << std::setw(11) << "m2 med" << std::setw(8) << "m3 med" << std::setw(15)
+      << "m4 med" << std::setw(9) << "f-evals" << std::setw(9) << "g-evals" << std::setw(10) << "wall ms" << '\n';
+  for (const auto& r : rows) {
+    const int successes = static_cast<int>(std::lround(r.success_rate * r.n));
+    out << std::left << std::setw(6) << r.problem << std::setw(21) << r.algo << std::right << std::setw(9)
+        << (std::to_string(successes) + "/" + std::to_string(r.n)) << std::setprecision(3) << std::setw(11)
+        << r.m1.median << std::setw(11) << r.m2.median << std::setw(8) << std::setprecision(6) << r.m3.median
+        << std::setw(15) << std::setprecision(10) << r.m4.median << std::setw(9) << std::setprecision(6)
+        << r.objective_evaluations_median << std::setw(9) << r.constraint_evaluations_median << std::setw(10)
+        << std::setprecision(3) << 1e3 * r.wall_s_median << '\n';
+  }
+  return out.str();
+}
+
+void write_benchmark(const std::filesystem::path& dir, const BenchmarkResults& results) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::invalid_argument("bench: cannot create output directory " + dir.string() + ": " + ec.message());
+  auto write = [&](const std::filesystem::path& path, const std::string& text) {
+    std::ofstream file(path, std::ios::binary);
+    file << text;
+    if (!file.good()) throw std::invalid_argument("bench: cannot write " + path.string());
+  };
+  write(dir / "results.json", results_to_json(results).dump(1) + "\n");
+  write(dir / "summary.csv", summary_csv(summarize(results)));
+}
+
+}  // namespace safeprio::optimize

@@ -1,0 +1,222 @@
+// The benchmark runner: validation, seeds, thread-count independence, the
+// metrics it records and the files it writes.
+#include "safeprio/optimize/benchmark_suite.hpp"
+
+#include "safeprio/optimize/analytic_problems.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace safeprio::optimize {
+namespace {
+
+BenchmarkConfig small_config() {
+  BenchmarkConfig c;
+  c.problems = {"TR2", "g09"};
+  c.algos = {"cmaes11-constrained", "slsqp"};
+  c.reps = 3;
+  c.budget = 600;
+  c.seed = 42;
+  return c;
+}
+
+void expect_invalid(const BenchmarkConfig& c, const std::string& needle) {
+  try {
+    validate(c);
+    ADD_FAILURE() << "expected std::invalid_argument mentioning '" << needle << "'";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+
+/// Removes every "wall_s" key: the only fields allowed to differ between executions.
+void strip_wall_time(nlohmann::json& j) {
+  if (j.is_object()) {
+    j.erase("wall_s");
+    for (auto& [key, value] : j.items()) strip_wall_time(value);
+  } else if (j.is_array()) {
+    for (auto& value : j) strip_wall_time(value);
+  }
+}
+
+TEST(BenchmarkSuite, DefaultsFollowThePaper) {
+  const BenchmarkConfig c;
+  EXPECT_EQ(c.problems, (std::vector<std::string>{"g07", "g09", "HB"}));
+  EXPECT_EQ(c.algos, (std::vector<std::string>{"cmaes-vanilla", "cmaes-adaptive", "cmaes11-constrained", "slsqp"}));
+  EXPECT_EQ(c.reps, 40);
+  EXPECT_EQ(c.budget, 5000);
+  EXPECT_EQ(c.exploration, 0.1);
+}
+
+TEST(BenchmarkSuite, ValidationNamesTheProblem) {
+  BenchmarkConfig c = small_config();
+  c.problems = {"g07", "g99"};
+  expect_invalid(c, "g99");
+  c = small_config();
+  c.algos = {"cmaes11-constrained", "simplex"};
+  expect_invalid(c, "simplex");
+  c = small_config();
+  c.reps = 0;
+  expect_invalid(c, "--reps");
+  c = small_config();
+  c.budget = 0;
+  expect_invalid(c, "--budget");
+  c.budget = -5;
+  expect_invalid(c, "--budget");
+  c = small_config();
+  c.exploration = 0.0;
+  expect_invalid(c, "--exploration");
+  c = small_config();
+  c.problems = {"TR2", "TR2"};
+  expect_invalid(c, "twice");
+  c = small_config();
+  c.start = Eigen::Vector2d(1.0, 1.0);
+  expect_invalid(c, "exactly one problem");
+  c.problems = {"TR2"};
+  c.start = Eigen::Vector3d(1.0, 1.0, 1.0);
+  expect_invalid(c, "dimension 2");
+  c.start = Eigen::Vector2d(1.0, 1e3);
+  expect_invalid(c, "outside the box");
+  c.start = Eigen::Vector2d(1.0, 1.0);
+  EXPECT_NO_THROW(validate(c));
+}
+
+TEST(BenchmarkSuite, RunSeedsMixEveryComponent) {
+  const std::uint64_t s = benchmark_run_seed(1, "g07", "slsqp", 0);
+  EXPECT_EQ(s, benchmark_run_seed(1, "g07", "slsqp", 0));
+  EXPECT_NE(s, benchmark_run_seed(2, "g07", "slsqp", 0));
+  EXPECT_NE(s, benchmark_run_seed(1, "g09", "slsqp", 0));
+  EXPECT_NE(s, benchmark_run_seed(1, "g07", "cmaes", 0));
+  EXPECT_NE(s, benchmark_run_seed(1, "g07", "slsqp", 1));
+  // Swapping the roles of the names must not collide either.
+  EXPECT_NE(benchmark_run_seed(1, "a", "b", 0), benchmark_run_seed(1, "b", "a", 0));
+}
+
+TEST(BenchmarkSuite, ResultsAreIdenticalForAnyThreadCount) {
+  BenchmarkConfig one = small_config();
+  one.threads = 1;
+  BenchmarkConfig two = small_config();
+  two.threads = 2;
+  nlohmann::json a = results_to_json(run_benchmark(one));
+  nlohmann::json b = results_to_json(run_benchmark(two));
+  strip_wall_time(a);
+  strip_wall_time(b);
+  EXPECT_EQ(a.dump(), b.dump());
+  // And a different seed changes the stochastic method's runs.
+  BenchmarkConfig other = small_config();
+  other.seed = 43;
+  other.algos = {"cmaes11-constrained"};
+  one.algos = {"cmaes11-constrained"};
+  EXPECT_NE(run_benchmark(other).runs[0].result.x_best, run_benchmark(one).runs[0].result.x_best);
+}
+
+TEST(BenchmarkSuite, RecordsTheMetricsOfEachRun) {
+  const BenchmarkResults results = run_benchmark(small_config());
+  ASSERT_EQ(results.runs.size(), 2u * 2u * 3u);
+  for (std::size_t i = 0; i < results.runs.size(); ++i) {
+    const BenchmarkRun& r = results.runs[i];
+    // Problem-major, then algorithm, then repetition.
+    EXPECT_EQ(r.problem, small_config().problems[i / 6]);
+    EXPECT_EQ(r.algo, small_config().algos[(i / 3) % 2]);
+    EXPECT_EQ(r.rep, static_cast<int>(i % 3));
+    EXPECT_EQ(r.seed, benchmark_run_seed(42, r.problem, r.algo, r.rep));
+    const auto p = make_analytic_problem(r.problem);
+    const Evaluation e = p->evaluate(r.result.x_best, EvaluationMode::kFull);
+    EXPECT_DOUBLE_EQ(r.metrics.m1, (r.result.x_best - *p->optimum()).norm());
+    EXPECT_EQ(r.metrics.m2, e.violation());
+    EXPECT_EQ(r.metrics.m4, r.result.f_best);
+    EXPECT_EQ(r.f_star, *p->optimal_value());
+    EXPECT_EQ(r.success, e.feasible() && r.result.f_best - r.f_star <= 1e-6 * std::max(1.0, std::abs(r.f_star)));
+    EXPECT_LE(r.result.evaluations, 600);
+    ASSERT_FALSE(r.trace.empty());
+    EXPECT_EQ(r.trace.back().evaluations, r.result.evaluations);
+    EXPECT_EQ(r.trace.back().f_best, r.result.f_best);
+    for (std::size_t k = 1; k < r.trace.size(); ++k) EXPECT_GT(r.trace[k].evaluations, r.trace[k - 1].evaluations);
+    EXPECT_EQ(r.metrics.m3, settling_step(r.trace));
+    EXPECT_GE(r.wall_s, 0.0);
+  }
+  // SLSQP is deterministic: its three repetitions agree exactly.
+  EXPECT_EQ(results.runs[3].result.x_best, results.runs[5].result.x_best);
+}
+
+TEST(BenchmarkSuite, InfeasibleStartIsRefusedByCmaes11Constrained) {
+  BenchmarkConfig c;
+  c.problems = {"TR2"};
+  c.algos = {"cmaes11-constrained"};
+  c.reps = 2;
+  c.budget = 100;
+  c.start = Eigen::Vector2d(0.0, 0.0);  // g = 2 − x1 − x2 = 2 > 0
+  try {
+    run_benchmark(c);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("TR2 x cmaes11-constrained rep 0"), std::string::npos) << what;
+  }
+}
+
+TEST(BenchmarkSuite, SummaryAndFilesFollowTheFormat) {
+  BenchmarkResults results;
+  results.config = small_config();
+  results.config.problems = {"TR2"};
+  results.config.algos = {"slsqp"};
+  for (int rep = 0; rep < 4; ++rep) {
+    BenchmarkRun r;
+    r.problem = "TR2";
+    r.algo = "slsqp";
+    r.rep = rep;
+    r.metrics = {1.0 * rep, 0.0, 10L * rep, 2.0 + rep};
+    r.result.x_best = Eigen::Vector2d(1.0, 1.0);
+    r.result.objective_evaluations = 100 + rep;
+    r.result.constraint_evaluations = 200;
+    r.success = rep % 2 == 0;
+    for (long k = 1; k <= 12; ++k) r.trace.push_back({k, 10.0 / static_cast<double>(k), 0.0});
+    results.runs.push_back(r);
+  }
+  const auto rows = summarize(results);
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0].n, 4);
+  EXPECT_DOUBLE_EQ(rows[0].success_rate, 0.5);
+  EXPECT_DOUBLE_EQ(rows[0].m1.median, 1.5);   // 0 1 2 3
+  EXPECT_DOUBLE_EQ(rows[0].m3.q3, 22.5);      // 0 10 20 30 at h = 2.25
+  EXPECT_DOUBLE_EQ(rows[0].m4.q1, 2.75);      // 2 3 4 5 at h = 0.75
+  EXPECT_DOUBLE_EQ(rows[0].objective_evaluations_median, 101.5);
+
+  const std::string csv = summary_csv(rows);
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "problem,algo,n,success_rate,m1_q1,m1_median,m1_q3,m2_q1,m2_median,m2_q3,m3_q1,m3_median,m3_q3,"
+            "m4_q1,m4_median,m4_q3,objective_evaluations_median,constraint_evaluations_median,wall_s_median");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 2);
+
+  const nlohmann::json j = results_to_json(results, 5);
+  for (const char* key : {"version", "command", "problems", "algos", "reps", "budget", "exploration", "seed", "runs"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  const auto& run = j["runs"][0];
+  for (const char* key : {"problem", "algo", "rep", "seed", "m1", "m2", "m3", "m4", "f_best", "f_star", "x_best",
+                          "objective_evaluations", "constraint_evaluations", "evaluations", "iterations",
+                          "feasible", "success", "stop_reason", "wall_s", "trace"})
+    EXPECT_TRUE(run.contains(key)) << key;
+  // Thinned to 5 evenly spaced rows of 12, keeping the first and the last.
+  ASSERT_EQ(run["trace"].size(), 5u);
+  EXPECT_EQ(run["trace"][0][0], 1);
+  EXPECT_EQ(run["trace"][4][0], 12);
+  EXPECT_EQ(run["trace"][2][0], 6);  // index 2·11/4 = 5
+  EXPECT_TRUE(run["f_best"].is_null());  // NaN is written as null
+
+  const auto dir = std::filesystem::path(SAFEPRIO_BINARY_DIR) / "test-output" / "benchmark_suite_test";
+  std::filesystem::remove_all(dir);
+  write_benchmark(dir, results);
+  std::ifstream json_file(dir / "results.json");
+  EXPECT_EQ(nlohmann::json::parse(json_file), results_to_json(results));
+  std::ifstream csv_file(dir / "summary.csv");
+  std::stringstream csv_text;
+  csv_text << csv_file.rdbuf();
+  EXPECT_EQ(csv_text.str(), csv);
+  EXPECT_NE(summary_table(rows).find("2/4"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace safeprio::optimize
