@@ -14,5 +14,6 @@
 namespace safeprio::optimize::detail {
 
 std::unique_ptr<Optimizer> make_cmaes11_constrained_optimizer(const OptimizerSettings& settings);
+std::unique_ptr<Optimizer> make_slsqp_optimizer(const OptimizerSettings& settings);  // slsqp.cpp
 
 }  // namespace safeprio::optimize::detail

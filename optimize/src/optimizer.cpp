@@ -19,6 +19,7 @@ struct BuiltinOptimizer {
 // {"slsqp", &detail::make_slsqp_optimizer} when slsqp.cpp lands.)
 constexpr BuiltinOptimizer kBuiltinOptimizers[] = {
     {"cmaes11-constrained", &detail::make_cmaes11_constrained_optimizer},
+    {"slsqp", &detail::make_slsqp_optimizer},
 };
 
 class Registry {
