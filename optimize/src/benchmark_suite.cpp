@@ -112,6 +112,12 @@ std::string format_number(double value) {
 }  // namespace
 
 void validate(const BenchmarkConfig& config) {
+  if (config.reps < 1) throw std::invalid_argument("bench: --reps must be >= 1, got " + std::to_string(config.reps));
+  if (config.budget < 1)
+    throw std::invalid_argument("bench: --budget must be >= 1 evaluation, got " + std::to_string(config.budget));
+  if (!(config.exploration > 0.0 && config.exploration <= 1.0))
+    throw std::invalid_argument("bench: --exploration must be in (0, 1], got " + format_number(config.exploration));
+  if (config.threads < 0) throw std::invalid_argument("bench: --threads must be >= 0 (0 = all)");
   if (config.problems.empty()) throw std::invalid_argument("bench: --problems is empty");
   if (config.algos.empty()) throw std::invalid_argument("bench: --algos is empty");
   reject_duplicates(config.problems, "problem");
@@ -122,12 +128,6 @@ void validate(const BenchmarkConfig& config) {
     if (std::find(known.begin(), known.end(), a) == known.end())
       throw std::invalid_argument("bench: unknown algorithm '" + a + "' (known: " + join(known) + ")");
   }
-  if (config.reps < 1) throw std::invalid_argument("bench: --reps must be >= 1, got " + std::to_string(config.reps));
-  if (config.budget < 1)
-    throw std::invalid_argument("bench: --budget must be >= 1 evaluation, got " + std::to_string(config.budget));
-  if (!(config.exploration > 0.0 && config.exploration <= 1.0))
-    throw std::invalid_argument("bench: --exploration must be in (0, 1], got " + format_number(config.exploration));
-  if (config.threads < 0) throw std::invalid_argument("bench: --threads must be >= 0 (0 = all)");
   if (config.start) {
     if (config.problems.size() != 1) throw std::invalid_argument("bench: --start needs exactly one problem");
     const auto p = make_analytic_problem(config.problems.front());
