@@ -4,7 +4,7 @@
 // static library drops object files nobody references, so self-registering
 // static initializers would silently lose methods. To add a built-in method,
 // declare its factory here and add one row to kBuiltinOptimizers in
-// optimizer.cpp (slsqp.cpp: `make_slsqp_optimizer`, row {"slsqp", ...}).
+// optimizer.cpp.
 #pragma once
 
 #include "safeprio/optimize/optimizer.hpp"
@@ -13,7 +13,11 @@
 
 namespace safeprio::optimize::detail {
 
+std::unique_ptr<Optimizer> make_cmaes_optimizer(const OptimizerSettings& settings);
+std::unique_ptr<Optimizer> make_cmaes_vanilla_optimizer(const OptimizerSettings& settings);
+std::unique_ptr<Optimizer> make_cmaes_adaptive_optimizer(const OptimizerSettings& settings);
 std::unique_ptr<Optimizer> make_cmaes11_constrained_optimizer(const OptimizerSettings& settings);
+std::unique_ptr<Optimizer> make_slsqp_optimizer(const OptimizerSettings& settings);  // slsqp.cpp
 std::unique_ptr<Optimizer> make_slsqp_optimizer(const OptimizerSettings& settings);  // slsqp.cpp
 
 }  // namespace safeprio::optimize::detail

@@ -343,14 +343,7 @@ std::vector<std::string> Cmaes11Constrained::stop() const {
 }
 
 OptimizerResult Cmaes11Constrained::result() const {
-  OptimizerResult r;
-  best_.fill(r);
-  r.evaluations = counts_.evaluations;
-  r.objective_evaluations = counts_.objective;
-  r.constraint_evaluations = counts_.constraint;
-  r.iterations = iterations_;
-  r.stop_reasons = stop();
-  return r;
+  return detail::make_result(best_, counts_, iterations_, stop());
 }
 
 std::vector<std::pair<std::string, double>> Cmaes11Constrained::diagnostics() const {

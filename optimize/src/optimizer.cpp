@@ -15,9 +15,11 @@ struct BuiltinOptimizer {
 };
 
 // Every method shipped with the library. Adding one: declare its factory in
-// builtin_optimizers.hpp and add a row here. (The SLSQP baseline adds
-// {"slsqp", &detail::make_slsqp_optimizer} when slsqp.cpp lands.)
+// builtin_optimizers.hpp and add a row here.
 constexpr BuiltinOptimizer kBuiltinOptimizers[] = {
+    {"cmaes", &detail::make_cmaes_optimizer},
+    {"cmaes-vanilla", &detail::make_cmaes_vanilla_optimizer},
+    {"cmaes-adaptive", &detail::make_cmaes_adaptive_optimizer},
     {"cmaes11-constrained", &detail::make_cmaes11_constrained_optimizer},
     {"slsqp", &detail::make_slsqp_optimizer},
 };

@@ -90,14 +90,14 @@ void validate_settings(const OptimizerSettings& s, const std::string& method) {
   if (!s.options.is_object()) fail("options must be a JSON object");
 }
 
-Options::Options(const json& options, const std::string& method, std::initializer_list<const char*> known)
+Options::Options(const json& options, const std::string& method, const std::vector<std::string>& known)
     : options_(options), method_(method) {
   for (const auto& [key, value] : options_.items()) {
     bool found = false;
-    for (const char* k : known) found = found || key == k;
+    for (const auto& k : known) found = found || key == k;
     if (!found) {
       std::string list;
-      for (const char* k : known) list += (list.empty() ? "" : ", ") + std::string(k);
+      for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
       throw std::invalid_argument(method_ + " options: unknown key '" + key + "' (known: " + list + ")");
     }
     if (!value.is_number())
@@ -171,6 +171,18 @@ void BestTracker::from_json(const json& j) {
   f_ = double_from_json(j.at("f"));
   violation_ = double_from_json(j.at("violation"));
   feasible_ = j.at("feasible").get<bool>();
+}
+
+OptimizerResult make_result(const BestTracker& best, const EvaluationCounts& counts, long iterations,
+                            std::vector<std::string> stop_reasons) {
+  OptimizerResult r;
+  best.fill(r);
+  r.evaluations = counts.evaluations;
+  r.objective_evaluations = counts.objective;
+  r.constraint_evaluations = counts.constraint;
+  r.iterations = iterations;
+  r.stop_reasons = std::move(stop_reasons);
+  return r;
 }
 
 void validate_tell(const std::string& method, const std::vector<Eigen::VectorXd>& asked,

@@ -5,8 +5,8 @@
 
 #include "safeprio/optimize/optimizer.hpp"
 
-#include <initializer_list>
 #include <string>
+#include <vector>
 
 namespace safeprio::optimize::detail {
 
@@ -30,11 +30,14 @@ void validate_settings(const OptimizerSettings& settings, const std::string& met
 /// Typed access to settings.options that rejects keys the method does not know.
 class Options {
  public:
-  Options(const nlohmann::json& options, const std::string& method, std::initializer_list<const char*> known);
+  Options(const nlohmann::json& options, const std::string& method, const std::vector<std::string>& known);
+  /// Reads without checking for unknown keys (for a part of a method whose caller checked them).
+  static Options unchecked(const nlohmann::json& options, const std::string& method) { return Options(options, method); }
   double number(const char* key, double fallback) const;
   long integer(const char* key, long fallback) const;
 
  private:
+  Options(const nlohmann::json& options, const std::string& method) : options_(options), method_(method) {}
   const nlohmann::json& options_;
   std::string method_;
 };
@@ -72,6 +75,10 @@ class BestTracker {
   double violation_ = std::numeric_limits<double>::infinity();
   bool feasible_ = false;
 };
+
+/// The result every method reports.
+OptimizerResult make_result(const BestTracker& best, const EvaluationCounts& counts, long iterations,
+                            std::vector<std::string> stop_reasons);
 
 /// Checks a tell() against what ask() handed out; throws std::invalid_argument.
 void validate_tell(const std::string& method, const std::vector<Eigen::VectorXd>& asked,
