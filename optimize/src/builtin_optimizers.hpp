@@ -18,6 +18,5 @@ std::unique_ptr<Optimizer> make_cmaes_vanilla_optimizer(const OptimizerSettings&
 std::unique_ptr<Optimizer> make_cmaes_adaptive_optimizer(const OptimizerSettings& settings);
 std::unique_ptr<Optimizer> make_cmaes11_constrained_optimizer(const OptimizerSettings& settings);
 std::unique_ptr<Optimizer> make_slsqp_optimizer(const OptimizerSettings& settings);  // slsqp.cpp
-std::unique_ptr<Optimizer> make_slsqp_optimizer(const OptimizerSettings& settings);  // slsqp.cpp
 
 }  // namespace safeprio::optimize::detail
