@@ -1,13 +1,15 @@
 #include "safeprio/engine/mesh.hpp"
 
-#include <BulletCollision/CollisionShapes/btConvexHullShape.h>
-#include <BulletCollision/CollisionShapes/btSphereShape.h>
 #include <LinearMath/btConvexHullComputer.h>
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
+#include <array>
+#include <limits>
 #include <filesystem>
 #include <queue>
 #include <stdexcept>
@@ -68,28 +70,96 @@ std::vector<Eigen::Vector3d> convex_hull_vertices(const std::vector<Eigen::Vecto
 
 namespace {
 
-class HullDistance {
+// Closest distance from p to triangle abc: the plane distance when p projects
+// inside the triangle, otherwise the nearest of the three edges.
+double segment_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d ab = b - a;
+  const double length2 = ab.squaredNorm();
+  const double t = length2 > 0.0 ? std::clamp((p - a).dot(ab) / length2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - p).norm();
+}
+
+double triangle_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                         const Eigen::Vector3d& c) {
+  const Eigen::Vector3d n = (b - a).cross(c - a);
+  const double area2 = n.squaredNorm();
+  if (area2 > 0.0) {
+    // Barycentric coordinates of p's projection from the sub-triangle areas.
+    const double u = (c - b).cross(p - b).dot(n), v = (a - c).cross(p - c).dot(n), w = (b - a).cross(p - a).dot(n);
+    if (u >= 0.0 && v >= 0.0 && w >= 0.0) return std::abs((p - a).dot(n)) / std::sqrt(area2);
+  }
+  return std::min({segment_distance(p, a, b), segment_distance(p, b, c), segment_distance(p, c, a)});
+}
+
+// A convex polytope as its boundary triangles and outward face planes: the
+// distance from an outside point is the distance to the nearest boundary
+// triangle, exactly (GJK's relative termination is too loose on big hulls).
+class Polytope {
  public:
-  HullDistance() { hull_.setMargin(0.0); }
-  void add(const Eigen::Vector3d& v) { hull_.addPoint(to_bt(v), true); }
-  double operator()(const Eigen::Vector3d& p) const {
-    Pose at_p;
-    at_p.translation_m = p;
-    const DistanceResult d = gjk_distance(point_, at_p, hull_, Pose{});
-    return std::max(0.0, d.distance_m);
+  explicit Polytope(const std::vector<Eigen::Vector3d>& points) { rebuild(points); }
+
+  void rebuild(const std::vector<Eigen::Vector3d>& points) {
+    vertices_.clear();
+    triangles_.clear();
+    normals_.clear();
+    btConvexHullComputer hull;
+    hull.compute(points.front().data(), static_cast<int>(sizeof(Eigen::Vector3d)), static_cast<int>(points.size()),
+                 0.0, 0.0);
+    for (int i = 0; i < hull.vertices.size(); ++i) vertices_.push_back(from_bt(hull.vertices[i]));
+    if (vertices_.empty()) vertices_.push_back(points.front());
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    for (const auto& v : vertices_) centroid += v;
+    centroid /= static_cast<double>(vertices_.size());
+    for (int f = 0; f < hull.faces.size(); ++f) {
+      const btConvexHullComputer::Edge* first = &hull.edges[hull.faces[f]];
+      const int a = first->getSourceVertex();
+      const btConvexHullComputer::Edge* edge = first->getNextEdgeOfFace();
+      while (edge->getTargetVertex() != a) {
+        const std::array<int, 3> t{a, edge->getSourceVertex(), edge->getTargetVertex()};
+        triangles_.push_back(t);
+        Eigen::Vector3d n = (vertices_[t[1]] - vertices_[t[0]]).cross(vertices_[t[2]] - vertices_[t[0]]);
+        if (n.dot(vertices_[t[0]] - centroid) < 0.0) n = -n;
+        normals_.push_back(n.normalized());
+        edge = edge->getNextEdgeOfFace();
+      }
+    }
   }
 
+  double distance(const Eigen::Vector3d& p) const {
+    if (triangles_.empty()) {
+      double best = std::numeric_limits<double>::infinity();  // a point or a segment
+      for (std::size_t i = 0; i < vertices_.size(); ++i) {
+        for (std::size_t j = i; j < vertices_.size(); ++j) best = std::min(best, segment_distance(p, vertices_[i], vertices_[j]));
+      }
+      return best;
+    }
+    bool inside = true;
+    for (std::size_t k = 0; k < triangles_.size() && inside; ++k) {
+      inside = normals_[k].dot(p - vertices_[static_cast<std::size_t>(triangles_[k][0])]) <= 0.0;
+    }
+    if (inside) return 0.0;
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& t : triangles_) {
+      best = std::min(best, triangle_distance(p, vertices_[static_cast<std::size_t>(t[0])],
+                                              vertices_[static_cast<std::size_t>(t[1])],
+                                              vertices_[static_cast<std::size_t>(t[2])]));
+    }
+    return best;
+  }
+
+  const std::vector<Eigen::Vector3d>& vertices() const { return vertices_; }
+
  private:
-  btConvexHullShape hull_;
-  btSphereShape point_{0.0};
+  std::vector<Eigen::Vector3d> vertices_;
+  std::vector<std::array<int, 3>> triangles_;
+  std::vector<Eigen::Vector3d> normals_;
 };
 
 }  // namespace
 
 double distance_to_hull(const std::vector<Eigen::Vector3d>& vertices, const Eigen::Vector3d& p) {
-  HullDistance hull;
-  for (const auto& v : vertices) hull.add(v);
-  return hull(p);
+  if (vertices.empty()) throw std::invalid_argument("distance_to_hull: no vertices");
+  return Polytope(vertices).distance(p);
 }
 
 ReducedHull reduce_hull(const std::vector<Eigen::Vector3d>& points, const HullOptions& options) {
@@ -102,10 +172,8 @@ ReducedHull reduce_hull(const std::vector<Eigen::Vector3d>& points, const HullOp
     return out;
   }
   std::vector<char> used(full.size(), 0);
-  HullDistance hull;
   auto take = [&](std::size_t i) {
     used[i] = 1;
-    hull.add(full[i]);
     out.vertices_m.push_back(full[i]);
   };
   // Seed with the extremes along the coordinate axes (the bounding box).
@@ -120,15 +188,16 @@ ReducedHull reduce_hull(const std::vector<Eigen::Vector3d>& points, const HullOp
   }
   // Lazy greedy: distances to the growing hull only shrink, so a stale value
   // is an upper bound and only the top of the heap needs recomputing.
+  Polytope hull(out.vertices_m);
   using Entry = std::pair<double, std::size_t>;
   std::priority_queue<Entry> heap;
   for (std::size_t i = 0; i < full.size(); ++i) {
-    if (!used[i]) heap.emplace(hull(full[i]), i);
+    if (!used[i]) heap.emplace(hull.distance(full[i]), i);
   }
   while (!heap.empty()) {
     const auto [bound, index] = heap.top();
     heap.pop();
-    const double distance = hull(full[index]);
+    const double distance = hull.distance(full[index]);
     if (!heap.empty() && distance < heap.top().first) {
       heap.emplace(distance, index);
       continue;
@@ -139,6 +208,7 @@ ReducedHull reduce_hull(const std::vector<Eigen::Vector3d>& points, const HullOp
       return out;
     }
     take(index);
+    hull.rebuild(out.vertices_m);
   }
   out.error_m = 0.0;
   return out;

@@ -17,9 +17,12 @@
 
 namespace safeprio::engine {
 
+/// Defaults: the tolerance decides (1.5 mm keeps every iCub upper-body hull
+/// under the 2 mm the distance constraints can afford); the budget only caps
+/// pathological smooth meshes.
 struct HullOptions {
-  int max_vertices = 64;
-  double tolerance_m = 1e-3;
+  int max_vertices = 256;
+  double tolerance_m = 1.5e-3;
 };
 
 struct MeshVertices {
