@@ -1,0 +1,39 @@
+// A benchmark directory (`safeprio bench analytic`, docs/FORMATS.md).
+#pragma once
+
+#include "safeprio/reports/csv.hpp"
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace safeprio::reports {
+
+struct BenchRun {
+  std::string problem, algo;
+  int rep = 0;
+  double m1 = 0, m2 = 0, m3 = 0, m4 = 0;  ///< paper Sec. IV metrics (NaN if absent)
+  double f_best = 0, f_star = 0;
+  long evaluations = 0, objective_evaluations = 0, constraint_evaluations = 0;
+  bool feasible = false, success = false;
+  double wall_s = 0;
+  /// [evaluations, best feasible f (NaN before the first), violation of the current best]
+  std::vector<std::array<double, 3>> trace;
+};
+
+struct BenchData {
+  std::filesystem::path dir;
+  std::string command;
+  std::vector<std::string> problems, algos;  ///< in results.json order
+  int reps = 0;
+  long budget = 0;
+  std::vector<BenchRun> runs;
+};
+
+/// Parses results.json text; throws InputError naming `source` and the key.
+BenchData parse_bench_results(const std::string& json_text, const std::string& source);
+/// Reads DIR/results.json; throws InputError when it is missing or corrupt.
+BenchData load_bench(const std::filesystem::path& dir);
+
+}  // namespace safeprio::reports

@@ -1,0 +1,72 @@
+// The files of a run directory (`safeprio optimize`, docs/FORMATS.md), read
+// leniently: a missing or corrupt file leaves its part empty with a message,
+// so every figure can still be drawn and say what is missing.
+#pragma once
+
+#include "safeprio/reports/csv.hpp"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace safeprio::reports {
+
+struct JointInfo {
+  std::string name;
+  double lower_rad = 0, upper_rad = 0;  ///< position limits
+  double velocity_rad_s = 0;            ///< |q̇| limit (0 = unknown)
+  double effort_Nm = 0;                 ///< |u| limit (0 = unknown)
+};
+
+struct ObstacleInfo {
+  std::string name;
+  std::string type;  ///< "box", "sphere" (anything else is drawn as its centre)
+  Eigen::Vector3d center_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d half_extents_m = Eigen::Vector3d::Zero();
+  double radius_m = 0;
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  ///< world ← obstacle
+};
+
+struct Repetition {
+  int rep = 0;
+  std::uint64_t seed = 0;
+  double best_fitness = 0;
+  long violations = 0;
+  long evaluations = 0;
+};
+
+/// result.json.
+struct RunResult {
+  std::string scenario, algo, version;
+  std::uint64_t seed = 0;
+  double start_fitness = 0, best_fitness = 0;
+  std::vector<double> constraints;
+  std::vector<std::string> constraint_names;
+  long violations = 0, evaluations = 0, objective_evaluations = 0;
+  double wall_s = 0;
+  std::vector<Repetition> repetitions;
+  std::vector<JointInfo> joints;
+  std::vector<std::string> tasks, checkpoints;
+  std::vector<ObstacleInfo> obstacles;
+  double clearance_m = 0;
+};
+
+struct RunData {
+  std::filesystem::path dir;
+  std::optional<RunResult> result;
+  std::optional<CsvTable> log;      ///< log.csv
+  std::optional<CsvTable> rollout;  ///< best_rollout.csv
+  /// Why a part is empty, per file ("result.json: missing ...").
+  std::string result_error, log_error, rollout_error;
+};
+
+/// Parses result.json text; throws InputError naming `source` and the key.
+RunResult parse_run_result(const std::string& json_text, const std::string& source);
+/// Never throws for bad files: their errors land in the *_error fields.
+RunData load_run(const std::filesystem::path& dir);
+
+}  // namespace safeprio::reports

@@ -1,0 +1,134 @@
+// `safeprio report DIR`: every figure of a directory plus DIR/report.md.
+#include "safeprio/reports/report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace safeprio::reports {
+namespace {
+
+std::string md_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '|') out += "\\|";
+    else if (c == '\n') out += ' ';
+    else out += c;
+  }
+  return out;
+}
+
+void write_figures(std::ostringstream& md, std::vector<ReportFigure>& figures, const std::filesystem::path& dir,
+                   std::vector<std::filesystem::path>& written) {
+  for (auto& f : figures) {
+    const auto path = dir / f.file;
+    f.figure.save(path);
+    written.push_back(path);
+    md << "## " << f.file << "\n\n![" << f.file << "](" << f.file << ")\n\n" << f.caption << "\n\n";
+    if (!f.numbers.empty()) {
+      md << "| quantity | value |\n|---|---|\n";
+      for (const auto& [what, value] : f.numbers) md << "| " << md_escape(what) << " | " << md_escape(value) << " |\n";
+      md << "\n";
+    }
+    std::set<std::string> seen;
+    for (const auto& p : f.problems) {
+      if (p.empty() || !seen.insert(p).second) continue;
+      md << "> **Missing input:** " << md_escape(p) << "\n>\n";
+    }
+    if (!seen.empty()) md << "\n";
+  }
+}
+
+void write_text(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) throw std::runtime_error(path.string() + ": cannot open for writing");
+  out << text;
+  if (!out) throw std::runtime_error(path.string() + ": write failed");
+}
+
+std::string summary_table(const BenchData& b) {
+  std::ostringstream md;
+  md << "| problem | algorithm | runs | successes | median m1 | median m2 | median m3 | median m4 |\n"
+        "|---|---|---|---|---|---|---|---|\n";
+  for (const auto& p : b.problems) {
+    for (const auto& a : b.algos) {
+      std::vector<double> m[4];
+      int n = 0, ok = 0;
+      for (const auto& r : b.runs) {
+        if (r.problem != p || r.algo != a) continue;
+        ++n;
+        ok += r.success ? 1 : 0;
+        const double v[4] = {r.m1, r.m2, r.m3, r.m4};
+        for (int k = 0; k < 4; ++k) {
+          if (std::isfinite(v[k])) m[k].push_back(v[k]);
+        }
+      }
+      if (n == 0) continue;
+      md << "| " << p << " | " << a << " | " << n << " | " << ok << " |";
+      for (auto& v : m) {
+        std::sort(v.begin(), v.end());
+        md << " " << format_number(quantile_sorted(v, 0.5)) << " |";
+      }
+      md << "\n";
+    }
+  }
+  return md.str();
+}
+
+}  // namespace
+
+DirectoryKind detect_directory(const std::filesystem::path& dir) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) throw InputError(dir.string() + ": not a directory");
+  if (std::filesystem::exists(dir / "results.json", ec)) return DirectoryKind::kBenchmark;
+  for (const char* f : {"result.json", "log.csv", "best_rollout.csv"}) {
+    if (std::filesystem::exists(dir / f, ec)) return DirectoryKind::kRun;
+  }
+  throw InputError(dir.string() +
+                   ": neither a benchmark directory (results.json) nor a run directory (result.json, log.csv, "
+                   "best_rollout.csv)");
+}
+
+std::vector<std::filesystem::path> write_report(const std::filesystem::path& dir, const ReportOptions& options) {
+  std::vector<std::filesystem::path> written;
+  std::ostringstream md;
+  if (detect_directory(dir) == DirectoryKind::kBenchmark) {
+    const BenchData bench = load_bench(dir);
+    auto figures = bench_figures(bench);
+    md << "# Benchmark report: " << dir.filename().string() << "\n\n";
+    if (!bench.command.empty()) md << "Command: `" << bench.command << "`\n\n";
+    md << "Problems: " << bench.problems.size() << ", algorithms: " << bench.algos.size()
+       << ", repetitions: " << bench.reps << ", budget: " << bench.budget << " evaluations, runs: " << bench.runs.size()
+       << ".\n\n"
+       << summary_table(bench) << "\n";
+    write_figures(md, figures, dir, written);
+  } else {
+    const RunData run = load_run(dir);
+    auto figures = run_figures(run, options.robot);
+    md << "# Run report: " << (run.result ? run.result->scenario : dir.filename().string()) << "\n\n";
+    if (run.result) {
+      const auto& r = *run.result;
+      md << "| | |\n|---|---|\n"
+         << "| algorithm | " << md_escape(r.algo) << " |\n"
+         << "| seed | " << r.seed << " |\n"
+         << "| best fitness φ | " << format_number(r.best_fitness) << " |\n"
+         << "| start fitness φ | " << format_number(r.start_fitness) << " |\n"
+         << "| violated constraints | " << r.violations << " |\n"
+         << "| evaluations | " << r.evaluations << " |\n"
+         << "| repetitions | " << r.repetitions.size() << " |\n"
+         << "| wall time | " << format_number(r.wall_s) << " s |\n\n";
+      if (r.repetitions.empty()) md << "> This run has no repetitions listed: spreads are not shown.\n\n";
+    } else {
+      md << "> **Missing input:** " << md_escape(run.result_error) << "\n\n";
+    }
+    write_figures(md, figures, dir, written);
+  }
+  const auto md_path = dir / "report.md";
+  write_text(md_path, md.str());
+  written.push_back(md_path);
+  return written;
+}
+
+}  // namespace safeprio::reports
