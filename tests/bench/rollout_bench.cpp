@@ -1,0 +1,111 @@
+// Speed of the rollout: µs per control step (controller + Bullet step +
+// distances + bookkeeping, i.e. one full 20 s episode divided by its 20000
+// steps), rollouts per second, the parts of a step, and batch throughput at
+// 1 and 2 threads. Run: build/bin/rollout_bench (Release).
+#include "safeprio/engine/batch_evaluator.hpp"
+#include "safeprio/optimize/random.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <memory>
+
+namespace {
+
+using namespace safeprio;
+
+std::shared_ptr<const engine::ScenarioModel> scenario_model(const std::string& name) {
+  static std::map<std::string, std::shared_ptr<const engine::ScenarioModel>> cache;
+  auto& model = cache[name];
+  if (!model)
+    model = std::make_shared<const engine::ScenarioModel>(
+        engine::load_scenario(SAFEPRIO_SOURCE_DIR "/assets/scenarios/" + name + ".yaml"));
+  return model;
+}
+
+// Candidates like a search would ask for: the start plus N(0, 2.8²) noise, clipped to the box.
+std::vector<Eigen::VectorXd> candidates(const engine::ScenarioModel& model, int count) {
+  optimize::Rng rng(7);
+  std::vector<Eigen::VectorXd> out;
+  const auto& s = model.scenario();
+  for (int i = 0; i < count; ++i) {
+    Eigen::VectorXd x = s.optimizer.start;
+    for (int k = 0; k < x.size(); ++k) x(k) = std::clamp(x(k) + 2.8 * rng.normal(), s.priorities.lower, s.priorities.upper);
+    out.push_back(x);
+  }
+  return out;
+}
+
+void full_rollout(benchmark::State& state, const std::string& name) {
+  const auto model = scenario_model(name);
+  engine::Rollout rollout(*model);
+  const Eigen::VectorXd start = model->scenario().optimizer.start;
+  long steps = 0;
+  for (auto _ : state) {
+    const engine::RolloutResult r = rollout.run(start);
+    benchmark::DoNotOptimize(r.fitness);
+    steps += r.steps;
+  }
+  state.counters["us_per_step"] =
+      benchmark::Counter(static_cast<double>(steps) * 1e-6, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["rollouts_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  // One optimization of 5000 full rollouts on one core (the paper's RB2 figure: ~1.7e4 s in Matlab).
+  state.counters["s_per_5000_rollouts"] =
+      benchmark::Counter(5000.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+void BM_RolloutStartRb1(benchmark::State& state) { full_rollout(state, "rb1"); }
+void BM_RolloutStartRb2(benchmark::State& state) { full_rollout(state, "rb2"); }
+BENCHMARK(BM_RolloutStartRb1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RolloutStartRb2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The parts of one step, at the start state of RB2 with every task on.
+void BM_StepParts(benchmark::State& state) {
+  const auto model = scenario_model("rb2");
+  engine::Rollout rollout(*model);
+  auto& world = rollout.world();
+  auto view = world.make_view();
+  world.reset(model->scenario().q0, model->scenario().qd0);
+  Eigen::VectorXd u(model->dof()), alpha = Eigen::Vector3d::Constant(0.5);
+  Eigen::MatrixXd d(world.n_check_points(), static_cast<Eigen::Index>(world.obstacles().size()));
+  const int part = static_cast<int>(state.range(0));
+  world.update_view(view);
+  rollout.controller().compute(view, alpha, u);
+  for (auto _ : state) {
+    switch (part) {
+      case 0: world.update_view(view); break;                     // M, f, frames
+      case 1: rollout.controller().compute(view, alpha, u); break;  // three UF torques
+      case 2: world.check_point_distances(d); break;              // 4 points x 2 walls
+      case 3: world.step(view.bias); world.set_state(model->scenario().q0, model->scenario().qd0); break;  // Bullet
+    }
+    benchmark::ClobberMemory();
+  }
+  static const char* names[] = {"update_view", "controller", "distances", "bullet_step+set_state"};
+  state.SetLabel(names[part]);
+}
+BENCHMARK(BM_StepParts)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
+
+// Throughput of a batch of 8 RB2 candidates (mixed feasible/infeasible, full
+// rollouts) at 1 and 2 threads; compare rollouts_per_s for the speed-up.
+void BM_BatchRb2(benchmark::State& state) {
+  const auto model = scenario_model("rb2");
+  const engine::RolloutProblem problem(model);
+  const engine::BatchEvaluator batch(problem, static_cast<int>(state.range(0)));
+  const auto xs = candidates(*model, 8);
+  batch.evaluate(xs, optimize::EvaluationMode::kFull);  // create the workers
+  for (auto _ : state) benchmark::DoNotOptimize(batch.evaluate(xs, optimize::EvaluationMode::kFull));
+  state.counters["rollouts_per_s"] = benchmark::Counter(8.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_BatchRb2)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// What stopping at the first violation saves on the same candidates.
+void BM_BatchRb2StopAtFirstViolation(benchmark::State& state) {
+  const auto model = scenario_model("rb2");
+  const engine::RolloutProblem problem(model);
+  const engine::BatchEvaluator batch(problem, 1);
+  const auto xs = candidates(*model, 8);
+  for (auto _ : state) benchmark::DoNotOptimize(batch.evaluate(xs, optimize::EvaluationMode::kConstraintsFirst));
+  state.counters["rollouts_per_s"] = benchmark::Counter(8.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_BatchRb2StopAtFirstViolation)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace

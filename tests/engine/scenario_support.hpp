@@ -1,0 +1,41 @@
+// Scenario texts for the rollout tests: RB1/RB2 from assets/scenarios, and
+// small variants (shorter episodes, other tasks) built by editing the YAML.
+#pragma once
+
+#include "safeprio/engine/scenario.hpp"
+
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace safeprio::engine::testing {
+
+inline std::string scenario_dir() { return SAFEPRIO_SOURCE_DIR "/assets/scenarios"; }
+inline std::string scenario_path(const std::string& name) { return scenario_dir() + "/" + name + ".yaml"; }
+
+inline std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+/// The text of a bundled scenario with `from` replaced by `to` (must occur).
+inline std::string edited(const std::string& name, const std::string& from, const std::string& to) {
+  std::string text = read_text(scenario_path(name));
+  const auto at = text.find(from);
+  if (at == std::string::npos) throw std::logic_error("test fixture: '" + from + "' not in " + name);
+  return text.replace(at, from.size(), to);
+}
+
+inline Scenario parse_text(const std::string& text, const std::string& label = "test.yaml") {
+  return parse_scenario(text, label, scenario_dir());
+}
+
+/// RB1 shortened to `duration_s` (for fast tests of the machinery).
+inline std::string short_rb(const std::string& name, const std::string& duration_s) {
+  std::string text = edited(name, "duration: 20", "duration: " + duration_s);
+  return text;
+}
+
+}  // namespace safeprio::engine::testing
