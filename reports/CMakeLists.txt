@@ -8,10 +8,15 @@ endif()
 safeprio_add_library(reports
   SOURCES ${SAFEPRIO_REPORTS_SOURCES}
   PUBLIC_DEPS nlohmann_json::nlohmann_json Eigen3::Eigen
-  PRIVATE_DEPS ${SAFEPRIO_OPENCV_LIBS})
+  PRIVATE_DEPS ${SAFEPRIO_OPENCV_LIBS} yaml-cpp)
 if(TARGET safeprio_reports)
   target_include_directories(safeprio_reports SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
   if(SAFEPRIO_HAVE_FREETYPE)
     target_compile_definitions(safeprio_reports PRIVATE SAFEPRIO_HAVE_FREETYPE=1)
   endif()
+endif()
+# The filmstrip draws the robot's collision shapes from the engine's RobotModel.
+if(TARGET safeprio_reports AND TARGET safeprio::engine)
+  target_link_libraries(safeprio_reports PUBLIC safeprio::engine)
+  target_compile_definitions(safeprio_reports PUBLIC SAFEPRIO_REPORTS_HAVE_ENGINE=1)
 endif()

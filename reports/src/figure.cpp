@@ -336,9 +336,18 @@ struct AxesPainter {
     if (opacity >= 1.0) {
       cv::fillPoly(roi, contours, to_scalar(fill), cv::LINE_AA, kShift);
     } else if (opacity > 0.0) {
-      cv::Mat layer = roi.clone();
-      cv::fillPoly(layer, contours, to_scalar(fill), cv::LINE_AA, kShift);
-      cv::addWeighted(layer, opacity, roi, 1.0 - opacity, 0.0, roi);
+      // Blend only the polygon's bounding box: filmstrips draw thousands of these.
+      const cv::Rect box = (cv::boundingRect(pts) & cv::Rect(0, 0, roi.cols << kShift, roi.rows << kShift));
+      const cv::Rect px(box.x >> kShift, box.y >> kShift, (box.width >> kShift) + 3, (box.height >> kShift) + 3);
+      const cv::Rect clipped = px & cv::Rect(0, 0, roi.cols, roi.rows);
+      if (clipped.empty()) return;
+      cv::Mat target = roi(clipped);
+      cv::Mat layer = target.clone();
+      std::vector<cv::Point> shifted;
+      shifted.reserve(pts.size());
+      for (const auto& p : pts) shifted.emplace_back(p.x - (clipped.x << kShift), p.y - (clipped.y << kShift));
+      cv::fillPoly(layer, std::vector<std::vector<cv::Point>>{shifted}, to_scalar(fill), cv::LINE_AA, kShift);
+      cv::addWeighted(layer, opacity, target, 1.0 - opacity, 0.0, target);
     }
     if (edge) cv::polylines(roi, contours, true, to_scalar(*edge), 1, cv::LINE_AA, kShift);
   }

@@ -31,7 +31,7 @@ Scene obstacle_scene(const RunData& run) {
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
     pose.linear() = o.rotation;
     pose.translation() = o.center_m;
-    s.obstacles.push_back({&s.obstacle_meshes[i], pose, kObstacleColor});
+    s.obstacles.push_back({&s.obstacle_meshes[i], pose, kObstacleColor, true});
   }
   return s;
 }
@@ -51,7 +51,7 @@ struct Extent {
 
 }  // namespace
 
-ReportFigure filmstrip_figure(const RunData& run, const RobotGeometry* robot) {
+ReportFigure filmstrip_figure(const RunData& run, const RobotGeometry* robot, const std::string& no_robot_reason) {
   const FigureOptions o = FigureOptions::grid(1500, 1000, 2, 3);
   ReportFigure f{"filmstrip.png",
                  "The robot at six instants of the best rollout (orthographic view, flat shading, painter's depth "
@@ -90,7 +90,8 @@ ReportFigure filmstrip_figure(const RunData& run, const RobotGeometry* robot) {
       q_columns.push_back(&t.column("q_" + name));
     }
   } else {
-    robot_problem = "robot meshes unavailable: showing obstacles, end effector and check points only";
+    robot_problem = (no_robot_reason.empty() ? std::string("robot meshes unavailable") : no_robot_reason) +
+                    " — showing obstacles, targets, end effector and check points only";
   }
 
   std::vector<std::size_t> instants;
@@ -128,6 +129,13 @@ ReportFigure filmstrip_figure(const RunData& run, const RobotGeometry* robot) {
       extent.add(frame_paths[fi].back());
     }
   }
+  std::vector<Eigen::Vector2d> targets;
+  if (run.scenario) {
+    for (const auto& target : run.scenario->targets) {
+      targets.push_back(view.project(target.position_m));
+      extent.add(targets.back());
+    }
+  }
   if (extent.empty()) extent = {-1, 1, -1, 1};
   const double pad = 0.06 * std::max({extent.x1 - extent.x0, extent.y1 - extent.y0, 0.1});
 
@@ -137,9 +145,11 @@ ReportFigure filmstrip_figure(const RunData& run, const RobotGeometry* robot) {
     ax.title("t = " + format_number(time[k]) + " s").xlabel("view x (m)").ylabel("view y (m)").equal_aspect();
     ax.xlim(extent.x0 - pad, extent.x1 + pad).ylim(extent.y0 - pad, extent.y1 + pad);
     ax.legend(i == 0 ? LegendPlace::kAuto : LegendPlace::kNone);
+    // Obstacles are see-through so the robot behind a wall stays visible.
     for (const auto& tri : rendered[static_cast<std::size_t>(i)]) {
       ax.polygon({tri.screen_m[0].x(), tri.screen_m[1].x(), tri.screen_m[2].x()},
-                 {tri.screen_m[0].y(), tri.screen_m[1].y(), tri.screen_m[2].y()}, tri.color);
+                 {tri.screen_m[0].y(), tri.screen_m[1].y(), tri.screen_m[2].y()}, tri.color, std::nullopt,
+                 tri.translucent ? 0.45 : 1.0);
     }
     for (std::size_t fi = 0; fi < frames.size(); ++fi) {
       const auto& path = frame_paths[fi];
@@ -153,6 +163,9 @@ ReportFigure filmstrip_figure(const RunData& run, const RobotGeometry* robot) {
       if (fi == 0) ax.line(xs, ys, {c, 1.5, true, {}});
       ax.markers({path[std::min(k, path.size() - 1)].x()}, {path[std::min(k, path.size() - 1)].y()},
                  {c, fi == 0 ? Marker::kDiamond : Marker::kCircle, fi == 0 ? 11.0 : 8.0, true, frames[fi]});
+    }
+    for (std::size_t g = 0; g < targets.size(); ++g) {
+      ax.markers({targets[g].x()}, {targets[g].y()}, {colors::kBlack, Marker::kStar, 13.0, true, g == 0 ? "target" : ""});
     }
   }
   if (!robot_problem.empty()) {

@@ -66,37 +66,92 @@ TriangleMesh cylinder_mesh(double r, double length, int segments) {
   return m;
 }
 
+namespace {
+
+struct HullFace {
+  std::array<int, 3> v;
+  Eigen::Vector3d normal;  // unit, outward
+  double offset;           // normal · x = offset on the face plane
+  bool alive = true;
+};
+
+HullFace make_face(const std::vector<Eigen::Vector3d>& p, int a, int b, int c, const Eigen::Vector3d& inside) {
+  HullFace f{{a, b, c}, (p[static_cast<std::size_t>(b)] - p[static_cast<std::size_t>(a)])
+                            .cross(p[static_cast<std::size_t>(c)] - p[static_cast<std::size_t>(a)]),
+             0.0};
+  f.normal.normalize();
+  f.offset = f.normal.dot(p[static_cast<std::size_t>(a)]);
+  if (f.normal.dot(inside) > f.offset) {  // keep the interior behind every face
+    std::swap(f.v[1], f.v[2]);
+    f.normal = -f.normal;
+    f.offset = -f.offset;
+  }
+  return f;
+}
+
+}  // namespace
+
 TriangleMesh convex_hull_mesh(const std::vector<Eigen::Vector3d>& pts) {
-  // Brute force over point triples: hull vertex counts of collision shapes are
-  // small (≤ 64), and the result is exact and deterministic.
+  // Incremental hull: start from a tetrahedron of extreme points, then add
+  // each point outside the current hull by replacing the faces it sees with a
+  // fan from it to their horizon. Points are taken in index order, so the
+  // result is deterministic; O(n·faces) is ample for collision hulls.
   TriangleMesh m;
   m.vertices_m = pts;
   const int n = static_cast<int>(pts.size());
   if (n < 4) return m;
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  for (const auto& p : pts) centroid += p;
-  centroid /= n;
-  double scale = 0;
-  for (const auto& p : pts) scale = std::max(scale, (p - centroid).norm());
-  const double eps = 1e-9 * std::max(scale, 1e-12);
+  auto P = [&](int i) -> const Eigen::Vector3d& { return pts[static_cast<std::size_t>(i)]; };
+  int i0 = 0;
+  for (int i = 1; i < n; ++i) {
+    if (P(i).x() < P(i0).x()) i0 = i;
+  }
+  int i1 = i0;
   for (int i = 0; i < n; ++i) {
-    for (int j = i + 1; j < n; ++j) {
-      for (int k = j + 1; k < n; ++k) {
-        Eigen::Vector3d normal = (pts[j] - pts[i]).cross(pts[k] - pts[i]);
-        if (normal.norm() < eps * scale) continue;
-        normal.normalize();
-        bool pos = false, neg = false;
-        for (int l = 0; l < n && !(pos && neg); ++l) {
-          const double d = normal.dot(pts[l] - pts[i]);
-          if (d > eps) pos = true;
-          if (d < -eps) neg = true;
-        }
-        if (pos && neg) continue;
-        // Coplanar faces may be triangulated more than once; overdraw is harmless.
-        if (normal.dot(centroid - pts[i]) > 0) m.triangles.push_back({i, k, j});
-        else m.triangles.push_back({i, j, k});
-      }
+    if ((P(i) - P(i0)).squaredNorm() > (P(i1) - P(i0)).squaredNorm()) i1 = i;
+  }
+  const double scale = (P(i1) - P(i0)).norm();
+  if (!(scale > 0)) return m;
+  const double eps = 1e-9 * scale;
+  const Eigen::Vector3d axis = (P(i1) - P(i0)) / scale;
+  int i2 = -1;
+  double best = eps;
+  for (int i = 0; i < n; ++i) {
+    const double d = (P(i) - P(i0)).cross(axis).norm();
+    if (d > best) best = d, i2 = i;
+  }
+  if (i2 < 0) return m;  // all points on a line
+  const Eigen::Vector3d plane_n = (P(i1) - P(i0)).cross(P(i2) - P(i0)).normalized();
+  int i3 = -1;
+  best = eps;
+  for (int i = 0; i < n; ++i) {
+    const double d = std::abs(plane_n.dot(P(i) - P(i0)));
+    if (d > best) best = d, i3 = i;
+  }
+  if (i3 < 0) return m;  // flat: no volume to draw
+  const Eigen::Vector3d inside = (P(i0) + P(i1) + P(i2) + P(i3)) / 4.0;
+  std::vector<HullFace> faces{make_face(pts, i0, i1, i2, inside), make_face(pts, i0, i1, i3, inside),
+                              make_face(pts, i0, i2, i3, inside), make_face(pts, i1, i2, i3, inside)};
+  std::vector<std::pair<int, int>> visible_edges, horizon;
+  for (int p = 0; p < n; ++p) {
+    if (p == i0 || p == i1 || p == i2 || p == i3) continue;
+    visible_edges.clear();
+    for (auto& f : faces) {
+      if (!f.alive || f.normal.dot(P(p)) - f.offset <= eps) continue;
+      f.alive = false;
+      for (int k = 0; k < 3; ++k) visible_edges.emplace_back(f.v[static_cast<std::size_t>(k)], f.v[static_cast<std::size_t>((k + 1) % 3)]);
     }
+    if (visible_edges.empty()) continue;  // inside the hull
+    // Horizon: visible edges whose reverse is not visible, kept in order found.
+    horizon.clear();
+    for (const auto& e : visible_edges) {
+      const bool shared = std::find(visible_edges.begin(), visible_edges.end(), std::pair{e.second, e.first}) !=
+                          visible_edges.end();
+      if (!shared) horizon.push_back(e);
+    }
+    for (const auto& [a, b] : horizon) faces.push_back(make_face(pts, a, b, p, inside));
+  }
+  for (const auto& f : faces) {
+    if (f.alive) m.triangles.push_back(f.v);
   }
   return m;
 }
@@ -161,7 +216,8 @@ std::vector<ShadedTriangle> render_meshes(const std::vector<PlacedMesh>& meshes,
       Color col{static_cast<std::uint8_t>(std::lround(pm.color.r * shade)),
                 static_cast<std::uint8_t>(std::lround(pm.color.g * shade)),
                 static_cast<std::uint8_t>(std::lround(pm.color.b * shade))};
-      ShadedTriangle t{{view.project(a), view.project(b), view.project(c)}, view.depth((a + b + c) / 3.0), col};
+      ShadedTriangle t{{view.project(a), view.project(b), view.project(c)}, view.depth((a + b + c) / 3.0), col,
+                       pm.translucent};
       out.push_back({t, order++});
     }
   }

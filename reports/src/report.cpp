@@ -1,6 +1,8 @@
 // `safeprio report DIR`: every figure of a directory plus DIR/report.md.
 #include "safeprio/reports/report.hpp"
 
+#include "safeprio/reports/model_geometry.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -106,7 +108,14 @@ std::vector<std::filesystem::path> write_report(const std::filesystem::path& dir
     write_figures(md, figures, dir, written);
   } else {
     const RunData run = load_run(dir);
-    auto figures = run_figures(run, options.robot);
+    std::unique_ptr<RobotGeometry> loaded;
+    std::string why_not;
+    const RobotGeometry* robot = options.robot;
+    if (robot == nullptr && options.load_robot) {
+      loaded = robot_geometry_for(run, why_not);
+      robot = loaded.get();
+    }
+    auto figures = run_figures(run, robot, why_not);
     md << "# Run report: " << (run.result ? run.result->scenario : dir.filename().string()) << "\n\n";
     if (run.result) {
       const auto& r = *run.result;

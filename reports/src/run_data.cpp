@@ -3,6 +3,7 @@
 #include "json_fields.hpp"
 
 #include <Eigen/Geometry>
+#include <yaml-cpp/yaml.h>
 
 namespace safeprio::reports {
 namespace {
@@ -131,6 +132,42 @@ RunResult parse_run_result(const std::string& json_text, const std::string& sour
   return r;
 }
 
+ScenarioInfo parse_scenario_info(const std::string& yaml_text, const std::string& source,
+                                 const std::filesystem::path& run_dir) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(source + ": not valid YAML (" + e.what() + ")");
+  }
+  ScenarioInfo info;
+  if (!root.IsMap()) return info;
+  try {
+    if (root["name"]) info.name = root["name"].as<std::string>();
+    if (const auto robot = root["robot"]; robot && robot.IsMap() && robot["urdf"]) {
+      std::filesystem::path urdf = robot["urdf"].as<std::string>();
+      info.urdf = urdf.is_absolute() ? urdf : run_dir / urdf;
+    }
+    if (const auto tasks = root["tasks"]; tasks && tasks.IsSequence()) {
+      for (std::size_t i = 0; i < tasks.size(); ++i) {
+        const auto task = tasks[i];
+        const auto target = task["target"];
+        // Only Cartesian targets are points in space; posture targets are joint vectors.
+        if (!target || !target.IsSequence() || target.size() != 3 || !task["frame"]) continue;
+        TaskTarget t;
+        t.task = task["name"] ? task["name"].as<std::string>() : "task" + std::to_string(i);
+        t.frame = task["frame"].as<std::string>();
+        t.position_m = {target[0].as<double>(), target[1].as<double>(), target[2].as<double>()};
+        info.targets.push_back(t);
+      }
+    }
+  } catch (const YAML::Exception& e) {
+    throw InputError(source + ": unexpected value (" + e.what() + "); expected robot.urdf: path and "
+                     "tasks[].target: [x, y, z]");
+  }
+  return info;
+}
+
 RunData load_run(const std::filesystem::path& dir) {
   RunData d;
   d.dir = dir;
@@ -151,6 +188,12 @@ RunData load_run(const std::filesystem::path& dir) {
       error = e.what();
     }
   };
+  try {
+    const auto path = dir / "config.yaml";
+    d.scenario = parse_scenario_info(jf::read_text(path), path.string(), dir);
+  } catch (const std::exception& e) {
+    d.scenario_error = e.what();
+  }
   table("log.csv", d.log, d.log_error);
   table("best_rollout.csv", d.rollout, d.rollout_error);
   return d;

@@ -207,9 +207,11 @@ ReportFigure summary(const RunData& run) {
 
 }  // namespace
 
-ReportFigure filmstrip_figure(const RunData& run, const RobotGeometry* robot);  // filmstrip.cpp
+ReportFigure filmstrip_figure(const RunData& run, const RobotGeometry* robot,
+                              const std::string& no_robot_reason);  // filmstrip.cpp
 
-std::vector<ReportFigure> run_figures(const RunData& run, const RobotGeometry* robot) {
+std::vector<ReportFigure> run_figures(const RunData& run, const RobotGeometry* robot,
+                                      const std::string& no_robot_reason) {
   std::vector<ReportFigure> out;
   out.push_back(convergence(run));
   out.push_back(priorities(run));
@@ -217,7 +219,7 @@ std::vector<ReportFigure> run_figures(const RunData& run, const RobotGeometry* r
   out.push_back(joints(run));
   out.push_back(errors_distances(run));
   out.push_back(paths(run));
-  out.push_back(filmstrip_figure(run, robot));
+  out.push_back(filmstrip_figure(run, robot, no_robot_reason));
   out.push_back(cmaes(run));
   out.push_back(summary(run));
   return out;

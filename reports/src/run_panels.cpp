@@ -453,6 +453,13 @@ void paths(Axes& ax, const RunData& run, const View& view, const std::string& vi
   } else {
     ax.message(run.result_error.empty() ? "result.json missing: obstacles unknown" : run.result_error);
   }
+  if (run.scenario) {
+    for (std::size_t i = 0; i < run.scenario->targets.size(); ++i) {
+      const Eigen::Vector2d g = view.project(run.scenario->targets[i].position_m);
+      ax.markers({g.x()}, {g.y()}, {colors::kBlack, Marker::kStar, 14.0, true, i == 0 ? "target (goal)" : ""});
+      ax.text(g.x(), g.y(), "    " + run.scenario->targets[i].task, colors::kBlack);
+    }
+  }
   const CsvTable* t = rollout_or_message(ax, run);
   if (!t) return;
   const auto frames = frame_names(run);

@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <set>
 #include <numbers>
 
 namespace safeprio::reports {
@@ -57,8 +59,40 @@ TEST(Meshes, ConvexHullOfCubeCornersIsTheCube) {
   for (const auto& t : hull.triangles) {
     for (int i : t) EXPECT_NE(i, 8);
   }
-  // Coplanar corners may be triangulated twice; the area is at least the cube's.
-  EXPECT_GE(area(hull), 24.0 - 1e-9);
+  EXPECT_EQ(hull.triangles.size(), 12u);
+  EXPECT_NEAR(area(hull), 24.0, 1e-9);
+}
+
+TEST(Meshes, ConvexHullOfManyPointsIsClosedAndContainsThemAll) {
+  // Points on and inside a sphere: every point is behind every hull face,
+  // every edge is shared by exactly two faces (closed), Euler: F = 2V − 4.
+  std::vector<Eigen::Vector3d> pts;
+  std::uint64_t s = 12345;
+  auto u = [&s] {
+    s = s * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(s >> 11) / 9007199254740992.0 * 2.0 - 1.0;
+  };
+  for (int i = 0; i < 300; ++i) {
+    Eigen::Vector3d p(u(), u(), u());
+    if (i % 3 != 0) p.normalize();  // two thirds on the surface
+    pts.push_back(0.2 * p);
+  }
+  const TriangleMesh hull = convex_hull_mesh(pts);
+  expect_outward(hull);
+  std::map<std::pair<int, int>, int> edges;
+  std::set<int> used;
+  for (const auto& t : hull.triangles) {
+    const auto& a = pts[static_cast<std::size_t>(t[0])];
+    const Eigen::Vector3d n = (pts[static_cast<std::size_t>(t[1])] - a).cross(pts[static_cast<std::size_t>(t[2])] - a).normalized();
+    for (const auto& p : pts) EXPECT_LE(n.dot(p - a), 1e-9);
+    for (int k = 0; k < 3; ++k) {
+      ++edges[{std::min(t[static_cast<std::size_t>(k)], t[static_cast<std::size_t>((k + 1) % 3)]),
+               std::max(t[static_cast<std::size_t>(k)], t[static_cast<std::size_t>((k + 1) % 3)])}];
+      used.insert(t[static_cast<std::size_t>(k)]);
+    }
+  }
+  for (const auto& [e, count] : edges) EXPECT_EQ(count, 2);
+  EXPECT_EQ(hull.triangles.size(), 2 * used.size() - 4);
 }
 
 TEST(Render, TopViewProjectsWorldXYAndSortsFarToNear) {

@@ -153,7 +153,11 @@ inline std::string rollout_csv(const SyntheticRun& cfg) {
 
 inline void write_run_dir(const std::filesystem::path& dir, const SyntheticRun& cfg = {}) {
   std::filesystem::create_directories(dir);
-  write_file(dir / "config.yaml", "scenario: synthetic_reach\n");
+  write_file(dir / "config.yaml",
+             "name: synthetic_reach\n"
+             "tasks:\n"
+             "  - name: ee_position\n    type: cartesian_position\n    frame: ee\n    target: [0.7, 0.3, 0.6]\n"
+             "  - name: posture\n    type: posture\n    target: [0, 0, 0, 0, 0, 0, 0]\n");
   write_file(dir / "result.json", run_result_json(cfg).dump(2));
   write_file(dir / "log.csv", log_csv(cfg));
   write_file(dir / "best_rollout.csv", rollout_csv(cfg));

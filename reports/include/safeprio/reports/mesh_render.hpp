@@ -31,6 +31,7 @@ struct PlacedMesh {
   const TriangleMesh* mesh = nullptr;
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< world ← mesh
   Color color = colors::kGrey;
+  bool translucent = false;  ///< drawn see-through (obstacles in front of the robot)
 };
 
 /// Orthographic camera: screen x = right·p, screen y = up·p, depth = toward·p
@@ -51,6 +52,7 @@ struct ShadedTriangle {
   std::array<Eigen::Vector2d, 3> screen_m;
   double depth = 0;  ///< of the centroid
   Color color;
+  bool translucent = false;
 };
 
 /// Projects and shades every triangle, sorted far → near (ties keep input

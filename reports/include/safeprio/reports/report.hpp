@@ -25,7 +25,9 @@ struct ReportFigure {
 /// Figures of a run directory, in the order: convergence, priorities,
 /// torques, joints, errors and distances, paths, filmstrip, CMA-ES internals,
 /// summary. Missing inputs give panels that say what is missing.
-std::vector<ReportFigure> run_figures(const RunData& run, const RobotGeometry* robot = nullptr);
+/// `no_robot_reason` says why `robot` is null (shown on the filmstrip).
+std::vector<ReportFigure> run_figures(const RunData& run, const RobotGeometry* robot = nullptr,
+                                      const std::string& no_robot_reason = {});
 /// Per problem: box plots of m1..m4 per algorithm and the convergence of f − f*.
 std::vector<ReportFigure> bench_figures(const BenchData& bench);
 
@@ -36,6 +38,8 @@ DirectoryKind detect_directory(const std::filesystem::path& dir);
 
 struct ReportOptions {
   const RobotGeometry* robot = nullptr;  ///< robot meshes for the filmstrip (optional)
+  /// Without `robot`: load it from config.yaml's URDF (needs the engine).
+  bool load_robot = true;
 };
 
 /// Writes every figure of DIR plus DIR/report.md; returns the files written

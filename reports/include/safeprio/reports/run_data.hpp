@@ -55,17 +55,34 @@ struct RunResult {
   double clearance_m = 0;
 };
 
+/// A task target of config.yaml (the goal marked in the path figures).
+struct TaskTarget {
+  std::string task, frame;
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+};
+
+/// What the figures use from config.yaml, the effective scenario.
+struct ScenarioInfo {
+  std::string name;
+  std::filesystem::path urdf;  ///< robot.urdf, resolved against the run directory when relative
+  std::vector<TaskTarget> targets;
+};
+
 struct RunData {
   std::filesystem::path dir;
   std::optional<RunResult> result;
   std::optional<CsvTable> log;      ///< log.csv
   std::optional<CsvTable> rollout;  ///< best_rollout.csv
+  std::optional<ScenarioInfo> scenario;  ///< config.yaml
   /// Why a part is empty, per file ("result.json: missing ...").
-  std::string result_error, log_error, rollout_error;
+  std::string result_error, log_error, rollout_error, scenario_error;
 };
 
 /// Parses result.json text; throws InputError naming `source` and the key.
 RunResult parse_run_result(const std::string& json_text, const std::string& source);
+/// Parses config.yaml text; throws InputError naming `source` and the key.
+ScenarioInfo parse_scenario_info(const std::string& yaml_text, const std::string& source,
+                                 const std::filesystem::path& run_dir);
 /// Never throws for bad files: their errors land in the *_error fields.
 RunData load_run(const std::filesystem::path& dir);
 

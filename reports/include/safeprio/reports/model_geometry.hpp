@@ -1,0 +1,43 @@
+// Robot meshes for the filmstrip from the engine's RobotModel: each body's
+// collision shapes (boxes, spheres, cylinders, convex hulls) placed by forward
+// kinematics. Available when reports is built with the engine.
+#pragma once
+
+#include "safeprio/reports/robot_geometry.hpp"
+#include "safeprio/reports/run_data.hpp"
+
+#include <memory>
+#include <string>
+
+#ifdef SAFEPRIO_REPORTS_HAVE_ENGINE
+#include "safeprio/engine/robot_model.hpp"
+#endif
+
+namespace safeprio::reports {
+
+#ifdef SAFEPRIO_REPORTS_HAVE_ENGINE
+class ModelGeometry final : public RobotGeometry {
+ public:
+  explicit ModelGeometry(engine::RobotModel model);
+  std::vector<std::string> joint_names() const override;
+  std::vector<PlacedMesh> meshes(const Eigen::VectorXd& q) const override;
+  const engine::RobotModel& model() const { return model_; }
+
+ private:
+  struct Part {
+    int body;  // -1 = the fixed base
+    Eigen::Isometry3d in_body;
+    std::size_t mesh;
+  };
+  engine::RobotModel model_;
+  std::vector<TriangleMesh> meshes_;
+  std::vector<Part> parts_;
+};
+#endif
+
+/// The robot of a run directory (config.yaml's robot.urdf, actuated joints
+/// from best_rollout.csv's q_<joint> columns), or null with the reason in
+/// `why_not` (no engine in this build, no config.yaml, URDF unreadable, ...).
+std::unique_ptr<RobotGeometry> robot_geometry_for(const RunData& run, std::string& why_not);
+
+}  // namespace safeprio::reports

@@ -1,0 +1,100 @@
+// `safeprio report` on directories written by the real `bench analytic` and
+// `optimize` subcommands (skipped, with a message, while one is not registered).
+#include "reports/test_images.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace safeprio::reports {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test_output" / "reports_itest" / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir.parent_path());
+  return dir;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+int run(const std::string& args, const fs::path& log) {
+  const std::string cmd = std::string("\"") + SAFEPRIO_EXE + "\" " + args + " > \"" + log.string() + "\" 2>&1";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+bool registered(const std::string& subcommand) {
+  const fs::path log = fs::path(SAFEPRIO_BINARY_DIR) / "test_output" / ("help_" + subcommand + ".txt");
+  fs::create_directories(log.parent_path());
+  return run(subcommand + " --help", log) == 0;
+}
+
+void expect_pngs(const fs::path& dir, const std::vector<std::string>& names) {
+  const std::string md = slurp(dir / "report.md");
+  for (const auto& n : names) {
+    const cv::Mat img = testing::load(dir / n);
+    ASSERT_FALSE(img.empty()) << n;
+    EXPECT_GT(testing::ink_fraction(img), 0.01) << n;
+    EXPECT_THAT(md, HasSubstr("![" + n + "](" + n + ")"));
+  }
+}
+
+TEST(ReportCli, BenchAnalyticDirectory) {
+  if (!registered("bench")) GTEST_SKIP() << "'safeprio bench' is not registered in this build";
+  const fs::path dir = fresh_dir("bench");
+  ASSERT_EQ(run("bench analytic --problems TR2,g06 --reps 3 --budget 300 --threads 1 --no-report --out \"" +
+                    dir.string() + "\"",
+                dir.string() + ".bench.log"),
+            0)
+      << slurp(dir.string() + ".bench.log");
+  ASSERT_EQ(run("report \"" + dir.string() + "\"", dir.string() + ".report.log"), 0) << slurp(dir.string() + ".report.log");
+  expect_pngs(dir, {"bench_TR2_metrics.png", "bench_TR2_convergence.png", "bench_g06_metrics.png",
+                    "bench_g06_convergence.png"});
+  EXPECT_THAT(slurp(dir.string() + ".report.log"), HasSubstr("benchmark report: 5 files"));
+}
+
+TEST(ReportCli, OptimizeRunDirectory) {
+  if (!registered("optimize")) GTEST_SKIP() << "'safeprio optimize' is not registered in this build";
+  const fs::path dir = fresh_dir("rb1");
+  const fs::path scenario = fs::path(SAFEPRIO_SOURCE_DIR) / "assets" / "scenarios" / "rb1.yaml";
+  if (!fs::exists(scenario)) GTEST_SKIP() << scenario << " does not exist yet";
+  ASSERT_EQ(run("optimize \"" + scenario.string() + "\" --budget 12 --reps 2 --threads 2 --quiet --no-report --out \"" +
+                    dir.string() + "\"",
+                dir.string() + ".optimize.log"),
+            0)
+      << slurp(dir.string() + ".optimize.log");
+  ASSERT_EQ(run("report \"" + dir.string() + "\"", dir.string() + ".report.log"), 0) << slurp(dir.string() + ".report.log");
+  expect_pngs(dir, {"convergence.png", "priorities.png", "torques.png", "joints.png", "errors_distances.png",
+                    "paths.png", "filmstrip.png", "cmaes.png", "summary.png"});
+  const std::string md = slurp(dir / "report.md");
+  EXPECT_THAT(md, HasSubstr("# Run report: rb1"));
+  // The robot itself is in the filmstrip (orange collision shapes), not only markers.
+  if (md.find("robot meshes unavailable") == std::string::npos) {
+    const cv::Mat film = testing::load(dir / "filmstrip.png");
+    int orange = 0;
+    for (int y = 0; y < film.rows; ++y) {
+      for (int x = 0; x < film.cols; ++x) {
+        const Color c = testing::pixel(film, x, y);
+        orange += (c.r > 120 && c.g > 0.35 * c.r && c.g < 0.8 * c.r && c.b < 0.35 * c.r) ? 1 : 0;
+      }
+    }
+    EXPECT_GT(orange, 5000);
+  }
+}
+
+}  // namespace
+}  // namespace safeprio::reports
