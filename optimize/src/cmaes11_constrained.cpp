@@ -118,7 +118,10 @@ class Cmaes11Constrained final : public Optimizer {
   Eigen::MatrixXd a_, a_inv_;
   Eigen::VectorXd s_;       // search path
   Eigen::MatrixXd v_;       // n × (m + 2n): problem constraints, then lower bounds, then upper bounds
-  std::array<double, 5> ancestors_{};  // f of the last five replaced parents; oldest at ancestor_head_
+  // f of the last four replaced parents, oldest at ancestor_head_. The oldest is
+  // the offspring's fifth-order ancestor (its parent being the first-order one),
+  // against which the active update tests; before four replacements, f(x0).
+  std::array<double, 4> ancestors_{};
   int ancestor_head_ = 0;
   long draws_ = 0;          // samples drawn: the "generation" of the seeding
   long iterations_ = 0;     // tells
@@ -417,7 +420,8 @@ void Cmaes11Constrained::set_state(const json& state) {
   v_ = matrix_from_json(field("v"));
   const json& ancestors = field("ancestors");
   if (!ancestors.is_array() || ancestors.size() != ancestors_.size())
-    throw std::invalid_argument(method + " set_state: 'ancestors' must hold 5 values");
+    throw std::invalid_argument(method + " set_state: 'ancestors' must hold " + std::to_string(ancestors_.size()) +
+                                " values");
   for (std::size_t i = 0; i < ancestors_.size(); ++i) ancestors_[i] = double_from_json(ancestors[i]);
   ancestor_head_ = field("ancestor_head").get<int>();
   draws_ = field("draws").get<long>();
@@ -438,7 +442,8 @@ void Cmaes11Constrained::set_state(const json& state) {
   const auto nn = static_cast<Eigen::Index>(n());
   if (x_.size() != nn || s_.size() != nn || a_.rows() != nn || a_.cols() != nn || a_inv_.rows() != nn ||
       a_inv_.cols() != nn || v_.rows() != nn || v_.cols() != m() + 2 * nn || z_.size() != nn ||
-      az_.size() != nn || candidate_[0].size() != nn || ancestor_head_ < 0 || ancestor_head_ >= 5)
+      az_.size() != nn || candidate_[0].size() != nn || ancestor_head_ < 0 ||
+      ancestor_head_ >= static_cast<int>(ancestors_.size()))
     throw std::invalid_argument(method + " set_state: vector or matrix sizes do not match the dimension");
 }
 

@@ -17,8 +17,12 @@ TEST(Cmaes11ConstrainedStudy, FortySeedsOnEveryAnalyticProblem) {
                                                    {"g10", 3662}, {"HB", 943},   {"2.40", 1237}, {"2.41", 1158}};
   for (const std::string& name : analytic_problem_names()) {
     const testing::Study st = testing::study("cmaes11-constrained", name, 40, 40000, 1e-6, 20000, true);
-    std::printf("  %-5s successes %2d/40  median objective evaluations %5.0f  (reference %4.0f)\n", name.c_str(),
-                st.successes, st.median_objective_evaluations, reference.at(name));
+    // Also to the reference's own target, for a like-for-like comparison (reported, not asserted).
+    const testing::Study strict = testing::study("cmaes11-constrained", name, 40, 40000, 1e-8, 20000, false);
+    std::printf("  %-5s successes %2d/40  median objective evaluations %5.0f;  to 1e-8: %2d/40, median %5.0f"
+                "  (reference %4.0f)\n",
+                name.c_str(), st.successes, st.median_objective_evaluations, strict.successes,
+                strict.median_objective_evaluations, reference.at(name));
     EXPECT_GE(st.successes, 38) << name;
     EXPECT_EQ(st.parent_infeasible_runs, 0) << name;
     EXPECT_EQ(st.outside_box_runs, 0) << name;
