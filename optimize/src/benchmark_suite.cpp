@@ -96,9 +96,9 @@ BenchmarkRun run_one(const Problem& problem, const std::string& algo, int rep, c
   return run;
 }
 
-double median_of(const std::vector<BenchmarkRun>& runs, double (*field)(const BenchmarkRun&)) {
+double median_of(const std::vector<const BenchmarkRun*>& runs, double (*field)(const BenchmarkRun&)) {
   std::vector<double> values;
-  for (const auto& r : runs) values.push_back(field(r));
+  for (const BenchmarkRun* r : runs) values.push_back(field(*r));
   return quartiles(std::move(values)).median;
 }
 
@@ -204,9 +204,9 @@ std::vector<BenchmarkSummaryRow> summarize(const BenchmarkResults& results) {
   std::vector<BenchmarkSummaryRow> rows;
   for (const auto& problem : results.config.problems) {
     for (const auto& algo : results.config.algos) {
-      std::vector<BenchmarkRun> runs;
+      std::vector<const BenchmarkRun*> runs;
       for (const auto& r : results.runs) {
-        if (r.problem == problem && r.algo == algo) runs.push_back(r);
+        if (r.problem == problem && r.algo == algo) runs.push_back(&r);
       }
       BenchmarkSummaryRow row;
       row.problem = problem;
@@ -214,12 +214,12 @@ std::vector<BenchmarkSummaryRow> summarize(const BenchmarkResults& results) {
       row.n = static_cast<int>(runs.size());
       int successes = 0;
       std::vector<double> m1, m2, m3, m4;
-      for (const auto& r : runs) {
-        successes += r.success ? 1 : 0;
-        m1.push_back(r.metrics.m1);
-        m2.push_back(r.metrics.m2);
-        m3.push_back(static_cast<double>(r.metrics.m3));
-        m4.push_back(r.metrics.m4);
+      for (const BenchmarkRun* r : runs) {
+        successes += r->success ? 1 : 0;
+        m1.push_back(r->metrics.m1);
+        m2.push_back(r->metrics.m2);
+        m3.push_back(static_cast<double>(r->metrics.m3));
+        m4.push_back(r->metrics.m4);
       }
       row.success_rate = runs.empty() ? 0.0 : static_cast<double>(successes) / static_cast<double>(runs.size());
       row.m1 = quartiles(m1);

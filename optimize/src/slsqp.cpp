@@ -130,7 +130,7 @@ class SlsqpOptimizer final : public Optimizer {
 
   std::vector<std::pair<std::string, double>> diagnostics() const override {
     std::lock_guard lock(mutex_);
-    return {{"nlopt_calls", static_cast<double>(iterations_)}};
+    return {{"batches", static_cast<double>(iterations_)}};  // one per NLopt point request
   }
 
   json state() const override {

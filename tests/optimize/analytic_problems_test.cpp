@@ -89,6 +89,8 @@ TEST_P(AnalyticProblemTest, OptimumSatisfiesKkt) {
 
 // Second check, zeroth order: no feasible point in a small box around x*
 // (radius 1e-4 of the box width) is better than f* by more than the tolerance.
+// At a vertex of several active constraints (g10: six) feasible neighbours are
+// rare, so sampling goes on until 50 of them were checked.
 TEST_P(AnalyticProblemTest, NoFeasibleNeighbourIsBetter) {
   const auto p = make_analytic_problem(GetParam());
   const Eigen::VectorXd x = *p->optimum();
@@ -97,16 +99,16 @@ TEST_P(AnalyticProblemTest, NoFeasibleNeighbourIsBetter) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   int feasible = 0;
-  for (int k = 0; k < 20000; ++k) {
-    Eigen::VectorXd y = x;
-    for (Eigen::Index i = 0; i < y.size(); ++i) y[i] += 1e-4 * box.width()[i] * unit(rng);
+  Eigen::VectorXd y(x.size());
+  for (long k = 0; k < 4'000'000 && feasible < 50; ++k) {
+    for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = x[i] + 1e-4 * box.width()[i] * unit(rng);
     y = y.cwiseMax(box.lower).cwiseMin(box.upper);
     const Evaluation e = full(*p, y);
     if (!e.feasible()) continue;
     ++feasible;
     EXPECT_GE(e.f, f_star - kTol * std::max(1.0, std::abs(f_star))) << "at " << y.transpose();
   }
-  RecordProperty("feasible_neighbours", feasible);
+  EXPECT_EQ(feasible, 50) << "too few feasible neighbours to probe";
 }
 
 TEST_P(AnalyticProblemTest, StartIsFeasibleAndDeterministic) {
