@@ -2,6 +2,7 @@
 
 #include "safeprio/engine/rigid_body_dynamics.hpp"
 
+#include <algorithm>
 #include <iomanip>
 
 namespace safeprio::engine {
@@ -98,14 +99,17 @@ void print_model_report(std::ostream& out, const RobotModel& model, const Eigen:
   out << std::setprecision(4) << "  total mass " << model.total_mass_kg() << " kg (base " << model.base_mass().mass_kg
       << " kg, base hull vertices " << hull_vertices(model.base_shapes()) << ")\n";
   out << "  dof " << model.dof() << "\n";
-  out << "  " << std::left << std::setw(22) << "joint" << std::right << std::setw(10) << "lower" << std::setw(10)
-      << "upper" << std::setw(10) << "velocity" << std::setw(10) << "effort" << std::setw(10) << "mass_kg"
-      << std::setw(8) << "shapes" << std::setw(8) << "hull_v" << "\n";
+  out << "  " << std::left << std::setw(22) << "joint" << std::right << std::setw(12) << "lower" << std::setw(12)
+      << "upper" << std::setw(12) << "velocity" << std::setw(12) << "effort" << std::setw(10) << "mass_kg"
+      << std::setw(8) << "shapes" << std::setw(8) << "hull_v" << std::setw(10) << "hull_err" << "\n";
   for (const auto& body : model.bodies()) {
-    out << "  " << std::left << std::setw(22) << body.joint_name << std::right << std::setw(10) << body.limits.lower
-        << std::setw(10) << body.limits.upper << std::setw(10) << body.limits.velocity << std::setw(10)
+    double hull_error_m = 0.0;
+    for (const auto& s : body.shapes) hull_error_m = std::max(hull_error_m, s.hull_error_m);
+    out << "  " << std::left << std::setw(22) << body.joint_name << std::right << std::setw(12) << body.limits.lower
+        << std::setw(12) << body.limits.upper << std::setw(12) << body.limits.velocity << std::setw(12)
         << body.limits.effort << std::setw(10) << body.mass.mass_kg << std::setw(8) << body.shapes.size()
-        << std::setw(8) << hull_vertices(body.shapes) << "\n";
+        << std::setw(8) << hull_vertices(body.shapes) << std::setw(8) << std::setprecision(2) << 1e3 * hull_error_m
+        << "mm" << std::setprecision(4) << "\n";
   }
   const Eigen::IOFormat format(6, 0, " ", "\n", "    ", "");
   out << std::setprecision(6) << "  q  = " << q.transpose().format(format) << "\n";
