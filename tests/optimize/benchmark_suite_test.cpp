@@ -3,11 +3,13 @@
 #include "safeprio/optimize/benchmark_suite.hpp"
 
 #include "safeprio/optimize/analytic_problems.hpp"
+#include "safeprio/optimize/feasible_start.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 
 namespace safeprio::optimize {
@@ -140,6 +142,79 @@ TEST(BenchmarkSuite, RecordsTheMetricsOfEachRun) {
   }
   // SLSQP is deterministic: its three repetitions agree exactly.
   EXPECT_EQ(results.runs[3].result.x_best, results.runs[5].result.x_best);
+}
+
+// A method that records the settings it was built with, evaluates x0 once and stops.
+class SettingsRecorder final : public Optimizer {
+ public:
+  static std::vector<OptimizerSettings>& seen() {
+    static std::vector<OptimizerSettings> all;
+    return all;
+  }
+  static std::mutex& mutex() {
+    static std::mutex m;
+    return m;
+  }
+  explicit SettingsRecorder(const OptimizerSettings& s) : x0_(s.x0) {
+    std::lock_guard lock(mutex());
+    seen().push_back(s);
+  }
+  std::string name() const override { return "settings-recorder"; }
+  std::vector<Eigen::VectorXd> ask() override { return {x0_}; }
+  void tell(const std::vector<Eigen::VectorXd>&, const std::vector<Evaluation>& e) override {
+    result_.x_best = x0_;
+    result_.f_best = e[0].f;
+    result_.feasible = e[0].feasible();
+    result_.violation = e[0].violation();
+    result_.evaluations = result_.objective_evaluations = result_.constraint_evaluations = 1;
+    result_.iterations = 1;
+  }
+  std::vector<std::string> stop() const override {
+    return result_.evaluations > 0 ? std::vector<std::string>{"done"} : std::vector<std::string>{};
+  }
+  OptimizerResult result() const override {
+    OptimizerResult r = result_;
+    r.stop_reasons = stop();
+    return r;
+  }
+  nlohmann::json state() const override { return nlohmann::json::object(); }
+  void set_state(const nlohmann::json&) override {}
+
+ private:
+  Eigen::VectorXd x0_;
+  OptimizerResult result_;
+};
+
+TEST(BenchmarkSuite, EveryMethodGetsTheSameStartStepBudgetAndItsOwnSeed) {
+  register_optimizer("settings-recorder", [](const OptimizerSettings& s) { return std::make_unique<SettingsRecorder>(s); });
+  SettingsRecorder::seen().clear();
+  BenchmarkConfig c;
+  c.problems = {"g10", "HB"};  // a found start and a published one
+  c.algos = {"settings-recorder"};
+  c.reps = 3;
+  c.budget = 1234;
+  c.exploration = 0.25;
+  c.seed = 9;
+  c.threads = 2;
+  const BenchmarkResults results = run_benchmark(c);
+  ASSERT_EQ(SettingsRecorder::seen().size(), 6u);
+  for (const auto& s : SettingsRecorder::seen()) {
+    const auto p = make_analytic_problem(s.x0.size() == 8 ? "g10" : "HB");
+    EXPECT_EQ(s.x0, feasible_start(*p));
+    EXPECT_EQ(s.initial_step, 0.25 * p->bounds().width());
+    EXPECT_EQ(s.bounds.lower, p->bounds().lower);
+    EXPECT_EQ(s.max_evaluations, 1234);
+    EXPECT_EQ(s.constraint_count, p->constraint_count());
+    bool matches_a_run = false;
+    for (const auto& r : results.runs) matches_a_run = matches_a_run || (r.seed == s.seed && r.problem == p->name());
+    EXPECT_TRUE(matches_a_run);
+  }
+  // The start is feasible, so one evaluation of it is already a feasible best.
+  for (const auto& r : results.runs) {
+    EXPECT_TRUE(r.result.feasible);
+    EXPECT_EQ(r.metrics.m2, 0.0);
+    EXPECT_EQ(r.metrics.m3, 1);
+  }
 }
 
 TEST(BenchmarkSuite, InfeasibleStartIsRefusedByCmaes11Constrained) {
