@@ -138,28 +138,25 @@ std::string to_yaml(const Scenario& s) {
   out << YAML::Key << "constraints" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "aggregation" << YAML::Value << aggregation_name(c.aggregation);
   out << YAML::Key << "sample_stride" << YAML::Value << c.sample_stride;
-  out << YAML::Key << "joint_position" << YAML::Value;
-  if (!c.joint_position) out << false;
-  else {
+  // A limit block: `false` when off, else a mapping of the overrides given.
+  auto limit_block = [&](const char* key, bool enabled,
+                         std::initializer_list<std::pair<const char*, const Eigen::VectorXd*>> overrides) {
+    out << YAML::Key << key << YAML::Value;
+    if (!enabled) {
+      out << false;
+      return;
+    }
     out << YAML::BeginMap;
-    if (c.joint_lower.size()) out << YAML::Key << "lower" << YAML::Value, put(out, c.joint_lower);
-    if (c.joint_upper.size()) out << YAML::Key << "upper" << YAML::Value, put(out, c.joint_upper);
+    for (const auto& [name, values] : overrides) {
+      if (values->size() == 0) continue;
+      out << YAML::Key << name << YAML::Value;
+      put(out, *values);
+    }
     out << YAML::EndMap;
-  }
-  out << YAML::Key << "joint_velocity" << YAML::Value;
-  if (!c.joint_velocity) out << false;
-  else {
-    out << YAML::BeginMap;
-    if (c.velocity_limits.size()) out << YAML::Key << "limits" << YAML::Value, put(out, c.velocity_limits);
-    out << YAML::EndMap;
-  }
-  out << YAML::Key << "torque" << YAML::Value;
-  if (!c.torque) out << false;
-  else {
-    out << YAML::BeginMap;
-    if (c.torque_limits.size()) out << YAML::Key << "limits" << YAML::Value, put(out, c.torque_limits);
-    out << YAML::EndMap;
-  }
+  };
+  limit_block("joint_position", c.joint_position, {{"lower", &c.joint_lower}, {"upper", &c.joint_upper}});
+  limit_block("joint_velocity", c.joint_velocity, {{"limits", &c.velocity_limits}});
+  limit_block("torque", c.torque, {{"limits", &c.torque_limits}});
   if (!c.check_points.empty()) {
     out << YAML::Key << "obstacle_distance" << YAML::Value << YAML::BeginMap;
     out << YAML::Key << "check_points" << YAML::Value << YAML::Flow << c.check_points;

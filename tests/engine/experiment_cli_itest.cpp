@@ -16,13 +16,13 @@ namespace {
 namespace fs = std::filesystem;
 using testing::edited;
 
-struct Run {
+struct CommandRun {
   int exit_code = -1;
   std::string output;  // stdout and stderr
 };
 
-Run run(const std::string& args) {
-  Run r;
+CommandRun run_cli(const std::string& args) {
+  CommandRun r;
   const std::string command = std::string(SAFEPRIO_EXE) + " " + args + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return r;
@@ -44,6 +44,7 @@ fs::path out_dir(const std::string& name) {
 fs::path write_scenario(const std::string& file, const std::string& text) {
   const fs::path path = fs::path(SAFEPRIO_BINARY_DIR) / "test-output" / "cli" / file;
   fs::create_directories(path.parent_path());
+  fs::remove_all(path);
   std::string fixed = text;
   const std::string from = "urdf: ../robots/", to = "urdf: " + testing::scenario_dir() + "/../robots/";
   fixed.replace(fixed.find(from), from.size(), to);
@@ -53,7 +54,7 @@ fs::path write_scenario(const std::string& file, const std::string& text) {
 
 void expect_bad_input(const std::string& file, const std::string& text, const std::vector<std::string>& needles) {
   const fs::path path = write_scenario(file, text);
-  const Run r = run("optimize " + path.string() + " --quiet --no-report --out " + out_dir(file).string());
+  const CommandRun r = run_cli("optimize " + path.string() + " --quiet --no-report --out " + out_dir("run_" + file).string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   for (const auto& needle : needles) EXPECT_NE(r.output.find(needle), std::string::npos) << needle << " in\n" << r.output;
 }
@@ -81,7 +82,7 @@ TEST(OptimizeCli, ResultJsonIsBitwiseIdenticalForOneAndTwoThreads) {
   std::vector<nlohmann::json> results;
   for (int threads : {1, 2}) {
     const fs::path dir = out_dir("threads_" + std::to_string(threads));
-    const Run r = run("optimize " + path.string() + " --budget 16 --seed 3 --quiet --no-report --threads " +
+    const CommandRun r = run_cli("optimize " + path.string() + " --budget 16 --seed 3 --quiet --no-report --threads " +
                       std::to_string(threads) + " --out " + dir.string());
     ASSERT_EQ(r.exit_code, 0) << r.output;
     auto json = nlohmann::json::parse(std::ifstream(dir / "result.json"));
@@ -93,18 +94,18 @@ TEST(OptimizeCli, ResultJsonIsBitwiseIdenticalForOneAndTwoThreads) {
 
   // Replay reproduces the stored values bitwise; a tampered file fails with 1.
   const fs::path stored = fs::path(SAFEPRIO_BINARY_DIR) / "test-output" / "cli" / "threads_2" / "result.json";
-  EXPECT_EQ(run("replay " + path.string() + " --result " + stored.string()).exit_code, 0);
+  EXPECT_EQ(run_cli("replay " + path.string() + " --result " + stored.string()).exit_code, 0);
   auto tampered = nlohmann::json::parse(std::ifstream(stored));
   tampered["best_fitness"] = tampered["best_fitness"].get<double>() * (1 + 1e-15);
   const fs::path bad = stored.parent_path() / "tampered.json";
   std::ofstream(bad) << tampered.dump();
-  EXPECT_EQ(run("replay " + path.string() + " --result " + bad.string()).exit_code, 1);
+  EXPECT_EQ(run_cli("replay " + path.string() + " --result " + bad.string()).exit_code, 1);
 
   const fs::path csv = stored.parent_path() / "sim.csv";
-  const Run sim = run("simulate " + path.string() + " --result " + stored.string() + " --out " + csv.string());
+  const CommandRun sim = run_cli("simulate " + path.string() + " --result " + stored.string() + " --out " + csv.string());
   EXPECT_EQ(sim.exit_code, 0) << sim.output;
   EXPECT_TRUE(fs::exists(csv));
-  EXPECT_EQ(run("simulate " + path.string() + " --params 1,2,3").exit_code, 2);
+  EXPECT_EQ(run_cli("simulate " + path.string() + " --params 1,2,3").exit_code, 2);
 }
 
 }  // namespace
