@@ -1,0 +1,81 @@
+// The per-step path (step, update_view, check-point distances, a GJK body
+// distance) performs no heap allocation. Counted by interposing malloc in
+// this test binary (glibc's __libc_* entry points do the work; the counter is
+// only armed inside the measured loop). Sanitizer builds own malloc: skipped.
+#include "safeprio/engine/sim_world.hpp"
+#include "safeprio/engine/urdf_loader.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstddef>
+
+#include "engine/engine_test_support.hpp"
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define SAFEPRIO_COUNT_ALLOCATIONS 0
+#else
+#define SAFEPRIO_COUNT_ALLOCATIONS 1
+#endif
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+#if SAFEPRIO_COUNT_ALLOCATIONS
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* malloc(std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(size);
+}
+void* calloc(std::size_t count, std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(count, size);
+}
+void* realloc(void* pointer, std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(pointer, size);
+}
+}
+#endif
+
+namespace safeprio::engine {
+namespace {
+
+TEST(SimWorldAllocations, StepViewAndDistancesDoNotAllocate) {
+  if (!SAFEPRIO_COUNT_ALLOCATIONS) GTEST_SKIP() << "sanitizer build: malloc is the sanitizer's";
+  const RobotModel model = load_urdf(test::lwr_urdf());
+  SimWorld world(model);
+  Pose wall;
+  wall.translation_m = {0.125, -0.5, 0.725};
+  const int box = world.add_box("wall", wall, {0.175, 0.005, 0.275});
+  world.add_plane("floor", {0, 0, 1}, 0.0);
+  for (const char* frame : {"ee", "dh_frame_4", "dh_frame_6"}) world.request_frame(frame);
+  for (const char* point : {"ee", "dh_frame_6", "dh_frame_5", "dh_frame_4"}) world.add_check_point(point, 0.01);
+  auto view = world.make_view();
+  Eigen::MatrixXd distances(4, 2);
+  const Eigen::VectorXd q0 = Eigen::VectorXd::Constant(7, 0.2), zero = Eigen::VectorXd::Zero(7);
+  world.reset(q0, zero);
+  world.update_view(view);
+  world.step(view.bias);  // Bullet sizes its scratch arrays on the first step
+  double sink = 0.0;
+  g_allocations = 0;
+  g_counting = true;
+  for (int k = 0; k < 500; ++k) {
+    world.update_view(view);
+    world.check_point_distances(distances);
+    sink += world.body_distance(6, box).distance_m;
+    world.step(view.bias);
+  }
+  world.reset(q0, zero);
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_TRUE(std::isfinite(sink));
+}
+
+}  // namespace
+}  // namespace safeprio::engine
