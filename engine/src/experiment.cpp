@@ -216,14 +216,14 @@ ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOpti
         const int last_violations = evaluations.back().violated_count();
         *options.progress_stream << "\r[rep " << rep + 1 << "/" << s.repetitions << "] evals " << tracker.evaluations
                                  << "/" << s.optimizer.budget << "  best feasible " << std::setprecision(6)
-                                 << tracker.best_feasible << "  sigma " << diagnostic(*optimizer, "sigma")
+                                 << (std::isfinite(tracker.best_feasible) ? std::to_string(tracker.best_feasible) : "none")
+                                 << "  sigma " << diagnostic(*optimizer, "sigma")
                                  << "  violated " << last_violations << "  ETA "
                                  << std::lround(done > 0 ? elapsed * (1 - done) / done : 0.0) << " s   " << std::flush;
       }
     }
     r.optimizer = optimizer->result();
     r.best_fitness = fitness_from_objective(r.optimizer.f_best);
-    r.violations = r.optimizer.feasible ? 0 : -1;
     r.wall_s = seconds_since(rep_started);
     out.evaluations += r.optimizer.evaluations;
     out.objective_evaluations += r.optimizer.objective_evaluations;
