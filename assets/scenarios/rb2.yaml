@@ -37,8 +37,8 @@ tasks:
     type: cartesian_position
     frame: dh_frame_4  # the elbow; its position Jacobian has rank 2
     target: [-0.179, -0.326, 0.457]
-    kp: 40
-    kd: 90
+    kp: 20             # RB2's elbow gains differ from RB1's (authors' config)
+    kd: 60
     lambda: 0
     metric: authors
   - name: posture
