@@ -438,9 +438,16 @@ struct AxesPainter {
       } else if (const auto* t = std::get_if<Axes::Text>(&item)) {
         if (!usable(t->x, m().x_scale) || !usable(t->y, m().y_scale)) continue;
         const cv::Size s = text.measure(t->text, legend_px());
-        text.draw(roi, t->text,
-                  {static_cast<int>(m().x_px(t->x) - m().left_px), static_cast<int>(m().y_px(t->y) - m().top_px) - s.height / 2},
-                  legend_px(), t->color);
+        int x = static_cast<int>(m().x_px(t->x) - m().left_px);
+        const int y = static_cast<int>(m().y_px(t->y) - m().top_px) - s.height / 2;
+        if (x + s.width > roi.cols) {
+          // Would be cut at the frame: put it on the left of its anchor instead.
+          const std::string trimmed = t->text.substr(std::min(t->text.find_first_not_of(' '), t->text.size()));
+          const int w = text.measure(trimmed, legend_px()).width;
+          text.draw(roi, trimmed, {std::max(0, x - w - 12), y}, legend_px(), t->color);
+        } else {
+          text.draw(roi, t->text, {x, y}, legend_px(), t->color);
+        }
       }
     }
   }
@@ -855,8 +862,7 @@ void Figure::layout() {
         if (pass == 1 || ax.legend_ != LegendPlace::kAuto || ax.legend_outside_) break;
         const cv::Size lsize = painter.legend_size();
         if (lsize.width == 0) break;
-        const auto [place, covered] = painter.best_corner(lsize);
-        (void)place;
+        const std::size_t covered = painter.best_corner(lsize).second;
         const bool room_outside = cw - left - right - lsize.width - kPad > 0.55 * cw;
         if (covered == 0 || !room_outside) break;
         ax.legend_outside_ = true;

@@ -117,7 +117,10 @@ TriangleMesh convex_hull_mesh(const std::vector<Eigen::Vector3d>& pts) {
   double best = eps;
   for (int i = 0; i < n; ++i) {
     const double d = (P(i) - P(i0)).cross(axis).norm();
-    if (d > best) best = d, i2 = i;
+    if (d > best) {
+      best = d;
+      i2 = i;
+    }
   }
   if (i2 < 0) return m;  // all points on a line
   const Eigen::Vector3d plane_n = (P(i1) - P(i0)).cross(P(i2) - P(i0)).normalized();
@@ -125,7 +128,10 @@ TriangleMesh convex_hull_mesh(const std::vector<Eigen::Vector3d>& pts) {
   best = eps;
   for (int i = 0; i < n; ++i) {
     const double d = std::abs(plane_n.dot(P(i) - P(i0)));
-    if (d > best) best = d, i3 = i;
+    if (d > best) {
+      best = d;
+      i3 = i;
+    }
   }
   if (i3 < 0) return m;  // flat: no volume to draw
   const Eigen::Vector3d inside = (P(i0) + P(i1) + P(i2) + P(i3)) / 4.0;

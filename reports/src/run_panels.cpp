@@ -447,8 +447,12 @@ void paths(Axes& ax, const RunData& run, const View& view, const std::string& vi
         ys.push_back(p.y());
       }
       ax.polygon(xs, ys, colors::kLightGrey, colors::kGrey, 1.0, i == 0 ? "obstacle" : "");
-      const Eigen::Vector2d c = view.project(o.center_m);
-      ax.text(c.x(), c.y(), o.name, Color{70, 70, 70});
+      // Name just above the outline's top-left corner: the centre is where
+      // targets and paths tend to be.
+      const double top_m = *std::max_element(ys.begin(), ys.end());
+      const double left = *std::min_element(xs.begin(), xs.end());
+      const double height = top_m - *std::min_element(ys.begin(), ys.end());
+      ax.text(left, top_m + std::max(0.04 * height, 0.015), o.name, Color{70, 70, 70});
     }
   } else {
     ax.message(run.result_error.empty() ? "result.json missing: obstacles unknown" : run.result_error);

@@ -24,12 +24,7 @@ fs::path fresh_dir(const std::string& name) {
   return dir;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string slurp(const fs::path& p) { return testing::read_all(p); }
 
 int run(const std::string& args, const fs::path& log) {
   const std::string cmd = std::string("\"") + SAFEPRIO_EXE + "\" " + args + " > \"" + log.string() + "\" 2>&1";

@@ -26,12 +26,7 @@ fs::path fresh_dir(const std::string& name) {
   return dir;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string slurp(const fs::path& p) { return testing::read_all(p); }
 
 // Every PNG decodes, is a real image and is not blank.
 void expect_images(const std::vector<fs::path>& files) {

@@ -9,12 +9,23 @@
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
 #include <vector>
 
 namespace safeprio::reports::testing {
 
 inline cv::Mat decode(const std::vector<std::uint8_t>& png) { return cv::imdecode(png, cv::IMREAD_COLOR); }
 inline cv::Mat load(const std::filesystem::path& p) { return cv::imread(p.string(), cv::IMREAD_COLOR); }
+
+/// Whole file as bytes (empty when unreadable).
+inline std::string read_all(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
 
 inline Color pixel(const cv::Mat& img, int x, int y) {
   const auto v = img.at<cv::Vec3b>(y, x);
