@@ -62,7 +62,8 @@ function(safeprio_add_library_tests lib)
       safeprio_add_gtest(${lib}_${kind}_tests PREFIX ${lib} LABEL ${kind}
                          SOURCES ${sources} LIBS ${ARG_LIBS})
       target_include_directories(${lib}_${kind}_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests)
-      if(TARGET safeprio)
+      # Only tests that run the executable wait for it to build.
+      if(TARGET safeprio AND NOT kind STREQUAL unit)
         target_compile_definitions(${lib}_${kind}_tests PRIVATE SAFEPRIO_EXE="$<TARGET_FILE:safeprio>")
         add_dependencies(${lib}_${kind}_tests safeprio)
       endif()

@@ -164,10 +164,13 @@ BenchmarkResults run_benchmark(const BenchmarkConfig& config) {
   results.config = config;
   results.runs.resize(total);
   std::vector<std::exception_ptr> errors(total);
-  std::atomic<bool> failed{false};
+  // Lowest failing run index so far. Runs above it are skipped, runs below it
+  // still execute, so the error reported (the lowest index) is independent of
+  // scheduling and thread count.
+  std::atomic<std::size_t> first_failed{total};
   // Each index writes only its own slot: the outcome is independent of scheduling.
   auto body = [&](std::size_t index) {
-    if (failed.load(std::memory_order_relaxed)) return;
+    if (index > first_failed.load(std::memory_order_relaxed)) return;
     const std::size_t p = index / per_problem;
     const std::size_t a = (index % per_problem) / static_cast<std::size_t>(config.reps);
     const int rep = static_cast<int>(index % static_cast<std::size_t>(config.reps));
@@ -175,7 +178,9 @@ BenchmarkResults run_benchmark(const BenchmarkConfig& config) {
       results.runs[index] = run_one(*problems[p], config.algos[a], rep, starts[p], config);
     } catch (...) {
       errors[index] = std::current_exception();
-      failed = true;
+      std::size_t current = first_failed.load();
+      while (index < current && !first_failed.compare_exchange_weak(current, index)) {
+      }
     }
   };
   tbb::task_arena arena(config.threads > 0 ? config.threads : tbb::task_arena::automatic);
