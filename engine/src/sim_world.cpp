@@ -3,13 +3,11 @@
 #include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
 #include <BulletCollision/CollisionDispatch/btCollisionDispatcher.h>
 #include <BulletCollision/CollisionDispatch/btDefaultCollisionConfiguration.h>
-#include <BulletCollision/CollisionShapes/btCompoundShape.h>
 #include <BulletCollision/CollisionShapes/btConvexShape.h>
 #include <BulletCollision/CollisionShapes/btStaticPlaneShape.h>
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 #include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
-#include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
 
 #include <Eigen/Eigenvalues>
 
@@ -60,15 +58,12 @@ struct SimWorld::BulletWorld {
   std::vector<PrincipalFrame> link_frames;
   // Distance-query shapes: index 0 is the base, index i + 1 body i.
   std::vector<std::vector<ShapeOnBody>> body_shapes;
-  std::vector<std::unique_ptr<btCollisionShape>> collider_shapes;
-  std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
   std::vector<std::unique_ptr<btConvexShape>> obstacle_shapes;  // per obstacle; nullptr for planes
   std::vector<std::unique_ptr<btCollisionShape>> obstacle_world_shapes;
   std::vector<std::unique_ptr<btCollisionObject>> obstacle_objects;
 
   ~BulletWorld() {
     for (auto& object : obstacle_objects) world.removeCollisionObject(object.get());
-    for (auto& collider : colliders) world.removeCollisionObject(collider.get());
     if (body) world.removeMultiBody(body.get());
   }
 };
@@ -113,7 +108,7 @@ SimWorld::SimWorld(const RobotModel& model, const WorldOptions& options)
   b.body->setLinearDamping(0.0);
   b.body->setAngularDamping(0.0);
   b.body->setMaxCoordinateVelocity(options.max_coordinate_velocity);
-  b.body->setHasSelfCollision(options.link_colliders && options.self_collision);
+  b.body->setHasSelfCollision(false);
   b.body->setUseGyroTerm(true);
   b.body->setCanSleep(false);
   b.world.addMultiBody(b.body.get());
@@ -126,26 +121,6 @@ SimWorld::SimWorld(const RobotModel& model, const WorldOptions& options)
   add_shapes(0, model.base_shapes());
   for (int i = 0; i < n; ++i) add_shapes(static_cast<std::size_t>(i) + 1, model.body(i).shapes);
 
-  if (options.link_colliders) {
-    for (int i = -1; i < n; ++i) {
-      const auto& shapes = b.body_shapes[static_cast<std::size_t>(i + 1)];
-      if (shapes.empty()) continue;
-      const Pose com = i < 0 ? Pose{} : b.link_frames[static_cast<std::size_t>(i)].in_body;
-      auto compound = std::make_unique<btCompoundShape>();
-      for (const auto& s : shapes) compound->addChildShape(to_bt(com.inverse() * s.in_body), s.shape.get());
-      auto collider = std::make_unique<btMultiBodyLinkCollider>(b.body.get(), i);
-      collider->setCollisionShape(compound.get());
-      if (i < 0) {
-        b.body->setBaseCollider(collider.get());
-      } else {
-        b.body->getLink(i).m_collider = collider.get();
-      }
-      b.world.addCollisionObject(collider.get(), btBroadphaseProxy::DefaultFilter,
-                                 btBroadphaseProxy::AllFilter);
-      b.collider_shapes.push_back(std::move(compound));
-      b.colliders.push_back(std::move(collider));
-    }
-  }
   reset();
 }
 
@@ -156,6 +131,7 @@ int SimWorld::add_obstacle(const Obstacle& obstacle) {
   obstacles_.push_back(obstacle);
   b.obstacle_shapes.push_back(make_bullet_shape(obstacle));
   auto object = std::make_unique<btCollisionObject>();
+  object->setCollisionFlags(object->getCollisionFlags() | btCollisionObject::CF_STATIC_OBJECT);
   std::unique_ptr<btCollisionShape> world_shape;
   if (obstacle.type == ObstacleType::kPlane) {
     world_shape = std::make_unique<btStaticPlaneShape>(to_bt(obstacle.normal), obstacle.offset_m);
@@ -220,11 +196,6 @@ void SimWorld::set_state(const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
   for (int i = 0; i < dof(); ++i) {
     body.setJointPos(i, q[i]);
     body.setJointVel(i, qd[i]);
-  }
-  if (options_.link_colliders) {
-    btAlignedObjectArray<btQuaternion> rotations;
-    btAlignedObjectArray<btVector3> offsets;
-    body.updateCollisionObjectWorldTransforms(rotations, offsets);
   }
   read_state_from_bullet();
 }

@@ -4,7 +4,10 @@
 // generalized-velocity clamp raised, self-collision off) built once from a
 // shared RobotModel; `reset` rewinds it between rollouts without rebuilding.
 // Each `step` applies the given joint torques and advances Bullet by one
-// fixed step, `stepSimulation(dt, 0)`. `update_view` fills the controller's
+// fixed step, `stepSimulation(dt, 0)`. Obstacles are static collision
+// objects for the distance queries; the robot has no Bullet colliders, so no
+// contact forces arise (obstacles are constraints of the optimization, as in
+// the paper, not physical walls). `update_view` fills the controller's
 // DynamicsView from the current Bullet state with the recursive algorithms of
 // rigid_body_dynamics.hpp on the same model Bullet simulates (tests check
 // they agree: Bullet's q̈ for a torque τ equals M⁻¹(τ − f)). No member
@@ -40,12 +43,6 @@ namespace safeprio::engine {
 struct WorldOptions {
   double dt_s = 1e-3;
   Eigen::Vector3d gravity_mps2 = Eigen::Vector3d(0.0, 0.0, -9.81);
-  /// Put the robot's collision shapes into the Bullet world so that contacts
-  /// with obstacles are simulated. Off by default: obstacles are constraints
-  /// of the optimization (distances), not physical walls.
-  bool link_colliders = false;
-  /// Contacts between the robot's own links (only with link_colliders).
-  bool self_collision = false;
   /// Bullet clamps generalized velocities at this value (its default is 100).
   double max_coordinate_velocity = 1e6;
 };
