@@ -43,6 +43,17 @@ TEST(Scenario, Rb1ParsesToThePapersSetting) {
   EXPECT_EQ(s.bounds().lower, Eigen::VectorXd::Constant(15, -14));
 }
 
+TEST(Scenario, Rb2HasItsOwnElbowGainsSecondWallAndVelocityLimits) {
+  const Scenario s = load_scenario(testing::scenario_path("rb2"));
+  EXPECT_EQ(s.tasks[0].kp, Eigen::Vector3d::Constant(70));  // K_p = [70, 20, 40], K_d = [110, 60, 90]
+  EXPECT_EQ(s.tasks[1].kp, Eigen::Vector3d::Constant(20));
+  EXPECT_EQ(s.tasks[1].kd, Eigen::Vector3d::Constant(60));
+  EXPECT_EQ(s.tasks[2].kp, Eigen::VectorXd::Constant(7, 40));
+  EXPECT_EQ(s.obstacles.size(), 2u);
+  EXPECT_TRUE(s.constraints.joint_velocity);
+  EXPECT_DOUBLE_EQ(s.constraints.velocity_limits(3), 2.26);
+}
+
 TEST(Scenario, EffectiveYamlParsesBackToTheSameScenario) {
   for (const char* name : {"rb1", "rb2"}) {
     const Scenario a = load_scenario(testing::scenario_path(name));
