@@ -236,6 +236,9 @@ btMultiBody& SimWorld::bullet_body() { return *bullet_->body; }
 control::DynamicsView SimWorld::make_view() const { return control::DynamicsView(dof(), n_frames()); }
 
 void SimWorld::update_view(control::DynamicsView& view) {
+  if (view.dof() != dof() || view.frames.size() != frames_.size() || view.mass_matrix.rows() != dof()) {
+    throw std::invalid_argument("update_view: the view was not made by make_view() after the last request_frame()");
+  }
   ensure_kinematics();
   view.time_s = time_s_;
   view.q = q_;
@@ -250,6 +253,9 @@ void SimWorld::update_view(control::DynamicsView& view) {
 }
 
 void SimWorld::check_point_distances(Eigen::MatrixXd& out) {
+  if (out.rows() != n_check_points() || out.cols() != static_cast<Eigen::Index>(obstacles_.size())) {
+    throw std::invalid_argument("check_point_distances: out must be n_check_points() x obstacles().size()");
+  }
   ensure_kinematics();
   for (int c = 0; c < n_check_points(); ++c) {
     const CheckPoint& cp = check_points_[static_cast<std::size_t>(c)];

@@ -201,3 +201,22 @@ TEST(SimWorld, LinkShapeDistanceUsesTheHulls) {
 
 }  // namespace
 }  // namespace safeprio::engine
+
+namespace safeprio::engine {
+namespace {
+
+TEST(SimWorld, MissizedOutputsAreRejected) {
+  const RobotModel model = load_urdf(test::lwr_urdf());
+  SimWorld world(model);
+  auto view = world.make_view();
+  world.request_frame("ee");  // the view predates this request
+  EXPECT_THROW(world.update_view(view), std::invalid_argument);
+  world.add_sphere("ball", {1, 0, 0}, 0.1);
+  world.add_check_point("ee");
+  Eigen::MatrixXd wrong(2, 1);
+  EXPECT_THROW(world.check_point_distances(wrong), std::invalid_argument);
+  EXPECT_THROW(world.request_frame("no_such_link"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace safeprio::engine

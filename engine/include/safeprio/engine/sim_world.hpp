@@ -49,6 +49,7 @@ struct WorldOptions {
 
 class SimWorld {
  public:
+  /// `model` must outlive the world (workers share one model read-only).
   explicit SimWorld(const RobotModel& model, const WorldOptions& options = {});
   ~SimWorld();
   SimWorld(const SimWorld&) = delete;
