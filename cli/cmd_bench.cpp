@@ -3,6 +3,7 @@
 #include "command.hpp"
 
 #include "safeprio/optimize/benchmark_suite.hpp"
+#include "safeprio/reports/report.hpp"
 
 #include <iostream>
 #include <memory>
@@ -70,7 +71,10 @@ RunFunction setup_bench(CLI::App& bench) {
     std::cout << optimize::summary_table(optimize::summarize(results));
     std::cout << "wrote " << opts->out << "/results.json and summary.csv (" << results.runs.size() << " runs, "
               << results.wall_s << " s)\n";
-    // The PNG report is hooked in by reports/ (until then --no-report changes nothing).
+    if (!opts->no_report) {
+      const auto files = reports::write_report(opts->out);
+      std::cout << "report: " << files.size() << " files, " << opts->out << "/report.md" << "\n";
+    }
     return int{kSuccess};
   };
 }

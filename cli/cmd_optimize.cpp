@@ -4,10 +4,7 @@
 #include "safeprio/engine/experiment.hpp"
 #include "safeprio/version.hpp"
 
-#if __has_include(<safeprio/reports/report.hpp>)
-#include <safeprio/reports/report.hpp>
-#define SAFEPRIO_HAVE_REPORTS 1
-#endif
+#include "safeprio/reports/report.hpp"
 
 #include <unistd.h>
 
@@ -53,12 +50,10 @@ int run_optimize(const OptimizeOptions& o) {
             << ", best fitness " << result.best.fitness << ", " << result.best.violated_count() << " of "
             << model.constraint_count() << " constraints violated, " << result.evaluations << " evaluations, "
             << result.wall_s << " s\n";
-#ifdef SAFEPRIO_HAVE_REPORTS
   if (!o.no_report) {
     const auto files = reports::write_report(out);
     std::cout << "report: " << files.size() << " files in " << out << "\n";
   }
-#endif
   std::cout << "wrote " << out << "/{config.yaml,log.csv,result.json,best_rollout.csv}\n";
   return kSuccess;
 }
