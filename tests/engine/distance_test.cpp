@@ -184,3 +184,23 @@ TEST(Mesh, GeneratedLwrMeshLoadsThroughAssimp) {
 
 }  // namespace
 }  // namespace safeprio::engine
+
+namespace safeprio::engine {
+namespace {
+
+TEST(Mesh, ObjMeshesLoadToo) {
+  const std::string obj = test::write_file("cube.obj",
+                                           "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\n"
+                                           "v -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n"
+                                           "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n"
+                                           "f 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n");
+  const MeshVertices mesh = load_mesh(obj, {0.1, 0.2, 0.3});
+  EXPECT_EQ(mesh.triangles, 12u);
+  const auto hull = convex_hull_vertices(mesh.vertices_m);
+  EXPECT_EQ(hull.size(), 8u);
+  EXPECT_NEAR(distance_to_hull(hull, {0.5, 0.0, 0.0}), 0.4, 1e-12);
+  EXPECT_EQ(distance_to_hull(hull, {0.05, 0.1, -0.2}), 0.0);
+}
+
+}  // namespace
+}  // namespace safeprio::engine
