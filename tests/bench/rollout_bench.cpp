@@ -22,14 +22,14 @@ std::shared_ptr<const engine::ScenarioModel> scenario_model(const std::string& n
   return model;
 }
 
-// Candidates like a search would ask for: the start plus N(0, 2.8²) noise, clipped to the box.
-std::vector<Eigen::VectorXd> candidates(const engine::ScenarioModel& model, int count) {
+// Candidates like a search would ask for: the start plus N(0, step²) noise, clipped to the box.
+std::vector<Eigen::VectorXd> candidates(const engine::ScenarioModel& model, int count, double step = 2.8) {
   optimize::Rng rng(7);
   std::vector<Eigen::VectorXd> out;
   const auto& s = model.scenario();
   for (int i = 0; i < count; ++i) {
     Eigen::VectorXd x = s.optimizer.start;
-    for (int k = 0; k < x.size(); ++k) x(k) = std::clamp(x(k) + 2.8 * rng.normal(), s.priorities.lower, s.priorities.upper);
+    for (int k = 0; k < x.size(); ++k) x(k) = std::clamp(x(k) + step * rng.normal(), s.priorities.lower, s.priorities.upper);
     out.push_back(x);
   }
   return out;
@@ -45,12 +45,13 @@ void full_rollout(benchmark::State& state, const std::string& name) {
     benchmark::DoNotOptimize(r.fitness);
     steps += r.steps;
   }
-  state.counters["us_per_step"] =
-      benchmark::Counter(static_cast<double>(steps) * 1e-6, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  // Inverted rates print as times with SI prefixes (e.g. "5.4us").
+  state.counters["time_per_step"] =
+      benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["rollouts_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   // One optimization of 5000 full rollouts on one core (the paper's RB2 figure: ~1.7e4 s in Matlab).
-  state.counters["s_per_5000_rollouts"] =
-      benchmark::Counter(5000.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["time_per_5000_rollouts"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) / 5000.0, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
 void BM_RolloutStartRb1(benchmark::State& state) { full_rollout(state, "rb1"); }
@@ -96,6 +97,20 @@ void BM_BatchRb2(benchmark::State& state) {
   state.counters["rollouts_per_s"] = benchmark::Counter(8.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_BatchRb2)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Thread scaling on equal work: 12 candidates (λ of CMA-ES at n = 15) close to
+// the feasible start, so every rollout runs the full 20 s. Mixed batches (above)
+// also measure load imbalance from rollouts that diverge early.
+void BM_BatchRb2FullLength(benchmark::State& state) {
+  const auto model = scenario_model("rb2");
+  const engine::RolloutProblem problem(model);
+  const engine::BatchEvaluator batch(problem, static_cast<int>(state.range(0)));
+  const auto xs = candidates(*model, 12, 0.05);
+  batch.evaluate(xs, optimize::EvaluationMode::kFull);  // create the workers
+  for (auto _ : state) benchmark::DoNotOptimize(batch.evaluate(xs, optimize::EvaluationMode::kFull));
+  state.counters["rollouts_per_s"] = benchmark::Counter(12.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_BatchRb2FullLength)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // What stopping at the first violation saves on the same candidates.
 void BM_BatchRb2StopAtFirstViolation(benchmark::State& state) {
