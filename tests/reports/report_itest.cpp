@@ -1,5 +1,5 @@
 // `safeprio report` on directories written by the real `bench analytic` and
-// `optimize` subcommands (skipped, with a message, while one is not registered).
+// `optimize` subcommands.
 #include "reports/test_images.hpp"
 
 #include <gmock/gmock.h>
@@ -32,12 +32,6 @@ int run(const std::string& args, const fs::path& log) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-bool registered(const std::string& subcommand) {
-  const fs::path log = fs::path(SAFEPRIO_BINARY_DIR) / "test_output" / ("help_" + subcommand + ".txt");
-  fs::create_directories(log.parent_path());
-  return run(subcommand + " --help", log) == 0;
-}
-
 void expect_pngs(const fs::path& dir, const std::vector<std::string>& names) {
   const std::string md = slurp(dir / "report.md");
   for (const auto& n : names) {
@@ -49,7 +43,6 @@ void expect_pngs(const fs::path& dir, const std::vector<std::string>& names) {
 }
 
 TEST(ReportCli, BenchAnalyticDirectory) {
-  if (!registered("bench")) GTEST_SKIP() << "'safeprio bench' is not registered in this build";
   const fs::path dir = fresh_dir("bench");
   ASSERT_EQ(run("bench analytic --problems TR2,g06 --reps 3 --budget 300 --threads 1 --no-report --out \"" +
                     dir.string() + "\"",
@@ -63,10 +56,9 @@ TEST(ReportCli, BenchAnalyticDirectory) {
 }
 
 TEST(ReportCli, OptimizeRunDirectory) {
-  if (!registered("optimize")) GTEST_SKIP() << "'safeprio optimize' is not registered in this build";
   const fs::path dir = fresh_dir("rb1");
   const fs::path scenario = fs::path(SAFEPRIO_SOURCE_DIR) / "assets" / "scenarios" / "rb1.yaml";
-  if (!fs::exists(scenario)) GTEST_SKIP() << scenario << " does not exist yet";
+  ASSERT_TRUE(fs::exists(scenario)) << scenario;
   ASSERT_EQ(run("optimize \"" + scenario.string() + "\" --budget 12 --reps 2 --threads 2 --quiet --no-report --out \"" +
                     dir.string() + "\"",
                 dir.string() + ".optimize.log"),
