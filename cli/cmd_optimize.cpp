@@ -6,8 +6,10 @@
 
 #include "safeprio/reports/report.hpp"
 
+#include <csignal>
 #include <unistd.h>
 
+#include <atomic>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -26,6 +28,42 @@ struct OptimizeOptions {
   std::string out;
   bool quiet = false;
   bool no_report = false;
+  long checkpoint_every = 200;
+  long stop_after = 0;
+  std::optional<std::string> resume;  ///< set by --resume; empty value: the --out directory
+};
+
+// A stopped run is not a failure nor bad input: the job is unfinished and
+// --resume continues it (sysexits.h EX_TEMPFAIL: "try again later").
+constexpr int kStoppedExitCode = 75;
+
+// The signal handler may only touch a lock-free atomic.
+std::atomic<int> g_interrupt{0};
+static_assert(std::atomic<int>::is_always_lock_free);
+
+extern "C" void on_interrupt(int signal) { g_interrupt.store(signal); }
+
+// Ctrl-C / SIGTERM ask the run to checkpoint at the next iteration boundary;
+// SA_RESETHAND makes a second one end the process at once.
+class InterruptScope {
+ public:
+  InterruptScope() {
+    struct sigaction action {};
+    action.sa_handler = on_interrupt;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = SA_RESETHAND;
+    sigaction(SIGINT, &action, &old_int_);
+    sigaction(SIGTERM, &action, &old_term_);
+  }
+  ~InterruptScope() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  InterruptScope(const InterruptScope&) = delete;
+  InterruptScope& operator=(const InterruptScope&) = delete;
+
+ private:
+  struct sigaction old_int_ {}, old_term_ {};
 };
 
 int run_optimize(const OptimizeOptions& o) {
@@ -34,7 +72,13 @@ int run_optimize(const OptimizeOptions& o) {
   if (o.budget) scenario.optimizer.budget = *o.budget;
   if (o.reps) scenario.repetitions = *o.reps;
   if (o.seed) scenario.seed = *o.seed;
-  const std::string out = o.out.empty() ? "runs/" + scenario.name : o.out;
+  std::string out = o.out.empty() ? "runs/" + scenario.name : o.out;
+  if (o.resume && !o.resume->empty()) {
+    if (!o.out.empty() && std::filesystem::path(o.out).lexically_normal() !=
+                              std::filesystem::path(*o.resume).lexically_normal())
+      throw std::invalid_argument("--resume " + *o.resume + " and --out " + o.out + " name different directories");
+    out = *o.resume;
+  }
   const engine::ScenarioModel model(std::move(scenario));
 
   engine::ExperimentOptions options;
@@ -43,9 +87,25 @@ int run_optimize(const OptimizeOptions& o) {
   options.version = kVersion;
   options.progress = !o.quiet && isatty(STDERR_FILENO);
   options.progress_stream = &std::cerr;
-  const engine::ExperimentResult result = engine::run_experiment(model, options);
+  options.checkpoint_every = o.checkpoint_every;
+  options.stop_after = o.stop_after;
+  options.resume = o.resume.has_value();
+  options.interrupt = &g_interrupt;
+  g_interrupt.store(0);
+  const engine::ExperimentResult result = [&] {
+    const InterruptScope scope;
+    return engine::run_experiment(model, options);
+  }();
 
   const auto& s = model.scenario();
+  if (result.status != engine::RunStatus::kComplete) {
+    const bool stopped = result.status == engine::RunStatus::kStopped;
+    std::cerr << (stopped ? "stopped after " + std::to_string(result.session_evaluations) + " evaluations (--stop-after)"
+                          : "interrupted by signal " + std::to_string(result.interrupt_signal))
+              << "; checkpoint written to " << result.checkpoint_file
+              << "\nresume with the same command and --resume " << out << "\n";
+    return stopped ? kStoppedExitCode : 128 + result.interrupt_signal;
+  }
   std::cout << s.name << " with " << s.optimizer.algorithm << ": start fitness " << result.start.fitness
             << ", best fitness " << result.best.fitness << ", " << result.best.violated_count() << " of "
             << model.constraint_count() << " constraints violated, " << result.evaluations << " evaluations, "
@@ -72,6 +132,18 @@ RunFunction setup_optimize(CLI::App& app) {
   app.add_option("--out", o->out, "Output directory (default: runs/<scenario name>)");
   app.add_flag("--quiet", o->quiet, "No progress line on stderr");
   app.add_flag("--no-report", o->no_report, "Do not render the PNG report");
+  app.add_option("--checkpoint-every", o->checkpoint_every,
+                 "Write DIR/checkpoint.json every N evaluations of a repetition (0 = only when stopped)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--stop-after", o->stop_after,
+                 "Stop after N evaluations in this session (summed over repetitions), checkpoint and exit with "
+                 "status 75; --resume continues")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--resume", o->resume,
+                 "Continue the run in DIR (default: the --out directory) from its checkpoint.json; the result "
+                 "equals an uninterrupted run's")
+      ->expected(0, 1);
   return [o] { return run_optimize(*o); };
 }
 

@@ -81,4 +81,6 @@ std::vector<optimize::Evaluation> BatchEvaluator::evaluate(const std::vector<Eig
   return out;
 }
 
+void BatchEvaluator::execute(const std::function<void()>& work) const { arena_->arena.execute(work); }
+
 }  // namespace safeprio::engine

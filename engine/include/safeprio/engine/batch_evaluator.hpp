@@ -8,6 +8,7 @@
 #include "safeprio/engine/rollout.hpp"
 #include "safeprio/optimize/problem.hpp"
 
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <vector>
@@ -69,6 +70,10 @@ class BatchEvaluator {
   int threads() const { return threads_; }
   std::vector<optimize::Evaluation> evaluate(const std::vector<Eigen::VectorXd>& candidates,
                                              optimize::EvaluationMode mode) const;
+  /// Runs `work` inside this evaluator's thread arena, so that parallel work it
+  /// starts (e.g. repetitions, each calling evaluate()) shares the same
+  /// `threads()` threads instead of oversubscribing the machine.
+  void execute(const std::function<void()>& work) const;
 
  private:
   const optimize::Problem& problem_;
