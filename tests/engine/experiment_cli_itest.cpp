@@ -108,5 +108,70 @@ TEST(OptimizeCli, ResultJsonIsBitwiseIdenticalForOneAndTwoThreads) {
   EXPECT_EQ(run_cli("simulate " + path.string() + " --params 1,2,3").exit_code, 2);
 }
 
+std::string comparable_files(const fs::path& dir) {
+  auto json = nlohmann::json::parse(std::ifstream(dir / "result.json"));
+  json.erase("wall_s");
+  json.erase("execution");
+  return json.dump() + testing::read_text((dir / "log.csv").string()) +
+         testing::read_text((dir / "best_rollout.csv").string());
+}
+
+TEST(OptimizeCli, StopAfterExitsWithSeventyFiveAndResumeFinishesTheSameRun) {
+  const fs::path path = write_scenario("resume_rb1.yaml", testing::short_rb("rb1", "2"));
+  const std::string run = "optimize " + path.string() + " --algo cmaes --budget 24 --reps 2 --quiet --no-report ";
+  const fs::path whole = out_dir("resume_whole"), split = out_dir("resume_split");
+  ASSERT_EQ(run_cli(run + "--out " + whole.string()).exit_code, 0);
+
+  const CommandRun stopped = run_cli(run + "--threads 1 --stop-after 30 --out " + split.string());
+  EXPECT_EQ(stopped.exit_code, 75) << stopped.output;
+  EXPECT_NE(stopped.output.find("stopped after 36 evaluations (--stop-after); checkpoint written to " +
+                                (split / "checkpoint.json").string()),
+            std::string::npos)
+      << stopped.output;
+  EXPECT_NE(stopped.output.find("resume with the same command and --resume " + split.string()), std::string::npos);
+
+  const CommandRun other = run_cli(run + "--seed 5 --resume " + split.string());
+  EXPECT_EQ(other.exit_code, 2) << other.output;
+  EXPECT_NE(other.output.find((split / "checkpoint.json").string() + ": cannot resume a different experiment"),
+            std::string::npos)
+      << other.output;
+  EXPECT_NE(other.output.find("seed was 1, now 5"), std::string::npos) << other.output;
+
+  const CommandRun resumed = run_cli(run + "--threads 2 --resume " + split.string());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(comparable_files(whole), comparable_files(split));
+
+  const CommandRun again = run_cli(run + "--out " + split.string() + " --resume");
+  EXPECT_EQ(again.exit_code, 2) << again.output;
+  EXPECT_NE(again.output.find("no checkpoint to resume from"), std::string::npos) << again.output;
+}
+
+// Ctrl-C: the run checkpoints at the next iteration boundary and exits with
+// 130; where it stopped depends on timing, the resumed result does not.
+TEST(OptimizeCli, SigintCheckpointsAndExitsWith130) {
+  const fs::path path = write_scenario("sigint_rb1.yaml", testing::short_rb("rb1", "2"));
+  const std::string run = "optimize " + path.string() + " --budget 100 --reps 2 --quiet --no-report ";
+  const fs::path whole = out_dir("sigint_whole"), split = out_dir("sigint_split");
+  ASSERT_EQ(run_cli(run + "--out " + whole.string()).exit_code, 0);
+
+  // Interrupt once the first periodic checkpoint exists, i.e. mid-run.
+  const std::string script = "sh -c '" + std::string(SAFEPRIO_EXE) + " " + run + "--threads 2 --checkpoint-every 10 --out " +
+                             split.string() + " 2>&1 & pid=$!; while [ ! -f " + (split / "checkpoint.json").string() +
+                             " ]; do sleep 0.02; done; kill -INT $pid; wait $pid; echo exit=$?'";
+  FILE* pipe = popen(script.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string output;
+  char buffer[4096];
+  while (std::size_t n = fread(buffer, 1, sizeof buffer, pipe)) output.append(buffer, n);
+  pclose(pipe);
+  EXPECT_NE(output.find("exit=130"), std::string::npos) << output;
+  EXPECT_NE(output.find("interrupted by signal 2; checkpoint written to"), std::string::npos) << output;
+  EXPECT_FALSE(fs::exists(split / "result.json"));
+
+  const CommandRun resumed = run_cli(run + "--threads 1 --resume " + split.string());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(comparable_files(whole), comparable_files(split));
+}
+
 }  // namespace
 }  // namespace safeprio::engine
