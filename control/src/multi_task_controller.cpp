@@ -7,7 +7,11 @@ namespace safeprio::control {
 
 MultiTaskController::MultiTaskController(int dof, std::vector<std::unique_ptr<Task>> tasks,
                                          std::vector<TaskTorqueSettings> settings)
-    : dof_(dof), tasks_(std::move(tasks)), factor_(dof > 0 ? dof : 1) {
+    : dof_(dof),
+      tasks_(std::move(tasks)),
+      qdd_(Eigen::VectorXd::Zero(dof > 0 ? dof : 1)),
+      tau_(Eigen::VectorXd::Zero(dof > 0 ? dof : 1)),
+      factor_(dof > 0 ? dof : 1) {
   if (dof < 1) throw std::invalid_argument("controller: dof must be >= 1");
   if (settings.size() != tasks_.size())
     throw std::invalid_argument("controller: " + std::to_string(tasks_.size()) + " tasks but " +
@@ -18,14 +22,38 @@ MultiTaskController::MultiTaskController(int dof, std::vector<std::unique_ptr<Ta
     const int m = tasks_[i]->dimension();
     solvers_.emplace_back(m, dof, settings[i]);
     any_needs_factor_ = any_needs_factor_ || solvers_.back().needs_factor();
+    all_act_through_mass_matrix_ = all_act_through_mass_matrix_ && solvers_.back().acts_through_mass_matrix();
     a_.emplace_back(Eigen::MatrixXd::Zero(m, dof));
     b_.emplace_back(Eigen::VectorXd::Zero(m));
     task_torques_.emplace_back(Eigen::VectorXd::Zero(dof));
+    task_accelerations_.emplace_back(Eigen::VectorXd::Zero(dof));
   }
+}
+
+ViewRequest MultiTaskController::view_request(bool view_has_inverse_dynamics) const {
+  if (view_has_inverse_dynamics && all_act_through_mass_matrix_) return {false, false};
+  return {};
 }
 
 bool MultiTaskController::compute(const DynamicsView& view, const Eigen::VectorXd& alpha,
                                   Eigen::Ref<Eigen::VectorXd> u) {
+  if (view.dynamics && all_act_through_mass_matrix_) {
+    qdd_.setZero();
+    for (std::size_t i = 0; i < tasks_.size(); ++i) {
+      const double a = alpha(static_cast<Eigen::Index>(i));
+      task_torques_[i].setZero();
+      if (a == 0.0) {
+        task_accelerations_[i].setZero();
+        continue;
+      }
+      tasks_[i]->compute(view, a_[i], b_[i]);
+      solvers_[i].solve_acceleration(a_[i], b_[i], tasks_[i]->jacobian_is_identity(), task_accelerations_[i]);
+      qdd_ += a * task_accelerations_[i];
+    }
+    view.dynamics->inverse_dynamics(qdd_, tau_);
+    u = tau_;
+    return true;
+  }
   if (any_needs_factor_ && !factor_.factor(view.mass_matrix)) return false;
   u = view.bias;
   for (std::size_t i = 0; i < tasks_.size(); ++i) {

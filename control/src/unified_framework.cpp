@@ -21,34 +21,34 @@ const char* metric_name(Metric metric) {
   return "?";
 }
 
+namespace {
+
+const TaskTorqueSettings& validated(const TaskTorqueSettings& settings) {
+  if (!(settings.lambda >= 0.0) || !std::isfinite(settings.lambda))
+    throw std::invalid_argument("lambda must be finite and >= 0, got " + std::to_string(settings.lambda));
+  if (!(settings.pinv_tolerance > 0.0) || settings.pinv_tolerance >= 1.0)
+    throw std::invalid_argument("pinv_tolerance must be in (0, 1), got " + std::to_string(settings.pinv_tolerance));
+  return settings;
+}
+
+}  // namespace
+
 UnifiedFrameworkSolver::UnifiedFrameworkSolver(int task_dim, int dof, const TaskTorqueSettings& settings)
-    : settings_(settings),
+    : settings_(validated(settings)),
       x_(task_dim, dof),
       xt_(dof, task_dim),
       y_(dof),
       tmp_m_(task_dim),
       gram_(task_dim, task_dim),
       gram_llt_(task_dim),
-      svd_(task_dim, dof, Eigen::ComputeThinU | Eigen::ComputeThinV) {
-  if (!(settings.lambda >= 0.0) || !std::isfinite(settings.lambda))
-    throw std::invalid_argument("lambda must be finite and >= 0, got " + std::to_string(settings.lambda));
-  if (!(settings.pinv_tolerance > 0.0) || settings.pinv_tolerance >= 1.0)
-    throw std::invalid_argument("pinv_tolerance must be in (0, 1), got " + std::to_string(settings.pinv_tolerance));
-}
+      pinv_(task_dim, dof, settings.pinv_tolerance) {}
 
 void UnifiedFrameworkSolver::solve(const Eigen::MatrixXd& mass_matrix, const InertiaFactor& factor,
                                    const Eigen::MatrixXd& A, const Eigen::VectorXd& b, bool a_is_identity,
                                    Eigen::Ref<Eigen::VectorXd> u) {
   switch (settings_.metric) {
     case Metric::kAuthors:
-      // X = A. For A = I and λ = 0, y = b exactly.
-      if (a_is_identity && settings_.lambda == 0.0) {
-        y_ = b;
-        last_rank_ = static_cast<int>(b.size());
-      } else {
-        x_ = A;
-        solve_y(b);
-      }
+      solve_acceleration(A, b, a_is_identity, y_);
       u.noalias() = mass_matrix * y_;
       return;
     case Metric::kInertia:
@@ -70,6 +70,20 @@ void UnifiedFrameworkSolver::solve(const Eigen::MatrixXd& mass_matrix, const Ine
   }
 }
 
+void UnifiedFrameworkSolver::solve_acceleration(const Eigen::MatrixXd& A, const Eigen::VectorXd& b,
+                                                bool a_is_identity, Eigen::Ref<Eigen::VectorXd> y) {
+  eigen_assert(settings_.metric == Metric::kAuthors);
+  // X = A. For A = I and λ = 0, y = b exactly.
+  if (a_is_identity && settings_.lambda == 0.0) {
+    y = b;
+    last_rank_ = static_cast<int>(b.size());
+    return;
+  }
+  x_ = A;
+  solve_y(b);
+  y = y_;
+}
+
 void UnifiedFrameworkSolver::solve_y(const Eigen::VectorXd& b) {
   if (settings_.lambda > 0.0) {
     gram_.noalias() = x_ * x_.transpose();
@@ -80,17 +94,7 @@ void UnifiedFrameworkSolver::solve_y(const Eigen::VectorXd& b) {
     y_.noalias() = x_.transpose() * tmp_m_;
     return;
   }
-  // y = V Σ⁺ Uᵀ b over the singular values above the tolerance. Written out
-  // because JacobiSVD::solve allocates a temporary.
-  svd_.compute(x_);
-  const auto& sigma = svd_.singularValues();
-  const double cutoff = settings_.pinv_tolerance * (sigma.size() > 0 ? sigma(0) : 0.0);
-  int rank = 0;
-  while (rank < sigma.size() && sigma(rank) > cutoff) ++rank;
-  last_rank_ = rank;
-  tmp_m_.noalias() = svd_.matrixU().transpose() * b;
-  for (int k = 0; k < tmp_m_.size(); ++k) tmp_m_(k) = k < rank ? tmp_m_(k) / sigma(k) : 0.0;
-  y_.noalias() = svd_.matrixV() * tmp_m_;
+  last_rank_ = pinv_.solve(x_, b, y_);
 }
 
 }  // namespace safeprio::control

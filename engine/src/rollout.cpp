@@ -62,6 +62,7 @@ Rollout::Rollout(const ScenarioModel& model) : model_(model) {
   profile_ = std::make_unique<control::PriorityProfile>(static_cast<int>(s.tasks.size()), s.priorities.rbf_per_task,
                                                         s.episode.duration_s, s.priorities.width_s);
   view_ = world_->make_view();
+  view_request_ = controller_->view_request(/*view_has_inverse_dynamics=*/true);
   alpha_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(s.tasks.size()));
   u_ = Eigen::VectorXd::Zero(dof);
   error_ = Eigen::VectorXd::Zero(dof > 3 ? dof : 3);
@@ -140,7 +141,7 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
   std::string failure;
   int k = 0;
   for (; k < steps; ++k) {
-    world_->update_view(view_);
+    world_->update_view(view_, view_request_);
     const double t = k * dt;
     view_.time_s = t;
     if (fixed_alpha) alpha_ = *fixed_alpha;

@@ -235,7 +235,7 @@ btMultiBody& SimWorld::bullet_body() { return *bullet_->body; }
 
 control::DynamicsView SimWorld::make_view() const { return control::DynamicsView(dof(), n_frames()); }
 
-void SimWorld::update_view(control::DynamicsView& view) {
+void SimWorld::update_view(control::DynamicsView& view, const control::ViewRequest& request) {
   if (view.dof() != dof() || view.frames.size() != frames_.size() || view.mass_matrix.rows() != dof()) {
     throw std::invalid_argument("update_view: the view was not made by make_view() after the last request_frame()");
   }
@@ -243,13 +243,19 @@ void SimWorld::update_view(control::DynamicsView& view) {
   view.time_s = time_s_;
   view.q = q_;
   view.qd = qd_;
-  mass_matrix(model_, workspace_, view.mass_matrix);
-  bias_forces(model_, workspace_, options_.gravity_mps2, view.bias);
+  view.dynamics = this;
+  if (request.mass_matrix) mass_matrix(model_, workspace_, view.mass_matrix);
+  if (request.bias) bias_forces(model_, workspace_, options_.gravity_mps2, view.bias);
   for (std::size_t k = 0; k < frames_.size(); ++k) {
     control::FrameState& frame = view.frames[k];
     point_kinematics(model_, workspace_, frames_[k], frame.position_m, frame.velocity_mps, frame.jacobian,
                      frame.jdot_qdot_mps2);
   }
+}
+
+void SimWorld::inverse_dynamics(const Eigen::VectorXd& qdd, Eigen::VectorXd& tau) {
+  ensure_kinematics();
+  engine::inverse_dynamics(model_, workspace_, options_.gravity_mps2, qdd, tau);
 }
 
 void SimWorld::check_point_distances(Eigen::MatrixXd& out) {

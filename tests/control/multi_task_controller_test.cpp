@@ -101,6 +101,61 @@ TEST(MultiTaskController, ClosedLoopTwoLinkFollowsTheLinearTaskSpaceSolution) {
   EXPECT_GT(e.norm(), 0.01 * e0.norm());  // the slow pole really is slow
 }
 
+// Inverse dynamics of a filled view, M q̈ + f, as a simulator would offer it;
+// counts its calls.
+struct ViewInverseDynamics final : InverseDynamics {
+  const DynamicsView* view = nullptr;
+  int calls = 0;
+  void inverse_dynamics(const Eigen::VectorXd& qdd, Eigen::VectorXd& tau) override {
+    ++calls;
+    tau = view->mass_matrix * qdd + view->bias;
+  }
+};
+
+TEST(MultiTaskController, InverseDynamicsPathEqualsMassMatrixPath) {
+  const PlanarArm arm;
+  DynamicsView view;
+  arm.fill(0.3, 1.2, 0.4, -0.2, view);
+  for (double lambda : {0.0, 0.05}) {
+    MultiTaskController controller = two_link_controller(Metric::kAuthors, lambda);
+    ASSERT_TRUE(controller.supports_inverse_dynamics());
+    EXPECT_FALSE(controller.view_request(true).mass_matrix);
+    EXPECT_FALSE(controller.view_request(true).bias);
+    EXPECT_TRUE(controller.view_request(false).mass_matrix);
+    const Eigen::Vector2d alpha(0.3, 0.7);
+    Eigen::VectorXd via_mass(2), via_id(2);
+    ASSERT_TRUE(controller.compute(view, alpha, via_mass));
+    ViewInverseDynamics id;
+    id.view = &view;
+    DynamicsView with_id = view;
+    with_id.dynamics = &id;
+    ASSERT_TRUE(controller.compute(with_id, alpha, via_id));
+    EXPECT_EQ(id.calls, 1);  // one Newton–Euler pass for all tasks
+    EXPECT_LT((via_id - via_mass).norm(), 1e-12 * via_mass.norm()) << "lambda " << lambda;
+    // u_i = M y_i, task by task.
+    EXPECT_LT((view.mass_matrix * controller.task_acceleration(0) -
+               (via_mass - view.bias - 0.7 * view.mass_matrix * controller.task_acceleration(1)) / 0.3)
+                  .norm(),
+              1e-10 * via_mass.norm());
+  }
+}
+
+TEST(MultiTaskController, OtherMetricsIgnoreTheInverseDynamicsAndNeedTheMassMatrix) {
+  const PlanarArm arm;
+  DynamicsView view;
+  arm.fill(0.3, 1.2, 0.4, -0.2, view);
+  MultiTaskController controller = two_link_controller(Metric::kInertia);
+  EXPECT_FALSE(controller.supports_inverse_dynamics());
+  EXPECT_TRUE(controller.view_request(true).mass_matrix);
+  EXPECT_TRUE(controller.view_request(true).bias);
+  ViewInverseDynamics id;
+  id.view = &view;
+  view.dynamics = &id;
+  Eigen::VectorXd u(2);
+  ASSERT_TRUE(controller.compute(view, Eigen::Vector2d(0.3, 0.7), u));
+  EXPECT_EQ(id.calls, 0);
+}
+
 TEST(MultiTaskController, RejectsMismatchedSettings) {
   std::vector<std::unique_ptr<Task>> tasks;
   tasks.push_back(std::make_unique<PostureTask>("p", Eigen::Vector2d::Zero(), Eigen::Vector2d::Ones(),

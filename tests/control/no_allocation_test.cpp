@@ -29,6 +29,14 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 namespace safeprio::control {
 namespace {
 
+struct ViewInverseDynamics final : InverseDynamics {
+  const DynamicsView* view = nullptr;
+  void inverse_dynamics(const Eigen::VectorXd& qdd, Eigen::VectorXd& tau) override {
+    tau.noalias() = view->mass_matrix * qdd;
+    tau += view->bias;
+  }
+};
+
 TEST(NoAllocation, ControlStepOfSevenDofArmWithEveryMetric) {
   constexpr int kDof = 7;
   std::mt19937 gen(3);
@@ -43,29 +51,35 @@ TEST(NoAllocation, ControlStepOfSevenDofArmWithEveryMetric) {
   for (auto& frame : view.frames) frame.jacobian = randn(3, kDof);
   view.frames[1].jacobian.row(2) = view.frames[1].jacobian.row(0);  // rank 2, like the elbow
 
+  ViewInverseDynamics id;
+  id.view = &view;
   for (Metric metric : {Metric::kAuthors, Metric::kInertia, Metric::kIdentity}) {
     for (double lambda : {0.0, 0.01}) {
-      std::vector<std::unique_ptr<Task>> tasks;
-      tasks.push_back(std::make_unique<CartesianPositionTask>("ee", 0, Eigen::Vector3d(0.1, 0.2, 0.3),
-                                                              Eigen::Vector3d::Constant(70), Eigen::Vector3d::Constant(110)));
-      tasks.push_back(std::make_unique<CartesianPositionTask>("elbow", 1, Eigen::Vector3d(0.1, 0.2, 0.3),
-                                                              Eigen::Vector3d::Constant(40), Eigen::Vector3d::Constant(90)));
-      tasks.push_back(std::make_unique<PostureTask>("posture", Eigen::VectorXd::Zero(kDof),
-                                                    Eigen::VectorXd::Constant(kDof, 40), Eigen::VectorXd::Constant(kDof, 90)));
-      const TaskTorqueSettings s{metric, lambda, 1e-10};
-      MultiTaskController controller(kDof, std::move(tasks), {s, s, s});
-      PriorityProfile profile(3, 5, 20.0);
-      profile.set_parameters(Eigen::VectorXd::LinSpaced(15, -14, 14));
-      Eigen::VectorXd alpha(3), u(kDof);
+      for (bool with_id : {false, true}) {
+        view.dynamics = with_id ? &id : nullptr;
+        std::vector<std::unique_ptr<Task>> tasks;
+        tasks.push_back(std::make_unique<CartesianPositionTask>("ee", 0, Eigen::Vector3d(0.1, 0.2, 0.3),
+                                                                Eigen::Vector3d::Constant(70), Eigen::Vector3d::Constant(110)));
+        tasks.push_back(std::make_unique<CartesianPositionTask>("elbow", 1, Eigen::Vector3d(0.1, 0.2, 0.3),
+                                                                Eigen::Vector3d::Constant(40), Eigen::Vector3d::Constant(90)));
+        tasks.push_back(std::make_unique<PostureTask>("posture", Eigen::VectorXd::Zero(kDof),
+                                                      Eigen::VectorXd::Constant(kDof, 40), Eigen::VectorXd::Constant(kDof, 90)));
+        const TaskTorqueSettings s{metric, lambda, 1e-10};
+        MultiTaskController controller(kDof, std::move(tasks), {s, s, s});
+        PriorityProfile profile(3, 5, 20.0);
+        profile.set_parameters(Eigen::VectorXd::LinSpaced(15, -14, 14));
+        Eigen::VectorXd alpha(3), u(kDof);
 
-      const long before = g_allocations.load();
-      for (int step = 0; step < 100; ++step) {
-        view.time_s = step * 1e-3;
-        profile.evaluate(view.time_s, alpha);
-        ASSERT_TRUE(controller.compute(view, alpha, u));
+        const long before = g_allocations.load();
+        for (int step = 0; step < 100; ++step) {
+          view.time_s = step * 1e-3;
+          profile.evaluate(view.time_s, alpha);
+          ASSERT_TRUE(controller.compute(view, alpha, u));
+        }
+        EXPECT_EQ(g_allocations.load() - before, 0)
+            << metric_name(metric) << " lambda " << lambda << (with_id ? " with inverse dynamics" : "");
+        EXPECT_TRUE(u.allFinite());
       }
-      EXPECT_EQ(g_allocations.load() - before, 0) << metric_name(metric) << " lambda " << lambda;
-      EXPECT_TRUE(u.allFinite());
     }
   }
 }

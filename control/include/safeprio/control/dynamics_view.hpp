@@ -19,6 +19,24 @@ struct FrameState {
   Eigen::Vector3d jdot_qdot_mps2 = Eigen::Vector3d::Zero();  ///< J̇ q̇
 };
 
+/// τ = M(q) q̈ + f(q, q̇) at the state of the last filled view, one
+/// recursive Newton–Euler pass, offered by the simulator. For the authors'
+/// UF form every task torque is M y_i, so the controller's whole torque is
+/// the inverse dynamics of the blended acceleration Σ α_i y_i (FACTS §1)
+/// and M never has to be formed. Must not allocate.
+class InverseDynamics {
+ public:
+  virtual ~InverseDynamics() = default;
+  virtual void inverse_dynamics(const Eigen::VectorXd& qdd, Eigen::VectorXd& tau) = 0;
+};
+
+/// Which of the view's dynamics terms a filler must compute this step;
+/// q, q̇ and the frames are always filled.
+struct ViewRequest {
+  bool mass_matrix = true;
+  bool bias = true;
+};
+
 /// Joint-space dynamics M(q) q̈ + f(q, q̇) = τ and the requested frames.
 struct DynamicsView {
   double time_s = 0.0;
@@ -27,6 +45,9 @@ struct DynamicsView {
   Eigen::MatrixXd mass_matrix;  ///< M(q), dof × dof, symmetric positive definite
   Eigen::VectorXd bias;         ///< f(q, q̇) = Coriolis + centrifugal + gravity, dim dof [N m]
   std::vector<FrameState> frames;  ///< in the order the frames were requested
+  /// Optional: inverse dynamics at this state (not owned; null when the
+  /// filler offers none). Valid until the state changes.
+  InverseDynamics* dynamics = nullptr;
 
   DynamicsView() = default;
   DynamicsView(int dof, int n_frames) { resize(dof, n_frames); }

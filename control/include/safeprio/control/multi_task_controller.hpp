@@ -2,6 +2,14 @@
 // u = Σ_i α_i u_i + f, with u_i the Unified-Framework torque of task i and f
 // the bias (Coriolis, centrifugal, gravity) added once. Limits are not
 // enforced here: they are constraints of the optimization.
+//
+// Two evaluation paths give the same torque (to round-off):
+// - mass-matrix path: u_i from M (and its Cholesky factor when a metric
+//   needs it), then u = f + Σ α_i u_i;
+// - inverse-dynamics path, taken when every task uses the authors' metric
+//   and the view offers InverseDynamics: u_i = M y_i for all tasks, so
+//   u = ID(q, q̇, Σ α_i y_i) in one Newton–Euler pass, with neither M nor f
+//   formed (view_request() tells the filler to skip them).
 #pragma once
 
 #include "safeprio/control/dynamics_view.hpp"
@@ -31,8 +39,19 @@ class MultiTaskController {
   /// definite and a task needed its factor. No allocation.
   bool compute(const DynamicsView& view, const Eigen::VectorXd& alpha, Eigen::Ref<Eigen::VectorXd> u);
 
-  /// u_i of the last compute() (zero when skipped), dim dof.
+  /// True when compute() can take the inverse-dynamics path (every task
+  /// uses the authors' metric).
+  bool supports_inverse_dynamics() const { return all_act_through_mass_matrix_; }
+  /// What a view filler must compute for compute(): nothing but the frames
+  /// when the view will carry InverseDynamics and the path applies.
+  ViewRequest view_request(bool view_has_inverse_dynamics) const;
+
+  /// u_i of the last compute() on the mass-matrix path (zero when skipped),
+  /// dim dof. The inverse-dynamics path leaves it zero and fills
+  /// task_acceleration() instead.
   const Eigen::VectorXd& task_torque(int i) const { return task_torques_[static_cast<std::size_t>(i)]; }
+  /// y_i with u_i = M y_i of the last compute() on the inverse-dynamics path.
+  const Eigen::VectorXd& task_acceleration(int i) const { return task_accelerations_[static_cast<std::size_t>(i)]; }
   /// A_i and b_i of the last compute().
   const Eigen::MatrixXd& task_matrix(int i) const { return a_[static_cast<std::size_t>(i)]; }
   const Eigen::VectorXd& task_vector(int i) const { return b_[static_cast<std::size_t>(i)]; }
@@ -44,8 +63,11 @@ class MultiTaskController {
   std::vector<Eigen::MatrixXd> a_;
   std::vector<Eigen::VectorXd> b_;
   std::vector<Eigen::VectorXd> task_torques_;
+  std::vector<Eigen::VectorXd> task_accelerations_;
+  Eigen::VectorXd qdd_, tau_;
   InertiaFactor factor_;
   bool any_needs_factor_ = false;
+  bool all_act_through_mass_matrix_ = true;
 };
 
 }  // namespace safeprio::control

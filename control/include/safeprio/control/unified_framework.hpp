@@ -2,7 +2,7 @@
 //
 // The UF torque minimizes uᵀ N u subject to A M⁻¹ u = b. Writing the metric
 // as N⁻¹ = S Sᵀ and X = A M⁻¹ S, every variant is u = S y with
-//   λ = 0:  y = X⁺ b                       (rank-revealing SVD pseudo-inverse)
+//   λ = 0:  y = X⁺ b                       (rank-revealing pseudo-inverse)
 //   λ > 0:  y = Xᵀ (λ I + X Xᵀ)⁻¹ b        (the paper's regularized closed form)
 // so u = N⁻¹ M̃ᵀ (λ I + M̃ N⁻¹ M̃ᵀ)⁻¹ b with M̃ = A M⁻¹, and λ → 0 gives the
 // pseudo-inverse form.
@@ -19,7 +19,8 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/SVD>
+
+#include "safeprio/control/pseudo_inverse.hpp"
 
 #include <string>
 
@@ -43,7 +44,9 @@ const char* metric_name(Metric metric);
 struct TaskTorqueSettings {
   Metric metric = Metric::kAuthors;
   double lambda = 0.0;  ///< regularization, >= 0; 0 selects the pseudo-inverse
-  /// Singular values below pinv_tolerance × σ_max are treated as zero (λ = 0 only).
+  /// λ = 0 only: directions whose pivot in the rank-revealing QR of X is
+  /// below pinv_tolerance × the largest pivot count as null (the pivots track
+  /// the singular values; see pseudo_inverse.hpp).
   double pinv_tolerance = 1e-10;
 };
 
@@ -67,12 +70,20 @@ class UnifiedFrameworkSolver {
   const TaskTorqueSettings& settings() const { return settings_; }
   /// Whether solve() reads the factor (every metric but kAuthors).
   bool needs_factor() const { return settings_.metric != Metric::kAuthors; }
+  /// True for kAuthors: u = M y with y from solve_acceleration(), so the
+  /// controller may blend accelerations and run inverse dynamics once.
+  bool acts_through_mass_matrix() const { return settings_.metric == Metric::kAuthors; }
 
   /// u (dim dof) for A (m × dof), b (m) and M. `factor` must hold the
   /// Cholesky factor of `mass_matrix` when needs_factor(). No allocation.
   /// `a_is_identity` lets the posture task skip the pseudo-inverse.
   void solve(const Eigen::MatrixXd& mass_matrix, const InertiaFactor& factor, const Eigen::MatrixXd& A,
              const Eigen::VectorXd& b, bool a_is_identity, Eigen::Ref<Eigen::VectorXd> u);
+
+  /// kAuthors only: the joint acceleration y with u = M y (y = A⁺ b for
+  /// λ = 0, Aᵀ(λ I + A Aᵀ)⁻¹ b otherwise). No allocation.
+  void solve_acceleration(const Eigen::MatrixXd& A, const Eigen::VectorXd& b, bool a_is_identity,
+                          Eigen::Ref<Eigen::VectorXd> y);
 
   /// Numerical rank of X found by the last λ = 0 solve.
   int last_rank() const { return last_rank_; }
@@ -87,7 +98,7 @@ class UnifiedFrameworkSolver {
   Eigen::VectorXd tmp_m_;   ///< m
   Eigen::MatrixXd gram_;    ///< λ I + X Xᵀ, m × m
   Eigen::LLT<Eigen::MatrixXd> gram_llt_;
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd_;
+  PseudoInverseSolver pinv_;
   int last_rank_ = 0;
 };
 

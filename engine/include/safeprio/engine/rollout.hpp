@@ -94,6 +94,7 @@ class Rollout {
   std::unique_ptr<control::MultiTaskController> controller_;
   std::unique_ptr<control::PriorityProfile> profile_;
   control::DynamicsView view_;
+  control::ViewRequest view_request_;  ///< what the controller needs of the view
   Eigen::VectorXd alpha_, u_, error_;
   Eigen::MatrixXd distances_;
   std::vector<int> tracking_task_;      ///< per fitness term: task index (−1: effort)

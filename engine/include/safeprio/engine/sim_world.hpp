@@ -10,8 +10,10 @@
 // the paper, not physical walls). `update_view` fills the controller's
 // DynamicsView from the current Bullet state with the recursive algorithms of
 // rigid_body_dynamics.hpp on the same model Bullet simulates (tests check
-// they agree: Bullet's q̈ for a torque τ equals M⁻¹(τ − f)). No member
-// function called per step allocates.
+// they agree: Bullet's q̈ for a torque τ equals M⁻¹(τ − f)). The world is
+// also the view's InverseDynamics, so a controller can get M q̈ + f in one
+// Newton–Euler pass and ask update_view to skip M and f. No member function
+// called per step allocates.
 //
 // Typical rollout:
 //   SimWorld world(model);                       // once per worker
@@ -47,11 +49,11 @@ struct WorldOptions {
   double max_coordinate_velocity = 1e6;
 };
 
-class SimWorld {
+class SimWorld final : public control::InverseDynamics {
  public:
   /// `model` must outlive the world (workers share one model read-only).
   explicit SimWorld(const RobotModel& model, const WorldOptions& options = {});
-  ~SimWorld();
+  ~SimWorld() override;
   SimWorld(const SimWorld&) = delete;
   SimWorld& operator=(const SimWorld&) = delete;
 
@@ -95,8 +97,11 @@ class SimWorld {
   // --- Dynamics and kinematics of the current state.
   /// A view sized for this world (dof, n_frames()).
   control::DynamicsView make_view() const;
-  /// Fills q, q̇, M, f and every requested frame; `view` must come from make_view().
-  void update_view(control::DynamicsView& view);
+  /// Fills q, q̇, every requested frame and, as `request` asks, M and f;
+  /// sets view.dynamics to this world. `view` must come from make_view().
+  void update_view(control::DynamicsView& view, const control::ViewRequest& request = {});
+  /// τ = M(q) q̈ + f(q, q̇) at the current state (one Newton–Euler pass).
+  void inverse_dynamics(const Eigen::VectorXd& qdd, Eigen::VectorXd& tau) override;
 
   // --- Distances at the current state.
   /// out(c, o) = signed distance (m) of check point c to obstacle o; `out`

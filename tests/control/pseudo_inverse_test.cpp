@@ -1,0 +1,124 @@
+// The QR-based X⁺ b against the two properties that define the Moore–Penrose
+// solution (the residual is orthogonal to range(X); y lies in the row space
+// of X, i.e. is orthogonal to null(X), both taken from an SVD), and against
+// Eigen's complete orthogonal decomposition as an independent implementation.
+#include "safeprio/control/pseudo_inverse.hpp"
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace safeprio::control {
+namespace {
+
+Eigen::MatrixXd randn(std::mt19937& gen, int rows, int cols) {
+  std::normal_distribution<double> normal;
+  return Eigen::MatrixXd::NullaryExpr(rows, cols, [&] { return normal(gen); });
+}
+
+// X of the given shape and exact rank (a product of rank-r factors).
+Eigen::MatrixXd matrix_of_rank(std::mt19937& gen, int rows, int cols, int rank) {
+  if (rank >= std::min(rows, cols)) return randn(gen, rows, cols);
+  return randn(gen, rows, rank) * randn(gen, rank, cols);
+}
+
+struct Case {
+  int rows, cols, rank;
+};
+
+class Shapes : public ::testing::TestWithParam<Case> {};
+
+TEST_P(Shapes, SolutionIsTheMinimumNormLeastSquaresOne) {
+  const Case c = GetParam();
+  std::mt19937 gen(100 + 10 * c.rows + c.cols + 1000 * c.rank);
+  PseudoInverseSolver solver(c.rows, c.cols, 1e-10);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::MatrixXd X = matrix_of_rank(gen, c.rows, c.cols, c.rank);
+    const Eigen::VectorXd b = randn(gen, c.rows, 1);
+    Eigen::VectorXd y(c.cols);
+    ASSERT_EQ(solver.solve(X, b, y), c.rank) << "trial " << trial;
+
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(X, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const double scale = svd.singularValues()(0) * (1.0 + b.norm()) + 1.0;
+    // Least squares: Xᵀ (X y − b) = 0.
+    EXPECT_LT((X.transpose() * (X * y - b)).norm(), 1e-12 * scale * scale) << "trial " << trial;
+    // Minimum norm: no component along the null-space directions of X.
+    const Eigen::MatrixXd null_space = svd.matrixV().rightCols(c.cols - c.rank);
+    EXPECT_LT((null_space.transpose() * y).norm(), 1e-12 * (1.0 + y.norm())) << "trial " << trial;
+    // Independent implementation.
+    const Eigen::VectorXd reference = X.completeOrthogonalDecomposition().pseudoInverse() * b;
+    EXPECT_LT((y - reference).norm(), 1e-9 * (1.0 + reference.norm())) << "trial " << trial;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(PseudoInverse, Shapes,
+                         ::testing::Values(Case{3, 7, 3}, Case{3, 7, 2}, Case{3, 7, 1}, Case{6, 7, 6}, Case{6, 7, 4},
+                                           Case{7, 7, 7}, Case{7, 7, 5}, Case{1, 7, 1}, Case{7, 3, 3}, Case{7, 3, 2}),
+                         [](const ::testing::TestParamInfo<Case>& p) {
+                           return std::to_string(p.param.rows) + "x" + std::to_string(p.param.cols) + "_rank" +
+                                  std::to_string(p.param.rank);
+                         });
+
+TEST(PseudoInverse, ElbowLikeJacobianWithStructuralZerosHasRankTwo) {
+  // The LWR elbow point depends on joints 1 and 2 only (FACTS §5).
+  std::mt19937 gen(5);
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(3, 7);
+  J.leftCols(2) = randn(gen, 3, 2);
+  const Eigen::Vector3d b(0.3, -0.2, 0.5);
+  PseudoInverseSolver solver(3, 7, 1e-10);
+  Eigen::VectorXd y(7);
+  EXPECT_EQ(solver.solve(J, b, y), 2);
+  EXPECT_EQ(y.tail(5).norm(), 0.0);  // nothing leaks into joints that cannot move the point
+  const Eigen::Vector2d expected = J.leftCols(2).colPivHouseholderQr().solve(b);  // full-rank LS in 2 unknowns
+  EXPECT_LT((y.head(2) - expected).norm(), 1e-12 * expected.norm());
+}
+
+TEST(PseudoInverse, HandComputedDiagonalCase) {
+  // X = diag(2, 0) padded: X⁺ = diag(1/2, 0).
+  Eigen::MatrixXd X = Eigen::MatrixXd::Zero(2, 3);
+  X(0, 0) = 2.0;
+  PseudoInverseSolver solver(2, 3, 1e-10);
+  Eigen::VectorXd y(3);
+  EXPECT_EQ(solver.solve(X, Eigen::Vector2d(3.0, 5.0), y), 1);
+  EXPECT_DOUBLE_EQ(y(0), 1.5);
+  EXPECT_EQ(y(1), 0.0);
+  EXPECT_EQ(y(2), 0.0);
+}
+
+TEST(PseudoInverse, ToleranceCutsDirectionsBelowItAndKeepsThoseAbove) {
+  std::mt19937 gen(8);
+  const Eigen::MatrixXd U = Eigen::MatrixXd(randn(gen, 3, 3)).householderQr().householderQ();
+  const Eigen::MatrixXd V = Eigen::MatrixXd(randn(gen, 7, 7)).householderQr().householderQ();
+  for (double sigma3 : {1e-14, 1e-6}) {
+    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(3, 7);
+    S.diagonal() << 1.0, 0.5, sigma3;
+    const Eigen::MatrixXd X = U * S * V.transpose();
+    PseudoInverseSolver solver(3, 7, 1e-10);
+    Eigen::VectorXd y(7);
+    const int rank = solver.solve(X, U.col(2), y);  // b along the weakest direction
+    if (sigma3 < 1e-10) {
+      EXPECT_EQ(rank, 2);
+      EXPECT_LT(y.norm(), 1e-3);  // the cut direction contributes nothing (not 1e14)
+    } else {
+      EXPECT_EQ(rank, 3);
+      EXPECT_NEAR(y.norm(), 1.0 / sigma3, 1e-6 / sigma3);
+    }
+  }
+}
+
+TEST(PseudoInverse, ZeroMatrixGivesZero) {
+  PseudoInverseSolver solver(3, 7, 1e-10);
+  Eigen::VectorXd y = Eigen::VectorXd::Ones(7);
+  EXPECT_EQ(solver.solve(Eigen::MatrixXd::Zero(3, 7), Eigen::Vector3d(1, 2, 3), y), 0);
+  EXPECT_EQ(y.norm(), 0.0);
+}
+
+TEST(PseudoInverse, RejectsBadSizesAndTolerances) {
+  EXPECT_THROW(PseudoInverseSolver(0, 7, 1e-10), std::invalid_argument);
+  EXPECT_THROW(PseudoInverseSolver(3, 7, 0.0), std::invalid_argument);
+  EXPECT_THROW(PseudoInverseSolver(3, 7, 1.0), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace safeprio::control
