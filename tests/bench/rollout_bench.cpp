@@ -35,13 +35,15 @@ std::vector<Eigen::VectorXd> candidates(const engine::ScenarioModel& model, int 
   return out;
 }
 
-void full_rollout(benchmark::State& state, const std::string& name) {
+// `alpha` empty: the scenario's start parameters (RB: only the elbow task
+// on); otherwise fixed priorities for every task.
+void full_rollout(benchmark::State& state, const std::string& name, const Eigen::VectorXd& alpha = {}) {
   const auto model = scenario_model(name);
   engine::Rollout rollout(*model);
   const Eigen::VectorXd start = model->scenario().optimizer.start;
   long steps = 0;
   for (auto _ : state) {
-    const engine::RolloutResult r = rollout.run(start);
+    const engine::RolloutResult r = alpha.size() ? rollout.run_fixed_alpha(alpha) : rollout.run(start);
     benchmark::DoNotOptimize(r.fitness);
     steps += r.steps;
   }
@@ -57,7 +59,10 @@ void full_rollout(benchmark::State& state, const std::string& name) {
 void BM_RolloutStartRb1(benchmark::State& state) { full_rollout(state, "rb1"); }
 void BM_RolloutStartRb2(benchmark::State& state) { full_rollout(state, "rb2"); }
 BENCHMARK(BM_RolloutStartRb1)->Unit(benchmark::kMillisecond)->UseRealTime();
+// Every task on (α = 0.5 each): the per-step cost a search mostly pays.
+void BM_RolloutAllTasksRb2(benchmark::State& state) { full_rollout(state, "rb2", Eigen::Vector3d::Constant(0.5)); }
 BENCHMARK(BM_RolloutStartRb2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RolloutAllTasksRb2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The parts of one step, at the start state of RB2 with every task on.
 void BM_StepParts(benchmark::State& state) {
@@ -69,21 +74,23 @@ void BM_StepParts(benchmark::State& state) {
   Eigen::VectorXd u(model->dof()), alpha = Eigen::Vector3d::Constant(0.5);
   Eigen::MatrixXd d(world.n_check_points(), static_cast<Eigen::Index>(world.obstacles().size()));
   const int part = static_cast<int>(state.range(0));
-  world.update_view(view);
+  const control::ViewRequest lean = rollout.controller().view_request(true);
+  world.update_view(view, lean);
   rollout.controller().compute(view, alpha, u);
   for (auto _ : state) {
     switch (part) {
-      case 0: world.update_view(view); break;                     // M, f, frames
-      case 1: rollout.controller().compute(view, alpha, u); break;  // three UF torques
-      case 2: world.check_point_distances(d); break;              // 4 points x 2 walls
-      case 3: world.step(view.bias); world.set_state(model->scenario().q0, model->scenario().qd0); break;  // Bullet
+      case 0: world.update_view(view, lean); break;                // frames only (what the rollout asks for)
+      case 1: rollout.controller().compute(view, alpha, u); break;  // three tasks + one Newton–Euler pass
+      case 2: world.check_point_distances(d); break;               // 4 points x 2 walls
+      case 3: world.step(u); world.set_state(model->scenario().q0, model->scenario().qd0); break;  // Bullet
+      case 4: world.update_view(view); break;                      // frames, M and f
     }
     benchmark::ClobberMemory();
   }
-  static const char* names[] = {"update_view", "controller", "distances", "bullet_step+set_state"};
+  static const char* names[] = {"update_view", "controller", "distances", "bullet_step+set_state", "update_view_with_M_f"};
   state.SetLabel(names[part]);
 }
-BENCHMARK(BM_StepParts)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_StepParts)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
 
 // Throughput of a batch of 8 RB2 candidates (mixed feasible/infeasible, full
 // rollouts) at 1 and 2 threads; compare rollouts_per_s for the speed-up.
