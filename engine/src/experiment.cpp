@@ -141,8 +141,8 @@ void write_text(const fs::path& path, const std::string& text) {
 }
 
 // log.csv must still hold what the checkpoint says was written: the header
-// and `rows` complete rows in its first `bytes` bytes. What follows (rows of
-// repetitions written after the checkpoint) is cut off.
+// and c.log_rows complete rows in its first c.log_bytes bytes. What follows
+// (rows written after that checkpoint, maybe a torn one) is cut off.
 void truncate_log(const fs::path& log, const std::string& header, const Checkpoint& c, const std::string& checkpoint) {
   std::ifstream in(log, std::ios::binary);
   if (!in) throw CheckpointError(log.string() + ": missing, but " + checkpoint + " needs its first " +
@@ -172,9 +172,12 @@ struct Repetition {
   bool finished() const { return !optimizer->stop().empty(); }
 };
 
-// Live figures of a repetition for the progress line.
+// A repetition's figures for the progress line, copied at its iteration
+// boundaries (its tracker belongs to the thread running it).
 struct RepetitionProgress {
   bool running = false;
+  long evaluations = 0;
+  double best_feasible = -std::numeric_limits<double>::infinity();
   double sigma = kNaN;
   int violated = 0;  ///< of the last candidate
 };
@@ -312,6 +315,8 @@ void Driver::prepare() {
                               "].optimizer_state: not a valid " + s.optimizer.algorithm + " state: " + e.what());
       }
       r.tracker = snapshot.tracker;
+      progress_[static_cast<std::size_t>(rep)].evaluations = r.tracker.evaluations;
+      progress_[static_cast<std::size_t>(rep)].best_feasible = r.tracker.best_feasible;
       r.wall_before_s = snapshot.wall_s;
       finished_[static_cast<std::size_t>(rep)] = r.finished();
       evaluations_at_start_ += r.tracker.evaluations;
@@ -344,7 +349,7 @@ void Driver::run_repetition(Repetition& r) {
     const std::vector<Eigen::VectorXd> candidates = r.optimizer->ask();
     std::vector<optimize::Evaluation> evaluations;
     // Isolated, so that a thread waiting for this batch does not pick up
-    // another repetition's whole loop meanwhile (it would finish late).
+    // another repetition's whole loop meanwhile (this one would wait for it).
     tbb::this_task_arena::isolate([&] { evaluations = batch_.evaluate(candidates, mode); });
     try {
       r.optimizer->tell(candidates, evaluations);
@@ -364,6 +369,8 @@ void Driver::run_repetition(Repetition& r) {
     nlohmann::json state = periodic ? r.optimizer->state() : nlohmann::json();
     std::lock_guard lock(mutex_);
     auto& p = progress_[static_cast<std::size_t>(r.rep)];
+    p.evaluations = r.tracker.evaluations;
+    p.best_feasible = r.tracker.best_feasible;
     p.sigma = diagnostic(*r.optimizer, "sigma");
     p.violated = evaluations.back().violated_count();
     if (periodic) {
@@ -422,9 +429,9 @@ void Driver::progress_locked(bool force) {
   long evaluations = 0;
   double best_feasible = -std::numeric_limits<double>::infinity();
   int done = 0;
-  for (const auto& r : reps_) {
-    evaluations += r.tracker.evaluations;
-    best_feasible = std::max(best_feasible, r.tracker.best_feasible);
+  for (const auto& p : progress_) {
+    evaluations += p.evaluations;
+    best_feasible = std::max(best_feasible, p.best_feasible);
   }
   for (bool f : finished_) done += f ? 1 : 0;
   const long total = s.optimizer.budget * s.repetitions;
