@@ -292,7 +292,8 @@ void Driver::prepare() {
       log_.open(path("log.csv"), std::ios::binary | std::ios::app);
     } else {
       fs::create_directories(options_.out_dir);
-      fs::remove(checkpoint_file_);  // a stale one must not be resumed into this run
+      // Files of an earlier run here would not belong to this one.
+      for (const char* stale : {"checkpoint.json", "result.json", "best_rollout.csv"}) fs::remove(path(stale));
       write_text(path("config.yaml"), config);
       log_.open(path("log.csv"), std::ios::binary | std::ios::trunc);
       log_ << header << '\n';
@@ -446,7 +447,12 @@ void Driver::progress_locked(bool force) {
       line << "  ...";
       break;
     }
-    line << "  rep " << i + 1 << ": sigma " << progress_[i].sigma << " violated " << progress_[i].violated;
+    line << "  rep " << i + 1 << ": sigma ";
+    if (std::isnan(progress_[i].sigma))
+      line << '-';  // no iteration yet, or a method without one
+    else
+      line << progress_[i].sigma;
+    line << " violated " << progress_[i].violated;
   }
   const double session = static_cast<double>(evaluations - evaluations_at_start_);
   const double left = static_cast<double>(std::max(0L, total - evaluations));
