@@ -48,7 +48,7 @@ int PseudoInverseSolver::solve(const Eigen::MatrixXd& X, const Eigen::VectorXd& 
   } else {
     // W (rows × r) has more rows than columns: least squares by Householder
     // QR in place. The workspace is one scalar per column being updated.
-    double workspace[2];
+    double workspace = 0.0;
     for (int k = 0; k < r; ++k) {
       const int remaining = rows_ - k;
       double beta = 0.0;
@@ -56,15 +56,22 @@ int PseudoInverseSolver::solve(const Eigen::MatrixXd& X, const Eigen::VectorXd& 
       W(k, k) = beta;
       const auto essential = W.col(k).tail(remaining - 1);
       for (int j = k + 1; j < r; ++j)
-        W.col(j).tail(remaining).applyHouseholderOnTheLeft(essential, w_tau_(k), workspace);
-      c_.tail(remaining).applyHouseholderOnTheLeft(essential, w_tau_(k), workspace);
+        W.col(j).tail(remaining).applyHouseholderOnTheLeft(essential, w_tau_(k), &workspace);
+      c_.tail(remaining).applyHouseholderOnTheLeft(essential, w_tau_(k), &workspace);
     }
     W.topRows(r).triangularView<Eigen::Upper>().solveInPlace(c_.head(r));
   }
+  // y = Q [w; 0] = H_0 H_1 … H_{p-1} [w; 0], applied reflector by reflector on
+  // column segments (HouseholderSequence on a Ref destination allocates).
   z_.setZero();
   z_.head(r) = c_.head(r);
+  const Eigen::VectorXd& h = qr_.hCoeffs();
+  double workspace = 0.0;
+  for (Eigen::Index k = h.size() - 1; k >= 0; --k) {
+    const Eigen::Index remaining = cols_ - k;
+    z_.tail(remaining).applyHouseholderOnTheLeft(qr.col(k).tail(remaining - 1), h(k), &workspace);
+  }
   y = z_;
-  y.applyOnTheLeft(qr_.householderQ());
   return r;
 }
 

@@ -74,6 +74,8 @@ Rollout::Rollout(const ScenarioModel& model) : model_(model) {
     tracking_task_.push_back(index);
   }
   term_sums_.assign(s.fitness.terms.size(), 0.0);
+  velocity_lower_ = -model.velocity_limits();
+  torque_lower_ = -model.torque_limits();
   sample_.assign(static_cast<std::size_t>(model.constraint_count()), 0.0);
 }
 
@@ -99,8 +101,8 @@ void Rollout::sample_constraints(const Eigen::VectorXd& u, std::vector<double>& 
     for (int j = 0; j < dof; ++j) sample_[k++] = value(j) - upper(j);
   };
   if (c.joint_position) pair(view_.q, model_.joint_lower(), model_.joint_upper());
-  if (c.joint_velocity) pair(view_.qd, -model_.velocity_limits(), model_.velocity_limits());
-  if (c.torque) pair(u, -model_.torque_limits(), model_.torque_limits());
+  if (c.joint_velocity) pair(view_.qd, velocity_lower_, model_.velocity_limits());
+  if (c.torque) pair(u, torque_lower_, model_.torque_limits());
   if (distances_.size() > 0) {
     world_->check_point_distances(distances_);
     for (Eigen::Index cp = 0; cp < distances_.rows(); ++cp)

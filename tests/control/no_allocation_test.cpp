@@ -1,30 +1,48 @@
-// Counts every global operator new in this test binary, to prove that a
-// control step (priorities + tasks + UF torques) allocates nothing.
+// Counts every heap allocation in this test binary, to prove that a control
+// step (priorities + tasks + UF torques) allocates nothing. malloc itself is
+// interposed (glibc's __libc_* entry points do the work): Eigen allocates
+// with malloc, not operator new, so counting operator new alone would miss it.
+// The counter is only armed inside the measured loop. Sanitizer builds own
+// malloc: skipped there.
 #include "safeprio/control/multi_task_controller.hpp"
 #include "safeprio/control/priority_profile.hpp"
 
 #include <gtest/gtest.h>
 
 #include <atomic>
-#include <cstdlib>
-#include <new>
+#include <cstddef>
 #include <random>
 
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define SAFEPRIO_COUNT_ALLOCATIONS 0
+#else
+#define SAFEPRIO_COUNT_ALLOCATIONS 1
+#endif
+
 namespace {
+std::atomic<bool> g_counting{false};
 std::atomic<long> g_allocations{0};
-}
+}  // namespace
 
-// The replacement pair below is malloc/free on purpose; GCC cannot see that
-// they match once inlined into new-expressions.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
+#if SAFEPRIO_COUNT_ALLOCATIONS
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* malloc(std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(size);
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void* calloc(std::size_t count, std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(count, size);
+}
+void* realloc(void* pointer, std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(pointer, size);
+}
+}
+#endif
 
 namespace safeprio::control {
 namespace {
@@ -38,6 +56,7 @@ struct ViewInverseDynamics final : InverseDynamics {
 };
 
 TEST(NoAllocation, ControlStepOfSevenDofArmWithEveryMetric) {
+  if (!SAFEPRIO_COUNT_ALLOCATIONS) GTEST_SKIP() << "sanitizer build: malloc is the sanitizer's";
   constexpr int kDof = 7;
   std::mt19937 gen(3);
   std::normal_distribution<double> normal;
@@ -70,13 +89,17 @@ TEST(NoAllocation, ControlStepOfSevenDofArmWithEveryMetric) {
         profile.set_parameters(Eigen::VectorXd::LinSpaced(15, -14, 14));
         Eigen::VectorXd alpha(3), u(kDof);
 
-        const long before = g_allocations.load();
+        g_allocations = 0;
+        g_counting = true;
+        bool ok = true;
         for (int step = 0; step < 100; ++step) {
           view.time_s = step * 1e-3;
           profile.evaluate(view.time_s, alpha);
-          ASSERT_TRUE(controller.compute(view, alpha, u));
+          ok = controller.compute(view, alpha, u) && ok;
         }
-        EXPECT_EQ(g_allocations.load() - before, 0)
+        g_counting = false;
+        ASSERT_TRUE(ok);
+        EXPECT_EQ(g_allocations.load(), 0)
             << metric_name(metric) << " lambda " << lambda << (with_id ? " with inverse dynamics" : "");
         EXPECT_TRUE(u.allFinite());
       }

@@ -2,6 +2,8 @@
 // distance) performs no heap allocation. Counted by interposing malloc in
 // this test binary (glibc's __libc_* entry points do the work; the counter is
 // only armed inside the measured loop). Sanitizer builds own malloc: skipped.
+#include "safeprio/engine/rollout.hpp"
+#include "safeprio/engine/scenario_model.hpp"
 #include "safeprio/engine/sim_world.hpp"
 #include "safeprio/engine/urdf_loader.hpp"
 
@@ -11,6 +13,7 @@
 #include <cstddef>
 
 #include "engine/engine_test_support.hpp"
+#include "engine/scenario_support.hpp"
 
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define SAFEPRIO_COUNT_ALLOCATIONS 0
@@ -75,6 +78,30 @@ TEST(SimWorldAllocations, StepViewAndDistancesDoNotAllocate) {
   g_counting = false;
   EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_TRUE(std::isfinite(sink));
+}
+
+// A whole episode (priorities, controller with every task on, constraint and
+// fitness samples, Bullet) allocates the same for 1 s as for 3 s: only the
+// per-rollout result, never per step.
+TEST(RolloutAllocations, CountDoesNotGrowWithTheEpisodeLength) {
+  if (!SAFEPRIO_COUNT_ALLOCATIONS) GTEST_SKIP() << "sanitizer build: malloc is the sanitizer's";
+  auto allocations_of = [](const std::string& duration_s) {
+    const ScenarioModel model(testing::parse_text(testing::short_rb("rb2", duration_s)));
+    Rollout rollout(model);
+    const Eigen::VectorXd alpha = Eigen::Vector3d::Constant(0.5);
+    const RolloutResult warm = rollout.run_fixed_alpha(alpha);
+    EXPECT_FALSE(warm.diverged) << warm.status;
+    g_allocations = 0;
+    g_counting = true;
+    const RolloutResult r = rollout.run_fixed_alpha(alpha);
+    g_counting = false;
+    EXPECT_EQ(r.steps, warm.steps);
+    return g_allocations.load();
+  };
+  const long short_run = allocations_of("1");
+  const long long_run = allocations_of("3");
+  EXPECT_EQ(long_run, short_run) << "2000 more steps allocated " << long_run - short_run << " more times";
+  EXPECT_LT(short_run, 20);
 }
 
 }  // namespace
