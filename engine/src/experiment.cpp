@@ -467,20 +467,21 @@ void Driver::run_all(const std::vector<int>& queue) {
       Repetition& r = reps_[static_cast<std::size_t>(queue[k])];
       try {
         run_repetition(r);
+        nlohmann::json state = r.optimizer->state();
+        std::lock_guard lock(mutex_);
+        progress_[static_cast<std::size_t>(r.rep)].running = false;
+        snapshot_locked(r, std::move(state));
+        if (r.finished()) {
+          finished_[static_cast<std::size_t>(r.rep)] = true;
+          flush_finished_locked();
+          if (writing() && options_.checkpoint_every > 0) checkpoint_locked();
+        }
       } catch (...) {
+        // Kept for run_all to rethrow; the stop request only ends the other loops.
         std::lock_guard lock(mutex_);
         if (!error_) error_ = std::current_exception();
-        request_stop(RunStatus::kInterrupted);  // only to end the other loops: run_all rethrows
+        request_stop(RunStatus::kInterrupted);
         return;
-      }
-      nlohmann::json state = r.optimizer->state();
-      std::lock_guard lock(mutex_);
-      progress_[static_cast<std::size_t>(r.rep)].running = false;
-      snapshot_locked(r, std::move(state));
-      if (r.finished()) {
-        finished_[static_cast<std::size_t>(r.rep)] = true;
-        flush_finished_locked();
-        if (writing() && options_.checkpoint_every > 0) checkpoint_locked();
       }
     }
   };
