@@ -60,8 +60,9 @@ struct Checkpoint {
   std::uint64_t log_bytes = 0;  ///< valid prefix of log.csv: the header and the rows of finished repetitions
   long log_rows = 0;            ///< rows (without the header) in that prefix
   /// Control steps simulated by all sessions so far. Exact in the checkpoint
-  /// of a stopped run; a periodic one also counts iterations that other
-  /// repetitions had in flight and will redo after a crash.
+  /// of a stopped run; a periodic one written while several repetitions run
+  /// also counts their steps since their own last snapshot (redone after a
+  /// crash).
   long simulated_steps = 0;
   double wall_s = 0.0;          ///< wall time of all sessions so far
   int resumes = 0;              ///< sessions before this one minus one
