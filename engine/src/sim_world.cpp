@@ -55,6 +55,13 @@ struct SimWorld::BulletWorld {
   btMultiBodyConstraintSolver solver;
   btMultiBodyDynamicsWorld world{&dispatcher, &broadphase, &solver, &configuration};
   std::unique_ptr<btMultiBody> body;
+  // Direct step: the weights the world applies each step (m g, N), and the
+  // articulated-body algorithm's scratch, reserved once so no step allocates.
+  btVector3 base_weight_N;
+  btAlignedObjectArray<btVector3> link_weights_N;
+  btAlignedObjectArray<btScalar> scratch_r;
+  btAlignedObjectArray<btVector3> scratch_v;
+  btAlignedObjectArray<btMatrix3x3> scratch_m;
   std::vector<PrincipalFrame> link_frames;
   // Distance-query shapes: index 0 is the base, index i + 1 body i.
   std::vector<std::vector<ShapeOnBody>> body_shapes;
@@ -113,6 +120,7 @@ SimWorld::SimWorld(const RobotModel& model, const WorldOptions& options)
   b.body->setCanSleep(false);
   b.world.addMultiBody(b.body.get());
   b.world.setGravity(to_bt(options.gravity_mps2));
+  prepare_direct_step(b);
 
   b.body_shapes.resize(static_cast<std::size_t>(n) + 1);
   auto add_shapes = [&](std::size_t slot, const std::vector<CollisionShape>& shapes) {
@@ -125,6 +133,56 @@ SimWorld::SimWorld(const RobotModel& model, const WorldOptions& options)
 }
 
 SimWorld::~SimWorld() = default;
+
+// The weights are the products btMultiBodyDynamicsWorld::applyGravity forms
+// every step (gravity times mass, the same operands, so the same doubles).
+// Scratch capacities are the sizes the articulated-body algorithm resizes
+// its arrays to (Bullet 3.24: 2 dof + 7 scalars, 8 links + 6 vectors,
+// 4 links + 4 matrices).
+void SimWorld::prepare_direct_step(BulletWorld& b) {
+  const btMultiBody& body = *b.body;
+  const btVector3 gravity = b.world.getGravity();
+  const int links = body.getNumLinks();
+  b.base_weight_N = gravity * body.getBaseMass();
+  b.link_weights_N.resize(links);
+  for (int j = 0; j < links; ++j) b.link_weights_N[j] = gravity * body.getLinkMass(j);
+  b.scratch_r.reserve(2 * body.getNumDofs() + 7);
+  b.scratch_v.reserve(8 * links + 6);
+  b.scratch_m.reserve(4 * links + 4);
+}
+
+// One step of btMultiBodyDynamicsWorld::stepSimulation(dt, 0, dt) for a lone
+// multibody without colliders or constraints, reduced to the calls that
+// change its joint state, in the world's order (Bullet 3.24):
+//   applyGravity                  -> add m g to every link
+//   solveExternalForces           -> articulated-body algorithm, q̇ += dt q̈
+//                                    (clamped at the max coordinate velocity)
+//   solveInternalConstraints      -> apply and clear the constraint Δq̇
+//                                    (zero here; kept: it also turns −0 into +0)
+//   integrateMultiBodyTransforms  -> q += dt q̇ with the new q̇
+//   clearForces                   -> clear link forces and joint torques
+// Skipped, with why they leave q and q̇ untouched: predictPositionsMultiDof
+// and forwardKinematics only fill the interpolated and cached world
+// transforms read by collision detection and debug drawing; collision
+// detection, islands and the solver have no colliders, contacts or
+// constraints to act on; the split-impulse velocity added and removed around
+// the position update is zero; clearConstraintForces clears forces nothing
+// ever sets; the sleeping test is off (setCanSleep(false)) and, without
+// colliders, the world never sees the body as asleep anyway.
+void SimWorld::step_multibody_directly() {
+  BulletWorld& b = *bullet_;
+  btMultiBody& body = *b.body;
+  const double dt_s = options_.dt_s;
+  body.addBaseForce(b.base_weight_N);
+  for (int j = 0; j < body.getNumLinks(); ++j) body.addLinkForce(j, b.link_weights_N[j]);
+  body.computeAccelerationsArticulatedBodyAlgorithmMultiDof(dt_s, b.scratch_r, b.scratch_v, b.scratch_m,
+                                                            /*isConstraintPass=*/false,
+                                                            /*jointFeedbackInWorldSpace=*/false,
+                                                            /*jointFeedbackInJointFrame=*/false);
+  body.processDeltaVeeMultiDof2();
+  body.stepPositionsMultiDof(dt_s);
+  body.clearForcesAndTorques();
+}
 
 int SimWorld::add_obstacle(const Obstacle& obstacle) {
   BulletWorld& b = *bullet_;
@@ -204,9 +262,13 @@ bool SimWorld::state_finite() const { return q_.allFinite() && qd_.allFinite(); 
 
 void SimWorld::step(const Eigen::VectorXd& tau) {
   btMultiBody& body = *bullet_->body;
-  // Bullet clears applied torques after every internal step.
+  // Bullet clears applied torques after every step.
   for (int i = 0; i < dof(); ++i) body.addJointTorque(i, tau[i]);
-  bullet_->world.stepSimulation(options_.dt_s, 0, options_.dt_s);
+  if (options_.use_world_pipeline) {
+    bullet_->world.stepSimulation(options_.dt_s, 0, options_.dt_s);
+  } else {
+    step_multibody_directly();
+  }
   time_s_ += options_.dt_s;
   read_state_from_bullet();
 }

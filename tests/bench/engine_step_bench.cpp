@@ -1,7 +1,10 @@
 // Per-step cost of the simulation loop: a bare Bullet step against a step
 // plus everything the controller and the constraints read each step (the
 // DynamicsView with 3 task frames and 8 point-obstacle distances), for the
-// KUKA LWR (7 DOF) and the iCub upper body (17 DOF).
+// KUKA LWR (7 DOF) and the iCub upper body (17 DOF). The bare step is timed
+// both ways SimWorld can take it: the default direct multibody step and
+// Bullet's world pipeline, stepSimulation (WorldOptions::use_world_pipeline;
+// both give bitwise the same states, tests/engine/sim_world_step_test.cpp).
 #include "safeprio/engine/sim_world.hpp"
 #include "safeprio/engine/urdf_loader.hpp"
 
@@ -71,13 +74,15 @@ void add_walls(SimWorld& world) {
 
 // Gravity compensation keeps the robot near its start, so every iteration
 // simulates the same kind of state; the reset every 2000 steps is amortized.
-void run(benchmark::State& state, bool is_icub, bool full) {
+void run(benchmark::State& state, bool is_icub, bool full, bool world_pipeline = false) {
   const Setup& s = cached(is_icub);
   if (!s.model) {
     state.SkipWithError("iCub model (../shared/real-models/icub) is absent");
     return;
   }
-  SimWorld world(*s.model);
+  WorldOptions options;
+  options.use_world_pipeline = world_pipeline;
+  SimWorld world(*s.model, options);
   add_walls(world);
   for (const auto& f : s.frames) world.request_frame(f);
   for (const auto& c : s.check_points) world.add_check_point(c, 0.0);
@@ -105,13 +110,17 @@ void run(benchmark::State& state, bool is_icub, bool full) {
 }
 
 void BM_LwrBareBulletStep(benchmark::State& state) { run(state, false, false); }
+void BM_LwrBareWorldPipelineStep(benchmark::State& state) { run(state, false, false, true); }
 void BM_LwrStepViewDistances(benchmark::State& state) { run(state, false, true); }
 void BM_IcubBareBulletStep(benchmark::State& state) { run(state, true, false); }
+void BM_IcubBareWorldPipelineStep(benchmark::State& state) { run(state, true, false, true); }
 void BM_IcubStepViewDistances(benchmark::State& state) { run(state, true, true); }
 
 BENCHMARK(BM_LwrBareBulletStep);
+BENCHMARK(BM_LwrBareWorldPipelineStep);
 BENCHMARK(BM_LwrStepViewDistances);
 BENCHMARK(BM_IcubBareBulletStep);
+BENCHMARK(BM_IcubBareWorldPipelineStep);
 BENCHMARK(BM_IcubStepViewDistances);
 
 }  // namespace

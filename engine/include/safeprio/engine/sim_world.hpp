@@ -4,7 +4,7 @@
 // generalized-velocity clamp raised, self-collision off) built once from a
 // shared RobotModel; `reset` rewinds it between rollouts without rebuilding.
 // Each `step` applies the given joint torques and advances Bullet by one
-// fixed step, `stepSimulation(dt, 0)`. Obstacles are static collision
+// step of its semi-implicit Euler integrator. Obstacles are static collision
 // objects for the distance queries; the robot has no Bullet colliders, so no
 // contact forces arise (obstacles are constraints of the optimization, as in
 // the paper, not physical walls). `update_view` fills the controller's
@@ -47,6 +47,11 @@ struct WorldOptions {
   Eigen::Vector3d gravity_mps2 = Eigen::Vector3d(0.0, 0.0, -9.81);
   /// Bullet clamps generalized velocities at this value (its default is 100).
   double max_coordinate_velocity = 1e6;
+  /// false: `step` calls btMultiBody's own dynamics and integrator directly,
+  /// in the order btMultiBodyDynamicsWorld does (bitwise the same q and q̇,
+  /// without the collision and constraint pipeline, which has nothing to do
+  /// here; docs/ENGINE.md). true: `step` calls world.stepSimulation(dt, 0, dt).
+  bool use_world_pipeline = false;
 };
 
 class SimWorld final : public control::InverseDynamics {
@@ -123,6 +128,8 @@ class SimWorld final : public control::InverseDynamics {
     BodyPoint point;
     double radius_m = 0.0;
   };
+  static void prepare_direct_step(BulletWorld& b);
+  void step_multibody_directly();
   void read_state_from_bullet();
   void ensure_kinematics();
 
