@@ -1,5 +1,14 @@
 # The thin `safeprio` executable: one cmd_<name>.cpp per subcommand, each
 # registering itself (see command.hpp), so the glob below is the whole list.
+
+# The commit a build came from, for provenance (regression baselines): read at
+# configure time; "unknown" outside a git checkout.
+execute_process(COMMAND git rev-parse --short HEAD WORKING_DIRECTORY ${SAFEPRIO_SOURCE_DIR}
+                OUTPUT_VARIABLE SAFEPRIO_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE
+                RESULT_VARIABLE safeprio_git_status ERROR_QUIET)
+if(NOT safeprio_git_status EQUAL 0 OR NOT SAFEPRIO_GIT_COMMIT)
+  set(SAFEPRIO_GIT_COMMIT unknown)
+endif()
 configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/safeprio/version.hpp @ONLY)
 file(GLOB SAFEPRIO_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 add_executable(safeprio main.cpp ${SAFEPRIO_CLI_COMMANDS})

@@ -9,7 +9,7 @@ namespace {
 
 RunFunction setup_version(CLI::App&) {
   return [] {
-    std::cout << "safeprio " << kVersion << " (" << kBuildType << ")\n";
+    std::cout << "safeprio " << kVersion << " (" << kBuildType << ", commit " << kCommit << ")\n";
     return int{kSuccess};
   };
 }

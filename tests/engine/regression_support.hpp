@@ -1,0 +1,62 @@
+// Fixtures of the regression tests: short scenario files that baselines can
+// point at, fresh output folders, JSON files, and the executable.
+#pragma once
+
+#include "engine/scenario_support.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <sys/wait.h>
+
+namespace safeprio::engine::testing {
+
+namespace fs = std::filesystem;
+
+/// An empty folder of its own for one test.
+inline fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test-output" / "regression" / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+/// RB1 shortened to `duration_s` as a file in `dir` (URDF path made absolute,
+/// so the file works from anywhere), with a small budget.
+inline fs::path write_short_rb1(const fs::path& dir, const std::string& duration_s = "2", long budget = 12) {
+  std::string text = short_rb("rb1", duration_s);
+  const std::string from = "urdf: ../robots/", to = "urdf: " + scenario_dir() + "/../robots/";
+  text.replace(text.find(from), from.size(), to);
+  const std::string budget_from = "budget: 400";
+  text.replace(text.find(budget_from), budget_from.size(), "budget: " + std::to_string(budget));
+  const fs::path path = dir / "short_rb1.yaml";
+  std::ofstream(path) << text;
+  return path;
+}
+
+inline nlohmann::json read_json(const fs::path& path) { return nlohmann::json::parse(std::ifstream(path)); }
+inline void write_json(const fs::path& path, const nlohmann::json& j) { std::ofstream(path) << j.dump(2) << "\n"; }
+
+#ifdef SAFEPRIO_EXE
+struct CommandRun {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr
+};
+
+inline CommandRun run_safeprio(const std::string& args) {
+  CommandRun r;
+  const std::string command = std::string(SAFEPRIO_EXE) + " " + args + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return r;
+  char buffer[4096];
+  while (std::size_t n = fread(buffer, 1, sizeof buffer, pipe)) r.output.append(buffer, n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+#endif
+
+}  // namespace safeprio::engine::testing
