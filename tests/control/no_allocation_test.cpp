@@ -1,51 +1,20 @@
-// Counts every heap allocation in this test binary, to prove that a control
-// step (priorities + tasks + UF torques) allocates nothing. malloc itself is
-// interposed (glibc's __libc_* entry points do the work): Eigen allocates
-// with malloc, not operator new, so counting operator new alone would miss it.
-// The counter is only armed inside the measured loop. Sanitizer builds own
-// malloc: skipped there.
+// A control step (priorities + tasks + UF torques, on both evaluation paths)
+// performs no heap allocation: every malloc of the measured loop is counted
+// (common/malloc_counter.hpp).
 #include "safeprio/control/multi_task_controller.hpp"
 #include "safeprio/control/priority_profile.hpp"
 
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstddef>
 #include <random>
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define SAFEPRIO_COUNT_ALLOCATIONS 0
-#else
-#define SAFEPRIO_COUNT_ALLOCATIONS 1
-#endif
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-#if SAFEPRIO_COUNT_ALLOCATIONS
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* malloc(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t count, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(count, size);
-}
-void* realloc(void* pointer, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(pointer, size);
-}
-}
-#endif
+#include "common/malloc_counter.hpp"
 
 namespace safeprio::control {
 namespace {
+
+using test::g_allocations;
+using test::g_counting;
 
 struct ViewInverseDynamics final : InverseDynamics {
   const DynamicsView* view = nullptr;

@@ -1,7 +1,6 @@
 // The per-step path (step, update_view, check-point distances, a GJK body
-// distance) performs no heap allocation. Counted by interposing malloc in
-// this test binary (glibc's __libc_* entry points do the work; the counter is
-// only armed inside the measured loop). Sanitizer builds own malloc: skipped.
+// distance, a whole rollout) performs no heap allocation; every malloc of the
+// measured code is counted (common/malloc_counter.hpp).
 #include "safeprio/engine/rollout.hpp"
 #include "safeprio/engine/scenario_model.hpp"
 #include "safeprio/engine/sim_world.hpp"
@@ -9,45 +8,15 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstddef>
-
+#include "common/malloc_counter.hpp"
 #include "engine/engine_test_support.hpp"
 #include "engine/scenario_support.hpp"
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define SAFEPRIO_COUNT_ALLOCATIONS 0
-#else
-#define SAFEPRIO_COUNT_ALLOCATIONS 1
-#endif
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-#if SAFEPRIO_COUNT_ALLOCATIONS
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* malloc(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t count, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(count, size);
-}
-void* realloc(void* pointer, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(pointer, size);
-}
-}
-#endif
-
 namespace safeprio::engine {
 namespace {
+
+using safeprio::test::g_allocations;
+using safeprio::test::g_counting;
 
 TEST(SimWorldAllocations, StepViewAndDistancesDoNotAllocate) {
   if (!SAFEPRIO_COUNT_ALLOCATIONS) GTEST_SKIP() << "sanitizer build: malloc is the sanitizer's";
