@@ -505,8 +505,11 @@ ordered_json regression_json(const std::vector<BaselineOutcome>& outcomes, const
 
 Baseline updated_baseline(const Baseline& baseline, const BaselineOutcome& outcome, const Provenance& provenance) {
   if (outcome.violations != 0 || !std::isfinite(outcome.fitness))
-    throw BaselineError(baseline.file + ": not updated: the new solution " +
-                        (outcome.violations != 0 ? "violates constraints" : "has no finite fitness") +
+    throw BaselineError(baseline.file + ": not updated: " +
+                        (outcome.violations < 0   ? std::string("the optimization could not run")
+                         : outcome.violations > 0 ? "the new solution violates " + std::to_string(outcome.violations) +
+                                                        " constraints"
+                                                  : std::string("the new solution has no finite fitness")) +
                         "; a baseline stores only a safe solution");
   Baseline b = baseline;
   b.params = outcome.params;

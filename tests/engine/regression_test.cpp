@@ -131,6 +131,30 @@ TEST(Regression, ChangedViolationCountFailsTheReplay) {
   EXPECT_NE(describe(o, o.checks[0]).find("violation count changed"), std::string::npos);
 }
 
+// A controller change can make the start infeasible for cmaes11-constrained:
+// that is a failed check of the baseline, not bad input.
+TEST(Regression, OptimizationThatCannotStartFailsTheCheck) {
+  const RunAndBaseline r = make_run("cannot_start");
+  std::string text = testing::read_text(r.scenario.string());
+  const std::string from = "limits: [320, 320, 176, 176, 110, 40, 40]";
+  text.replace(text.find(from), from.size(), "limits: [1, 1, 1, 1, 1, 1, 1]");  // gravity alone violates these
+  std::ofstream(r.scenario) << text;
+  BaselineOutcome o;
+  ASSERT_NO_THROW(o = check_baseline(r.baseline, {}));
+  ASSERT_EQ(o.checks.size(), 2u);
+  EXPECT_FALSE(check_of(o, CheckKind::kReplay).passed);
+  const CheckResult& opt = check_of(o, CheckKind::kOptimization);
+  EXPECT_FALSE(opt.passed);
+  EXPECT_NE(opt.reason.find("could not run"), std::string::npos) << opt.reason;
+  EXPECT_NE(opt.reason.find("infeasible start"), std::string::npos) << opt.reason;
+  try {
+    updated_baseline(r.baseline, o, kProvenance);
+    ADD_FAILURE() << "an optimization that did not run must not be stored";
+  } catch (const BaselineError& e) {
+    EXPECT_NE(std::string(e.what()).find("not updated: the optimization could not run"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Regression, BaselineFileRoundTrip) {
   const Baseline b = make_run("round_trip").baseline;
   write_baseline(b);

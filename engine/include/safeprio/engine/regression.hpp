@@ -130,7 +130,7 @@ struct BaselineOutcome {
   std::vector<double> params;
   double fitness = 0.0;
   std::vector<double> constraints;
-  int violations = 0;
+  int violations = 0;                      ///< −1: the optimization could not run
   long evaluations = 0;
   bool passed() const;
 };
