@@ -205,6 +205,34 @@ TEST(Regression, UpdateStoresTheNewResultAndKeepsTolerances) {
   EXPECT_THROW(updated_baseline(b, unsafe, now), BaselineError);
 }
 
+// --update --replay-only keeps the stored priorities and stores their new φ.
+TEST(Regression, UpdateFromAReplayKeepsTheParameters) {
+  Baseline b = make_run("update_replay").baseline;
+  const double phi = b.fitness;
+  b.fitness = phi - 0.5;
+  RegressionOptions replay_only;
+  replay_only.replay_only = true;
+  const BaselineOutcome o = check_baseline(b, replay_only);
+  const Baseline updated = updated_baseline(b, o, kProvenance);
+  EXPECT_EQ(updated.params, b.params);
+  EXPECT_EQ(updated.fitness, phi);
+  EXPECT_EQ(updated.evaluations, b.evaluations);
+}
+
+TEST(Regression, AnUnsafeRunMakesNoBaseline) {
+  const RunAndBaseline r = make_run("unsafe");
+  nlohmann::json result = r.result;
+  result["constraints"][3] = 0.25;
+  try {
+    baseline_from_result(result, "result.json", r.scenario.string(), (r.dir / "b.json").string(), kProvenance, {});
+    ADD_FAILURE() << "expected a BaselineError";
+  } catch (const BaselineError& e) {
+    EXPECT_NE(std::string(e.what()).find("result.json: constraints: the run's best violates 1 constraints"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(Regression, RegressionJsonCountsChecks) {
   Baseline b = make_run("json").baseline;
   RegressionOptions replay_only;
