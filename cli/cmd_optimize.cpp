@@ -1,7 +1,9 @@
 // `safeprio optimize SCENARIO`: learn safe task priorities for a scenario
 // (engine/experiment.hpp) and write the run directory (docs/FORMATS.md).
 #include "command.hpp"
+#include "safeprio/engine/checkpoint.hpp"
 #include "safeprio/engine/experiment.hpp"
+#include "safeprio/engine/mpi_cluster.hpp"
 #include "safeprio/version.hpp"
 
 #include "safeprio/reports/report.hpp"
@@ -14,6 +16,7 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <thread>
 
 namespace safeprio::cli {
 namespace {
@@ -31,6 +34,7 @@ struct OptimizeOptions {
   long checkpoint_every = 200;
   long stop_after = 0;
   std::optional<std::string> resume;  ///< set by --resume; empty value: the --out directory
+  bool mpi = false;
 };
 
 // A stopped run is not a failure nor bad input: the job is unfinished and
@@ -66,12 +70,16 @@ class InterruptScope {
   struct sigaction old_int_ {}, old_term_ {};
 };
 
-int run_optimize(const OptimizeOptions& o) {
+engine::Scenario load_with_overrides(const OptimizeOptions& o) {
   engine::Scenario scenario = engine::load_scenario(o.scenario);
   if (o.algo) scenario.optimizer.algorithm = *o.algo;
   if (o.budget) scenario.optimizer.budget = *o.budget;
   if (o.reps) scenario.repetitions = *o.reps;
   if (o.seed) scenario.seed = *o.seed;
+  return scenario;
+}
+
+std::string out_dir(const OptimizeOptions& o, const engine::Scenario& scenario) {
   std::string out = o.out.empty() ? "runs/" + scenario.name : o.out;
   if (o.resume && !o.resume->empty()) {
     if (!o.out.empty() && std::filesystem::path(o.out).lexically_normal() !=
@@ -79,8 +87,11 @@ int run_optimize(const OptimizeOptions& o) {
       throw std::invalid_argument("--resume " + *o.resume + " and --out " + o.out + " name different directories");
     out = *o.resume;
   }
-  const engine::ScenarioModel model(std::move(scenario));
+  return out;
+}
 
+int run_optimize(const OptimizeOptions& o, const engine::ScenarioModel& model, const std::string& out,
+                 const engine::RemoteEvaluator* remote) {
   engine::ExperimentOptions options;
   options.threads = o.threads;
   options.out_dir = out;
@@ -91,6 +102,7 @@ int run_optimize(const OptimizeOptions& o) {
   options.stop_after = o.stop_after;
   options.resume = o.resume.has_value();
   options.interrupt = &g_interrupt;
+  options.remote = remote;
   g_interrupt.store(0);
   const engine::ExperimentResult result = [&] {
     const InterruptScope scope;
@@ -116,6 +128,61 @@ int run_optimize(const OptimizeOptions& o) {
   }
   std::cout << "wrote " << out << "/{config.yaml,log.csv,result.json,best_rollout.csv}\n";
   return kSuccess;
+}
+
+int run_optimize(const OptimizeOptions& o) {
+  engine::Scenario scenario = load_with_overrides(o);
+  const std::string out = out_dir(o, scenario);
+  const engine::ScenarioModel model(std::move(scenario));
+  return run_optimize(o, model, out, nullptr);
+}
+
+// SPMD under mpirun (docs/MPI.md): every rank loads the scenario; rank 0
+// runs the experiment, the others evaluate what it sends and print nothing.
+int run_optimize_mpi(const OptimizeOptions& o) {
+  const engine::MpiSession session;
+  std::optional<engine::ScenarioModel> model;
+  std::string out, error;
+  try {
+    engine::Scenario scenario = load_with_overrides(o);
+    out = out_dir(o, scenario);
+    model.emplace(std::move(scenario));
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  // Bad input fails on every rank alike; the lowest failing rank says why.
+  if (const int failed = session.first_failure(error.empty()); failed >= 0) {
+    if (session.rank() == failed) std::cerr << "safeprio: error: " << error << '\n';
+    return kBadInput;
+  }
+  const std::uint64_t config =
+      std::stoull(engine::fnv1a64_hex(engine::to_yaml(model->scenario()) + kVersion), nullptr, 16);
+  const bool same = session.broadcast(config) == config;
+  if (const int failed = session.first_failure(same); failed >= 0) {
+    if (session.rank() == failed)
+      std::cerr << "safeprio: error: rank " << failed << " has another scenario or safeprio version than rank 0 "
+                << "(the scenario, its files and the binary must be the same on every machine)\n";
+    return kBadInput;
+  }
+  const int threads = o.threads >= 1 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const std::vector<int> slots = session.all_gather(threads);
+
+  if (session.rank() != 0) {
+    const auto shared = std::shared_ptr<const engine::ScenarioModel>(&*model, [](const engine::ScenarioModel*) {});
+    const engine::RolloutProblem problem(shared);
+    try {
+      return engine::serve_batches(session, problem, threads);
+    } catch (const std::exception& e) {
+      std::cerr << "safeprio: error: rank " << session.rank() << ": " << e.what() << '\n';
+      session.abort(kBadInput);
+    }
+  }
+  engine::MpiDispatcher dispatcher(session, slots, model->scenario().parameter_count());
+  // The workers leave with rank 0's exit status (2 when this throws: the
+  // dispatcher's destructor).
+  const int code = run_optimize(o, *model, out, &dispatcher);
+  dispatcher.finish(code);
+  return code;
 }
 
 RunFunction setup_optimize(CLI::App& app) {
@@ -144,7 +211,9 @@ RunFunction setup_optimize(CLI::App& app) {
                  "Continue the run in DIR (default: the --out directory) from its checkpoint.json; the result "
                  "equals an uninterrupted run's")
       ->expected(0, 1);
-  return [o] { return run_optimize(*o); };
+  app.add_flag("--mpi", o->mpi,
+               "Share the evaluations with the other ranks of an mpirun job (docs/MPI.md); rank 0 writes the run");
+  return [o] { return o->mpi ? run_optimize_mpi(*o) : run_optimize(*o); };
 }
 
 const CommandRegistrar registrar{{"optimize", "Learn safe soft task priorities for a scenario", setup_optimize}};

@@ -13,6 +13,11 @@ function(safeprio_add_library name)
   target_link_libraries(safeprio_${name} PUBLIC ${ARG_PUBLIC_DEPS}
                                          PRIVATE safeprio::warnings ${ARG_PRIVATE_DEPS})
   set_target_properties(safeprio_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  # The MPI backend of the batch evaluator (engine/src/mpi_cluster.cpp).
+  if(name STREQUAL "engine" AND SAFEPRIO_HAVE_MPI)
+    target_link_libraries(safeprio_${name} PRIVATE MPI::MPI_CXX)
+    target_compile_definitions(safeprio_${name} PRIVATE SAFEPRIO_HAVE_MPI=1)
+  endif()
 endfunction()
 
 # safeprio_add_gtest(NAME LIBRARY PREFIX LABEL SOURCES ... LIBS ...)

@@ -487,7 +487,9 @@ void Driver::run_all(const std::vector<int>& queue) {
   };
   // Repetitions are taken in order, so log.csv can be written early; each
   // one's candidates share the same threads (nested parallelism).
-  const int runners = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(batch_.threads()), queue.size()));
+  // With remote slots, enough repetitions run to keep them busy too.
+  const int runners =
+      static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(batch_.concurrency()), queue.size()));
   if (runners <= 1) {
     runner();
   } else {
@@ -550,7 +552,7 @@ ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOpti
   const Scenario& s = model.scenario();
   auto shared = std::shared_ptr<const ScenarioModel>(&model, [](const ScenarioModel*) {});
   const RolloutProblem problem(shared);
-  const BatchEvaluator batch(problem, options.threads);
+  const BatchEvaluator batch(problem, options.threads, options.remote);
 
   ExperimentResult out;
   out.start_params = s.optimizer.start;
@@ -646,7 +648,10 @@ ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOpti
               {"repetitions", rep_json},
               {"model", model_json(model)},
               {"wall_s", out.wall_s},
-              {"execution", {{"threads", batch.threads()}, {"resumes", driver.resumes()}}}};
+              {"execution",
+               {{"threads", batch.threads()},
+                {"remote_slots", batch.concurrency() - batch.threads()},
+                {"resumes", driver.resumes()}}}};
   if (!options.out_dir.empty()) {
     const fs::path dir(options.out_dir);
     write_text(dir / "result.json", out.json.dump(2) + "\n");

@@ -8,6 +8,9 @@
 #include "safeprio/engine/rollout.hpp"
 #include "safeprio/optimize/problem.hpp"
 
+#include <condition_variable>
+#include <deque>
+#include <exception>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -44,8 +47,12 @@ class RolloutProblem final : public optimize::Problem {
   RolloutResult rollout(const Eigen::VectorXd& x, const RolloutOptions& options) const;
 
   const ScenarioModel& model() const { return *model_; }
-  /// Control steps simulated by all evaluate() calls so far.
+  /// Control steps simulated by all evaluate() calls so far, including those
+  /// other processes simulated for this problem (add_simulated_steps).
   long simulated_steps() const;
+  /// Counts steps that another process (an MPI worker rank) simulated for
+  /// evaluations of this problem.
+  void add_simulated_steps(long steps) const;
 
  private:
   std::unique_ptr<Rollout> acquire() const;
@@ -57,17 +64,80 @@ class RolloutProblem final : public optimize::Problem {
   mutable long simulated_steps_ = 0;
 };
 
-/// Evaluates a batch of candidates on a fixed number of threads (oneTBB).
-/// Results are in candidate order and identical for any thread count.
+/// Candidates waiting for an evaluation slot, shared by the threads of a
+/// BatchEvaluator (local slots) and a remote side (engine/mpi_cluster.hpp).
+/// Any slot may take any candidate: an evaluation depends only on the
+/// candidate and the mode, so results do not depend on the schedule.
+/// Thread-safe.
+class CandidateQueue {
+ public:
+  struct Item {
+    const Eigen::VectorXd* x = nullptr;
+    optimize::EvaluationMode mode = optimize::EvaluationMode::kFull;
+    optimize::Evaluation* out = nullptr;
+    long remote_steps = 0;          ///< control steps a remote slot reported for it
+    std::exception_ptr error;       ///< why it could not be evaluated
+    int* pending = nullptr;         ///< its batch's count of unfinished items
+  };
+
+  // The remote side.
+  /// Moves up to `max` waiting items (oldest first) into `items`, returns how many.
+  std::size_t take(std::vector<Item*>& items, std::size_t max);
+  /// Blocks until an item waits or close() was called.
+  void wait_for_work();
+  /// The taken items are done: their `out` (or `error`) and steps are stored.
+  void finish(const std::vector<Item*>& items);
+  void close();
+  bool closed() const;
+
+  // The local side (BatchEvaluator).
+  void push(std::vector<Item>& items);
+  /// Evaluates waiting items with `run` while fewer than `local_slots` local
+  /// evaluations run, preferring the batch of `pending`; returns when the
+  /// batch is done, or (wait = false) when there is nothing to take.
+  void work(const int& pending, int local_slots, const std::function<void(Item&)>& run, bool wait);
+
+ private:
+  mutable std::mutex mutex_;
+  std::condition_variable changed_;  ///< an item finished or arrived
+  std::condition_variable remote_;   ///< an item arrived or the queue closed
+  std::deque<Item*> waiting_;
+  int local_busy_ = 0;
+  bool closed_ = false;
+};
+
+/// Evaluation capacity in other processes (engine/mpi_cluster.hpp). A remote
+/// evaluation must equal problem.evaluate(x, mode) bit for bit, which holds
+/// when the other side evaluates the same scenario with the same build.
+class RemoteEvaluator {
+ public:
+  virtual ~RemoteEvaluator() = default;
+  /// Evaluations that can run at once on the remote side.
+  virtual int concurrency() const = 0;
+  /// The queue the remote side takes candidates from.
+  virtual CandidateQueue& queue() const = 0;
+};
+
+/// Evaluates a batch of candidates on a fixed number of threads (oneTBB),
+/// and optionally on remote worker slots as well. Results are in candidate
+/// order and identical for any thread count and any remote schedule.
 class BatchEvaluator {
  public:
   /// threads < 1 selects the hardware concurrency.
   BatchEvaluator(const optimize::Problem& problem, int threads);
+  /// With `remote`, batches are shared between this process's threads and the
+  /// remote slots, and remote steps count in problem.simulated_steps().
+  BatchEvaluator(const RolloutProblem& problem, int threads, const RemoteEvaluator* remote);
   ~BatchEvaluator();
   BatchEvaluator(const BatchEvaluator&) = delete;
   BatchEvaluator& operator=(const BatchEvaluator&) = delete;
 
+  /// Threads of this process.
   int threads() const { return threads_; }
+  /// Evaluations that can run at once: threads() plus the remote slots. The
+  /// experiment runs this many repetitions concurrently, so that batches of
+  /// one candidate still keep every slot busy.
+  int concurrency() const;
   std::vector<optimize::Evaluation> evaluate(const std::vector<Eigen::VectorXd>& candidates,
                                              optimize::EvaluationMode mode) const;
   /// Runs `work` inside this evaluator's thread arena, so that parallel work it
@@ -76,8 +146,13 @@ class BatchEvaluator {
   void execute(const std::function<void()>& work) const;
 
  private:
+  std::vector<optimize::Evaluation> evaluate_shared(const std::vector<Eigen::VectorXd>& candidates,
+                                                    optimize::EvaluationMode mode) const;
+
   const optimize::Problem& problem_;
+  const RolloutProblem* rollout_problem_ = nullptr;  ///< set with a remote side
   int threads_;
+  const RemoteEvaluator* remote_ = nullptr;
   struct Arena;  // the oneTBB arena, kept out of this header
   std::unique_ptr<Arena> arena_;
 };
