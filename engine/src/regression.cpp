@@ -92,14 +92,24 @@ class Reader {
     return x;
   }
 
-  std::int64_t integer(const json& parent, const std::string& path, const std::string& key, std::int64_t min) const {
+  std::int64_t integer(const json& parent, const std::string& path, const std::string& key, std::int64_t min,
+                       std::int64_t max = std::numeric_limits<int>::max()) const {
     const json& j = require(parent, path, key);
     if (!j.is_number_integer()) fail(join(path, key), "expected an integer, got " + (j.is_number() ? j.dump() : type_of(j)));
     if (j.is_number_unsigned() && j.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
       fail(join(path, key), "integer out of range: " + j.dump());
     const auto value = j.get<std::int64_t>();
-    if (value < min) fail(join(path, key), "expected an integer ≥ " + std::to_string(min) + ", got " + j.dump());
+    if (value < min || value > max)
+      fail(join(path, key), "expected an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "], got " + j.dump());
     return value;
+  }
+
+  // Seeds are 64-bit unsigned (scenario.seed).
+  std::uint64_t seed(const json& parent, const std::string& path, const std::string& key) const {
+    const json& j = require(parent, path, key);
+    if (!j.is_number_unsigned())
+      fail(join(path, key), "expected an integer ≥ 0, got " + (j.is_number() ? j.dump() : type_of(j)));
+    return j.get<std::uint64_t>();
   }
 
   std::vector<double> numbers(const json& parent, const std::string& path, const std::string& key) const {
@@ -188,7 +198,7 @@ Baseline baseline_from_json(const json& j, const std::string& file) {
     const json& run = r.object(j, "", "run");
     r.check_keys(run, "run", {"algorithm", "seed", "budget", "repetitions"});
     b.algorithm = r.string(run, "run", "algorithm");
-    b.seed = static_cast<std::uint64_t>(r.integer(run, "run", "seed", 0));
+    b.seed = r.seed(run, "run", "seed");
     b.budget = static_cast<long>(r.integer(run, "run", "budget", 1));
     b.repetitions = static_cast<int>(r.integer(run, "run", "repetitions", 1));
   } else if (j.contains("run")) {
@@ -322,7 +332,7 @@ Baseline baseline_from_result(const json& result, const std::string& result_labe
   b.scenario = relative_to_file(scenario_file, file);
   b.kind = BaselineKind::kOptimization;
   b.algorithm = r.string(result, "", "algo");
-  b.seed = static_cast<std::uint64_t>(r.integer(result, "", "seed", 0));
+  b.seed = r.seed(result, "", "seed");
   b.budget = static_cast<long>(r.integer(result, "", "budget", 1));
   const json& reps = r.require(result, "", "repetitions");
   if (!reps.is_array() || reps.empty()) r.fail("repetitions", "expected a non-empty array");
