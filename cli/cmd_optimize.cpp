@@ -170,6 +170,11 @@ int run_optimize_mpi(const OptimizeOptions& o) {
   if (session.rank() != 0) {
     const auto shared = std::shared_ptr<const engine::ScenarioModel>(&*model, [](const engine::ScenarioModel*) {});
     const engine::RolloutProblem problem(shared);
+    // mpirun passes Ctrl-C on as SIGTERM to every rank: rank 0 then ends the
+    // run at the next iteration boundary (checkpoint, exit 128+signal) and
+    // needs the workers until then; it stops them itself.
+    std::signal(SIGINT, SIG_IGN);
+    std::signal(SIGTERM, SIG_IGN);
     try {
       return engine::serve_batches(session, problem, threads);
     } catch (const std::exception& e) {

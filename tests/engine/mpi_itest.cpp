@@ -136,6 +136,32 @@ TEST_F(MpiOptimize, InfeasibleStartFoundOnRankZeroStopsTheWorkersWithExitTwo) {
   EXPECT_EQ(first, r.output.rfind(needle)) << r.output;
 }
 
+// Ctrl-C on mpirun reaches every rank as SIGTERM: the workers keep serving
+// until rank 0 has checkpointed at its next iteration boundary, and the run
+// resumed under MPI ends with the files of an uninterrupted plain run.
+TEST_F(MpiOptimize, InterruptedRunCheckpointsAndResumesToThePlainRunsFiles) {
+  const fs::path scenario = write_scenario("sigint_rb1.yaml", testing::short_rb("rb1", "2"));
+  const std::string args = " optimize " + scenario.string() + " --budget 100 --reps 2 --seed 7 --quiet --no-report ";
+  const fs::path whole = out_dir("sigint_whole"), split = out_dir("sigint_split");
+  ASSERT_EQ(run(std::string(SAFEPRIO_EXE) + args + "--threads 1 --out " + whole.string()).exit_code, 0);
+
+  const std::string start = mpirun(2) + SAFEPRIO_EXE + args + "--mpi --threads 1 --checkpoint-every 10 --out " +
+                            split.string();
+  const CommandRun interrupted =
+      run("sh -c '" + start + " & pid=$!; while [ ! -f " + (split / "checkpoint.json").string() +
+          " ]; do sleep 0.02; done; kill -INT $pid; wait $pid; echo exit=$?'");
+  EXPECT_NE(interrupted.output.find("interrupted by signal 15; checkpoint written to"), std::string::npos)
+      << interrupted.output;
+  ASSERT_FALSE(fs::exists(split / "result.json")) << interrupted.output;
+
+  const CommandRun resumed = run(mpirun(2) + SAFEPRIO_EXE + args + "--mpi --threads 1 --resume " + split.string());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(result_without_timing(split), result_without_timing(whole));
+  EXPECT_EQ(read(split / "log.csv"), read(whole / "log.csv"));
+  EXPECT_EQ(read(split / "best_rollout.csv"), read(whole / "best_rollout.csv"));
+  EXPECT_EQ(nlohmann::json::parse(read(split / "result.json"))["execution"]["resumes"], 1);
+}
+
 TEST(MpiCli, PlainRunNeedsNoMpirunAndPrintsNoMpiWarnings) {
   const fs::path scenario = write_scenario("plain_rb1.yaml", testing::short_rb("rb1", "0.5"));
   const CommandRun r = run(std::string(SAFEPRIO_EXE) + " optimize " + scenario.string() +
