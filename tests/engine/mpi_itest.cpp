@@ -112,14 +112,15 @@ TEST_F(MpiOptimize, RunDirectoryIsByteForByteTheSameWithTwoAndThreeRanksAndWitho
 TEST_F(MpiOptimize, BadScenarioEndsEveryRankWithOneMessageAndExitTwo) {
   const fs::path scenario =
       write_scenario("bad_rb1.yaml", testing::edited("rb1", "clearance: 0.01", "clearence: 0.01"));
+  const fs::path dir = out_dir("bad");
   const CommandRun r = run(mpirun(3) + SAFEPRIO_EXE + " optimize " + scenario.string() +
-                           " --threads 1 --quiet --no-report --mpi --out " + out_dir("bad").string());
+                           " --threads 1 --quiet --no-report --mpi --out " + dir.string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   const std::string needle = "constraints.obstacle_distance.clearence";
   const auto first = r.output.find(needle);
   ASSERT_NE(first, std::string::npos) << r.output;
   EXPECT_EQ(first, r.output.rfind(needle)) << "printed more than once:\n" << r.output;
-  EXPECT_FALSE(fs::exists(out_dir("bad") / "result.json"));
+  EXPECT_FALSE(fs::exists(dir)) << "no rank may start the run";
 }
 
 TEST_F(MpiOptimize, InfeasibleStartFoundOnRankZeroStopsTheWorkersWithExitTwo) {
@@ -134,6 +135,23 @@ TEST_F(MpiOptimize, InfeasibleStartFoundOnRankZeroStopsTheWorkersWithExitTwo) {
   const auto first = r.output.find(needle);
   ASSERT_NE(first, std::string::npos) << r.output;
   EXPECT_EQ(first, r.output.rfind(needle)) << r.output;
+}
+
+TEST_F(MpiOptimize, RanksWithDifferentScenariosRefuseToStart) {
+  // MPMD launch: rank 1 gets another budget, as if its copy of the file differed.
+  const fs::path scenario = write_scenario("mismatch_rb1.yaml", testing::short_rb("rb1", "2"));
+  const fs::path dir = out_dir("mismatch");
+  const std::string args = " optimize " + scenario.string() + " --threads 1 --quiet --no-report --mpi --out " +
+                           dir.string();
+  const std::string command = mpirun(1) + SAFEPRIO_EXE + args + " --budget 10 : -n 1 " + SAFEPRIO_EXE + args +
+                              " --budget 11";
+  const CommandRun r = run(command);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  const std::string needle = "rank 1 has another scenario or safeprio version than rank 0";
+  const auto first = r.output.find(needle);
+  ASSERT_NE(first, std::string::npos) << r.output;
+  EXPECT_EQ(first, r.output.rfind(needle)) << r.output;
+  EXPECT_FALSE(fs::exists(dir)) << "no rank may start the run";
 }
 
 // Ctrl-C on mpirun reaches every rank as SIGTERM: the workers keep serving
