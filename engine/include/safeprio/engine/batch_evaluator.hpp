@@ -75,7 +75,9 @@ class CandidateQueue {
     const Eigen::VectorXd* x = nullptr;
     optimize::EvaluationMode mode = optimize::EvaluationMode::kFull;
     optimize::Evaluation* out = nullptr;
-    long remote_steps = 0;          ///< control steps a remote slot reported for it
+    /// Control steps a remote slot simulated for it (a worker rank reports a
+    /// whole message's steps on its first item: only the sum matters).
+    long remote_steps = 0;
     std::exception_ptr error;       ///< why it could not be evaluated
     int* pending = nullptr;         ///< its batch's count of unfinished items
   };
@@ -142,7 +144,9 @@ class BatchEvaluator {
                                              optimize::EvaluationMode mode) const;
   /// Runs `work` inside this evaluator's thread arena, so that parallel work it
   /// starts (e.g. repetitions, each calling evaluate()) shares the same
-  /// `threads()` threads instead of oversubscribing the machine.
+  /// `threads()` threads instead of oversubscribing the machine. With remote
+  /// slots the arena has concurrency() threads, most of them waiting for
+  /// remote results; evaluate() still runs at most threads() evaluations here.
   void execute(const std::function<void()>& work) const;
 
  private:
