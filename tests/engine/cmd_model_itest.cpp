@@ -8,27 +8,14 @@
 #include <string>
 #include <sys/wait.h>
 
+#include "common/command_run.hpp"
 #include "engine/engine_test_support.hpp"
 
 namespace safeprio::engine {
 namespace {
 
-struct CommandResult {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-CommandResult run_model(const std::string& arguments) {
-  const std::string command = std::string(SAFEPRIO_EXE) + " model " + arguments + " 2>&1";
-  CommandResult result;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (pipe == nullptr) return result;
-  std::array<char, 4096> buffer{};
-  while (const std::size_t n = std::fread(buffer.data(), 1, buffer.size(), pipe)) result.output.append(buffer.data(), n);
-  const int status = ::pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
-}
+using CommandResult = safeprio::test::CommandRun;
+CommandResult run_model(const std::string& arguments) { return safeprio::test::run_safeprio("model " + arguments); }
 
 TEST(CmdModel, JsonHasTheDocumentedKeysAndTheLwrStartPose) {
   const CommandResult r =

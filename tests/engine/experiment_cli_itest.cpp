@@ -1,5 +1,6 @@
 // The safeprio executable on scenarios: exit codes and messages for bad
 // input, and thread-count independence of result.json.
+#include "common/command_run.hpp"
 #include "engine/scenario_support.hpp"
 
 #include <gtest/gtest.h>
@@ -16,22 +17,8 @@ namespace {
 namespace fs = std::filesystem;
 using testing::edited;
 
-struct CommandRun {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-CommandRun run_cli(const std::string& args) {
-  CommandRun r;
-  const std::string command = std::string(SAFEPRIO_EXE) + " " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  char buffer[4096];
-  while (std::size_t n = fread(buffer, 1, sizeof buffer, pipe)) r.output.append(buffer, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using safeprio::test::CommandRun;
+CommandRun run_cli(const std::string& args) { return safeprio::test::run_safeprio(args); }
 
 fs::path out_dir(const std::string& name) {
   const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test-output" / "cli" / name;

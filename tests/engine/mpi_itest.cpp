@@ -2,6 +2,7 @@
 // the one of a run without MPI (result.json without its wall times and
 // execution block, log.csv, best_rollout.csv) for 2 and 3 ranks, and bad
 // input ends every rank with one message and exit status 2.
+#include "common/command_run.hpp"
 #include "engine/scenario_support.hpp"
 #include "safeprio/engine/mpi_cluster.hpp"
 
@@ -19,21 +20,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CommandRun {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-CommandRun run(const std::string& command) {
-  CommandRun r;
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (!pipe) return r;
-  char buffer[4096];
-  while (std::size_t n = fread(buffer, 1, sizeof buffer, pipe)) r.output.append(buffer, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using safeprio::test::CommandRun;
+CommandRun run(const std::string& command) { return safeprio::test::run_command(command); }
 
 // CI runs as root in a container on one machine (docs/MPI.md): root must be
 // allowed, more ranks than cores too, and shared memory without the

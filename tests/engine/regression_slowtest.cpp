@@ -15,7 +15,7 @@ TEST(RegressCli, BundledBaselinesPassWithOptimization) {
   int optimization_baselines = 0;
   for (const auto& entry : fs::directory_iterator(fs::path(SAFEPRIO_SOURCE_DIR) / "assets" / "baselines")) {
     if (entry.path().extension() != ".json") continue;
-    args += " " + entry.path().string();
+    args.append(" ").append(entry.path().string());  // not a + b: GCC 12 warns falsely (-Wrestrict)
     optimization_baselines += testing::read_json(entry.path())["kind"] == "optimization" ? 1 : 0;
   }
   const testing::CommandRun r = testing::run_safeprio(args + " --threads 2 --out " + out.string());

@@ -2,6 +2,7 @@
 // point at, fresh output folders, JSON files, and the executable.
 #pragma once
 
+#include "common/command_run.hpp"
 #include "engine/scenario_support.hpp"
 
 #include <nlohmann/json.hpp>
@@ -40,23 +41,9 @@ inline fs::path write_short_rb1(const fs::path& dir, const std::string& duration
 inline nlohmann::json read_json(const fs::path& path) { return nlohmann::json::parse(std::ifstream(path)); }
 inline void write_json(const fs::path& path, const nlohmann::json& j) { std::ofstream(path) << j.dump(2) << "\n"; }
 
+using safeprio::test::CommandRun;
 #ifdef SAFEPRIO_EXE
-struct CommandRun {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-inline CommandRun run_safeprio(const std::string& args) {
-  CommandRun r;
-  const std::string command = std::string(SAFEPRIO_EXE) + " " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  char buffer[4096];
-  while (std::size_t n = fread(buffer, 1, sizeof buffer, pipe)) r.output.append(buffer, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using safeprio::test::run_safeprio;
 #endif
 
 }  // namespace safeprio::engine::testing
