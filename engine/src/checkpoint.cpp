@@ -1,6 +1,7 @@
 #include "safeprio/engine/checkpoint.hpp"
 
-#include <cmath>
+#include "safeprio/optimize/json_number.hpp"
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -13,13 +14,6 @@ using nlohmann::json;
 constexpr int kFormatVersion = 1;
 constexpr const char* kFormatName = "safeprio-checkpoint";
 
-// JSON has no NaN or infinities; the tracker starts at -inf, so keep them as
-// strings (the optimizers' state uses the same spelling).
-json exact_double(double x) {
-  if (std::isnan(x)) return "nan";
-  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
-  return x;
-}
 
 // Field access with messages "FILE: KEY: expected ..., got ...".
 class Reader {
@@ -44,13 +38,7 @@ class Reader {
   }
   double real(const json& object, const std::string& key, const std::string& path) const {
     const json& v = field(object, key, path);
-    if (v.is_number()) return v.get<double>();
-    if (v.is_string()) {
-      const auto& s = v.get_ref<const std::string&>();
-      if (s == "nan") return std::numeric_limits<double>::quiet_NaN();
-      if (s == "inf") return std::numeric_limits<double>::infinity();
-      if (s == "-inf") return -std::numeric_limits<double>::infinity();
-    }
+    if (const auto x = optimize::double_from_json_if(v)) return *x;
     fail(join(path, key), "expected a number or \"nan\"/\"inf\"/\"-inf\", got " + v.dump());
   }
   std::string text(const json& object, const std::string& key, const std::string& path) const {
@@ -64,9 +52,10 @@ class Reader {
   std::string file_;
 };
 
+// The tracker starts at −inf: doubles go through the lossless spelling.
 json tracker_json(const LogTracker& t) {
-  return {{"best_fitness", exact_double(t.best_fitness)},
-          {"best_feasible_fitness", exact_double(t.best_feasible)},
+  return {{"best_fitness", optimize::double_to_json(t.best_fitness)},
+          {"best_feasible_fitness", optimize::double_to_json(t.best_feasible)},
           {"evaluations", t.evaluations},
           {"objective_evaluations", t.objective_evaluations},
           {"iteration", t.iteration}};

@@ -8,20 +8,8 @@ namespace safeprio::optimize::detail {
 
 using nlohmann::json;
 
-json double_to_json(double value) {
-  if (std::isnan(value)) return "nan";
-  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
-  return value;
-}
-
 double double_from_json(const json& value) {
-  if (value.is_number()) return value.get<double>();
-  if (value.is_string()) {
-    const auto& s = value.get_ref<const std::string&>();
-    if (s == "nan") return std::numeric_limits<double>::quiet_NaN();
-    if (s == "inf") return std::numeric_limits<double>::infinity();
-    if (s == "-inf") return -std::numeric_limits<double>::infinity();
-  }
+  if (const auto x = double_from_json_if(value)) return *x;
   throw std::invalid_argument("optimizer state: expected a number or \"nan\"/\"inf\"/\"-inf\", got " +
                               value.dump());
 }

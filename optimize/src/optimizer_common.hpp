@@ -3,6 +3,7 @@
 // Internal to safeprio::optimize (not installed).
 #pragma once
 
+#include "safeprio/optimize/json_number.hpp"
 #include "safeprio/optimize/optimizer.hpp"
 
 #include <string>
@@ -10,10 +11,9 @@
 
 namespace safeprio::optimize::detail {
 
-// ---- lossless JSON -------------------------------------------------------
-// nlohmann writes finite doubles in shortest round-trip form and parses them
-// back exactly; non-finite values (which JSON cannot hold) become strings.
-nlohmann::json double_to_json(double value);
+// ---- lossless JSON (json_number.hpp) -------------------------------------
+using optimize::double_to_json;
+/// double_from_json_if, or std::invalid_argument for anything else.
 double double_from_json(const nlohmann::json& value);
 nlohmann::json vector_to_json(const Eigen::VectorXd& v);
 Eigen::VectorXd vector_from_json(const nlohmann::json& value);
