@@ -2,8 +2,8 @@
 // makes of it (merged bodies, masses, limits, hulls) and its dynamics at one
 // configuration, so that anyone can cross-check them against another tool.
 #include "command.hpp"
-#include "safeprio/engine/model_report.hpp"
-#include "safeprio/engine/urdf_loader.hpp"
+#include "safeprio/engine/model/model_report.hpp"
+#include "safeprio/engine/model/urdf_loader.hpp"
 
 #include <cmath>
 #include <iostream>

@@ -1,9 +1,9 @@
 // `safeprio optimize SCENARIO`: learn safe task priorities for a scenario
 // (engine/experiment.hpp) and write the run directory (docs/FORMATS.md).
 #include "command.hpp"
-#include "safeprio/engine/checkpoint.hpp"
-#include "safeprio/engine/experiment.hpp"
-#include "safeprio/engine/mpi_cluster.hpp"
+#include "safeprio/engine/experiment/checkpoint.hpp"
+#include "safeprio/engine/experiment/experiment.hpp"
+#include "safeprio/engine/batch/mpi_cluster.hpp"
 #include "safeprio/version.hpp"
 
 #include "safeprio/reports/report.hpp"

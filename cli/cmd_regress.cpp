@@ -2,7 +2,7 @@
 // against stored best fitnesses (engine/regression.hpp, docs/REGRESSION.md).
 // Exit 0 when every check passes, 1 when one fails, 2 for bad input.
 #include "command.hpp"
-#include "safeprio/engine/regression.hpp"
+#include "safeprio/engine/experiment/regression.hpp"
 #include "safeprio/reports/report.hpp"
 #include "safeprio/version.hpp"
 

@@ -2,7 +2,7 @@
 // best solution and checks that fitness and constraint values are bitwise
 // equal to the stored ones (exit 1 if not).
 #include "command.hpp"
-#include "safeprio/engine/batch_evaluator.hpp"
+#include "safeprio/engine/batch/batch_evaluator.hpp"
 
 #include <nlohmann/json.hpp>
 

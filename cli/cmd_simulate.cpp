@@ -1,7 +1,7 @@
 // `safeprio simulate SCENARIO --params v1,... | --result FILE [--out CSV]`:
 // one recorded rollout of given priority parameters.
 #include "command.hpp"
-#include "safeprio/engine/batch_evaluator.hpp"
+#include "safeprio/engine/batch/batch_evaluator.hpp"
 
 #include <nlohmann/json.hpp>
 

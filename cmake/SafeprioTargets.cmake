@@ -1,6 +1,7 @@
 # safeprio_add_library(NAME SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
-#   One library per top-level folder: target safeprio_NAME, alias safeprio::NAME,
-#   public headers under NAME/include/safeprio/NAME/.
+#   One library per folder: target safeprio_NAME, alias safeprio::NAME, public
+#   headers under <folder>/include/safeprio/<path>/ (engine's concerns are
+#   engine_model, engine_sim, ... with headers in safeprio/engine/<concern>/).
 function(safeprio_add_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
   if(NOT ARG_SOURCES)
@@ -13,11 +14,6 @@ function(safeprio_add_library name)
   target_link_libraries(safeprio_${name} PUBLIC ${ARG_PUBLIC_DEPS}
                                          PRIVATE safeprio::warnings ${ARG_PRIVATE_DEPS})
   set_target_properties(safeprio_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
-  # The MPI backend of the batch evaluator (engine/src/mpi_cluster.cpp).
-  if(name STREQUAL "engine" AND SAFEPRIO_HAVE_MPI)
-    target_link_libraries(safeprio_${name} PRIVATE MPI::MPI_CXX)
-    target_compile_definitions(safeprio_${name} PRIVATE SAFEPRIO_HAVE_MPI=1)
-  endif()
 endfunction()
 
 # safeprio_add_gtest(NAME LIBRARY PREFIX LABEL SOURCES ... LIBS ...)
@@ -50,7 +46,8 @@ function(safeprio_add_benchmark name)
 endfunction()
 
 # safeprio_add_library_tests(LIBRARY LIBS ...)
-#   Globs tests/<LIBRARY>/: *_test.cpp (label unit), *_itest.cpp (integration),
+#   Globs tests/<LIBRARY>/ and its subfolders (tests mirror the sources'
+#   folders): *_test.cpp (label unit), *_itest.cpp (integration),
 #   *_slowtest.cpp (slow); one executable per label, tests named LIBRARY.Suite.Case.
 function(safeprio_add_library_tests lib)
   cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
@@ -62,7 +59,7 @@ function(safeprio_add_library_tests lib)
     else()
       set(pattern "*_slowtest.cpp")
     endif()
-    file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${pattern})
+    file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${pattern})
     if(sources)
       safeprio_add_gtest(${lib}_${kind}_tests PREFIX ${lib} LABEL ${kind}
                          SOURCES ${sources} LIBS ${ARG_LIBS})

@@ -1,5 +1,9 @@
 # safeprio::reports — PNG figures of runs and benchmarks (OpenCV). Never simulates.
-file(GLOB SAFEPRIO_REPORTS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+# src/plot: the drawing layer (axes, figures, text, colours, mesh rendering);
+# src/data: readers of the run and benchmark files; src/figures: every figure
+# and report.md, built from the two.
+file(GLOB SAFEPRIO_REPORTS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/plot/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/data/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/figures/*.cpp)
 set(SAFEPRIO_OPENCV_LIBS opencv_core opencv_imgproc opencv_imgcodecs)
 if(TARGET opencv_freetype)
   list(APPEND SAFEPRIO_OPENCV_LIBS opencv_freetype)
@@ -11,6 +15,7 @@ safeprio_add_library(reports
   PRIVATE_DEPS ${SAFEPRIO_OPENCV_LIBS} yaml-cpp)
 if(TARGET safeprio_reports)
   target_include_directories(safeprio_reports SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_include_directories(safeprio_reports PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   if(SAFEPRIO_HAVE_FREETYPE)
     target_compile_definitions(safeprio_reports PRIVATE SAFEPRIO_HAVE_FREETYPE=1)
   endif()

@@ -5,3 +5,10 @@ foreach(dir optimize control engine reports cli bench)
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# Source-tree checks: include directions and self-contained product files.
+add_test(NAME layering.include_directions
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layers.cmake)
+add_test(NAME layering.self_contained
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_self_contained.cmake)
+set_tests_properties(layering.include_directions layering.self_contained PROPERTIES LABELS unit)

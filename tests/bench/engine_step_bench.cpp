@@ -5,8 +5,8 @@
 // both ways SimWorld can take it: the default direct multibody step and
 // Bullet's world pipeline, stepSimulation (WorldOptions::use_world_pipeline;
 // both give bitwise the same states, tests/engine/sim_world_step_test.cpp).
-#include "safeprio/engine/sim_world.hpp"
-#include "safeprio/engine/urdf_loader.hpp"
+#include "safeprio/engine/sim/sim_world.hpp"
+#include "safeprio/engine/model/urdf_loader.hpp"
 
 #include <benchmark/benchmark.h>
 

@@ -4,7 +4,7 @@
 // difference of the two is the communication overhead per batch.
 // Run: mpirun -n 2 build/bin/mpi_bench (rank 1 serves; only rank 0 prints).
 // Without mpirun (or without MPI in the build) only BM_LocalBatch runs.
-#include "safeprio/engine/mpi_cluster.hpp"
+#include "safeprio/engine/batch/mpi_cluster.hpp"
 
 #include <benchmark/benchmark.h>
 

@@ -2,7 +2,7 @@
 // distances + bookkeeping, i.e. one full 20 s episode divided by its 20000
 // steps), rollouts per second, the parts of a step, and batch throughput at
 // 1 and 2 threads. Run: build/bin/rollout_bench (Release).
-#include "safeprio/engine/batch_evaluator.hpp"
+#include "safeprio/engine/batch/batch_evaluator.hpp"
 #include "safeprio/optimize/random.hpp"
 
 #include <benchmark/benchmark.h>

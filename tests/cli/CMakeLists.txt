@@ -8,3 +8,12 @@ add_test(NAME cli.unknown_subcommand COMMAND ${CMAKE_COMMAND} -DEXE=${SAFEPRIO_E
 add_test(NAME cli.no_subcommand COMMAND ${CMAKE_COMMAND} -DEXE=${SAFEPRIO_EXE}
          -DARGS= -DEXPECTED=2 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 set_tests_properties(cli.help cli.version cli.unknown_subcommand cli.no_subcommand PROPERTIES LABELS unit)
+
+# Integration tests that run the executable (its subcommands end to end).
+if(TARGET safeprio::engine AND TARGET safeprio::reports)
+  safeprio_add_library_tests(cli LIBS safeprio::engine safeprio::reports nlohmann_json::nlohmann_json
+                             opencv_core opencv_imgproc opencv_imgcodecs)
+  if(TARGET cli_integration_tests)
+    target_include_directories(cli_integration_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  endif()
+endif()

@@ -1,7 +1,7 @@
 // Shared helpers for the engine tests: temporary URDF files and test models.
 #pragma once
 
-#include "safeprio/engine/urdf_loader.hpp"
+#include "safeprio/engine/model/urdf_loader.hpp"
 
 #include <Eigen/Core>
 

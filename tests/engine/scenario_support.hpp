@@ -2,7 +2,7 @@
 // small variants (shorter episodes, other tasks) built by editing the YAML.
 #pragma once
 
-#include "safeprio/engine/scenario.hpp"
+#include "safeprio/engine/scenario/scenario.hpp"
 
 #include <fstream>
 #include <sstream>

@@ -10,7 +10,7 @@
 #include <string>
 
 #ifdef SAFEPRIO_REPORTS_HAVE_ENGINE
-#include "safeprio/engine/robot_model.hpp"
+#include "safeprio/engine/model/robot_model.hpp"
 #endif
 
 namespace safeprio::reports {

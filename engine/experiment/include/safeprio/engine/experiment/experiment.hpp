@@ -1,0 +1,91 @@
+// The experiment driver: optimizer × batch evaluator × repetitions, and the
+// run directory (docs/FORMATS.md: config.yaml, log.csv, result.json,
+// best_rollout.csv).
+#pragma once
+
+#include "safeprio/engine/batch/batch_evaluator.hpp"
+#include "safeprio/engine/scenario/scenario_model.hpp"
+#include "safeprio/optimize/optimizer.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <cstdint>
+#include <iosfwd>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace safeprio::engine {
+
+struct ExperimentOptions {
+  int threads = 1;            ///< shared by the repetitions and each one's candidates; < 1: all cores
+  std::string out_dir;        ///< empty: write nothing
+  bool progress = false;      ///< progress line on `progress_stream`
+  std::ostream* progress_stream = nullptr;
+  std::string version = "unknown";  ///< program version for result.json
+  int record_stride = 10;     ///< best_rollout.csv: every n-th control step
+  /// Write out_dir/checkpoint.json each time a repetition has done this many
+  /// evaluations since its last snapshot, and when a repetition finishes
+  /// (0 = only when stopped early).
+  long checkpoint_every = 0;
+  /// Stop once this call has done this many evaluations (summed over the
+  /// repetitions; 0 = no limit): checkpoint and return RunStatus::kStopped.
+  long stop_after = 0;
+  /// Continue from out_dir/checkpoint.json instead of starting afresh.
+  bool resume = false;
+  /// Polled at every iteration boundary; non-zero (a signal number) stops the
+  /// run like stop_after, with RunStatus::kInterrupted.
+  const std::atomic<int>* interrupt = nullptr;
+  /// Evaluation slots in other processes (engine/mpi_cluster.hpp) that share
+  /// every batch with the local threads; results do not depend on them.
+  const RemoteEvaluator* remote = nullptr;
+};
+
+enum class RunStatus {
+  kComplete,     ///< every repetition finished; the run directory is complete
+  kStopped,      ///< options.stop_after reached; checkpoint written
+  kInterrupted,  ///< options.interrupt set; checkpoint written
+};
+
+struct RepetitionResult {
+  int rep = 0;
+  std::uint64_t seed = 0;
+  optimize::OptimizerResult optimizer;
+  double best_fitness = std::numeric_limits<double>::quiet_NaN();  ///< φ at optimizer.x_best
+  int violations = 0;
+  double wall_s = 0.0;
+};
+
+struct ExperimentResult {
+  Eigen::VectorXd start_params;
+  RolloutResult start;            ///< full rollout of the start
+  std::vector<RepetitionResult> repetitions;
+  int best_rep = -1;              ///< the repetition whose best is reported
+  Eigen::VectorXd best_params;
+  RolloutResult best;             ///< full, recorded rollout of best_params
+  long evaluations = 0;
+  long objective_evaluations = 0;
+  long simulated_steps = 0;
+  double wall_s = 0.0;
+  nlohmann::json json;            ///< result.json (empty unless kComplete)
+  RunStatus status = RunStatus::kComplete;
+  int interrupt_signal = 0;       ///< the value read from options.interrupt
+  long session_evaluations = 0;   ///< evaluations done by this call (the rest were restored)
+  std::string checkpoint_file;    ///< where a stopped run can be resumed from
+};
+
+/// Runs scenario.repetitions independent optimizations (seeds from
+/// optimize::repetition_seed(scenario.seed, rep)), concurrently on
+/// options.threads threads, and, when out_dir is set, writes the run
+/// directory. Results are bitwise identical for any thread count, and a run
+/// stopped and resumed (any number of times) ends with the same files as an
+/// uninterrupted one. Throws ScenarioError when the algorithm is unknown or
+/// needs a feasible start and the start is infeasible, CheckpointError when a
+/// resume finds no valid checkpoint of this experiment.
+ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOptions& options);
+
+/// The log.csv header for a problem of `dimension` parameters.
+std::string log_header(int dimension);
+
+}  // namespace safeprio::engine

@@ -1,0 +1,74 @@
+// Recursive kinematics and dynamics on a RobotModel (all in world coordinates).
+//
+// Pinocchio-style: algorithms take the immutable model and a per-worker
+// workspace, and write into preallocated outputs, so none of them allocates.
+// `forward_kinematics` must run first for the current (q, q̇); everything else
+// reads the poses, velocities and velocity-product accelerations it caches.
+//   mass_matrix:   composite-rigid-body algorithm, O(n · depth)
+//   bias:          recursive Newton–Euler with q̈ = 0 (gravity + Coriolis + centrifugal)
+//   inverse_dynamics: recursive Newton–Euler, τ = M q̈ + f
+//   point kinematics: x, ẋ, 3 × n position Jacobian, J̇ q̇ of points fixed on bodies
+#pragma once
+
+#include "safeprio/engine/model/robot_model.hpp"
+
+#include <Eigen/Core>
+
+#include <vector>
+
+namespace safeprio::engine {
+
+struct BodyState {
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  ///< body frame → world
+  Eigen::Vector3d origin_m = Eigen::Vector3d::Zero();      ///< body origin, world
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();         ///< joint axis, world
+  Eigen::Vector3d com_m = Eigen::Vector3d::Zero();         ///< centre of mass, world
+  Eigen::Vector3d omega_radps = Eigen::Vector3d::Zero();   ///< angular velocity
+  Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();  ///< velocity of the origin
+  Eigen::Vector3d alpha_bias = Eigen::Vector3d::Zero();    ///< angular acceleration at q̈ = 0
+  Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();    ///< origin acceleration at q̈ = 0, no gravity
+  Eigen::Matrix3d inertia_world = Eigen::Matrix3d::Zero(); ///< about the COM, world axes
+  // Recursion scratch (accelerations with q̈, forces, composite inertias).
+  Eigen::Vector3d alpha = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel = Eigen::Vector3d::Zero();
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();
+  Eigen::Vector3d moment = Eigen::Vector3d::Zero();
+  double composite_mass = 0.0;
+  Eigen::Vector3d composite_first_moment = Eigen::Vector3d::Zero();  ///< Σ m c, world
+  Eigen::Matrix3d composite_inertia_origin = Eigen::Matrix3d::Zero(); ///< about the world origin
+};
+
+/// Per-worker scratch for one model.
+struct DynamicsWorkspace {
+  explicit DynamicsWorkspace(const RobotModel& model);
+  std::vector<BodyState> bodies;
+  Eigen::VectorXd q, qd;  ///< the state forward_kinematics last saw
+};
+
+/// Poses, velocities and velocity-product accelerations of every body.
+void forward_kinematics(const RobotModel& model, DynamicsWorkspace& ws,
+                        const Eigen::VectorXd& q, const Eigen::VectorXd& qd);
+
+/// M(q) into `mass` (dof × dof, already sized).
+void mass_matrix(const RobotModel& model, DynamicsWorkspace& ws, Eigen::MatrixXd& mass);
+
+/// f(q, q̇) into `bias` (dim dof, already sized); gravity in world coordinates (m/s²).
+void bias_forces(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::Vector3d& gravity_mps2,
+                 Eigen::VectorXd& bias);
+
+/// τ = M(q) q̈ + f(q, q̇) into `tau` (already sized).
+void inverse_dynamics(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::Vector3d& gravity_mps2,
+                      const Eigen::VectorXd& qdd, Eigen::VectorXd& tau);
+
+/// World position of a point on a body.
+Eigen::Vector3d point_position(const DynamicsWorkspace& ws, const BodyPoint& point);
+
+/// Position, velocity, 3 × dof Jacobian (already sized) and J̇ q̇ of a point.
+void point_kinematics(const RobotModel& model, const DynamicsWorkspace& ws, const BodyPoint& point,
+                      Eigen::Vector3d& position_m, Eigen::Vector3d& velocity_mps,
+                      Eigen::Matrix<double, 3, Eigen::Dynamic>& jacobian, Eigen::Vector3d& jdot_qdot_mps2);
+
+/// Kinetic plus gravitational potential energy (J), potential zero at the world origin.
+double total_energy(const RobotModel& model, const DynamicsWorkspace& ws, const Eigen::Vector3d& gravity_mps2);
+
+}  // namespace safeprio::engine

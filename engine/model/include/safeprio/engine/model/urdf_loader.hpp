@@ -1,0 +1,57 @@
+// URDF → RobotModel: urdfdom for the XML, assimp for the meshes.
+//
+// Everything a user file can get wrong is checked here and reported as a
+// ModelError whose message names the file, the element (link, joint, mesh
+// URI, package) and what was expected.
+#pragma once
+
+#include "safeprio/engine/model/mesh.hpp"
+#include "safeprio/engine/model/robot_model.hpp"
+
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace safeprio::engine {
+
+/// Bad robot description (file, element, expectation in the message).
+class ModelError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+struct LoadOptions {
+  /// Joints to simulate, in this order (it becomes the joint order). Empty:
+  /// every revolute, continuous and prismatic joint in depth-first URDF order.
+  std::vector<std::string> actuated_joints;
+  /// Positions of the movable joints that are not actuated (default 0).
+  std::map<std::string, double> locked_positions;
+  /// `package://NAME/...` → DIR/... ; searched before the environment.
+  std::map<std::string, std::string> packages;
+  /// Also search SAFEPRIO_PACKAGE_PATH (':'-separated entries `NAME=DIR` or
+  /// `DIR`) and ROS_PACKAGE_PATH (`DIR` entries; package NAME is DIR itself
+  /// when its last component is NAME, else DIR/NAME).
+  bool use_environment = true;
+  /// Load collision geometry (meshes through assimp). Off: dynamics only.
+  bool load_collision = true;
+  HullOptions hull;
+};
+
+/// Loads a URDF file; relative mesh paths resolve against its folder.
+RobotModel load_urdf(const std::string& path, const LoadOptions& options = {});
+
+/// Same from a string; `label` names the source in messages and `base_dir`
+/// resolves relative mesh paths.
+RobotModel load_urdf_string(const std::string& xml, const std::string& label,
+                            const std::string& base_dir, const LoadOptions& options = {});
+
+/// Resolves a mesh URI (`package://`, `file://` or a path) to a file path;
+/// throws ModelError naming `context` when a package is unknown.
+std::string resolve_mesh_uri(const std::string& uri, const std::string& base_dir,
+                             const LoadOptions& options, const std::string& context);
+
+/// Parses "NAME=DIR" (the --package option); throws std::invalid_argument.
+std::pair<std::string, std::string> parse_package_option(const std::string& text);
+
+}  // namespace safeprio::engine

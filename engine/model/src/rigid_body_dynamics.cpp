@@ -1,0 +1,224 @@
+#include "safeprio/engine/model/rigid_body_dynamics.hpp"
+
+#include <Eigen/Geometry>
+
+namespace safeprio::engine {
+namespace {
+
+Eigen::Matrix3d point_mass_inertia(double mass, const Eigen::Vector3d& r) {
+  return mass * (r.squaredNorm() * Eigen::Matrix3d::Identity() - r * r.transpose());
+}
+
+// Newton–Euler with the given joint accelerations (nullptr: q̈ = 0, which
+// reuses the velocity-product accelerations forward_kinematics cached).
+void newton_euler(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::Vector3d& gravity,
+                  const Eigen::VectorXd* qdd, Eigen::VectorXd& tau) {
+  const int n = model.dof();
+  auto& bodies = ws.bodies;
+  for (int i = 0; i < n; ++i) {
+    BodyState& s = bodies[static_cast<std::size_t>(i)];
+    if (qdd == nullptr) {
+      s.alpha = s.alpha_bias;
+      s.accel = s.accel_bias;
+    } else {
+      const Body& body = model.body(i);
+      const double qddi = (*qdd)[i];
+      Eigen::Vector3d alpha_p = Eigen::Vector3d::Zero(), accel_p = Eigen::Vector3d::Zero();
+      Eigen::Vector3d omega_p = Eigen::Vector3d::Zero(), origin_p = Eigen::Vector3d::Zero();
+      if (body.parent >= 0) {
+        const BodyState& p = bodies[static_cast<std::size_t>(body.parent)];
+        alpha_p = p.alpha;
+        accel_p = p.accel;
+        omega_p = p.omega_radps;
+        origin_p = p.origin_m;
+      }
+      const Eigen::Vector3d r = s.origin_m - origin_p;
+      const Eigen::Vector3d zqd = s.axis * ws.qd[i];
+      s.accel = accel_p + alpha_p.cross(r) + omega_p.cross(omega_p.cross(r));
+      if (body.type == JointType::kRevolute) {
+        s.alpha = alpha_p + omega_p.cross(zqd) + s.axis * qddi;
+      } else {
+        s.alpha = alpha_p;
+        s.accel += 2.0 * omega_p.cross(zqd) + s.axis * qddi;
+      }
+    }
+    s.force.setZero();
+    s.moment.setZero();
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    const Body& body = model.body(i);
+    BodyState& s = bodies[static_cast<std::size_t>(i)];
+    const double m = body.mass.mass_kg;
+    const Eigen::Vector3d rc = s.com_m - s.origin_m;
+    const Eigen::Vector3d accel_com =
+        s.accel + s.alpha.cross(rc) + s.omega_radps.cross(s.omega_radps.cross(rc)) - gravity;
+    const Eigen::Vector3d f = m * accel_com;
+    s.force += f;
+    s.moment += s.inertia_world * s.alpha + s.omega_radps.cross(s.inertia_world * s.omega_radps) + rc.cross(f);
+    tau[i] = body.type == JointType::kRevolute ? s.axis.dot(s.moment) : s.axis.dot(s.force);
+    if (body.parent >= 0) {
+      BodyState& p = bodies[static_cast<std::size_t>(body.parent)];
+      p.force += s.force;
+      p.moment += s.moment + (s.origin_m - p.origin_m).cross(s.force);
+    }
+  }
+}
+
+}  // namespace
+
+DynamicsWorkspace::DynamicsWorkspace(const RobotModel& model)
+    : bodies(static_cast<std::size_t>(model.dof())),
+      q(Eigen::VectorXd::Zero(model.dof())),
+      qd(Eigen::VectorXd::Zero(model.dof())) {}
+
+void forward_kinematics(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::VectorXd& q,
+                        const Eigen::VectorXd& qd) {
+  ws.q = q;
+  ws.qd = qd;
+  const int n = model.dof();
+  for (int i = 0; i < n; ++i) {
+    const Body& body = model.body(i);
+    BodyState& s = ws.bodies[static_cast<std::size_t>(i)];
+    Eigen::Matrix3d rotation_p = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d origin_p = Eigen::Vector3d::Zero(), omega_p = Eigen::Vector3d::Zero(),
+                    velocity_p = Eigen::Vector3d::Zero(), alpha_p = Eigen::Vector3d::Zero(),
+                    accel_p = Eigen::Vector3d::Zero();
+    if (body.parent >= 0) {
+      const BodyState& p = ws.bodies[static_cast<std::size_t>(body.parent)];
+      rotation_p = p.rotation;
+      origin_p = p.origin_m;
+      omega_p = p.omega_radps;
+      velocity_p = p.velocity_mps;
+      alpha_p = p.alpha_bias;
+      accel_p = p.accel_bias;
+    }
+    const Eigen::Matrix3d rotation_tree = rotation_p * body.rotation_in_parent;
+    s.axis = rotation_tree * body.axis;  // the joint motion leaves its own axis fixed
+    Eigen::Vector3d r = rotation_p * body.origin_in_parent_m;
+    const Eigen::Vector3d zqd = s.axis * qd[i];
+    if (body.type == JointType::kRevolute) {
+      s.rotation = rotation_tree * Eigen::AngleAxisd(q[i], body.axis).toRotationMatrix();
+    } else {
+      s.rotation = rotation_tree;
+      r += s.axis * q[i];
+    }
+    s.origin_m = origin_p + r;
+    const Eigen::Vector3d omega_r = omega_p.cross(r);
+    s.velocity_mps = velocity_p + omega_r;
+    s.accel_bias = accel_p + alpha_p.cross(r) + omega_p.cross(omega_r);
+    if (body.type == JointType::kRevolute) {
+      s.omega_radps = omega_p + zqd;
+      s.alpha_bias = alpha_p + omega_p.cross(zqd);
+    } else {
+      s.omega_radps = omega_p;
+      s.velocity_mps += zqd;
+      s.alpha_bias = alpha_p;
+      s.accel_bias += 2.0 * omega_p.cross(zqd);
+    }
+    s.com_m = s.origin_m + s.rotation * body.mass.com_m;
+    s.inertia_world = s.rotation * body.mass.inertia_kgm2 * s.rotation.transpose();
+  }
+}
+
+void mass_matrix(const RobotModel& model, DynamicsWorkspace& ws, Eigen::MatrixXd& mass) {
+  const int n = model.dof();
+  auto& bodies = ws.bodies;
+  // Composite inertias of every subtree, as spatial inertias about the world
+  // origin so that combining them is a plain sum.
+  for (int i = 0; i < n; ++i) {
+    BodyState& s = bodies[static_cast<std::size_t>(i)];
+    const double m = model.body(i).mass.mass_kg;
+    s.composite_mass = m;
+    s.composite_first_moment = m * s.com_m;
+    s.composite_inertia_origin = s.inertia_world + point_mass_inertia(m, s.com_m);
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    const int parent = model.body(i).parent;
+    if (parent < 0) continue;
+    const BodyState& s = bodies[static_cast<std::size_t>(i)];
+    BodyState& p = bodies[static_cast<std::size_t>(parent)];
+    p.composite_mass += s.composite_mass;
+    p.composite_first_moment += s.composite_first_moment;
+    p.composite_inertia_origin += s.composite_inertia_origin;
+  }
+  mass.setZero();  // joints on different branches stay uncoupled
+  // Column i: the spatial force that gives subtree i a unit q̈_i from rest,
+  // projected on every joint that carries it.
+  for (int i = 0; i < n; ++i) {
+    const Body& body = model.body(i);
+    const BodyState& s = bodies[static_cast<std::size_t>(i)];
+    Eigen::Vector3d force, moment_origin;
+    if (body.type == JointType::kRevolute) {
+      const Eigen::Vector3d accel_origin = s.origin_m.cross(s.axis);
+      force = s.composite_mass * accel_origin + s.axis.cross(s.composite_first_moment);
+      moment_origin = s.composite_inertia_origin * s.axis + s.composite_first_moment.cross(accel_origin);
+    } else {
+      force = s.composite_mass * s.axis;
+      moment_origin = s.composite_first_moment.cross(s.axis);
+    }
+    for (int j = i; j >= 0; j = model.body(j).parent) {
+      const BodyState& sj = bodies[static_cast<std::size_t>(j)];
+      const double value = model.body(j).type == JointType::kRevolute
+                               ? sj.axis.dot(moment_origin - sj.origin_m.cross(force))
+                               : sj.axis.dot(force);
+      mass(j, i) = value;
+      mass(i, j) = value;
+    }
+  }
+}
+
+void bias_forces(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::Vector3d& gravity_mps2,
+                 Eigen::VectorXd& bias) {
+  newton_euler(model, ws, gravity_mps2, nullptr, bias);
+}
+
+void inverse_dynamics(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::Vector3d& gravity_mps2,
+                      const Eigen::VectorXd& qdd, Eigen::VectorXd& tau) {
+  newton_euler(model, ws, gravity_mps2, &qdd, tau);
+}
+
+Eigen::Vector3d point_position(const DynamicsWorkspace& ws, const BodyPoint& point) {
+  if (point.body < 0) return point.offset_m;
+  const BodyState& s = ws.bodies[static_cast<std::size_t>(point.body)];
+  return s.origin_m + s.rotation * point.offset_m;
+}
+
+void point_kinematics(const RobotModel& model, const DynamicsWorkspace& ws, const BodyPoint& point,
+                      Eigen::Vector3d& position_m, Eigen::Vector3d& velocity_mps,
+                      Eigen::Matrix<double, 3, Eigen::Dynamic>& jacobian, Eigen::Vector3d& jdot_qdot_mps2) {
+  jacobian.setZero();
+  if (point.body < 0) {
+    position_m = point.offset_m;
+    velocity_mps.setZero();
+    jdot_qdot_mps2.setZero();
+    return;
+  }
+  const BodyState& s = ws.bodies[static_cast<std::size_t>(point.body)];
+  const Eigen::Vector3d r = s.rotation * point.offset_m;
+  position_m = s.origin_m + r;
+  const Eigen::Vector3d omega_r = s.omega_radps.cross(r);
+  velocity_mps = s.velocity_mps + omega_r;
+  jdot_qdot_mps2 = s.accel_bias + s.alpha_bias.cross(r) + s.omega_radps.cross(omega_r);
+  for (int j = point.body; j >= 0; j = model.body(j).parent) {
+    const BodyState& sj = ws.bodies[static_cast<std::size_t>(j)];
+    if (model.body(j).type == JointType::kRevolute) {
+      jacobian.col(j) = sj.axis.cross(position_m - sj.origin_m);
+    } else {
+      jacobian.col(j) = sj.axis;
+    }
+  }
+}
+
+double total_energy(const RobotModel& model, const DynamicsWorkspace& ws, const Eigen::Vector3d& gravity_mps2) {
+  double energy = 0.0;
+  for (int i = 0; i < model.dof(); ++i) {
+    const BodyState& s = ws.bodies[static_cast<std::size_t>(i)];
+    const double m = model.body(i).mass.mass_kg;
+    const Eigen::Vector3d v_com = s.velocity_mps + s.omega_radps.cross(s.com_m - s.origin_m);
+    energy += 0.5 * m * v_com.squaredNorm() + 0.5 * s.omega_radps.dot(s.inertia_world * s.omega_radps) -
+              m * gravity_mps2.dot(s.com_m);
+  }
+  return energy;
+}
+
+}  // namespace safeprio::engine

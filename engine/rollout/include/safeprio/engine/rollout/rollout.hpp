@@ -1,0 +1,106 @@
+// One episode of a scenario: priority parameters → simulate T at dt with the
+// soft-priority controller → fitness φ (maximized) and one value per
+// constraint (g ≤ 0 feasible), optionally with the time series.
+//
+// Sampling: control step k (k = 0 … N−1, N = T/dt) reads the state x_k,
+// computes u_k and advances Bullet. Constraints look at (x_k, u_k) for
+// k ≡ 0 (mod constraints.sample_stride), the fitness sums over
+// k ≡ 0 (mod fitness.stride) — every 10th sample in the authors' setting.
+//
+// Failure is data, never an exception: a rollout whose state becomes
+// non-finite, whose |q̇| exceeds episode.divergence_velocity, or whose M is
+// not positive definite ends with status "diverged …", every constraint set
+// to kDivergedViolation and the worst fitness the (clipped) terms allow.
+#pragma once
+
+#include "safeprio/control/multi_task_controller.hpp"
+#include "safeprio/control/priority_profile.hpp"
+#include "safeprio/engine/scenario/scenario_model.hpp"
+#include "safeprio/engine/sim/sim_world.hpp"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace safeprio::engine {
+
+/// The value every constraint gets when a rollout diverges.
+inline constexpr double kDivergedViolation = 1e6;
+
+/// Time series of one rollout: named columns, one row per recorded step.
+struct TimeSeries {
+  std::vector<std::string> columns;
+  std::vector<double> values;  ///< row-major, rows() × columns.size()
+  std::size_t rows() const { return columns.empty() ? 0 : values.size() / columns.size(); }
+  double at(std::size_t row, std::size_t column) const { return values[row * columns.size() + column]; }
+  /// Index of a column; throws std::out_of_range when absent.
+  std::size_t column(const std::string& name) const;
+  /// CSV with a header line, full double precision.
+  void write_csv(const std::string& path) const;
+};
+
+struct RolloutOptions {
+  /// Return as soon as a sampled constraint is violated (the values left are
+  /// lower bounds, the violated ones > 0; the fitness is not computed).
+  bool stop_at_first_violation = false;
+  /// Record the time series every `record_stride` control steps (0: off).
+  int record_stride = 0;
+};
+
+struct RolloutResult {
+  double fitness = std::numeric_limits<double>::quiet_NaN();  ///< φ, NaN when not computed
+  bool fitness_computed = false;
+  std::vector<double> constraints;  ///< one per ScenarioModel::constraint_names()
+  std::string status;               ///< "" | "diverged at t = … s: …" | "stopped at first violation at t = … s"
+  bool diverged = false;
+  int steps = 0;                    ///< control steps simulated
+  TimeSeries series;                ///< filled when recording
+
+  int violated_count() const;
+  bool feasible() const { return violated_count() == 0; }
+};
+
+/// A worker: its own SimWorld, controller and buffers for one ScenarioModel.
+/// Not thread-safe; use one per thread. run() allocates nothing per step
+/// unless recording.
+class Rollout {
+ public:
+  explicit Rollout(const ScenarioModel& model);
+  ~Rollout();
+  Rollout(const Rollout&) = delete;
+  Rollout& operator=(const Rollout&) = delete;
+
+  /// Throws std::invalid_argument for a parameter vector of the wrong size
+  /// or with non-finite values.
+  RolloutResult run(const Eigen::VectorXd& params, const RolloutOptions& options = {});
+
+  /// Simulates with fixed priorities α (dim task count) instead of the
+  /// profile: for tests and diagnostics.
+  RolloutResult run_fixed_alpha(const Eigen::VectorXd& alpha, const RolloutOptions& options = {});
+
+  const ScenarioModel& model() const { return model_; }
+  SimWorld& world() { return *world_; }
+  control::MultiTaskController& controller() { return *controller_; }
+
+ private:
+  RolloutResult simulate(const Eigen::VectorXd* fixed_alpha, const RolloutOptions& options);
+  void sample_constraints(const Eigen::VectorXd& u, std::vector<double>& g, bool& violated);
+  double finish_fitness(bool diverged) const;
+  void start_series(TimeSeries& series) const;
+  void record(TimeSeries& series, const Eigen::VectorXd& u) const;
+
+  const ScenarioModel& model_;
+  std::unique_ptr<SimWorld> world_;
+  std::unique_ptr<control::MultiTaskController> controller_;
+  std::unique_ptr<control::PriorityProfile> profile_;
+  control::DynamicsView view_;
+  control::ViewRequest view_request_;  ///< what the controller needs of the view
+  Eigen::VectorXd alpha_, u_, error_;
+  Eigen::VectorXd velocity_lower_, torque_lower_;  ///< −limits, formed once (no per-sample temporaries)
+  Eigen::MatrixXd distances_;
+  std::vector<int> tracking_task_;      ///< per fitness term: task index (−1: effort)
+  std::vector<double> term_sums_;
+  std::vector<double> sample_;          ///< constraint values at one sample
+};
+
+}  // namespace safeprio::engine

@@ -1,0 +1,249 @@
+#include "safeprio/engine/rollout/rollout.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+namespace safeprio::engine {
+namespace {
+
+std::string time_text(double t_s) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3) << t_s;
+  return out.str();
+}
+
+}  // namespace
+
+std::size_t TimeSeries::column(const std::string& name) const {
+  for (std::size_t i = 0; i < columns.size(); ++i)
+    if (columns[i] == name) return i;
+  throw std::out_of_range("time series has no column '" + name + "'");
+}
+
+void TimeSeries::write_csv(const std::string& path) const {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot write");
+  for (std::size_t c = 0; c < columns.size(); ++c) out << (c ? "," : "") << columns[c];
+  out << '\n' << std::setprecision(17);
+  for (std::size_t r = 0; r < rows(); ++r) {
+    for (std::size_t c = 0; c < columns.size(); ++c) out << (c ? "," : "") << at(r, c);
+    out << '\n';
+  }
+}
+
+int RolloutResult::violated_count() const {
+  int count = 0;
+  for (double g : constraints) count += (std::isnan(g) || g > 0.0) ? 1 : 0;
+  return count;
+}
+
+Rollout::Rollout(const ScenarioModel& model) : model_(model) {
+  const Scenario& s = model.scenario();
+  world_ = std::make_unique<SimWorld>(model.robot(), WorldOptions{s.episode.dt_s});
+  for (const auto& obstacle : s.obstacles) world_->add_obstacle(obstacle);
+  for (const auto& name : s.constraints.check_points) world_->add_check_point(name);
+
+  const int dof = model.dof();
+  std::vector<std::unique_ptr<control::Task>> tasks;
+  std::vector<control::TaskTorqueSettings> settings;
+  for (const auto& t : s.tasks) {
+    if (t.type == TaskType::kCartesianPosition) {
+      const int frame = world_->request_frame(t.frame);
+      tasks.push_back(std::make_unique<control::CartesianPositionTask>(t.name, frame, t.target, t.kp, t.kd));
+    } else {
+      tasks.push_back(std::make_unique<control::PostureTask>(t.name, t.target, t.kp, t.kd));
+    }
+    settings.push_back(t.torque);
+  }
+  controller_ = std::make_unique<control::MultiTaskController>(dof, std::move(tasks), std::move(settings));
+  profile_ = std::make_unique<control::PriorityProfile>(static_cast<int>(s.tasks.size()), s.priorities.rbf_per_task,
+                                                        s.episode.duration_s, s.priorities.width_s);
+  view_ = world_->make_view();
+  view_request_ = controller_->view_request(/*view_has_inverse_dynamics=*/true);
+  alpha_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(s.tasks.size()));
+  u_ = Eigen::VectorXd::Zero(dof);
+  error_ = Eigen::VectorXd::Zero(dof > 3 ? dof : 3);
+  distances_ = Eigen::MatrixXd::Zero(world_->n_check_points(), static_cast<Eigen::Index>(s.obstacles.size()));
+  for (const auto& term : s.fitness.terms) {
+    int index = -1;
+    for (std::size_t i = 0; i < s.tasks.size(); ++i)
+      if (term.type == FitnessTermType::kTracking && s.tasks[i].name == term.task) index = static_cast<int>(i);
+    tracking_task_.push_back(index);
+  }
+  term_sums_.assign(s.fitness.terms.size(), 0.0);
+  velocity_lower_ = -model.velocity_limits();
+  torque_lower_ = -model.torque_limits();
+  sample_.assign(static_cast<std::size_t>(model.constraint_count()), 0.0);
+}
+
+Rollout::~Rollout() = default;
+
+RolloutResult Rollout::run(const Eigen::VectorXd& params, const RolloutOptions& options) {
+  profile_->set_parameters(params);  // validates size and finiteness
+  return simulate(nullptr, options);
+}
+
+RolloutResult Rollout::run_fixed_alpha(const Eigen::VectorXd& alpha, const RolloutOptions& options) {
+  if (alpha.size() != alpha_.size())
+    throw std::invalid_argument("run_fixed_alpha: expected " + std::to_string(alpha_.size()) + " priorities");
+  return simulate(&alpha, options);
+}
+
+void Rollout::sample_constraints(const Eigen::VectorXd& u, std::vector<double>& g, bool& violated) {
+  const ConstraintSpec& c = model_.scenario().constraints;
+  const int dof = model_.dof();
+  std::size_t k = 0;
+  auto pair = [&](const Eigen::VectorXd& value, const Eigen::VectorXd& lower, const Eigen::VectorXd& upper) {
+    for (int j = 0; j < dof; ++j) sample_[k++] = lower(j) - value(j);
+    for (int j = 0; j < dof; ++j) sample_[k++] = value(j) - upper(j);
+  };
+  if (c.joint_position) pair(view_.q, model_.joint_lower(), model_.joint_upper());
+  if (c.joint_velocity) pair(view_.qd, velocity_lower_, model_.velocity_limits());
+  if (c.torque) pair(u, torque_lower_, model_.torque_limits());
+  if (distances_.size() > 0) {
+    world_->check_point_distances(distances_);
+    for (Eigen::Index cp = 0; cp < distances_.rows(); ++cp)
+      for (Eigen::Index o = 0; o < distances_.cols(); ++o) sample_[k++] = c.clearance_m - distances_(cp, o);
+  }
+  const bool integral = c.aggregation == Aggregation::kIntegral;
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    const double value = sample_[i];
+    if (!(value <= 0.0)) violated = true;  // NaN counts as violated
+    g[i] = integral ? g[i] + std::max(0.0, value) : std::max(g[i], value);
+  }
+}
+
+double Rollout::finish_fitness(bool diverged) const {
+  const auto& terms = model_.scenario().fitness.terms;
+  double phi = 0.0;
+  for (std::size_t j = 0; j < terms.size(); ++j) {
+    const double clip = std::isfinite(terms[j].clip) ? terms[j].clip : 1e30;
+    const double sum = diverged ? clip : std::min(term_sums_[j], clip);
+    phi -= terms[j].weight * sum / terms[j].scale;
+  }
+  return phi;
+}
+
+RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const RolloutOptions& options) {
+  const Scenario& s = model_.scenario();
+  RolloutResult result;
+  const bool integral = s.constraints.aggregation == Aggregation::kIntegral;
+  result.constraints.assign(sample_.size(), integral ? 0.0 : -std::numeric_limits<double>::infinity());
+  std::fill(term_sums_.begin(), term_sums_.end(), 0.0);
+  if (options.record_stride > 0) start_series(result.series);
+
+  world_->reset(s.q0, s.qd0);
+  const int steps = s.episode.steps();
+  const double dt = s.episode.dt_s;
+  const int c_stride = s.constraints.sample_stride;
+  const int f_stride = s.fitness.stride;
+  std::string failure;
+  int k = 0;
+  for (; k < steps; ++k) {
+    world_->update_view(view_, view_request_);
+    const double t = k * dt;
+    view_.time_s = t;
+    if (fixed_alpha) alpha_ = *fixed_alpha;
+    else profile_->evaluate(t, alpha_);
+    if (!controller_->compute(view_, alpha_, u_)) {
+      failure = "the inertia matrix is not positive definite";
+      break;
+    }
+    if (!u_.allFinite()) {
+      failure = "non-finite torque";
+      break;
+    }
+    if (k % c_stride == 0) {
+      bool violated = false;
+      sample_constraints(u_, result.constraints, violated);
+      if (violated && options.stop_at_first_violation) {
+        result.status = "stopped at first violation at t = " + time_text(t) + " s";
+        result.steps = k + 1;
+        return result;
+      }
+    }
+    if (k % f_stride == 0) {
+      for (std::size_t j = 0; j < term_sums_.size(); ++j) {
+        const int task = tracking_task_[j];
+        if (task < 0) {
+          term_sums_[j] += u_.squaredNorm();
+          continue;
+        }
+        auto e = error_.head(3);
+        controller_->task(task).error(view_, e);
+        switch (s.fitness.terms[j].norm) {
+          case ErrorNorm::kL1: term_sums_[j] += e.lpNorm<1>(); break;
+          case ErrorNorm::kL2: term_sums_[j] += e.norm(); break;
+          case ErrorNorm::kL2Squared: term_sums_[j] += e.squaredNorm(); break;
+        }
+      }
+    }
+    if (options.record_stride > 0 && k % options.record_stride == 0) record(result.series, u_);
+    world_->step(u_);
+    if (!world_->state_finite()) {
+      failure = "non-finite state";
+      ++k;
+      break;
+    }
+    if (world_->qd().cwiseAbs().maxCoeff() > s.episode.divergence_velocity) {
+      failure = "joint velocity above " + std::to_string(s.episode.divergence_velocity) + " rad/s";
+      ++k;
+      break;
+    }
+  }
+  result.steps = k;
+  if (!failure.empty()) {
+    result.diverged = true;
+    result.status = "diverged at t = " + time_text(k * dt) + " s: " + failure;
+    std::fill(result.constraints.begin(), result.constraints.end(), kDivergedViolation);
+  }
+  result.fitness = finish_fitness(result.diverged);
+  result.fitness_computed = true;
+  return result;
+}
+
+void Rollout::start_series(TimeSeries& series) const {
+  const Scenario& s = model_.scenario();
+  series.columns = {"t"};
+  const auto joints = model_.robot().joint_names();
+  for (const char* prefix : {"q_", "qd_", "u_"})
+    for (const auto& j : joints) series.columns.push_back(prefix + j);
+  for (const auto& t : s.tasks) series.columns.push_back("alpha_" + t.name);
+  for (const auto& t : s.tasks) series.columns.push_back("err_" + t.name);
+  for (const auto& cp : model_.check_point_labels())
+    for (const auto& o : s.obstacles) series.columns.push_back("dist_" + cp + "__" + o.name);
+  for (const auto& t : s.tasks) {
+    if (t.type != TaskType::kCartesianPosition) continue;
+    for (const char* axis : {"_x", "_y", "_z"}) series.columns.push_back("pos_" + t.frame + axis);
+  }
+  series.values.reserve(series.columns.size() * static_cast<std::size_t>(s.episode.steps() / 10 + 2));
+}
+
+void Rollout::record(TimeSeries& series, const Eigen::VectorXd& u) const {
+  auto& v = series.values;
+  v.push_back(view_.time_s);
+  for (const auto* x : {&view_.q, &view_.qd, &u})
+    for (double value : *x) v.push_back(value);
+  for (double a : alpha_) v.push_back(a);
+  Eigen::VectorXd e(error_.size());
+  for (int i = 0; i < controller_->task_count(); ++i) {
+    auto head = e.head(controller_->task(i).dimension());
+    controller_->task(i).error(view_, head);
+    v.push_back(head.norm());
+  }
+  Eigen::MatrixXd d(distances_.rows(), distances_.cols());
+  if (d.size() > 0) world_->check_point_distances(d);  // recording only: allocation is fine here
+  for (Eigen::Index cp = 0; cp < d.rows(); ++cp)
+    for (Eigen::Index o = 0; o < d.cols(); ++o) v.push_back(d(cp, o));
+  const auto& tasks = model_.scenario().tasks;
+  for (std::size_t i = 0; i < tasks.size(); ++i) {
+    if (tasks[i].type != TaskType::kCartesianPosition) continue;
+    const auto& task = static_cast<const control::CartesianPositionTask&>(controller_->task(static_cast<int>(i)));
+    for (int a = 0; a < 3; ++a) v.push_back(view_.frames[static_cast<std::size_t>(task.frame_index())].position_m(a));
+  }
+}
+
+}  // namespace safeprio::engine

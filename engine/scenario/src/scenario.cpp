@@ -1,0 +1,513 @@
+#include "safeprio/engine/scenario/scenario.hpp"
+
+#include <Eigen/Geometry>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <optional>
+#include <sstream>
+
+namespace safeprio::engine {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+
+// Reads one YAML document with messages "LABEL:LINE: KEY.PATH: what".
+class Reader {
+ public:
+  Reader(std::string label, std::string base_dir) : label_(std::move(label)), base_dir_(std::move(base_dir)) {}
+
+  [[noreturn]] void fail(const YAML::Node& node, const std::string& path, const std::string& what) const {
+    std::string where = label_;
+    if (node.IsDefined() && node.Mark().line >= 0) where += ":" + std::to_string(node.Mark().line + 1);
+    throw ScenarioError(where + ": " + (path.empty() ? std::string("(top level)") : path) + ": " + what);
+  }
+
+  static std::string join(const std::string& path, const std::string& key) {
+    return path.empty() ? key : path + "." + key;
+  }
+
+  // Rejects keys outside `allowed`, suggesting the nearest one.
+  void check_keys(const YAML::Node& map, const std::string& path, const std::vector<std::string>& allowed) const {
+    if (!map.IsMap()) fail(map, path, "expected a mapping");
+    for (const auto& item : map) {
+      const auto key = item.first.as<std::string>();
+      if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
+      std::string best;
+      int best_distance = std::numeric_limits<int>::max();
+      for (const auto& candidate : allowed) {
+        const int d = edit_distance(key, candidate);
+        if (d < best_distance) best_distance = d, best = candidate;
+      }
+      std::string message = "unknown key '" + key + "'";
+      if (!best.empty() && best_distance <= std::max<int>(2, static_cast<int>(key.size()) / 3))
+        message += " (did you mean '" + best + "'?)";
+      std::string all;
+      for (const auto& a : allowed) all += (all.empty() ? "" : ", ") + a;
+      fail(item.first, join(path, key), message + "; valid keys: " + all);
+    }
+  }
+
+  YAML::Node require(const YAML::Node& map, const std::string& path, const std::string& key) const {
+    const YAML::Node node = map[key];
+    if (!node.IsDefined() || node.IsNull()) fail(map, join(path, key), "missing required key");
+    return node;
+  }
+
+  double number(const YAML::Node& node, const std::string& path) const {
+    if (!node.IsScalar()) fail(node, path, "expected a number");
+    const std::string text = node.Scalar();
+    if (text == ".inf" || text == "inf") return std::numeric_limits<double>::infinity();
+    try {
+      std::size_t used = 0;
+      const double value = std::stod(text, &used);
+      if (used != text.size()) throw std::invalid_argument(text);
+      return value;
+    } catch (const std::exception&) {
+      fail(node, path, "expected a number, got '" + text + "'");
+    }
+  }
+
+  double number(const YAML::Node& map, const std::string& path, const std::string& key, double fallback) const {
+    const YAML::Node node = map[key];
+    return node.IsDefined() ? number(node, join(path, key)) : fallback;
+  }
+
+  double positive(const YAML::Node& map, const std::string& path, const std::string& key, double fallback) const {
+    const double value = number(map, path, key, fallback);
+    if (!(value > 0.0)) fail(map[key], join(path, key), "expected a positive number, got " + std::to_string(value));
+    return value;
+  }
+
+  long integer(const YAML::Node& node, const std::string& path, long min_value) const {
+    const double value = number(node, path);
+    if (value != std::floor(value) || std::abs(value) > 9e15)
+      fail(node, path, "expected an integer, got '" + node.Scalar() + "'");
+    if (value < static_cast<double>(min_value))
+      fail(node, path, "expected an integer >= " + std::to_string(min_value) + ", got " + node.Scalar());
+    return static_cast<long>(value);
+  }
+
+  long integer(const YAML::Node& map, const std::string& path, const std::string& key, long fallback,
+               long min_value) const {
+    const YAML::Node node = map[key];
+    return node.IsDefined() ? integer(node, join(path, key), min_value) : fallback;
+  }
+
+  bool boolean(const YAML::Node& map, const std::string& path, const std::string& key, bool fallback) const {
+    const YAML::Node node = map[key];
+    if (!node.IsDefined()) return fallback;
+    const std::string text = node.IsScalar() ? node.Scalar() : std::string();
+    if (text == "true") return true;
+    if (text == "false") return false;
+    fail(node, join(path, key), "expected true or false");
+  }
+
+  std::string text(const YAML::Node& node, const std::string& path) const {
+    if (!node.IsScalar()) fail(node, path, "expected a string");
+    return node.Scalar();
+  }
+
+  std::string text(const YAML::Node& map, const std::string& path, const std::string& key,
+                   const std::string& fallback) const {
+    const YAML::Node node = map[key];
+    return node.IsDefined() ? text(node, join(path, key)) : fallback;
+  }
+
+  // A number broadcast to `size`, or a list of exactly `size` numbers (size < 0: any).
+  Eigen::VectorXd vector(const YAML::Node& node, const std::string& path, int size, bool allow_scalar = false) const {
+    if (node.IsScalar() && allow_scalar && size > 0) return Eigen::VectorXd::Constant(size, number(node, path));
+    if (!node.IsSequence()) fail(node, path, size > 0 ? "expected a list of " + std::to_string(size) + " numbers" : "expected a list of numbers");
+    if (size >= 0 && static_cast<int>(node.size()) != size)
+      fail(node, path, "expected " + std::to_string(size) + " values, got " + std::to_string(node.size()));
+    Eigen::VectorXd v(static_cast<Eigen::Index>(node.size()));
+    for (std::size_t i = 0; i < node.size(); ++i)
+      v(static_cast<Eigen::Index>(i)) = number(node[i], path + "[" + std::to_string(i) + "]");
+    return v;
+  }
+
+  // `key` in SI units or `key_deg` in degrees (exactly one of them); empty if neither.
+  Eigen::VectorXd angles(const YAML::Node& map, const std::string& path, const std::string& key, int size,
+                         bool allow_scalar = false) const {
+    const YAML::Node si = map[key];
+    const YAML::Node deg = map[key + "_deg"];
+    if (si.IsDefined() && deg.IsDefined()) fail(deg, join(path, key + "_deg"), "give either '" + key + "' or '" + key + "_deg', not both");
+    if (si.IsDefined()) return vector(si, join(path, key), size, allow_scalar);
+    if (deg.IsDefined()) return kDegToRad * vector(deg, join(path, key + "_deg"), size, allow_scalar);
+    return {};
+  }
+
+  std::vector<std::string> strings(const YAML::Node& node, const std::string& path) const {
+    if (!node.IsSequence()) fail(node, path, "expected a list of names");
+    std::vector<std::string> out;
+    for (std::size_t i = 0; i < node.size(); ++i) out.push_back(text(node[i], path + "[" + std::to_string(i) + "]"));
+    return out;
+  }
+
+  std::string path_of(const YAML::Node& node, const std::string& path) const {
+    const fs::path p(text(node, path));
+    return (p.is_absolute() ? p : fs::path(base_dir_) / p).lexically_normal().string();
+  }
+
+  const std::string& label() const { return label_; }
+
+ private:
+  std::string label_;
+  std::string base_dir_;
+};
+
+RobotSpec parse_robot(const Reader& r, const YAML::Node& node) {
+  const std::string path = "robot";
+  r.check_keys(node, path, {"urdf", "packages", "actuated_joints", "locked_joints", "points"});
+  RobotSpec robot;
+  robot.urdf = r.path_of(r.require(node, path, "urdf"), "robot.urdf");
+  if (!fs::exists(robot.urdf)) r.fail(node["urdf"], "robot.urdf", "file not found: " + robot.urdf);
+  if (const auto packages = node["packages"]; packages.IsDefined()) {
+    if (!packages.IsMap()) r.fail(packages, "robot.packages", "expected a mapping NAME: DIR");
+    for (const auto& item : packages)
+      robot.packages[item.first.as<std::string>()] = r.path_of(item.second, "robot.packages." + item.first.as<std::string>());
+  }
+  if (const auto joints = node["actuated_joints"]; joints.IsDefined())
+    robot.actuated_joints = r.strings(joints, "robot.actuated_joints");
+  if (const auto locked = node["locked_joints"]; locked.IsDefined()) {
+    if (!locked.IsMap()) r.fail(locked, "robot.locked_joints", "expected a mapping JOINT: POSITION_RAD");
+    for (const auto& item : locked) {
+      const auto name = item.first.as<std::string>();
+      robot.locked_positions[name] = r.number(item.second, "robot.locked_joints." + name);
+    }
+  }
+  if (const auto points = node["points"]; points.IsDefined()) {
+    if (!points.IsSequence()) r.fail(points, "robot.points", "expected a list of {name, link, offset}");
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const std::string p = "robot.points[" + std::to_string(i) + "]";
+      r.check_keys(points[i], p, {"name", "link", "offset"});
+      PointSpec point;
+      point.name = r.text(r.require(points[i], p, "name"), p + ".name");
+      point.link = r.text(r.require(points[i], p, "link"), p + ".link");
+      if (points[i]["offset"].IsDefined()) point.offset_m = r.vector(points[i]["offset"], p + ".offset", 3);
+      robot.points.push_back(point);
+    }
+  }
+  return robot;
+}
+
+TaskSpec parse_task(const Reader& r, const YAML::Node& node, std::size_t index, int dof) {
+  TaskSpec task;
+  task.key = "tasks[" + std::to_string(index) + "]";
+  const std::string& p = task.key;
+  r.check_keys(node, p, {"name", "type", "frame", "target", "target_deg", "kp", "kd", "lambda", "metric",
+                         "pinv_tolerance"});
+  task.name = r.text(r.require(node, p, "name"), p + ".name");
+  const std::string type = r.text(r.require(node, p, "type"), p + ".type");
+  if (type == "cartesian_position") {
+    task.type = TaskType::kCartesianPosition;
+    task.frame = r.text(r.require(node, p, "frame"), p + ".frame");
+    task.target = r.vector(r.require(node, p, "target"), p + ".target", 3);
+  } else if (type == "posture") {
+    task.type = TaskType::kPosture;
+    if (node["frame"].IsDefined()) r.fail(node["frame"], p + ".frame", "a posture task has no frame");
+    task.target = r.angles(node, p, "target", dof);
+    if (task.target.size() == 0) r.fail(node, p + ".target", "missing required key (target in rad or target_deg)");
+  } else {
+    r.fail(node["type"], p + ".type", "expected cartesian_position or posture, got '" + type + "'");
+  }
+  const int rows = static_cast<int>(task.target.size());
+  task.kp = r.vector(r.require(node, p, "kp"), p + ".kp", rows, true);
+  task.kd = r.vector(r.require(node, p, "kd"), p + ".kd", rows, true);
+  if ((task.kp.array() < 0).any()) r.fail(node["kp"], p + ".kp", "gains must be >= 0");
+  if ((task.kd.array() < 0).any()) r.fail(node["kd"], p + ".kd", "gains must be >= 0");
+  task.torque.lambda = r.number(node, p, "lambda", 0.0);
+  if (!(task.torque.lambda >= 0.0)) r.fail(node["lambda"], p + ".lambda", "expected a number >= 0");
+  try {
+    task.torque.metric = control::parse_metric(r.text(node, p, "metric", "authors"));
+  } catch (const std::invalid_argument& e) {
+    r.fail(node["metric"], p + ".metric", e.what());
+  }
+  task.torque.pinv_tolerance = r.number(node, p, "pinv_tolerance", task.torque.pinv_tolerance);
+  if (!(task.torque.pinv_tolerance > 0.0 && task.torque.pinv_tolerance < 1.0))
+    r.fail(node["pinv_tolerance"], p + ".pinv_tolerance", "expected a number in (0, 1)");
+  return task;
+}
+
+Obstacle parse_obstacle(const Reader& r, const YAML::Node& node, std::size_t index) {
+  const std::string p = "obstacles[" + std::to_string(index) + "]";
+  r.check_keys(node, p, {"name", "type", "center", "half_extents", "radius", "rpy_deg", "normal", "offset"});
+  const std::string name = r.text(r.require(node, p, "name"), p + ".name");
+  const std::string type = r.text(r.require(node, p, "type"), p + ".type");
+  if (type == "box") {
+    Pose pose;
+    pose.translation_m = r.vector(r.require(node, p, "center"), p + ".center", 3);
+    if (node["rpy_deg"].IsDefined()) {
+      const Eigen::Vector3d rpy = kDegToRad * r.vector(node["rpy_deg"], p + ".rpy_deg", 3);
+      pose.rotation = (Eigen::AngleAxisd(rpy(2), Eigen::Vector3d::UnitZ()) *
+                       Eigen::AngleAxisd(rpy(1), Eigen::Vector3d::UnitY()) *
+                       Eigen::AngleAxisd(rpy(0), Eigen::Vector3d::UnitX())).toRotationMatrix();
+    }
+    const Eigen::Vector3d half = r.vector(r.require(node, p, "half_extents"), p + ".half_extents", 3);
+    if ((half.array() <= 0).any()) r.fail(node["half_extents"], p + ".half_extents", "half extents must be > 0 m");
+    return Obstacle::box(name, pose, half);
+  }
+  if (type == "sphere") {
+    const Eigen::Vector3d centre = r.vector(r.require(node, p, "center"), p + ".center", 3);
+    return Obstacle::sphere(name, centre, r.positive(node, p, "radius", 0.0));
+  }
+  if (type == "plane") {
+    const Eigen::Vector3d normal = r.vector(r.require(node, p, "normal"), p + ".normal", 3);
+    if (normal.norm() == 0.0) r.fail(node["normal"], p + ".normal", "normal must not be zero");
+    return Obstacle::plane(name, normal, r.number(node, p, "offset", 0.0));
+  }
+  r.fail(node["type"], p + ".type", "expected box, sphere or plane, got '" + type + "'");
+}
+
+ConstraintSpec parse_constraints(const Reader& r, const YAML::Node& node, int dof) {
+  const std::string p = "constraints";
+  r.check_keys(node, p, {"aggregation", "sample_stride", "joint_position", "joint_velocity", "torque",
+                         "obstacle_distance"});
+  ConstraintSpec c;
+  const std::string aggregation = r.text(node, p, "aggregation", "max");
+  if (aggregation == "max") c.aggregation = Aggregation::kMax;
+  else if (aggregation == "integral") c.aggregation = Aggregation::kIntegral;
+  else r.fail(node["aggregation"], p + ".aggregation", "expected max or integral, got '" + aggregation + "'");
+  c.sample_stride = static_cast<int>(r.integer(node, p, "sample_stride", 10, 1));
+
+  // Each limit block: `false` (off), `true` (URDF limits) or a mapping with
+  // overrides; an absent block takes `fallback`. Empty optional = off.
+  auto block = [&](const std::string& key, bool fallback,
+                   const std::vector<std::string>& keys) -> std::optional<YAML::Node> {
+    const YAML::Node b = node[key];
+    if (!b.IsDefined()) return fallback ? std::optional<YAML::Node>(YAML::Node(YAML::NodeType::Map)) : std::nullopt;
+    if (b.IsScalar()) {
+      if (b.Scalar() == "true") return YAML::Node(YAML::NodeType::Map);
+      if (b.Scalar() == "false") return std::nullopt;
+      r.fail(b, p + "." + key, "expected true, false or a mapping");
+    }
+    r.check_keys(b, p + "." + key, keys);
+    return b;
+  };
+  const auto position = block("joint_position", true, {"lower", "lower_deg", "upper", "upper_deg"});
+  c.joint_position = position.has_value();
+  if (position) {
+    c.joint_lower = r.angles(*position, p + ".joint_position", "lower", dof, true);
+    c.joint_upper = r.angles(*position, p + ".joint_position", "upper", dof, true);
+  }
+  const auto velocity = block("joint_velocity", false, {"limits", "limits_deg"});
+  c.joint_velocity = velocity.has_value();
+  if (velocity) {
+    c.velocity_limits = r.angles(*velocity, p + ".joint_velocity", "limits", dof, true);
+    if ((c.velocity_limits.array() <= 0).any()) r.fail(*velocity, p + ".joint_velocity.limits", "limits must be > 0");
+  }
+  const auto torque = block("torque", true, {"limits"});
+  c.torque = torque.has_value();
+  if (torque && (*torque)["limits"].IsDefined()) {
+    c.torque_limits = r.vector((*torque)["limits"], p + ".torque.limits", dof, true);
+    if ((c.torque_limits.array() <= 0).any()) r.fail(*torque, p + ".torque.limits", "limits must be > 0 N m");
+  }
+  if (const YAML::Node b = node["obstacle_distance"]; b.IsDefined()) {
+    r.check_keys(b, p + ".obstacle_distance", {"check_points", "clearance"});
+    c.check_points = r.strings(r.require(b, p + ".obstacle_distance", "check_points"), p + ".obstacle_distance.check_points");
+    c.clearance_m = r.number(b, p + ".obstacle_distance", "clearance", 0.01);
+  }
+  return c;
+}
+
+FitnessSpec parse_fitness(const Reader& r, const YAML::Node& node) {
+  const std::string p = "fitness";
+  r.check_keys(node, p, {"stride", "terms"});
+  FitnessSpec f;
+  f.stride = static_cast<int>(r.integer(node, p, "stride", 10, 1));
+  const YAML::Node terms = r.require(node, p, "terms");
+  if (!terms.IsSequence() || terms.size() == 0) r.fail(terms, p + ".terms", "expected a non-empty list of terms");
+  for (std::size_t i = 0; i < terms.size(); ++i) {
+    const std::string tp = p + ".terms[" + std::to_string(i) + "]";
+    r.check_keys(terms[i], tp, {"type", "task", "norm", "weight", "clip", "scale"});
+    FitnessTerm term;
+    const std::string type = r.text(r.require(terms[i], tp, "type"), tp + ".type");
+    if (type == "tracking") {
+      term.type = FitnessTermType::kTracking;
+      term.task = r.text(r.require(terms[i], tp, "task"), tp + ".task");
+      const std::string norm = r.text(terms[i], tp, "norm", "l1");
+      if (norm == "l1") term.norm = ErrorNorm::kL1;
+      else if (norm == "l2") term.norm = ErrorNorm::kL2;
+      else if (norm == "l2_squared") term.norm = ErrorNorm::kL2Squared;
+      else r.fail(terms[i]["norm"], tp + ".norm", "expected l1, l2 or l2_squared, got '" + norm + "'");
+    } else if (type == "effort") {
+      term.type = FitnessTermType::kEffort;
+      if (terms[i]["task"].IsDefined() || terms[i]["norm"].IsDefined())
+        r.fail(terms[i], tp, "an effort term (Σ‖u‖²) takes no task or norm");
+    } else {
+      r.fail(terms[i]["type"], tp + ".type", "expected tracking or effort, got '" + type + "'");
+    }
+    term.weight = r.number(terms[i], tp, "weight", 1.0);
+    if (!(term.weight >= 0.0)) r.fail(terms[i]["weight"], tp + ".weight", "expected a number >= 0");
+    term.clip = r.positive(terms[i], tp, "clip", std::numeric_limits<double>::infinity());
+    term.scale = r.positive(terms[i], tp, "scale", 1.0);
+    f.terms.push_back(term);
+  }
+  return f;
+}
+
+EpisodeSpec parse_episode(const Reader& r, const YAML::Node& node) {
+  const std::string p = "episode";
+  r.check_keys(node, p, {"duration", "dt", "divergence_velocity", "stop_at_first_violation"});
+  EpisodeSpec e;
+  e.duration_s = r.positive(node, p, "duration", e.duration_s);
+  e.dt_s = r.positive(node, p, "dt", e.dt_s);
+  if (e.dt_s > e.duration_s) r.fail(node["dt"], p + ".dt", "dt must not exceed the duration");
+  e.divergence_velocity = r.positive(node, p, "divergence_velocity", e.divergence_velocity);
+  e.stop_at_first_violation = r.boolean(node, p, "stop_at_first_violation", e.stop_at_first_violation);
+  return e;
+}
+
+OptimizerSpec parse_optimizer(const Reader& r, const YAML::Node& node, int n_params) {
+  const std::string p = "optimizer";
+  r.check_keys(node, p, {"algorithm", "budget", "exploration", "start", "options"});
+  OptimizerSpec o;
+  o.algorithm = r.text(node, p, "algorithm", o.algorithm);
+  o.budget = r.integer(node, p, "budget", o.budget, 1);
+  o.exploration = r.positive(node, p, "exploration", o.exploration);
+  if (node["start"].IsDefined()) o.start = r.vector(node["start"], p + ".start", n_params, true);
+  else o.start = Eigen::VectorXd::Zero(n_params);
+  if (const YAML::Node options = node["options"]; options.IsDefined()) {
+    if (!options.IsMap()) r.fail(options, p + ".options", "expected a mapping");
+    for (const auto& item : options) {
+      const auto key = item.first.as<std::string>();
+      if (!item.second.IsScalar()) r.fail(item.second, p + ".options." + key, "expected a scalar");
+      const std::string value = item.second.Scalar();
+      if (value == "true" || value == "false") o.options[key] = value == "true";
+      else {
+        try {
+          std::size_t used = 0;
+          const double number = std::stod(value, &used);
+          if (used == value.size()) o.options[key] = number;
+          else o.options[key] = value;
+        } catch (const std::exception&) {
+          o.options[key] = value;
+        }
+      }
+    }
+  }
+  return o;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ScenarioError(path + ": cannot open the scenario file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+}  // namespace
+
+int EpisodeSpec::steps() const { return static_cast<int>(std::llround(duration_s / dt_s)); }
+
+optimize::Bounds Scenario::bounds() const {
+  const int n = parameter_count();
+  return {Eigen::VectorXd::Constant(n, priorities.lower), Eigen::VectorXd::Constant(n, priorities.upper)};
+}
+
+std::string Scenario::error_prefix(const std::string& key) const {
+  return (source_file.empty() ? name : source_file) + ": " + key + ": ";
+}
+
+const char* aggregation_name(Aggregation aggregation) {
+  return aggregation == Aggregation::kMax ? "max" : "integral";
+}
+
+int edit_distance(const std::string& a, const std::string& b) {
+  std::vector<int> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = static_cast<int>(j);
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    int diagonal = row[0];
+    row[0] = static_cast<int>(i);
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const int substitution = diagonal + (a[i - 1] == b[j - 1] ? 0 : 1);
+      diagonal = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, substitution});
+    }
+  }
+  return row[b.size()];
+}
+
+Scenario parse_scenario(const std::string& yaml, const std::string& label, const std::string& base_dir) {
+  const Reader r(label, base_dir);
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml);
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(label + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
+  }
+  if (!root.IsMap()) throw ScenarioError(label + ": expected a YAML mapping at the top level");
+  r.check_keys(root, "", {"name", "robot", "initial_state", "tasks", "priorities", "obstacles", "constraints",
+                          "fitness", "episode", "optimizer", "repetitions", "seed"});
+  Scenario s;
+  s.source_file = label;
+  s.name = r.text(root, "", "name", fs::path(label).stem().string());
+  s.robot = parse_robot(r, r.require(root, "", "robot"));
+
+  const YAML::Node initial = r.require(root, "", "initial_state");
+  r.check_keys(initial, "initial_state", {"q", "q_deg", "qd", "qd_deg"});
+  s.q0 = r.angles(initial, "initial_state", "q", -1);
+  if (s.q0.size() == 0) r.fail(initial, "initial_state.q", "missing required key (q in rad or q_deg)");
+  const int dof = static_cast<int>(s.q0.size());
+  s.qd0 = r.angles(initial, "initial_state", "qd", dof);
+  if (s.qd0.size() == 0) s.qd0 = Eigen::VectorXd::Zero(dof);
+
+  const YAML::Node tasks = r.require(root, "", "tasks");
+  if (!tasks.IsSequence() || tasks.size() == 0) r.fail(tasks, "tasks", "expected a non-empty list of tasks");
+  for (std::size_t i = 0; i < tasks.size(); ++i) {
+    s.tasks.push_back(parse_task(r, tasks[i], i, dof));
+    for (std::size_t j = 0; j < i; ++j)
+      if (s.tasks[j].name == s.tasks[i].name) r.fail(tasks[i]["name"], s.tasks[i].key + ".name", "duplicate task name '" + s.tasks[i].name + "'");
+  }
+
+  if (const YAML::Node pr = root["priorities"]; pr.IsDefined()) {
+    r.check_keys(pr, "priorities", {"rbf_per_task", "width", "lower", "upper"});
+    s.priorities.rbf_per_task = static_cast<int>(r.integer(pr, "priorities", "rbf_per_task", 5, 1));
+    if (pr["width"].IsDefined() && !(pr["width"].IsScalar() && pr["width"].Scalar() == "default"))
+      s.priorities.width_s = r.positive(pr, "priorities", "width", 1.0);
+    s.priorities.lower = r.number(pr, "priorities", "lower", s.priorities.lower);
+    s.priorities.upper = r.number(pr, "priorities", "upper", s.priorities.upper);
+    if (!(s.priorities.lower < s.priorities.upper)) r.fail(pr, "priorities", "expected lower < upper");
+  }
+
+  if (const YAML::Node obstacles = root["obstacles"]; obstacles.IsDefined()) {
+    if (!obstacles.IsSequence()) r.fail(obstacles, "obstacles", "expected a list of obstacles");
+    for (std::size_t i = 0; i < obstacles.size(); ++i) s.obstacles.push_back(parse_obstacle(r, obstacles[i], i));
+  }
+  s.constraints = parse_constraints(r, root["constraints"].IsDefined() ? root["constraints"] : YAML::Node(YAML::NodeType::Map), dof);
+  if (!s.constraints.check_points.empty() && s.obstacles.empty())
+    r.fail(root["constraints"], "constraints.obstacle_distance", "check points given but the scenario has no obstacles");
+  s.fitness = parse_fitness(r, r.require(root, "", "fitness"));
+  for (std::size_t i = 0; i < s.fitness.terms.size(); ++i) {
+    const FitnessTerm& term = s.fitness.terms[i];
+    if (term.type != FitnessTermType::kTracking) continue;
+    const auto it = std::find_if(s.tasks.begin(), s.tasks.end(), [&](const TaskSpec& t) { return t.name == term.task; });
+    if (it == s.tasks.end() || it->type != TaskType::kCartesianPosition)
+      r.fail(root["fitness"]["terms"][i]["task"], "fitness.terms[" + std::to_string(i) + "].task",
+             "expected the name of a cartesian_position task, got '" + term.task + "'");
+  }
+  s.episode = parse_episode(r, root["episode"].IsDefined() ? root["episode"] : YAML::Node(YAML::NodeType::Map));
+  s.optimizer = parse_optimizer(r, root["optimizer"].IsDefined() ? root["optimizer"] : YAML::Node(YAML::NodeType::Map),
+                                s.parameter_count());
+  if (!s.bounds().contains(s.optimizer.start))
+    r.fail(root["optimizer"]["start"], "optimizer.start",
+           "start point outside the search box [" + std::to_string(s.priorities.lower) + ", " +
+               std::to_string(s.priorities.upper) + "]");
+  s.repetitions = static_cast<int>(r.integer(root, "", "repetitions", 1, 1));
+  s.seed = static_cast<std::uint64_t>(r.integer(root, "", "seed", 1, 0));
+  return s;
+}
+
+Scenario load_scenario(const std::string& path) {
+  const std::string text = read_file(path);
+  return parse_scenario(text, path, fs::absolute(path).parent_path().string());
+}
+
+}  // namespace safeprio::engine

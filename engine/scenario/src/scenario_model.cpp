@@ -1,0 +1,98 @@
+#include "safeprio/engine/scenario/scenario_model.hpp"
+
+#include "safeprio/engine/model/urdf_loader.hpp"
+
+#include <map>
+
+namespace safeprio::engine {
+namespace {
+
+std::string known_names(const RobotModel& model) {
+  std::string names;
+  for (const auto& link : model.links()) names += (names.empty() ? "" : ", ") + link.name;
+  for (const auto& [name, point] : model.named_points()) names += ", " + name;
+  return names;
+}
+
+}  // namespace
+
+ScenarioModel::ScenarioModel(Scenario scenario) : scenario_(std::move(scenario)) {
+  const Scenario& s = scenario_;
+  LoadOptions options;
+  options.actuated_joints = s.robot.actuated_joints;
+  options.locked_positions = s.robot.locked_positions;
+  options.packages = s.robot.packages;
+  options.load_collision = false;  // distances are measured from check points, not link shapes
+  try {
+    robot_ = std::make_shared<RobotModel>(load_urdf(s.robot.urdf, options));
+  } catch (const std::invalid_argument& e) {
+    throw ScenarioError(s.error_prefix("robot") + e.what());
+  }
+  RobotModel& robot = *robot_;
+  for (std::size_t i = 0; i < s.robot.points.size(); ++i) {
+    const PointSpec& p = s.robot.points[i];
+    const std::string key = "robot.points[" + std::to_string(i) + "]";
+    if (!robot.has_link(p.link))
+      throw ScenarioError(s.error_prefix(key + ".link") + "unknown link '" + p.link + "' of model '" + robot.name() + "'");
+    try {
+      robot.add_point(p.name, p.link, p.offset_m);
+    } catch (const std::invalid_argument& e) {
+      throw ScenarioError(s.error_prefix(key + ".name") + e.what());
+    }
+  }
+  const int dof = robot.dof();
+  if (s.q0.size() != dof)
+    throw ScenarioError(s.error_prefix("initial_state.q") + "expected " + std::to_string(dof) +
+                        " values (the actuated joints of " + robot.name() + "), got " + std::to_string(s.q0.size()));
+  for (const auto& task : s.tasks) {
+    if (task.type != TaskType::kCartesianPosition) continue;
+    if (!robot.has_link(task.frame) && robot.named_points().count(task.frame) == 0)
+      throw ScenarioError(s.error_prefix(task.key + ".frame") + "unknown frame '" + task.frame +
+                          "' (expected a link or point name: " + known_names(robot) + ")");
+  }
+  for (std::size_t i = 0; i < s.constraints.check_points.size(); ++i) {
+    const std::string& name = s.constraints.check_points[i];
+    if (!robot.has_link(name) && robot.named_points().count(name) == 0)
+      throw ScenarioError(s.error_prefix("constraints.obstacle_distance.check_points[" + std::to_string(i) + "]") +
+                          "unknown check point '" + name + "' (expected a link or point name: " + known_names(robot) + ")");
+  }
+
+  const ConstraintSpec& c = s.constraints;
+  joint_lower_ = c.joint_lower.size() ? c.joint_lower : robot.lower_limits();
+  joint_upper_ = c.joint_upper.size() ? c.joint_upper : robot.upper_limits();
+  velocity_limits_ = c.velocity_limits.size() ? c.velocity_limits : robot.velocity_limits();
+  torque_limits_ = c.torque_limits.size() ? c.torque_limits : robot.effort_limits();
+  const auto names = robot.joint_names();
+  for (int j = 0; j < dof; ++j) {
+    if (c.joint_velocity && !(velocity_limits_(j) > 0))
+      throw ScenarioError(s.error_prefix("constraints.joint_velocity.limits") + "the URDF gives no velocity limit for joint '" +
+                          names[static_cast<std::size_t>(j)] + "': set limits");
+    if (c.torque && !(torque_limits_(j) > 0))
+      throw ScenarioError(s.error_prefix("constraints.torque.limits") + "the URDF gives no effort limit for joint '" +
+                          names[static_cast<std::size_t>(j)] + "': set limits");
+  }
+  if (c.joint_position) {
+    for (int j = 0; j < dof; ++j) {
+      if (!(s.q0(j) >= joint_lower_(j) && s.q0(j) <= joint_upper_(j)))
+        throw ScenarioError(s.error_prefix("initial_state.q[" + std::to_string(j) + "]") + "start position of joint '" +
+                            names[static_cast<std::size_t>(j)] + "' is outside its limits");
+    }
+  }
+
+  auto add_pair = [&](const std::string& prefix) {
+    for (const auto& n : names) constraint_names_.push_back(prefix + "_lower_" + n);
+    for (const auto& n : names) constraint_names_.push_back(prefix + "_upper_" + n);
+  };
+  if (c.joint_position) add_pair("q");
+  if (c.joint_velocity) add_pair("qd");
+  if (c.torque) add_pair("tau");
+  std::map<std::string, int> seen;
+  for (const auto& name : c.check_points) {
+    const int count = ++seen[name];
+    check_point_labels_.push_back(count == 1 ? name : name + "_" + std::to_string(count));
+  }
+  for (const auto& label : check_point_labels_)
+    for (const auto& obstacle : s.obstacles) constraint_names_.push_back("dist_" + label + "__" + obstacle.name);
+}
+
+}  // namespace safeprio::engine

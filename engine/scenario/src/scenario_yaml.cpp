@@ -1,0 +1,214 @@
+// The effective scenario written back as YAML (config.yaml of a run).
+#include "safeprio/engine/scenario/scenario.hpp"
+
+#include <Eigen/Geometry>
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+
+namespace safeprio::engine {
+namespace {
+
+void put(YAML::Emitter& out, const Eigen::VectorXd& v) {
+  out << YAML::Flow << YAML::BeginSeq;
+  for (double x : v) out << x;
+  out << YAML::EndSeq;
+}
+
+void put_number(YAML::Emitter& out, double x) {
+  if (std::isinf(x)) out << (x > 0 ? ".inf" : "-.inf");
+  else out << x;
+}
+
+const char* type_name(ObstacleType type) {
+  switch (type) {
+    case ObstacleType::kBox: return "box";
+    case ObstacleType::kSphere: return "sphere";
+    case ObstacleType::kPlane: return "plane";
+  }
+  return "?";
+}
+
+const char* norm_name(ErrorNorm norm) {
+  switch (norm) {
+    case ErrorNorm::kL1: return "l1";
+    case ErrorNorm::kL2: return "l2";
+    case ErrorNorm::kL2Squared: return "l2_squared";
+  }
+  return "?";
+}
+
+}  // namespace
+
+std::string to_yaml(const Scenario& s) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << YAML::BeginMap;
+  out << YAML::Key << "name" << YAML::Value << s.name;
+  out << YAML::Key << "robot" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "urdf" << YAML::Value << s.robot.urdf;
+  if (!s.robot.packages.empty()) {
+    out << YAML::Key << "packages" << YAML::Value << YAML::BeginMap;
+    for (const auto& [name, dir] : s.robot.packages) out << YAML::Key << name << YAML::Value << dir;
+    out << YAML::EndMap;
+  }
+  if (!s.robot.actuated_joints.empty())
+    out << YAML::Key << "actuated_joints" << YAML::Value << YAML::Flow << s.robot.actuated_joints;
+  if (!s.robot.locked_positions.empty()) {
+    out << YAML::Key << "locked_joints" << YAML::Value << YAML::BeginMap;
+    for (const auto& [name, q] : s.robot.locked_positions) out << YAML::Key << name << YAML::Value << q;
+    out << YAML::EndMap;
+  }
+  if (!s.robot.points.empty()) {
+    out << YAML::Key << "points" << YAML::Value << YAML::BeginSeq;
+    for (const auto& p : s.robot.points) {
+      out << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value << p.name << YAML::Key << "link"
+          << YAML::Value << p.link << YAML::Key << "offset" << YAML::Value;
+      put(out, p.offset_m);
+      out << YAML::EndMap;
+    }
+    out << YAML::EndSeq;
+  }
+  out << YAML::EndMap;
+
+  out << YAML::Key << "initial_state" << YAML::Value << YAML::BeginMap << YAML::Key << "q" << YAML::Value;
+  put(out, s.q0);
+  out << YAML::Key << "qd" << YAML::Value;
+  put(out, s.qd0);
+  out << YAML::EndMap;
+
+  out << YAML::Key << "tasks" << YAML::Value << YAML::BeginSeq;
+  for (const auto& t : s.tasks) {
+    out << YAML::BeginMap << YAML::Key << "name" << YAML::Value << t.name;
+    out << YAML::Key << "type" << YAML::Value
+        << (t.type == TaskType::kPosture ? "posture" : "cartesian_position");
+    if (t.type == TaskType::kCartesianPosition) out << YAML::Key << "frame" << YAML::Value << t.frame;
+    out << YAML::Key << "target" << YAML::Value;
+    put(out, t.target);
+    out << YAML::Key << "kp" << YAML::Value;
+    put(out, t.kp);
+    out << YAML::Key << "kd" << YAML::Value;
+    put(out, t.kd);
+    out << YAML::Key << "lambda" << YAML::Value << t.torque.lambda;
+    out << YAML::Key << "metric" << YAML::Value << control::metric_name(t.torque.metric);
+    out << YAML::Key << "pinv_tolerance" << YAML::Value << t.torque.pinv_tolerance;
+    out << YAML::EndMap;
+  }
+  out << YAML::EndSeq;
+
+  out << YAML::Key << "priorities" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "rbf_per_task" << YAML::Value << s.priorities.rbf_per_task;
+  out << YAML::Key << "width" << YAML::Value;
+  if (s.priorities.width_s > 0) out << s.priorities.width_s;
+  else out << "default";
+  out << YAML::Key << "lower" << YAML::Value << s.priorities.lower;
+  out << YAML::Key << "upper" << YAML::Value << s.priorities.upper << YAML::EndMap;
+
+  if (!s.obstacles.empty()) {
+    out << YAML::Key << "obstacles" << YAML::Value << YAML::BeginSeq;
+    for (const auto& o : s.obstacles) {
+      out << YAML::BeginMap << YAML::Key << "name" << YAML::Value << o.name << YAML::Key << "type" << YAML::Value
+          << type_name(o.type);
+      if (o.type == ObstacleType::kPlane) {
+        out << YAML::Key << "normal" << YAML::Value;
+        put(out, o.normal);
+        out << YAML::Key << "offset" << YAML::Value << o.offset_m;
+      } else {
+        out << YAML::Key << "center" << YAML::Value;
+        put(out, o.pose.translation_m);
+        if (o.type == ObstacleType::kSphere) {
+          out << YAML::Key << "radius" << YAML::Value << o.radius_m;
+        } else {
+          out << YAML::Key << "half_extents" << YAML::Value;
+          put(out, o.half_extents_m);
+          if (!o.pose.rotation.isIdentity(0.0)) {
+            // ZYX Euler, the inverse of the parser's composition.
+            const Eigen::Vector3d ypr = o.pose.rotation.eulerAngles(2, 1, 0) * (180.0 / M_PI);
+            out << YAML::Key << "rpy_deg" << YAML::Value;
+            put(out, Eigen::Vector3d(ypr(2), ypr(1), ypr(0)));
+          }
+        }
+      }
+      out << YAML::EndMap;
+    }
+    out << YAML::EndSeq;
+  }
+
+  const ConstraintSpec& c = s.constraints;
+  out << YAML::Key << "constraints" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "aggregation" << YAML::Value << aggregation_name(c.aggregation);
+  out << YAML::Key << "sample_stride" << YAML::Value << c.sample_stride;
+  // A limit block: `false` when off, else a mapping of the overrides given.
+  auto limit_block = [&](const char* key, bool enabled,
+                         std::initializer_list<std::pair<const char*, const Eigen::VectorXd*>> overrides) {
+    out << YAML::Key << key << YAML::Value;
+    if (!enabled) {
+      out << false;
+      return;
+    }
+    out << YAML::BeginMap;
+    for (const auto& [name, values] : overrides) {
+      if (values->size() == 0) continue;
+      out << YAML::Key << name << YAML::Value;
+      put(out, *values);
+    }
+    out << YAML::EndMap;
+  };
+  limit_block("joint_position", c.joint_position, {{"lower", &c.joint_lower}, {"upper", &c.joint_upper}});
+  limit_block("joint_velocity", c.joint_velocity, {{"limits", &c.velocity_limits}});
+  limit_block("torque", c.torque, {{"limits", &c.torque_limits}});
+  if (!c.check_points.empty()) {
+    out << YAML::Key << "obstacle_distance" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "check_points" << YAML::Value << YAML::Flow << c.check_points;
+    out << YAML::Key << "clearance" << YAML::Value << c.clearance_m << YAML::EndMap;
+  }
+  out << YAML::EndMap;
+
+  out << YAML::Key << "fitness" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "stride" << YAML::Value << s.fitness.stride;
+  out << YAML::Key << "terms" << YAML::Value << YAML::BeginSeq;
+  for (const auto& t : s.fitness.terms) {
+    out << YAML::Flow << YAML::BeginMap;
+    out << YAML::Key << "type" << YAML::Value << (t.type == FitnessTermType::kTracking ? "tracking" : "effort");
+    if (t.type == FitnessTermType::kTracking) {
+      out << YAML::Key << "task" << YAML::Value << t.task;
+      out << YAML::Key << "norm" << YAML::Value << norm_name(t.norm);
+    }
+    out << YAML::Key << "weight" << YAML::Value << t.weight;
+    out << YAML::Key << "clip" << YAML::Value;
+    put_number(out, t.clip);
+    out << YAML::Key << "scale" << YAML::Value << t.scale << YAML::EndMap;
+  }
+  out << YAML::EndSeq << YAML::EndMap;
+
+  out << YAML::Key << "episode" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "duration" << YAML::Value << s.episode.duration_s;
+  out << YAML::Key << "dt" << YAML::Value << s.episode.dt_s;
+  out << YAML::Key << "divergence_velocity" << YAML::Value << s.episode.divergence_velocity;
+  out << YAML::Key << "stop_at_first_violation" << YAML::Value << s.episode.stop_at_first_violation;
+  out << YAML::EndMap;
+
+  out << YAML::Key << "optimizer" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "algorithm" << YAML::Value << s.optimizer.algorithm;
+  out << YAML::Key << "budget" << YAML::Value << s.optimizer.budget;
+  out << YAML::Key << "exploration" << YAML::Value << s.optimizer.exploration;
+  out << YAML::Key << "start" << YAML::Value;
+  put(out, s.optimizer.start);
+  if (!s.optimizer.options.empty()) {
+    out << YAML::Key << "options" << YAML::Value << YAML::BeginMap;
+    for (const auto& [key, value] : s.optimizer.options.items()) {
+      out << YAML::Key << key << YAML::Value;
+      if (value.is_boolean()) out << value.get<bool>();
+      else if (value.is_number()) out << value.get<double>();
+      else out << value.get<std::string>();
+    }
+    out << YAML::EndMap;
+  }
+  out << YAML::EndMap;
+  out << YAML::Key << "repetitions" << YAML::Value << s.repetitions;
+  out << YAML::Key << "seed" << YAML::Value << s.seed;
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+}  // namespace safeprio::engine

@@ -1,0 +1,148 @@
+// One simulated robot among static obstacles: a per-worker Bullet world.
+//
+// A SimWorld owns its btMultiBodyDynamicsWorld (fixed base, damping 0,
+// generalized-velocity clamp raised, self-collision off) built once from a
+// shared RobotModel; `reset` rewinds it between rollouts without rebuilding.
+// Each `step` applies the given joint torques and advances Bullet by one
+// step of its semi-implicit Euler integrator. Obstacles are static collision
+// objects for the distance queries; the robot has no Bullet colliders, so no
+// contact forces arise (obstacles are constraints of the optimization, as in
+// the paper, not physical walls). `update_view` fills the controller's
+// DynamicsView from the current Bullet state with the recursive algorithms of
+// rigid_body_dynamics.hpp on the same model Bullet simulates (tests check
+// they agree: Bullet's q̈ for a torque τ equals M⁻¹(τ − f)). The world is
+// also the view's InverseDynamics, so a controller can get M q̈ + f in one
+// Newton–Euler pass and ask update_view to skip M and f. No member function
+// called per step allocates.
+//
+// Typical rollout:
+//   SimWorld world(model);                       // once per worker
+//   world.add_box("wall", pose, half_extents);   // once
+//   int ee = world.request_frame("ee");          // once: index into view.frames
+//   int cp = world.add_check_point("ee", 0.0);   // once
+//   auto view = world.make_view();
+//   world.reset(q0, qd0);
+//   for (...) { world.update_view(view); tau = controller(view);
+//               world.check_point_distances(d); world.step(tau); }
+#pragma once
+
+#include "safeprio/control/dynamics_view.hpp"
+#include "safeprio/engine/sim/distance.hpp"
+#include "safeprio/engine/model/obstacle.hpp"
+#include "safeprio/engine/model/rigid_body_dynamics.hpp"
+#include "safeprio/engine/model/robot_model.hpp"
+
+#include <Eigen/Core>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+class btMultiBody;
+
+namespace safeprio::engine {
+
+struct WorldOptions {
+  double dt_s = 1e-3;
+  Eigen::Vector3d gravity_mps2 = Eigen::Vector3d(0.0, 0.0, -9.81);
+  /// Bullet clamps generalized velocities at this value (its default is 100).
+  double max_coordinate_velocity = 1e6;
+  /// false: `step` calls btMultiBody's own dynamics and integrator directly,
+  /// in the order btMultiBodyDynamicsWorld does (bitwise the same q and q̇,
+  /// without the collision and constraint pipeline, which has nothing to do
+  /// here; docs/ENGINE.md). true: `step` calls world.stepSimulation(dt, 0, dt).
+  bool use_world_pipeline = false;
+};
+
+class SimWorld final : public control::InverseDynamics {
+ public:
+  /// `model` must outlive the world (workers share one model read-only).
+  explicit SimWorld(const RobotModel& model, const WorldOptions& options = {});
+  ~SimWorld() override;
+  SimWorld(const SimWorld&) = delete;
+  SimWorld& operator=(const SimWorld&) = delete;
+
+  const RobotModel& model() const { return model_; }
+  const WorldOptions& options() const { return options_; }
+  int dof() const { return model_.dof(); }
+
+  // --- Obstacles (static collision objects), added before the rollouts.
+  int add_obstacle(const Obstacle& obstacle);
+  int add_box(const std::string& name, const Pose& pose, const Eigen::Vector3d& half_extents_m);
+  int add_sphere(const std::string& name, const Eigen::Vector3d& center_m, double radius_m);
+  int add_plane(const std::string& name, const Eigen::Vector3d& normal, double offset_m);
+  const std::vector<Obstacle>& obstacles() const { return obstacles_; }
+
+  // --- Task frames: view.frames[i] belongs to the i-th request.
+  int request_frame(const std::string& link_or_point);
+  int request_frame(const BodyPoint& point);
+  int n_frames() const { return static_cast<int>(frames_.size()); }
+
+  // --- Check points: spheres on the robot measured against every obstacle.
+  int add_check_point(const std::string& link_or_point, double radius_m = 0.0);
+  int add_check_point(const BodyPoint& point, double radius_m = 0.0);
+  int n_check_points() const { return static_cast<int>(check_points_.size()); }
+
+  // --- State.
+  /// Time 0, the given state, no pending forces.
+  void reset(const Eigen::VectorXd& q, const Eigen::VectorXd& qd);
+  /// Time 0, q = q̇ = 0.
+  void reset();
+  /// Overwrites the state without touching the clock.
+  void set_state(const Eigen::VectorXd& q, const Eigen::VectorXd& qd);
+  const Eigen::VectorXd& q() const { return q_; }
+  const Eigen::VectorXd& qd() const { return qd_; }
+  double time_s() const { return time_s_; }
+  /// False once q or q̇ holds a NaN or an infinity (a diverged rollout).
+  bool state_finite() const;
+
+  /// Applies τ (dim dof, N m or N) during one step of dt_s and advances Bullet.
+  void step(const Eigen::VectorXd& tau);
+
+  // --- Dynamics and kinematics of the current state.
+  /// A view sized for this world (dof, n_frames()).
+  control::DynamicsView make_view() const;
+  /// Fills q, q̇, every requested frame and, as `request` asks, M and f;
+  /// sets view.dynamics to this world. `view` must come from make_view().
+  void update_view(control::DynamicsView& view, const control::ViewRequest& request = {});
+  /// τ = M(q) q̈ + f(q, q̇) at the current state (one Newton–Euler pass).
+  void inverse_dynamics(const Eigen::VectorXd& qdd, Eigen::VectorXd& tau) override;
+
+  // --- Distances at the current state.
+  /// out(c, o) = signed distance (m) of check point c to obstacle o; `out`
+  /// must be n_check_points() × obstacles().size().
+  void check_point_distances(Eigen::MatrixXd& out);
+  DistanceResult check_point_distance(int check_point, int obstacle);
+  /// Closest approach of a body's collision shapes (body -1: the base) to an
+  /// obstacle; +infinity when the body has no shapes.
+  DistanceResult body_distance(int body, int obstacle);
+
+  /// The recursive-algorithm state for the current (q, q̇).
+  const DynamicsWorkspace& kinematics();
+  /// Bullet's multibody, for cross-checks and benchmarks.
+  btMultiBody& bullet_body();
+
+ private:
+  struct BulletWorld;
+  struct CheckPoint {
+    BodyPoint point;
+    double radius_m = 0.0;
+  };
+  static void prepare_direct_step(BulletWorld& b);
+  void step_multibody_directly();
+  void read_state_from_bullet();
+  void ensure_kinematics();
+
+  const RobotModel& model_;
+  WorldOptions options_;
+  std::unique_ptr<BulletWorld> bullet_;
+  DynamicsWorkspace workspace_;
+  bool kinematics_valid_ = false;
+  Eigen::VectorXd q_, qd_;
+  double time_s_ = 0.0;
+  std::vector<Obstacle> obstacles_;
+  std::vector<BodyPoint> frames_;
+  std::vector<CheckPoint> check_points_;
+};
+
+}  // namespace safeprio::engine

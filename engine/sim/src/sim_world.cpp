@@ -1,0 +1,363 @@
+#include "safeprio/engine/sim/sim_world.hpp"
+
+#include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
+#include <BulletCollision/CollisionDispatch/btCollisionDispatcher.h>
+#include <BulletCollision/CollisionDispatch/btDefaultCollisionConfiguration.h>
+#include <BulletCollision/CollisionShapes/btConvexShape.h>
+#include <BulletCollision/CollisionShapes/btStaticPlaneShape.h>
+#include <BulletDynamics/Featherstone/btMultiBody.h>
+#include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
+#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+
+#include <Eigen/Eigenvalues>
+
+#include <limits>
+#include <stdexcept>
+
+#include "bullet_convert.hpp"
+
+namespace safeprio::engine {
+namespace {
+
+// Bullet wants each link frame at its centre of mass with principal axes.
+struct PrincipalFrame {
+  Pose in_body;               // COM frame in the body frame
+  Eigen::Vector3d moments;    // principal moments of inertia (kg m²)
+};
+
+PrincipalFrame principal_frame(const MassProperties& mass) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(mass.inertia_kgm2);
+  PrincipalFrame out;
+  out.in_body.rotation = solver.eigenvectors();
+  if (out.in_body.rotation.determinant() < 0.0) out.in_body.rotation.col(2) *= -1.0;
+  out.in_body.translation_m = mass.com_m;
+  out.moments = solver.eigenvalues().cwiseMax(0.0);
+  return out;
+}
+
+btQuaternion to_bt_quaternion(const Eigen::Matrix3d& rotation) {
+  btQuaternion q;
+  to_bt(rotation).getRotation(q);
+  return q;
+}
+
+struct ShapeOnBody {
+  std::unique_ptr<btConvexShape> shape;
+  Pose in_body;
+};
+
+}  // namespace
+
+struct SimWorld::BulletWorld {
+  btDefaultCollisionConfiguration configuration;
+  btCollisionDispatcher dispatcher{&configuration};
+  btDbvtBroadphase broadphase;
+  btMultiBodyConstraintSolver solver;
+  btMultiBodyDynamicsWorld world{&dispatcher, &broadphase, &solver, &configuration};
+  std::unique_ptr<btMultiBody> body;
+  // Direct step: the weights the world applies each step (m g, N), and the
+  // articulated-body algorithm's scratch, reserved once so no step allocates.
+  btVector3 base_weight_N;
+  btAlignedObjectArray<btVector3> link_weights_N;
+  btAlignedObjectArray<btScalar> scratch_r;
+  btAlignedObjectArray<btVector3> scratch_v;
+  btAlignedObjectArray<btMatrix3x3> scratch_m;
+  std::vector<PrincipalFrame> link_frames;
+  // Distance-query shapes: index 0 is the base, index i + 1 body i.
+  std::vector<std::vector<ShapeOnBody>> body_shapes;
+  std::vector<std::unique_ptr<btConvexShape>> obstacle_shapes;  // per obstacle; nullptr for planes
+  std::vector<std::unique_ptr<btCollisionShape>> obstacle_world_shapes;
+  std::vector<std::unique_ptr<btCollisionObject>> obstacle_objects;
+
+  ~BulletWorld() {
+    for (auto& object : obstacle_objects) world.removeCollisionObject(object.get());
+    if (body) world.removeMultiBody(body.get());
+  }
+};
+
+SimWorld::SimWorld(const RobotModel& model, const WorldOptions& options)
+    : model_(model),
+      options_(options),
+      bullet_(std::make_unique<BulletWorld>()),
+      workspace_(model),
+      q_(Eigen::VectorXd::Zero(model.dof())),
+      qd_(Eigen::VectorXd::Zero(model.dof())) {
+  if (!(options.dt_s > 0.0)) throw std::invalid_argument("world options: dt_s must be positive");
+  const int n = model.dof();
+  BulletWorld& b = *bullet_;
+  const MassProperties& base = model.base_mass();
+  // A fixed base's mass never enters the dynamics; Bullet only needs it positive.
+  b.body = std::make_unique<btMultiBody>(n, base.mass_kg > 0.0 ? base.mass_kg : 1.0, btVector3(1, 1, 1), true, false);
+  b.body->setBaseWorldTransform(btTransform::getIdentity());
+  b.link_frames.reserve(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    const Body& body = model.body(i);
+    const PrincipalFrame frame = principal_frame(body.mass);
+    b.link_frames.push_back(frame);
+    // Parent frame in Bullet: the base frame (= world) or the parent's COM frame.
+    const Pose parent_com = body.parent < 0 ? Pose{} : b.link_frames[static_cast<std::size_t>(body.parent)].in_body;
+    const Eigen::Matrix3d& rc = frame.in_body.rotation;
+    const Eigen::Matrix3d parent_to_this = rc.transpose() * body.rotation_in_parent.transpose() * parent_com.rotation;
+    const Eigen::Vector3d pivot_in_parent =
+        parent_com.rotation.transpose() * (body.origin_in_parent_m - parent_com.translation_m);
+    const Eigen::Vector3d com_from_pivot = rc.transpose() * frame.in_body.translation_m;
+    const Eigen::Vector3d axis = rc.transpose() * body.axis;
+    if (body.type == JointType::kRevolute) {
+      b.body->setupRevolute(i, body.mass.mass_kg, to_bt(frame.moments), body.parent, to_bt_quaternion(parent_to_this),
+                            to_bt(axis), to_bt(pivot_in_parent), to_bt(com_from_pivot), true);
+    } else {
+      b.body->setupPrismatic(i, body.mass.mass_kg, to_bt(frame.moments), body.parent,
+                             to_bt_quaternion(parent_to_this), to_bt(axis), to_bt(pivot_in_parent),
+                             to_bt(com_from_pivot), true);
+    }
+  }
+  b.body->finalizeMultiDof();
+  b.body->setLinearDamping(0.0);
+  b.body->setAngularDamping(0.0);
+  b.body->setMaxCoordinateVelocity(options.max_coordinate_velocity);
+  b.body->setHasSelfCollision(false);
+  b.body->setUseGyroTerm(true);
+  b.body->setCanSleep(false);
+  b.world.addMultiBody(b.body.get());
+  b.world.setGravity(to_bt(options.gravity_mps2));
+  prepare_direct_step(b);
+
+  b.body_shapes.resize(static_cast<std::size_t>(n) + 1);
+  auto add_shapes = [&](std::size_t slot, const std::vector<CollisionShape>& shapes) {
+    for (const auto& shape : shapes) b.body_shapes[slot].push_back(ShapeOnBody{make_bullet_shape(shape), shape.pose});
+  };
+  add_shapes(0, model.base_shapes());
+  for (int i = 0; i < n; ++i) add_shapes(static_cast<std::size_t>(i) + 1, model.body(i).shapes);
+
+  reset();
+}
+
+SimWorld::~SimWorld() = default;
+
+// The weights are the products btMultiBodyDynamicsWorld::applyGravity forms
+// every step (gravity times mass, the same operands, so the same doubles).
+// Scratch capacities are the sizes the articulated-body algorithm resizes
+// its arrays to (Bullet 3.24: 2 dof + 7 scalars, 8 links + 6 vectors,
+// 4 links + 4 matrices).
+void SimWorld::prepare_direct_step(BulletWorld& b) {
+  const btMultiBody& body = *b.body;
+  const btVector3 gravity = b.world.getGravity();
+  const int links = body.getNumLinks();
+  b.base_weight_N = gravity * body.getBaseMass();
+  b.link_weights_N.resize(links);
+  for (int j = 0; j < links; ++j) b.link_weights_N[j] = gravity * body.getLinkMass(j);
+  b.scratch_r.reserve(2 * body.getNumDofs() + 7);
+  b.scratch_v.reserve(8 * links + 6);
+  b.scratch_m.reserve(4 * links + 4);
+}
+
+// One step of btMultiBodyDynamicsWorld::stepSimulation(dt, 0, dt) for a lone
+// multibody without colliders or constraints, reduced to the calls that
+// change its joint state, in the world's order (Bullet 3.24):
+//   applyGravity                  -> add m g to every link
+//   solveExternalForces           -> articulated-body algorithm, q̇ += dt q̈
+//                                    (clamped at the max coordinate velocity)
+//   solveInternalConstraints      -> apply and clear the constraint Δq̇
+//                                    (zero here; kept: it also turns −0 into +0)
+//   integrateMultiBodyTransforms  -> q += dt q̇ with the new q̇
+//   clearForces                   -> clear link forces and joint torques
+// Skipped, with why they leave q and q̇ untouched: predictPositionsMultiDof
+// and forwardKinematics only fill the interpolated and cached world
+// transforms read by collision detection and debug drawing; collision
+// detection, islands and the solver have no colliders, contacts or
+// constraints to act on; the split-impulse velocity added and removed around
+// the position update is zero; clearConstraintForces clears forces nothing
+// ever sets; the sleeping test is off (setCanSleep(false)) and, without
+// colliders, the world never sees the body as asleep anyway.
+void SimWorld::step_multibody_directly() {
+  BulletWorld& b = *bullet_;
+  btMultiBody& body = *b.body;
+  const double dt_s = options_.dt_s;
+  body.addBaseForce(b.base_weight_N);
+  for (int j = 0; j < body.getNumLinks(); ++j) body.addLinkForce(j, b.link_weights_N[j]);
+  body.computeAccelerationsArticulatedBodyAlgorithmMultiDof(dt_s, b.scratch_r, b.scratch_v, b.scratch_m,
+                                                            /*isConstraintPass=*/false,
+                                                            /*jointFeedbackInWorldSpace=*/false,
+                                                            /*jointFeedbackInJointFrame=*/false);
+  body.processDeltaVeeMultiDof2();
+  body.stepPositionsMultiDof(dt_s);
+  body.clearForcesAndTorques();
+}
+
+int SimWorld::add_obstacle(const Obstacle& obstacle) {
+  BulletWorld& b = *bullet_;
+  obstacles_.push_back(obstacle);
+  b.obstacle_shapes.push_back(make_bullet_shape(obstacle));
+  auto object = std::make_unique<btCollisionObject>();
+  object->setCollisionFlags(object->getCollisionFlags() | btCollisionObject::CF_STATIC_OBJECT);
+  std::unique_ptr<btCollisionShape> world_shape;
+  if (obstacle.type == ObstacleType::kPlane) {
+    world_shape = std::make_unique<btStaticPlaneShape>(to_bt(obstacle.normal), obstacle.offset_m);
+    object->setCollisionShape(world_shape.get());
+  } else {
+    object->setCollisionShape(b.obstacle_shapes.back().get());
+    object->setWorldTransform(to_bt(obstacle.pose));
+  }
+  b.world.addCollisionObject(object.get(), btBroadphaseProxy::StaticFilter,
+                             btBroadphaseProxy::AllFilter ^ btBroadphaseProxy::StaticFilter);
+  b.obstacle_world_shapes.push_back(std::move(world_shape));
+  b.obstacle_objects.push_back(std::move(object));
+  return static_cast<int>(obstacles_.size()) - 1;
+}
+
+int SimWorld::add_box(const std::string& name, const Pose& pose, const Eigen::Vector3d& half_extents_m) {
+  return add_obstacle(Obstacle::box(name, pose, half_extents_m));
+}
+
+int SimWorld::add_sphere(const std::string& name, const Eigen::Vector3d& center_m, double radius_m) {
+  return add_obstacle(Obstacle::sphere(name, center_m, radius_m));
+}
+
+int SimWorld::add_plane(const std::string& name, const Eigen::Vector3d& normal, double offset_m) {
+  return add_obstacle(Obstacle::plane(name, normal, offset_m));
+}
+
+int SimWorld::request_frame(const std::string& link_or_point) { return request_frame(model_.point(link_or_point)); }
+
+int SimWorld::request_frame(const BodyPoint& point) {
+  if (point.body < -1 || point.body >= dof()) throw std::invalid_argument("request_frame: body index out of range");
+  frames_.push_back(point);
+  return n_frames() - 1;
+}
+
+int SimWorld::add_check_point(const std::string& link_or_point, double radius_m) {
+  return add_check_point(model_.point(link_or_point), radius_m);
+}
+
+int SimWorld::add_check_point(const BodyPoint& point, double radius_m) {
+  if (point.body < -1 || point.body >= dof()) throw std::invalid_argument("add_check_point: body index out of range");
+  if (!(radius_m >= 0.0)) throw std::invalid_argument("add_check_point: radius must be >= 0");
+  check_points_.push_back(CheckPoint{point, radius_m});
+  return n_check_points() - 1;
+}
+
+void SimWorld::reset(const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+  set_state(q, qd);
+  time_s_ = 0.0;
+}
+
+void SimWorld::reset() {
+  q_.setZero();
+  qd_.setZero();
+  reset(q_, qd_);
+}
+
+void SimWorld::set_state(const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+  if (q.size() != dof() || qd.size() != dof()) throw std::invalid_argument("set_state: q and qd must have dim dof");
+  btMultiBody& body = *bullet_->body;
+  body.clearForcesAndTorques();
+  for (int i = 0; i < dof(); ++i) {
+    body.setJointPos(i, q[i]);
+    body.setJointVel(i, qd[i]);
+  }
+  read_state_from_bullet();
+}
+
+bool SimWorld::state_finite() const { return q_.allFinite() && qd_.allFinite(); }
+
+void SimWorld::step(const Eigen::VectorXd& tau) {
+  btMultiBody& body = *bullet_->body;
+  // Bullet clears applied torques after every step.
+  for (int i = 0; i < dof(); ++i) body.addJointTorque(i, tau[i]);
+  if (options_.use_world_pipeline) {
+    bullet_->world.stepSimulation(options_.dt_s, 0, options_.dt_s);
+  } else {
+    step_multibody_directly();
+  }
+  time_s_ += options_.dt_s;
+  read_state_from_bullet();
+}
+
+void SimWorld::read_state_from_bullet() {
+  const btMultiBody& body = *bullet_->body;
+  for (int i = 0; i < dof(); ++i) {
+    q_[i] = body.getJointPos(i);
+    qd_[i] = body.getJointVel(i);
+  }
+  kinematics_valid_ = false;
+}
+
+void SimWorld::ensure_kinematics() {
+  if (kinematics_valid_) return;
+  forward_kinematics(model_, workspace_, q_, qd_);
+  kinematics_valid_ = true;
+}
+
+const DynamicsWorkspace& SimWorld::kinematics() {
+  ensure_kinematics();
+  return workspace_;
+}
+
+btMultiBody& SimWorld::bullet_body() { return *bullet_->body; }
+
+control::DynamicsView SimWorld::make_view() const { return control::DynamicsView(dof(), n_frames()); }
+
+void SimWorld::update_view(control::DynamicsView& view, const control::ViewRequest& request) {
+  if (view.dof() != dof() || view.frames.size() != frames_.size() || view.mass_matrix.rows() != dof()) {
+    throw std::invalid_argument("update_view: the view was not made by make_view() after the last request_frame()");
+  }
+  ensure_kinematics();
+  view.time_s = time_s_;
+  view.q = q_;
+  view.qd = qd_;
+  view.dynamics = this;
+  if (request.mass_matrix) mass_matrix(model_, workspace_, view.mass_matrix);
+  if (request.bias) bias_forces(model_, workspace_, options_.gravity_mps2, view.bias);
+  for (std::size_t k = 0; k < frames_.size(); ++k) {
+    control::FrameState& frame = view.frames[k];
+    point_kinematics(model_, workspace_, frames_[k], frame.position_m, frame.velocity_mps, frame.jacobian,
+                     frame.jdot_qdot_mps2);
+  }
+}
+
+void SimWorld::inverse_dynamics(const Eigen::VectorXd& qdd, Eigen::VectorXd& tau) {
+  ensure_kinematics();
+  engine::inverse_dynamics(model_, workspace_, options_.gravity_mps2, qdd, tau);
+}
+
+void SimWorld::check_point_distances(Eigen::MatrixXd& out) {
+  if (out.rows() != n_check_points() || out.cols() != static_cast<Eigen::Index>(obstacles_.size())) {
+    throw std::invalid_argument("check_point_distances: out must be n_check_points() x obstacles().size()");
+  }
+  ensure_kinematics();
+  for (int c = 0; c < n_check_points(); ++c) {
+    const CheckPoint& cp = check_points_[static_cast<std::size_t>(c)];
+    const Eigen::Vector3d center = point_position(workspace_, cp.point);
+    for (std::size_t o = 0; o < obstacles_.size(); ++o) {
+      out(c, static_cast<Eigen::Index>(o)) = signed_distance(obstacles_[o], center) - cp.radius_m;
+    }
+  }
+}
+
+DistanceResult SimWorld::check_point_distance(int check_point, int obstacle) {
+  ensure_kinematics();
+  const CheckPoint& cp = check_points_.at(static_cast<std::size_t>(check_point));
+  return sphere_distance(point_position(workspace_, cp.point), cp.radius_m,
+                         obstacles_.at(static_cast<std::size_t>(obstacle)));
+}
+
+DistanceResult SimWorld::body_distance(int body, int obstacle) {
+  if (body < -1 || body >= dof()) throw std::invalid_argument("body_distance: body index out of range");
+  ensure_kinematics();
+  const Obstacle& o = obstacles_.at(static_cast<std::size_t>(obstacle));
+  const btConvexShape* obstacle_shape = bullet_->obstacle_shapes[static_cast<std::size_t>(obstacle)].get();
+  Pose body_pose;
+  if (body >= 0) {
+    const BodyState& s = workspace_.bodies[static_cast<std::size_t>(body)];
+    body_pose = Pose{s.rotation, s.origin_m};
+  }
+  DistanceResult best;
+  best.distance_m = std::numeric_limits<double>::infinity();
+  for (const auto& shape : bullet_->body_shapes[static_cast<std::size_t>(body + 1)]) {
+    const DistanceResult d = convex_distance(*shape.shape, body_pose * shape.in_body, o, obstacle_shape);
+    if (d.distance_m < best.distance_m) best = d;
+  }
+  return best;
+}
+
+}  // namespace safeprio::engine

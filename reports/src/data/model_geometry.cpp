@@ -1,0 +1,92 @@
+#include "safeprio/reports/model_geometry.hpp"
+
+#include "data/series.hpp"
+
+#ifdef SAFEPRIO_REPORTS_HAVE_ENGINE
+#include "safeprio/engine/model/rigid_body_dynamics.hpp"
+#include "safeprio/engine/model/urdf_loader.hpp"
+#endif
+
+namespace safeprio::reports {
+
+#ifdef SAFEPRIO_REPORTS_HAVE_ENGINE
+namespace {
+
+Eigen::Isometry3d isometry(const engine::Pose& p) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = p.rotation;
+  t.translation() = p.translation_m;
+  return t;
+}
+
+TriangleMesh shape_mesh(const engine::CollisionShape& s) {
+  switch (s.type) {
+    case engine::ShapeType::kBox: return box_mesh(s.half_extents_m);
+    case engine::ShapeType::kSphere: return sphere_mesh(s.radius_m, 10, 16);
+    case engine::ShapeType::kCylinder: return cylinder_mesh(s.radius_m, s.length_m, 20);
+    case engine::ShapeType::kConvexHull: return convex_hull_mesh(s.vertices_m);
+  }
+  return {};
+}
+
+}  // namespace
+
+ModelGeometry::ModelGeometry(engine::RobotModel model) : model_(std::move(model)) {
+  auto add = [this](int body, const engine::CollisionShape& s) {
+    meshes_.push_back(shape_mesh(s));
+    parts_.push_back({body, isometry(s.pose), meshes_.size() - 1});
+  };
+  for (const auto& s : model_.base_shapes()) add(-1, s);
+  for (int i = 0; i < model_.dof(); ++i) {
+    for (const auto& s : model_.body(i).shapes) add(i, s);
+  }
+}
+
+std::vector<std::string> ModelGeometry::joint_names() const { return model_.joint_names(); }
+
+std::vector<PlacedMesh> ModelGeometry::meshes(const Eigen::VectorXd& q) const {
+  engine::DynamicsWorkspace ws(model_);
+  engine::forward_kinematics(model_, ws, q, Eigen::VectorXd::Zero(q.size()));
+  std::vector<PlacedMesh> out;
+  out.reserve(parts_.size());
+  for (const auto& part : parts_) {
+    Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
+    if (part.body >= 0) {
+      const auto& b = ws.bodies[static_cast<std::size_t>(part.body)];
+      body.linear() = b.rotation;
+      body.translation() = b.origin_m;
+    }
+    // Alternate two shades so neighbouring links stay distinguishable.
+    const Color c = part.body < 0 ? Color{150, 150, 160} : (part.body % 2 ? Color{240, 160, 60} : Color{225, 120, 40});
+    out.push_back({&meshes_[part.mesh], body * part.in_body, c});
+  }
+  return out;
+}
+#endif
+
+std::unique_ptr<RobotGeometry> robot_geometry_for(const RunData& run, std::string& why_not) {
+#ifdef SAFEPRIO_REPORTS_HAVE_ENGINE
+  if (!run.scenario) {
+    why_not = "robot meshes unavailable (" + (run.scenario_error.empty() ? "no config.yaml" : run.scenario_error) + ")";
+    return nullptr;
+  }
+  if (run.scenario->urdf.empty()) {
+    why_not = "robot meshes unavailable: config.yaml has no robot.urdf";
+    return nullptr;
+  }
+  engine::LoadOptions options;
+  if (run.rollout) options.actuated_joints = series::names_between(*run.rollout, "q_");
+  try {
+    return std::make_unique<ModelGeometry>(engine::load_urdf(run.scenario->urdf.string(), options));
+  } catch (const std::exception& e) {
+    why_not = std::string("robot meshes unavailable: ") + e.what();
+    return nullptr;
+  }
+#else
+  (void)run;
+  why_not = "robot meshes unavailable: this build of safeprio has no engine";
+  return nullptr;
+#endif
+}
+
+}  // namespace safeprio::reports

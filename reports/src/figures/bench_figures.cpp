@@ -1,0 +1,182 @@
+// Benchmark figures: the paper's Fig. 7 box plots of m1–m4 per algorithm for
+// each problem, and the convergence of f − f* from the runs' traces.
+#include "safeprio/reports/report.hpp"
+
+#include "data/series.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <cmath>
+#include <limits>
+
+namespace safeprio::reports {
+namespace {
+
+struct MetricSpec {
+  const char* name;
+  const char* title;
+  const char* ylabel;
+  double BenchRun::*member;
+};
+
+constexpr MetricSpec kMetrics[] = {
+    {"m1", "m1: distance of the best found to the optimum", "‖x_best − x*‖ (parameter units)", &BenchRun::m1},
+    {"m2", "m2: summed violation of the best found", "Σ max(0, g_j) (constraint units)", &BenchRun::m2},
+    {"m3", "m3: settling step", "evaluations until within ±2.5 % of final", &BenchRun::m3},
+    {"m4", "m4: best objective value (minimized)", "f(x_best) (objective units)", &BenchRun::m4},
+};
+
+std::vector<const BenchRun*> runs_of(const BenchData& b, const std::string& problem, const std::string& algo) {
+  std::vector<const BenchRun*> out;
+  for (const auto& r : b.runs) {
+    if (r.problem == problem && r.algo == algo) out.push_back(&r);
+  }
+  return out;
+}
+
+bool wants_log(const std::vector<std::vector<double>>& groups) {
+  double lo = std::numeric_limits<double>::infinity(), hi = 0;
+  for (const auto& g : groups) {
+    for (double v : g) {
+      if (!std::isfinite(v)) continue;
+      if (v <= 0) return false;
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  }
+  return std::isfinite(lo) && hi / lo > 100.0;
+}
+
+std::string median_text(std::vector<double> v) {
+  std::erase_if(v, [](double x) { return !std::isfinite(x); });
+  std::sort(v.begin(), v.end());
+  return format_number(quantile_sorted(v, 0.5));
+}
+
+std::string precise(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+ReportFigure metrics_figure(const BenchData& b, const std::string& problem) {
+  const FigureOptions o = FigureOptions::grid(1400, 1000, 2, 2);
+  ReportFigure f{"bench_" + problem + "_metrics.png",
+                 "Problem " + problem + ": m1–m4 per algorithm over the repetitions (boxes: quartiles and median; "
+                 "whiskers: 1.5 IQR; circles: outliers; paper Fig. 7).",
+                 Figure(o), {}, {}};
+  f.figure.title("Benchmark " + problem + " — metrics over repetitions");
+  double f_star = std::numeric_limits<double>::quiet_NaN();
+  for (int m = 0; m < 4; ++m) {
+    const MetricSpec& spec = kMetrics[m];
+    std::vector<std::vector<double>> groups;
+    std::vector<std::string> names;
+    for (const auto& algo : b.algos) {
+      const auto runs = runs_of(b, problem, algo);
+      if (runs.empty()) continue;
+      std::vector<double> v;
+      for (const BenchRun* r : runs) {
+        v.push_back(r->*spec.member);
+        if (std::isfinite(r->f_star)) f_star = r->f_star;
+      }
+      f.numbers.emplace_back(std::string(spec.name) + " median, " + algo, median_text(v));
+      groups.push_back(std::move(v));
+      names.push_back(algo);
+    }
+    Axes& ax = f.figure.axes(m);
+    ax.title(spec.title).ylabel(spec.ylabel).xlabel("algorithm");
+    if (wants_log(groups)) ax.yscale(Scale::kLog);
+    ax.boxplot(groups, names);
+    if (m == 3 && std::isfinite(f_star)) ax.hline(f_star, {colors::kVermillion, 1.5, true, "f* = " + precise(f_star)});
+    if (!ax.has_data()) ax.message(std::string("no finite ") + spec.name + " values in results.json for " + problem);
+  }
+  for (const auto& algo : b.algos) {
+    const auto runs = runs_of(b, problem, algo);
+    if (runs.empty()) continue;
+    const auto ok = std::count_if(runs.begin(), runs.end(), [](const BenchRun* r) { return r->success; });
+    f.numbers.emplace_back("success rate, " + algo,
+                           std::to_string(ok) + "/" + std::to_string(runs.size()));
+  }
+  return f;
+}
+
+ReportFigure convergence_figure(const BenchData& b, const std::string& problem) {
+  const FigureOptions o = FigureOptions::grid(1200, 750);
+  ReportFigure f{"bench_" + problem + "_convergence.png",
+                 "Problem " + problem + ": best feasible f − f* against evaluations, median and interquartile band "
+                 "over repetitions per algorithm (log scale; values at or below the floor are drawn at the floor; a repetition "
+                 "without a feasible point yet counts as +∞, so a median line starts once half of them are feasible).",
+                 Figure(o), {}, {}};
+  f.figure.title("Benchmark " + problem + " — convergence");
+  Axes& ax = f.figure.at(0, 0);
+  ax.yscale(Scale::kLog).xlabel("evaluations").ylabel("best feasible f − f* (objective units)");
+  double floor = std::numeric_limits<double>::quiet_NaN();
+  double max_evals = 0;
+  for (const auto& r : b.runs) {
+    if (r.problem != problem) continue;
+    if (std::isfinite(r.f_star)) floor = 1e-12 * std::max(1.0, std::abs(r.f_star));
+    for (const auto& row : r.trace) {
+      if (std::isfinite(row[0])) max_evals = std::max(max_evals, row[0]);
+    }
+  }
+  if (!std::isfinite(floor)) {
+    ax.message("results.json: no f_star for " + problem + ": f − f* unknown");
+    return f;
+  }
+  ax.title("Median and interquartile band over repetitions")
+      .ylabel("best feasible f − f* (floor " + format_number(floor) + ")");
+  const auto grid = series::linspace(0.0, max_evals > 0 ? max_evals : 1.0, 240);
+  std::size_t i = 0;
+  for (const auto& algo : b.algos) {
+    const auto runs = runs_of(b, problem, algo);
+    if (runs.empty()) continue;
+    std::vector<std::vector<double>> curves;
+    for (const BenchRun* r : runs) {
+      if (r->trace.empty()) continue;
+      std::vector<double> xs, gap;
+      for (const auto& row : r->trace) {
+        xs.push_back(row[0]);
+        // f_best is the best overall while nothing feasible is known (violation > 0):
+        // such rows have no feasible f − f* and count as +inf in the quartiles.
+        const bool feasible = std::isfinite(row[1]) && row[2] == 0.0;
+        gap.push_back(feasible ? std::max(row[1] - r->f_star, floor) : std::numeric_limits<double>::infinity());
+      }
+      curves.push_back(series::step_at(xs, gap, grid));
+    }
+    const Color c = series_color(i++);
+    if (curves.empty()) {
+      ax.message(algo + ": no traces in results.json");
+      continue;
+    }
+    const auto q = series::quartiles_across(curves, std::numeric_limits<double>::infinity());
+    const bool never = std::none_of(q.median.begin(), q.median.end(), [](double v) { return std::isfinite(v); });
+    if (curves.size() > 1) ax.band(grid, q.q1, q.q3, c, 0.22);
+    ax.line(grid, q.median, {c, 2.5, series_dashed(i - 1),
+                             algo + " (" + std::to_string(curves.size()) + " runs" +
+                                 (never ? "; never feasible in half of them)" : ")")});
+    f.numbers.emplace_back("final median f − f*, " + algo,
+                           std::isinf(q.median.back()) ? "no feasible point in half the runs" : format_number(q.median.back()));
+  }
+  if (!ax.has_data()) ax.message("no feasible point in any trace of " + problem);
+  return f;
+}
+
+}  // namespace
+
+std::vector<ReportFigure> bench_figures(const BenchData& bench) {
+  std::vector<ReportFigure> out;
+  for (const auto& problem : bench.problems) {
+    out.push_back(metrics_figure(bench, problem));
+    out.push_back(convergence_figure(bench, problem));
+  }
+  if (out.empty()) {
+    const FigureOptions o = FigureOptions::grid(900, 500);
+    ReportFigure f{"bench_empty.png", "The benchmark directory holds no runs.", Figure(o), {}, {}};
+    f.figure.at(0, 0).title("Benchmark").message((bench.dir / "results.json").string() + ": no runs");
+    f.problems.push_back("results.json: no runs");
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
+}  // namespace safeprio::reports

@@ -1,0 +1,180 @@
+// `safeprio optimize --mpi` under mpirun: the run directory is byte for byte
+// the one of a run without MPI (result.json without its wall times and
+// execution block, log.csv, best_rollout.csv) for 2 and 3 ranks, and bad
+// input ends every rank with one message and exit status 2.
+#include "common/command_run.hpp"
+#include "engine/scenario_support.hpp"
+#include "safeprio/engine/batch/mpi_cluster.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sys/wait.h>
+
+namespace safeprio::engine {
+namespace {
+
+namespace fs = std::filesystem;
+
+using safeprio::test::CommandRun;
+CommandRun run(const std::string& command) { return safeprio::test::run_command(command); }
+
+// CI runs as root in a container on one machine (docs/MPI.md): root must be
+// allowed, more ranks than cores too, and shared memory without the
+// cross-memory-attach copy that containers usually forbid.
+std::string mpirun(int ranks) {
+  return "OMPI_MCA_btl_vader_single_copy_mechanism=none mpirun --allow-run-as-root --oversubscribe --mca btl self,vader "
+         "-n " + std::to_string(ranks) + " ";
+}
+
+bool have_mpirun() { return std::system("command -v mpirun > /dev/null 2>&1") == 0; }
+
+fs::path out_dir(const std::string& name) {
+  const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test-output" / "mpi" / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir.parent_path());
+  return dir;
+}
+
+// A scenario file next to the bundled ones' robots (absolute URDF path).
+fs::path write_scenario(const std::string& file, std::string text) {
+  const fs::path path = fs::path(SAFEPRIO_BINARY_DIR) / "test-output" / "mpi" / file;
+  fs::create_directories(path.parent_path());
+  const std::string from = "urdf: ../robots/", to = "urdf: " + testing::scenario_dir() + "/../robots/";
+  text.replace(text.find(from), from.size(), to);
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string read(const fs::path& path) { return testing::read_text(path.string()); }
+
+std::string result_without_timing(const fs::path& dir) {
+  nlohmann::json json = nlohmann::json::parse(read(dir / "result.json"));
+  json.erase("wall_s");
+  json.erase("execution");
+  for (auto& rep : json["repetitions"]) rep.erase("wall_s");
+  return json.dump(1);
+}
+
+class MpiOptimize : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!mpi_built()) GTEST_SKIP() << "this build has no MPI (SAFEPRIO_WITH_MPI=OFF or no MPI library found)";
+    if (!have_mpirun()) GTEST_SKIP() << "mpirun is not installed";
+  }
+};
+
+TEST_F(MpiOptimize, RunDirectoryIsByteForByteTheSameWithTwoAndThreeRanksAndWithout) {
+  // Two repetitions of the (1+1) method: batches of one candidate, several in
+  // flight at once, so candidates of both repetitions travel to every rank.
+  const fs::path scenario = write_scenario("short_rb1.yaml", testing::short_rb("rb1", "2"));
+  const std::string args = " optimize " + scenario.string() +
+                           " --budget 30 --reps 2 --seed 5 --threads 1 --quiet --no-report --out ";
+  const fs::path plain = out_dir("plain");
+  const CommandRun reference = run(std::string(SAFEPRIO_EXE) + args + plain.string());
+  ASSERT_EQ(reference.exit_code, 0) << reference.output;
+  const nlohmann::json plain_json = nlohmann::json::parse(read(plain / "result.json"));
+  EXPECT_EQ(plain_json["execution"]["remote_slots"], 0);
+
+  for (int ranks : {2, 3}) {
+    SCOPED_TRACE(std::to_string(ranks) + " ranks");
+    const fs::path dir = out_dir("ranks_" + std::to_string(ranks));
+    const CommandRun r = run(mpirun(ranks) + SAFEPRIO_EXE + args + dir.string() + " --mpi");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    // Only rank 0 prints: one summary line and one "wrote" line.
+    EXPECT_EQ(r.output.find("rb1 with"), r.output.rfind("rb1 with")) << r.output;
+    EXPECT_NE(r.output.find("wrote " + dir.string()), std::string::npos) << r.output;
+    EXPECT_EQ(result_without_timing(dir), result_without_timing(plain));
+    EXPECT_EQ(read(dir / "log.csv"), read(plain / "log.csv"));
+    EXPECT_EQ(read(dir / "best_rollout.csv"), read(plain / "best_rollout.csv"));
+    const nlohmann::json json = nlohmann::json::parse(read(dir / "result.json"));
+    EXPECT_EQ(json["execution"]["threads"], 1);
+    EXPECT_EQ(json["execution"]["remote_slots"], ranks - 1);
+  }
+}
+
+TEST_F(MpiOptimize, BadScenarioEndsEveryRankWithOneMessageAndExitTwo) {
+  const fs::path scenario =
+      write_scenario("bad_rb1.yaml", testing::edited("rb1", "clearance: 0.01", "clearence: 0.01"));
+  const fs::path dir = out_dir("bad");
+  const CommandRun r = run(mpirun(3) + SAFEPRIO_EXE + " optimize " + scenario.string() +
+                           " --threads 1 --quiet --no-report --mpi --out " + dir.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  const std::string needle = "constraints.obstacle_distance.clearence";
+  const auto first = r.output.find(needle);
+  ASSERT_NE(first, std::string::npos) << r.output;
+  EXPECT_EQ(first, r.output.rfind(needle)) << "printed more than once:\n" << r.output;
+  EXPECT_FALSE(fs::exists(dir)) << "no rank may start the run";
+}
+
+TEST_F(MpiOptimize, InfeasibleStartFoundOnRankZeroStopsTheWorkersWithExitTwo) {
+  // Only rank 0 rolls the start out; the workers must still leave, with its status.
+  const fs::path scenario = write_scenario(
+      "infeasible_rb1.yaml", testing::edited("rb1", "start: [0, 0, 0, 0, 0, 14, 14, 14, 14, 14, 0, 0, 0, 0, 0]",
+                                             "start: 14"));
+  const CommandRun r = run(mpirun(2) + "timeout 120 " + SAFEPRIO_EXE + " optimize " + scenario.string() +
+                           " --threads 1 --quiet --no-report --mpi --out " + out_dir("infeasible").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  const std::string needle = "infeasible start for cmaes11-constrained";
+  const auto first = r.output.find(needle);
+  ASSERT_NE(first, std::string::npos) << r.output;
+  EXPECT_EQ(first, r.output.rfind(needle)) << r.output;
+}
+
+TEST_F(MpiOptimize, RanksWithDifferentScenariosRefuseToStart) {
+  // MPMD launch: rank 1 gets another budget, as if its copy of the file differed.
+  const fs::path scenario = write_scenario("mismatch_rb1.yaml", testing::short_rb("rb1", "2"));
+  const fs::path dir = out_dir("mismatch");
+  const std::string args = " optimize " + scenario.string() + " --threads 1 --quiet --no-report --mpi --out " +
+                           dir.string();
+  const std::string command = mpirun(1) + SAFEPRIO_EXE + args + " --budget 10 : -n 1 " + SAFEPRIO_EXE + args +
+                              " --budget 11";
+  const CommandRun r = run(command);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  const std::string needle = "rank 1 has another scenario or safeprio version than rank 0";
+  const auto first = r.output.find(needle);
+  ASSERT_NE(first, std::string::npos) << r.output;
+  EXPECT_EQ(first, r.output.rfind(needle)) << r.output;
+  EXPECT_FALSE(fs::exists(dir)) << "no rank may start the run";
+}
+
+// Ctrl-C on mpirun reaches every rank as SIGTERM: the workers keep serving
+// until rank 0 has checkpointed at its next iteration boundary, and the run
+// resumed under MPI ends with the files of an uninterrupted plain run.
+TEST_F(MpiOptimize, InterruptedRunCheckpointsAndResumesToThePlainRunsFiles) {
+  const fs::path scenario = write_scenario("sigint_rb1.yaml", testing::short_rb("rb1", "2"));
+  const std::string args = " optimize " + scenario.string() + " --budget 100 --reps 2 --seed 7 --quiet --no-report ";
+  const fs::path whole = out_dir("sigint_whole"), split = out_dir("sigint_split");
+  ASSERT_EQ(run(std::string(SAFEPRIO_EXE) + args + "--threads 1 --out " + whole.string()).exit_code, 0);
+
+  const std::string start = mpirun(2) + SAFEPRIO_EXE + args + "--mpi --threads 1 --checkpoint-every 10 --out " +
+                            split.string();
+  const CommandRun interrupted =
+      run("sh -c '" + start + " & pid=$!; while [ ! -f " + (split / "checkpoint.json").string() +
+          " ]; do sleep 0.02; done; kill -INT $pid; wait $pid; echo exit=$?'");
+  EXPECT_NE(interrupted.output.find("interrupted by signal 15; checkpoint written to"), std::string::npos)
+      << interrupted.output;
+  ASSERT_FALSE(fs::exists(split / "result.json")) << interrupted.output;
+
+  const CommandRun resumed = run(mpirun(2) + SAFEPRIO_EXE + args + "--mpi --threads 1 --resume " + split.string());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(result_without_timing(split), result_without_timing(whole));
+  EXPECT_EQ(read(split / "log.csv"), read(whole / "log.csv"));
+  EXPECT_EQ(read(split / "best_rollout.csv"), read(whole / "best_rollout.csv"));
+  EXPECT_EQ(nlohmann::json::parse(read(split / "result.json"))["execution"]["resumes"], 1);
+}
+
+TEST(MpiCli, PlainRunNeedsNoMpirunAndPrintsNoMpiWarnings) {
+  const fs::path scenario = write_scenario("plain_rb1.yaml", testing::short_rb("rb1", "0.5"));
+  const CommandRun r = run(std::string(SAFEPRIO_EXE) + " optimize " + scenario.string() +
+                           " --budget 4 --threads 1 --quiet --no-report --out " + out_dir("no_mpi").string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  for (const char* word : {"MPI", "PMIx", "vader"}) EXPECT_EQ(r.output.find(word), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace safeprio::engine

@@ -1,0 +1,72 @@
+#include "safeprio/engine/batch/batch_evaluator.hpp"
+
+#include "engine/scenario_support.hpp"
+#include "safeprio/optimize/random.hpp"
+
+#include <gtest/gtest.h>
+
+namespace safeprio::engine {
+namespace {
+
+std::shared_ptr<const ScenarioModel> short_rb2() {
+  return std::make_shared<const ScenarioModel>(testing::parse_text(testing::short_rb("rb2", "2")));
+}
+
+std::vector<Eigen::VectorXd> random_candidates(int count, int n) {
+  optimize::Rng rng(42);
+  std::vector<Eigen::VectorXd> out;
+  for (int i = 0; i < count; ++i) {
+    Eigen::VectorXd x(n);
+    for (int k = 0; k < n; ++k) x(k) = -14.0 + 28.0 * rng.uniform();
+    out.push_back(x);
+  }
+  return out;
+}
+
+TEST(RolloutProblem, FlipsTheSignOnceAndReportsStatus) {
+  const auto model = short_rb2();
+  const RolloutProblem problem(model);
+  EXPECT_EQ(problem.dimension(), 15);
+  EXPECT_EQ(problem.constraint_count(), 50);
+  const Eigen::VectorXd start = model->scenario().optimizer.start;
+  const optimize::Evaluation e = problem.evaluate(start, optimize::EvaluationMode::kFull);
+  const RolloutResult r = problem.rollout(start, {});
+  EXPECT_EQ(e.f, -r.fitness);
+  EXPECT_EQ(e.g, r.constraints);
+  EXPECT_TRUE(e.feasible());
+}
+
+TEST(RolloutProblem, ConstraintsFirstSkipsTheObjectiveOfInfeasiblePoints) {
+  Scenario s = testing::parse_text(testing::short_rb("rb2", "2"));
+  s.constraints.torque_limits.setConstant(1.0);  // gravity alone violates these at t = 0
+  const RolloutProblem problem(std::make_shared<const ScenarioModel>(std::move(s)));
+  const optimize::Evaluation e =
+      problem.evaluate(problem.model().scenario().optimizer.start, optimize::EvaluationMode::kConstraintsFirst);
+  ASSERT_FALSE(e.feasible());
+  EXPECT_FALSE(e.objective_evaluated);
+  EXPECT_TRUE(std::isnan(e.f));
+}
+
+TEST(BatchEvaluator, OneAndTwoThreadsGiveBitwiseIdenticalEvaluations) {
+  const auto model = short_rb2();
+  const RolloutProblem problem(model);
+  const auto candidates = random_candidates(6, 15);
+  const BatchEvaluator one(problem, 1), two(problem, 2);
+  for (auto mode : {optimize::EvaluationMode::kFull, optimize::EvaluationMode::kConstraintsFirst}) {
+    const auto a = one.evaluate(candidates, mode);
+    const auto b = two.evaluate(candidates, mode);
+    ASSERT_EQ(a.size(), candidates.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(std::isnan(a[i].f), std::isnan(b[i].f)) << i;
+      if (!std::isnan(a[i].f)) {
+        EXPECT_EQ(a[i].f, b[i].f) << i;
+      }
+      EXPECT_EQ(a[i].g, b[i].g) << i;
+      EXPECT_EQ(a[i].status, b[i].status) << i;
+    }
+  }
+  EXPECT_EQ(two.threads(), 2);
+}
+
+}  // namespace
+}  // namespace safeprio::engine

@@ -1,0 +1,135 @@
+#include "safeprio/engine/scenario/scenario.hpp"
+#include "safeprio/engine/scenario/scenario_model.hpp"
+
+#include "engine/scenario_support.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <numbers>
+
+namespace safeprio::engine {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using testing::edited;
+using testing::parse_text;
+
+// The message of the ScenarioError thrown by `f`.
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const ScenarioError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(Scenario, Rb1ParsesToThePapersSetting) {
+  const Scenario s = load_scenario(testing::scenario_path("rb1"));
+  EXPECT_EQ(s.name, "rb1");
+  ASSERT_EQ(s.tasks.size(), 3u);
+  EXPECT_EQ(s.parameter_count(), 15);
+  EXPECT_DOUBLE_EQ(s.q0(1), std::numbers::pi / 2);
+  EXPECT_DOUBLE_EQ(s.q0(3), -std::numbers::pi / 2);
+  EXPECT_EQ(s.tasks[0].kp, Eigen::Vector3d::Constant(70));
+  EXPECT_EQ(s.tasks[2].kd, Eigen::VectorXd::Constant(7, 90));
+  EXPECT_EQ(s.constraints.aggregation, Aggregation::kIntegral);
+  EXPECT_EQ(s.constraints.check_points.size(), 4u);
+  EXPECT_EQ(s.episode.steps(), 20000);
+  EXPECT_EQ(s.optimizer.start.segment(5, 5), Eigen::VectorXd::Constant(5, 14));
+  EXPECT_EQ(s.bounds().lower, Eigen::VectorXd::Constant(15, -14));
+}
+
+TEST(Scenario, Rb2HasItsOwnElbowGainsSecondWallAndVelocityLimits) {
+  const Scenario s = load_scenario(testing::scenario_path("rb2"));
+  EXPECT_EQ(s.tasks[0].kp, Eigen::Vector3d::Constant(70));  // K_p = [70, 20, 40], K_d = [110, 60, 90]
+  EXPECT_EQ(s.tasks[1].kp, Eigen::Vector3d::Constant(20));
+  EXPECT_EQ(s.tasks[1].kd, Eigen::Vector3d::Constant(60));
+  EXPECT_EQ(s.tasks[2].kp, Eigen::VectorXd::Constant(7, 40));
+  EXPECT_EQ(s.obstacles.size(), 2u);
+  EXPECT_TRUE(s.constraints.joint_velocity);
+  EXPECT_DOUBLE_EQ(s.constraints.velocity_limits(3), 2.26);
+}
+
+TEST(Scenario, EffectiveYamlParsesBackToTheSameScenario) {
+  for (const char* name : {"rb1", "rb2"}) {
+    const Scenario a = load_scenario(testing::scenario_path(name));
+    const Scenario b = parse_scenario(to_yaml(a), "config.yaml", "/");
+    EXPECT_EQ(to_yaml(a), to_yaml(b)) << name;
+    EXPECT_EQ(a.q0, b.q0);  // bitwise: 17 digits survive the round trip
+    EXPECT_EQ(a.tasks[2].target, b.tasks[2].target);
+    EXPECT_EQ(b.obstacles.size(), a.obstacles.size());
+  }
+}
+
+TEST(ScenarioErrors, MissingKeyNamesFileLineAndPath) {
+  const std::string text = edited("rb1", "    frame: ee\n", "");
+  EXPECT_THAT(error_of([&] { parse_text(text, "bad.yaml"); }),
+              AllOf(HasSubstr("bad.yaml:"), HasSubstr("tasks[0].frame"), HasSubstr("missing required key")));
+}
+
+TEST(ScenarioErrors, UnknownKeySuggestsTheNearestValidOne) {
+  const std::string text = edited("rb1", "  divergence_velocity: 100", "  divergence_velocty: 100");
+  EXPECT_THAT(error_of([&] { parse_text(text, "bad.yaml"); }),
+              AllOf(HasSubstr("bad.yaml:"), HasSubstr("episode.divergence_velocty"), HasSubstr("unknown key"),
+                    HasSubstr("did you mean 'divergence_velocity'")));
+  const std::string top = edited("rb1", "seed: 1", "sead: 1");
+  EXPECT_THAT(error_of([&] { parse_text(top); }), HasSubstr("did you mean 'seed'"));
+}
+
+TEST(ScenarioErrors, WrongTypesSayWhatWasExpected) {
+  EXPECT_THAT(error_of([&] { parse_text(edited("rb1", "kp: 70", "kp: seventy")); }),
+              AllOf(HasSubstr("tasks[0].kp"), HasSubstr("expected a number, got 'seventy'")));
+  EXPECT_THAT(error_of([&] { parse_text(edited("rb1", "target: [-0.001, -0.694, 0.714]", "target: [1, 2]")); }),
+              AllOf(HasSubstr("tasks[0].target"), HasSubstr("expected 3 values, got 2")));
+  EXPECT_THAT(error_of([&] { parse_text(edited("rb1", "budget: 400", "budget: 4.5")); }),
+              AllOf(HasSubstr("optimizer.budget"), HasSubstr("expected an integer")));
+  EXPECT_THAT(error_of([&] { parse_text(edited("rb1", "aggregation: integral", "aggregation: mean")); }),
+              AllOf(HasSubstr("constraints.aggregation"), HasSubstr("expected max or integral")));
+  EXPECT_THAT(error_of([&] { parse_text(edited("rb1", "type: posture", "type: pose")); }),
+              AllOf(HasSubstr("tasks[2].type"), HasSubstr("expected cartesian_position or posture")));
+}
+
+TEST(ScenarioErrors, StartOutsideTheBox) {
+  const std::string text = edited("rb1", "start: [0, 0, 0, 0, 0, 14,", "start: [0, 0, 0, 0, 0, 15,");
+  EXPECT_THAT(error_of([&] { parse_text(text, "bad.yaml"); }),
+              AllOf(HasSubstr("bad.yaml"), HasSubstr("optimizer.start"), HasSubstr("outside the search box")));
+}
+
+TEST(ScenarioErrors, UnknownFrameJointAndCheckPointAreFoundAgainstTheModel) {
+  EXPECT_THAT(error_of([&] { ScenarioModel(parse_text(edited("rb1", "frame: dh_frame_4", "frame: elbow_link"), "bad.yaml")); }),
+              AllOf(HasSubstr("bad.yaml"), HasSubstr("tasks[1].frame"), HasSubstr("unknown frame 'elbow_link'"),
+                    HasSubstr("dh_frame_4")));
+  EXPECT_THAT(error_of([&] {
+                ScenarioModel(parse_text(edited("rb1", "check_points: [ee,", "check_points: [tool,"), "bad.yaml"));
+              }),
+              AllOf(HasSubstr("constraints.obstacle_distance.check_points[0]"), HasSubstr("unknown check point 'tool'")));
+  EXPECT_THAT(error_of([&] {
+                ScenarioModel(parse_text(edited("rb1", "robot:\n", "robot:\n  actuated_joints: [joint_1, joint_9]\n"),
+                                         "bad.yaml"));
+              }),
+              AllOf(HasSubstr("bad.yaml: robot: "), HasSubstr("joint_9")));
+  EXPECT_THAT(error_of([&] {
+                ScenarioModel(parse_text(edited("rb1", "robot:\n",
+                                                "robot:\n  actuated_joints: [joint_1, joint_2, joint_3, joint_4, "
+                                                "joint_5, joint_6]\n")));
+              }),
+              AllOf(HasSubstr("initial_state.q"), HasSubstr("expected 6 values")));
+}
+
+TEST(ScenarioErrors, BadYamlAndMissingFile) {
+  EXPECT_THAT(error_of([&] { parse_text("tasks: [\n", "broken.yaml"); }), HasSubstr("broken.yaml:"));
+  EXPECT_THAT(error_of([&] { load_scenario("/nonexistent/x.yaml"); }), HasSubstr("/nonexistent/x.yaml"));
+}
+
+TEST(EditDistance, Levenshtein) {
+  EXPECT_EQ(edit_distance("kitten", "sitting"), 3);
+  EXPECT_EQ(edit_distance("", "abc"), 3);
+  EXPECT_EQ(edit_distance("seed", "seed"), 0);
+}
+
+}  // namespace
+}  // namespace safeprio::engine

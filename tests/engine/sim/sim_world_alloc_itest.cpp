@@ -1,0 +1,77 @@
+// The per-step path (step, update_view, check-point distances, a GJK body
+// distance, a whole rollout) performs no heap allocation; every malloc of the
+// measured code is counted (common/malloc_counter.hpp).
+#include "safeprio/engine/rollout/rollout.hpp"
+#include "safeprio/engine/scenario/scenario_model.hpp"
+#include "safeprio/engine/sim/sim_world.hpp"
+#include "safeprio/engine/model/urdf_loader.hpp"
+
+#include <gtest/gtest.h>
+
+#include "common/malloc_counter.hpp"
+#include "engine/engine_test_support.hpp"
+#include "engine/scenario_support.hpp"
+
+namespace safeprio::engine {
+namespace {
+
+using safeprio::test::g_allocations;
+using safeprio::test::g_counting;
+
+TEST(SimWorldAllocations, StepViewAndDistancesDoNotAllocate) {
+  if (!SAFEPRIO_COUNT_ALLOCATIONS) GTEST_SKIP() << "sanitizer build: malloc is the sanitizer's";
+  const RobotModel model = load_urdf(test::lwr_urdf());
+  SimWorld world(model);
+  Pose wall;
+  wall.translation_m = {0.125, -0.5, 0.725};
+  const int box = world.add_box("wall", wall, {0.175, 0.005, 0.275});
+  world.add_plane("floor", {0, 0, 1}, 0.0);
+  for (const char* frame : {"ee", "dh_frame_4", "dh_frame_6"}) world.request_frame(frame);
+  for (const char* point : {"ee", "dh_frame_6", "dh_frame_5", "dh_frame_4"}) world.add_check_point(point, 0.01);
+  auto view = world.make_view();
+  Eigen::MatrixXd distances(4, 2);
+  const Eigen::VectorXd q0 = Eigen::VectorXd::Constant(7, 0.2), zero = Eigen::VectorXd::Zero(7);
+  world.reset(q0, zero);
+  world.update_view(view);
+  world.step(view.bias);  // Bullet sizes its scratch arrays on the first step
+  double sink = 0.0;
+  g_allocations = 0;
+  g_counting = true;
+  for (int k = 0; k < 500; ++k) {
+    world.update_view(view);
+    world.check_point_distances(distances);
+    sink += world.body_distance(6, box).distance_m;
+    world.step(view.bias);
+  }
+  world.reset(q0, zero);
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_TRUE(std::isfinite(sink));
+}
+
+// A whole episode (priorities, controller with every task on, constraint and
+// fitness samples, Bullet) allocates the same for 1 s as for 3 s: only the
+// per-rollout result, never per step.
+TEST(RolloutAllocations, CountDoesNotGrowWithTheEpisodeLength) {
+  if (!SAFEPRIO_COUNT_ALLOCATIONS) GTEST_SKIP() << "sanitizer build: malloc is the sanitizer's";
+  auto allocations_of = [](const std::string& duration_s) {
+    const ScenarioModel model(testing::parse_text(testing::short_rb("rb2", duration_s)));
+    Rollout rollout(model);
+    const Eigen::VectorXd alpha = Eigen::Vector3d::Constant(0.5);
+    const RolloutResult warm = rollout.run_fixed_alpha(alpha);
+    EXPECT_FALSE(warm.diverged) << warm.status;
+    g_allocations = 0;
+    g_counting = true;
+    const RolloutResult r = rollout.run_fixed_alpha(alpha);
+    g_counting = false;
+    EXPECT_EQ(r.steps, warm.steps);
+    return g_allocations.load();
+  };
+  const long short_run = allocations_of("1");
+  const long long_run = allocations_of("3");
+  EXPECT_EQ(long_run, short_run) << "2000 more steps allocated " << long_run - short_run << " more times";
+  EXPECT_LT(short_run, 20);
+}
+
+}  // namespace
+}  // namespace safeprio::engine
