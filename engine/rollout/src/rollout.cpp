@@ -74,8 +74,6 @@ Rollout::Rollout(const ScenarioModel& model) : model_(model) {
     tracking_task_.push_back(index);
   }
   term_sums_.assign(s.fitness.terms.size(), 0.0);
-  velocity_lower_ = -model.velocity_limits();
-  torque_lower_ = -model.torque_limits();
   sample_.assign(static_cast<std::size_t>(model.constraint_count()), 0.0);
 }
 
@@ -94,20 +92,8 @@ RolloutResult Rollout::run_fixed_alpha(const Eigen::VectorXd& alpha, const Rollo
 
 void Rollout::sample_constraints(const Eigen::VectorXd& u, std::vector<double>& g, bool& violated) {
   const ConstraintSpec& c = model_.scenario().constraints;
-  const int dof = model_.dof();
-  std::size_t k = 0;
-  auto pair = [&](const Eigen::VectorXd& value, const Eigen::VectorXd& lower, const Eigen::VectorXd& upper) {
-    for (int j = 0; j < dof; ++j) sample_[k++] = lower(j) - value(j);
-    for (int j = 0; j < dof; ++j) sample_[k++] = value(j) - upper(j);
-  };
-  if (c.joint_position) pair(view_.q, model_.joint_lower(), model_.joint_upper());
-  if (c.joint_velocity) pair(view_.qd, velocity_lower_, model_.velocity_limits());
-  if (c.torque) pair(u, torque_lower_, model_.torque_limits());
-  if (distances_.size() > 0) {
-    world_->check_point_distances(distances_);
-    for (Eigen::Index cp = 0; cp < distances_.rows(); ++cp)
-      for (Eigen::Index o = 0; o < distances_.cols(); ++o) sample_[k++] = c.clearance_m - distances_(cp, o);
-  }
+  if (distances_.size() > 0) world_->check_point_distances(distances_);
+  model_.constraints().evaluate(view_.q, view_.qd, u, distances_, sample_.data());
   const bool integral = c.aggregation == Aggregation::kIntegral;
   for (std::size_t i = 0; i < g.size(); ++i) {
     const double value = sample_[i];

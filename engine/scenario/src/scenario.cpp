@@ -1,5 +1,7 @@
 #include "safeprio/engine/scenario/scenario.hpp"
 
+#include "safeprio/engine/scenario/schema.hpp"
+
 #include <Eigen/Geometry>
 #include <yaml-cpp/yaml.h>
 
@@ -143,6 +145,22 @@ class Reader {
     return {};
   }
 
+  // A value spelled as in `table` (schema.hpp); absent: `fallback`.
+  template <class E, std::size_t N>
+  E choice(const YAML::Node& map, const std::string& path, const std::string& key,
+           const schema::Spelling<E> (&table)[N], E fallback) const {
+    const YAML::Node node = map[key];
+    if (!node.IsDefined()) return fallback;
+    const std::string spelled = text(node, join(path, key));
+    if (const auto value = schema::parse(table, spelled)) return *value;
+    fail(node, join(path, key), "expected " + schema::choices(table) + ", got '" + spelled + "'");
+  }
+
+  // Rejects keys outside the schema's mapping `section` (schema.hpp).
+  void check_section(const YAML::Node& map, const std::string& path, const std::string& section) const {
+    check_keys(map, path, schema::keys_of(section));
+  }
+
   std::vector<std::string> strings(const YAML::Node& node, const std::string& path) const {
     if (!node.IsSequence()) fail(node, path, "expected a list of names");
     std::vector<std::string> out;
@@ -164,7 +182,7 @@ class Reader {
 
 RobotSpec parse_robot(const Reader& r, const YAML::Node& node) {
   const std::string path = "robot";
-  r.check_keys(node, path, {"urdf", "packages", "actuated_joints", "locked_joints", "points"});
+  r.check_section(node, path, "robot");
   RobotSpec robot;
   robot.urdf = r.path_of(r.require(node, path, "urdf"), "robot.urdf");
   if (!fs::exists(robot.urdf)) r.fail(node["urdf"], "robot.urdf", "file not found: " + robot.urdf);
@@ -186,7 +204,7 @@ RobotSpec parse_robot(const Reader& r, const YAML::Node& node) {
     if (!points.IsSequence()) r.fail(points, "robot.points", "expected a list of {name, link, offset}");
     for (std::size_t i = 0; i < points.size(); ++i) {
       const std::string p = "robot.points[" + std::to_string(i) + "]";
-      r.check_keys(points[i], p, {"name", "link", "offset"});
+      r.check_section(points[i], p, "robot.points[]");
       PointSpec point;
       point.name = r.text(r.require(points[i], p, "name"), p + ".name");
       point.link = r.text(r.require(points[i], p, "link"), p + ".link");
@@ -201,21 +219,17 @@ TaskSpec parse_task(const Reader& r, const YAML::Node& node, std::size_t index, 
   TaskSpec task;
   task.key = "tasks[" + std::to_string(index) + "]";
   const std::string& p = task.key;
-  r.check_keys(node, p, {"name", "type", "frame", "target", "target_deg", "kp", "kd", "lambda", "metric",
-                         "pinv_tolerance"});
+  r.check_section(node, p, "tasks[]");
   task.name = r.text(r.require(node, p, "name"), p + ".name");
-  const std::string type = r.text(r.require(node, p, "type"), p + ".type");
-  if (type == "cartesian_position") {
-    task.type = TaskType::kCartesianPosition;
+  r.require(node, p, "type");
+  task.type = r.choice(node, p, "type", schema::kTaskTypes, TaskType::kCartesianPosition);
+  if (task.type == TaskType::kCartesianPosition) {
     task.frame = r.text(r.require(node, p, "frame"), p + ".frame");
     task.target = r.vector(r.require(node, p, "target"), p + ".target", 3);
-  } else if (type == "posture") {
-    task.type = TaskType::kPosture;
+  } else {
     if (node["frame"].IsDefined()) r.fail(node["frame"], p + ".frame", "a posture task has no frame");
     task.target = r.angles(node, p, "target", dof);
     if (task.target.size() == 0) r.fail(node, p + ".target", "missing required key (target in rad or target_deg)");
-  } else {
-    r.fail(node["type"], p + ".type", "expected cartesian_position or posture, got '" + type + "'");
   }
   const int rows = static_cast<int>(task.target.size());
   task.kp = r.vector(r.require(node, p, "kp"), p + ".kp", rows, true);
@@ -237,10 +251,11 @@ TaskSpec parse_task(const Reader& r, const YAML::Node& node, std::size_t index, 
 
 Obstacle parse_obstacle(const Reader& r, const YAML::Node& node, std::size_t index) {
   const std::string p = "obstacles[" + std::to_string(index) + "]";
-  r.check_keys(node, p, {"name", "type", "center", "half_extents", "radius", "rpy_deg", "normal", "offset"});
+  r.check_section(node, p, "obstacles[]");
   const std::string name = r.text(r.require(node, p, "name"), p + ".name");
-  const std::string type = r.text(r.require(node, p, "type"), p + ".type");
-  if (type == "box") {
+  r.require(node, p, "type");
+  const ObstacleType type = r.choice(node, p, "type", schema::kObstacleTypes, ObstacleType::kBox);
+  if (type == ObstacleType::kBox) {
     Pose pose;
     pose.translation_m = r.vector(r.require(node, p, "center"), p + ".center", 3);
     if (node["rpy_deg"].IsDefined()) {
@@ -253,33 +268,25 @@ Obstacle parse_obstacle(const Reader& r, const YAML::Node& node, std::size_t ind
     if ((half.array() <= 0).any()) r.fail(node["half_extents"], p + ".half_extents", "half extents must be > 0 m");
     return Obstacle::box(name, pose, half);
   }
-  if (type == "sphere") {
+  if (type == ObstacleType::kSphere) {
     const Eigen::Vector3d centre = r.vector(r.require(node, p, "center"), p + ".center", 3);
     return Obstacle::sphere(name, centre, r.positive(node, p, "radius", 0.0));
   }
-  if (type == "plane") {
-    const Eigen::Vector3d normal = r.vector(r.require(node, p, "normal"), p + ".normal", 3);
-    if (normal.norm() == 0.0) r.fail(node["normal"], p + ".normal", "normal must not be zero");
-    return Obstacle::plane(name, normal, r.number(node, p, "offset", 0.0));
-  }
-  r.fail(node["type"], p + ".type", "expected box, sphere or plane, got '" + type + "'");
+  const Eigen::Vector3d normal = r.vector(r.require(node, p, "normal"), p + ".normal", 3);
+  if (normal.norm() == 0.0) r.fail(node["normal"], p + ".normal", "normal must not be zero");
+  return Obstacle::plane(name, normal, r.number(node, p, "offset", 0.0));
 }
 
 ConstraintSpec parse_constraints(const Reader& r, const YAML::Node& node, int dof) {
   const std::string p = "constraints";
-  r.check_keys(node, p, {"aggregation", "sample_stride", "joint_position", "joint_velocity", "torque",
-                         "obstacle_distance"});
+  r.check_section(node, p, "constraints");
   ConstraintSpec c;
-  const std::string aggregation = r.text(node, p, "aggregation", "max");
-  if (aggregation == "max") c.aggregation = Aggregation::kMax;
-  else if (aggregation == "integral") c.aggregation = Aggregation::kIntegral;
-  else r.fail(node["aggregation"], p + ".aggregation", "expected max or integral, got '" + aggregation + "'");
+  c.aggregation = r.choice(node, p, "aggregation", schema::kAggregations, c.aggregation);
   c.sample_stride = static_cast<int>(r.integer(node, p, "sample_stride", 10, 1));
 
   // Each limit block: `false` (off), `true` (URDF limits) or a mapping with
   // overrides; an absent block takes `fallback`. Empty optional = off.
-  auto block = [&](const std::string& key, bool fallback,
-                   const std::vector<std::string>& keys) -> std::optional<YAML::Node> {
+  auto block = [&](const std::string& key, bool fallback) -> std::optional<YAML::Node> {
     const YAML::Node b = node[key];
     if (!b.IsDefined()) return fallback ? std::optional<YAML::Node>(YAML::Node(YAML::NodeType::Map)) : std::nullopt;
     if (b.IsScalar()) {
@@ -287,29 +294,29 @@ ConstraintSpec parse_constraints(const Reader& r, const YAML::Node& node, int do
       if (b.Scalar() == "false") return std::nullopt;
       r.fail(b, p + "." + key, "expected true, false or a mapping");
     }
-    r.check_keys(b, p + "." + key, keys);
+    r.check_section(b, p + "." + key, p + "." + key);
     return b;
   };
-  const auto position = block("joint_position", true, {"lower", "lower_deg", "upper", "upper_deg"});
+  const auto position = block("joint_position", true);
   c.joint_position = position.has_value();
   if (position) {
     c.joint_lower = r.angles(*position, p + ".joint_position", "lower", dof, true);
     c.joint_upper = r.angles(*position, p + ".joint_position", "upper", dof, true);
   }
-  const auto velocity = block("joint_velocity", false, {"limits", "limits_deg"});
+  const auto velocity = block("joint_velocity", false);
   c.joint_velocity = velocity.has_value();
   if (velocity) {
     c.velocity_limits = r.angles(*velocity, p + ".joint_velocity", "limits", dof, true);
     if ((c.velocity_limits.array() <= 0).any()) r.fail(*velocity, p + ".joint_velocity.limits", "limits must be > 0");
   }
-  const auto torque = block("torque", true, {"limits"});
+  const auto torque = block("torque", true);
   c.torque = torque.has_value();
   if (torque && (*torque)["limits"].IsDefined()) {
     c.torque_limits = r.vector((*torque)["limits"], p + ".torque.limits", dof, true);
     if ((c.torque_limits.array() <= 0).any()) r.fail(*torque, p + ".torque.limits", "limits must be > 0 N m");
   }
   if (const YAML::Node b = node["obstacle_distance"]; b.IsDefined()) {
-    r.check_keys(b, p + ".obstacle_distance", {"check_points", "clearance"});
+    r.check_section(b, p + ".obstacle_distance", "constraints.obstacle_distance");
     c.check_points = r.strings(r.require(b, p + ".obstacle_distance", "check_points"), p + ".obstacle_distance.check_points");
     c.clearance_m = r.number(b, p + ".obstacle_distance", "clearance", 0.01);
   }
@@ -318,30 +325,22 @@ ConstraintSpec parse_constraints(const Reader& r, const YAML::Node& node, int do
 
 FitnessSpec parse_fitness(const Reader& r, const YAML::Node& node) {
   const std::string p = "fitness";
-  r.check_keys(node, p, {"stride", "terms"});
+  r.check_section(node, p, "fitness");
   FitnessSpec f;
   f.stride = static_cast<int>(r.integer(node, p, "stride", 10, 1));
   const YAML::Node terms = r.require(node, p, "terms");
   if (!terms.IsSequence() || terms.size() == 0) r.fail(terms, p + ".terms", "expected a non-empty list of terms");
   for (std::size_t i = 0; i < terms.size(); ++i) {
     const std::string tp = p + ".terms[" + std::to_string(i) + "]";
-    r.check_keys(terms[i], tp, {"type", "task", "norm", "weight", "clip", "scale"});
+    r.check_section(terms[i], tp, "fitness.terms[]");
     FitnessTerm term;
-    const std::string type = r.text(r.require(terms[i], tp, "type"), tp + ".type");
-    if (type == "tracking") {
-      term.type = FitnessTermType::kTracking;
+    r.require(terms[i], tp, "type");
+    term.type = r.choice(terms[i], tp, "type", schema::kFitnessTermTypes, term.type);
+    if (term.type == FitnessTermType::kTracking) {
       term.task = r.text(r.require(terms[i], tp, "task"), tp + ".task");
-      const std::string norm = r.text(terms[i], tp, "norm", "l1");
-      if (norm == "l1") term.norm = ErrorNorm::kL1;
-      else if (norm == "l2") term.norm = ErrorNorm::kL2;
-      else if (norm == "l2_squared") term.norm = ErrorNorm::kL2Squared;
-      else r.fail(terms[i]["norm"], tp + ".norm", "expected l1, l2 or l2_squared, got '" + norm + "'");
-    } else if (type == "effort") {
-      term.type = FitnessTermType::kEffort;
-      if (terms[i]["task"].IsDefined() || terms[i]["norm"].IsDefined())
-        r.fail(terms[i], tp, "an effort term (Σ‖u‖²) takes no task or norm");
-    } else {
-      r.fail(terms[i]["type"], tp + ".type", "expected tracking or effort, got '" + type + "'");
+      term.norm = r.choice(terms[i], tp, "norm", schema::kErrorNorms, ErrorNorm::kL1);
+    } else if (terms[i]["task"].IsDefined() || terms[i]["norm"].IsDefined()) {
+      r.fail(terms[i], tp, "an effort term (Σ‖u‖²) takes no task or norm");
     }
     term.weight = r.number(terms[i], tp, "weight", 1.0);
     if (!(term.weight >= 0.0)) r.fail(terms[i]["weight"], tp + ".weight", "expected a number >= 0");
@@ -354,7 +353,7 @@ FitnessSpec parse_fitness(const Reader& r, const YAML::Node& node) {
 
 EpisodeSpec parse_episode(const Reader& r, const YAML::Node& node) {
   const std::string p = "episode";
-  r.check_keys(node, p, {"duration", "dt", "divergence_velocity", "stop_at_first_violation"});
+  r.check_section(node, p, "episode");
   EpisodeSpec e;
   e.duration_s = r.positive(node, p, "duration", e.duration_s);
   e.dt_s = r.positive(node, p, "dt", e.dt_s);
@@ -366,7 +365,7 @@ EpisodeSpec parse_episode(const Reader& r, const YAML::Node& node) {
 
 OptimizerSpec parse_optimizer(const Reader& r, const YAML::Node& node, int n_params) {
   const std::string p = "optimizer";
-  r.check_keys(node, p, {"algorithm", "budget", "exploration", "start", "options"});
+  r.check_section(node, p, "optimizer");
   OptimizerSpec o;
   o.algorithm = r.text(node, p, "algorithm", o.algorithm);
   o.budget = r.integer(node, p, "budget", o.budget, 1);
@@ -416,9 +415,7 @@ std::string Scenario::error_prefix(const std::string& key) const {
   return (source_file.empty() ? name : source_file) + ": " + key + ": ";
 }
 
-const char* aggregation_name(Aggregation aggregation) {
-  return aggregation == Aggregation::kMax ? "max" : "integral";
-}
+const char* aggregation_name(Aggregation aggregation) { return schema::spell(schema::kAggregations, aggregation); }
 
 int edit_distance(const std::string& a, const std::string& b) {
   std::vector<int> row(b.size() + 1);
@@ -444,15 +441,14 @@ Scenario parse_scenario(const std::string& yaml, const std::string& label, const
     throw ScenarioError(label + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
   }
   if (!root.IsMap()) throw ScenarioError(label + ": expected a YAML mapping at the top level");
-  r.check_keys(root, "", {"name", "robot", "initial_state", "tasks", "priorities", "obstacles", "constraints",
-                          "fitness", "episode", "optimizer", "repetitions", "seed"});
+  r.check_section(root, "", "");
   Scenario s;
   s.source_file = label;
   s.name = r.text(root, "", "name", fs::path(label).stem().string());
   s.robot = parse_robot(r, r.require(root, "", "robot"));
 
   const YAML::Node initial = r.require(root, "", "initial_state");
-  r.check_keys(initial, "initial_state", {"q", "q_deg", "qd", "qd_deg"});
+  r.check_section(initial, "initial_state", "initial_state");
   s.q0 = r.angles(initial, "initial_state", "q", -1);
   if (s.q0.size() == 0) r.fail(initial, "initial_state.q", "missing required key (q in rad or q_deg)");
   const int dof = static_cast<int>(s.q0.size());
@@ -468,7 +464,7 @@ Scenario parse_scenario(const std::string& yaml, const std::string& label, const
   }
 
   if (const YAML::Node pr = root["priorities"]; pr.IsDefined()) {
-    r.check_keys(pr, "priorities", {"rbf_per_task", "width", "lower", "upper"});
+    r.check_section(pr, "priorities", "priorities");
     s.priorities.rbf_per_task = static_cast<int>(r.integer(pr, "priorities", "rbf_per_task", 5, 1));
     if (pr["width"].IsDefined() && !(pr["width"].IsScalar() && pr["width"].Scalar() == "default"))
       s.priorities.width_s = r.positive(pr, "priorities", "width", 1.0);

@@ -79,20 +79,15 @@ ScenarioModel::ScenarioModel(Scenario scenario) : scenario_(std::move(scenario))
     }
   }
 
-  auto add_pair = [&](const std::string& prefix) {
-    for (const auto& n : names) constraint_names_.push_back(prefix + "_lower_" + n);
-    for (const auto& n : names) constraint_names_.push_back(prefix + "_upper_" + n);
-  };
-  if (c.joint_position) add_pair("q");
-  if (c.joint_velocity) add_pair("qd");
-  if (c.torque) add_pair("tau");
   std::map<std::string, int> seen;
   for (const auto& name : c.check_points) {
     const int count = ++seen[name];
     check_point_labels_.push_back(count == 1 ? name : name + "_" + std::to_string(count));
   }
-  for (const auto& label : check_point_labels_)
-    for (const auto& obstacle : s.obstacles) constraint_names_.push_back("dist_" + label + "__" + obstacle.name);
+  std::vector<std::string> obstacle_names;
+  for (const auto& obstacle : s.obstacles) obstacle_names.push_back(obstacle.name);
+  constraints_.emplace(c, names, joint_lower_, joint_upper_, velocity_limits_, torque_limits_, check_point_labels_,
+                       obstacle_names);
 }
 
 }  // namespace safeprio::engine

@@ -1,5 +1,6 @@
 // The effective scenario written back as YAML (config.yaml of a run).
 #include "safeprio/engine/scenario/scenario.hpp"
+#include "safeprio/engine/scenario/schema.hpp"
 
 #include <Eigen/Geometry>
 #include <yaml-cpp/yaml.h>
@@ -18,24 +19,6 @@ void put(YAML::Emitter& out, const Eigen::VectorXd& v) {
 void put_number(YAML::Emitter& out, double x) {
   if (std::isinf(x)) out << (x > 0 ? ".inf" : "-.inf");
   else out << x;
-}
-
-const char* type_name(ObstacleType type) {
-  switch (type) {
-    case ObstacleType::kBox: return "box";
-    case ObstacleType::kSphere: return "sphere";
-    case ObstacleType::kPlane: return "plane";
-  }
-  return "?";
-}
-
-const char* norm_name(ErrorNorm norm) {
-  switch (norm) {
-    case ErrorNorm::kL1: return "l1";
-    case ErrorNorm::kL2: return "l2";
-    case ErrorNorm::kL2Squared: return "l2_squared";
-  }
-  return "?";
 }
 
 }  // namespace
@@ -81,7 +64,7 @@ std::string to_yaml(const Scenario& s) {
   for (const auto& t : s.tasks) {
     out << YAML::BeginMap << YAML::Key << "name" << YAML::Value << t.name;
     out << YAML::Key << "type" << YAML::Value
-        << (t.type == TaskType::kPosture ? "posture" : "cartesian_position");
+        << schema::spell(schema::kTaskTypes, t.type);
     if (t.type == TaskType::kCartesianPosition) out << YAML::Key << "frame" << YAML::Value << t.frame;
     out << YAML::Key << "target" << YAML::Value;
     put(out, t.target);
@@ -108,7 +91,7 @@ std::string to_yaml(const Scenario& s) {
     out << YAML::Key << "obstacles" << YAML::Value << YAML::BeginSeq;
     for (const auto& o : s.obstacles) {
       out << YAML::BeginMap << YAML::Key << "name" << YAML::Value << o.name << YAML::Key << "type" << YAML::Value
-          << type_name(o.type);
+          << schema::spell(schema::kObstacleTypes, o.type);
       if (o.type == ObstacleType::kPlane) {
         out << YAML::Key << "normal" << YAML::Value;
         put(out, o.normal);
@@ -169,10 +152,10 @@ std::string to_yaml(const Scenario& s) {
   out << YAML::Key << "terms" << YAML::Value << YAML::BeginSeq;
   for (const auto& t : s.fitness.terms) {
     out << YAML::Flow << YAML::BeginMap;
-    out << YAML::Key << "type" << YAML::Value << (t.type == FitnessTermType::kTracking ? "tracking" : "effort");
+    out << YAML::Key << "type" << YAML::Value << schema::spell(schema::kFitnessTermTypes, t.type);
     if (t.type == FitnessTermType::kTracking) {
       out << YAML::Key << "task" << YAML::Value << t.task;
-      out << YAML::Key << "norm" << YAML::Value << norm_name(t.norm);
+      out << YAML::Key << "norm" << YAML::Value << schema::spell(schema::kErrorNorms, t.norm);
     }
     out << YAML::Key << "weight" << YAML::Value << t.weight;
     out << YAML::Key << "clip" << YAML::Value;

@@ -96,7 +96,6 @@ class Rollout {
   control::DynamicsView view_;
   control::ViewRequest view_request_;  ///< what the controller needs of the view
   Eigen::VectorXd alpha_, u_, error_;
-  Eigen::VectorXd velocity_lower_, torque_lower_;  ///< −limits, formed once (no per-sample temporaries)
   Eigen::MatrixXd distances_;
   std::vector<int> tracking_task_;      ///< per fitness term: task index (−1: effort)
   std::vector<double> term_sums_;

@@ -4,9 +4,11 @@
 #pragma once
 
 #include "safeprio/engine/model/robot_model.hpp"
+#include "safeprio/engine/scenario/constraint_layout.hpp"
 #include "safeprio/engine/scenario/scenario.hpp"
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,11 +30,11 @@ class ScenarioModel {
   const Eigen::VectorXd& velocity_limits() const { return velocity_limits_; }
   const Eigen::VectorXd& torque_limits() const { return torque_limits_; }
 
-  /// One name per constraint value, in the order of RolloutResult::constraints:
-  /// q_lower_<joint>..., q_upper_<joint>..., [qd_lower/qd_upper...,]
-  /// tau_lower..., tau_upper..., dist_<checkpoint>__<obstacle>...
-  const std::vector<std::string>& constraint_names() const { return constraint_names_; }
-  int constraint_count() const { return static_cast<int>(constraint_names_.size()); }
+  /// The constraint vector: names and per-sample values, in the order of
+  /// RolloutResult::constraints (see constraint_layout.hpp).
+  const ConstraintLayout& constraints() const { return *constraints_; }
+  const std::vector<std::string>& constraint_names() const { return constraints_->names(); }
+  int constraint_count() const { return constraints_->size(); }
   /// Unique check-point labels (a repeated name gets a _2, _3 suffix).
   const std::vector<std::string>& check_point_labels() const { return check_point_labels_; }
 
@@ -40,8 +42,8 @@ class ScenarioModel {
   Scenario scenario_;
   std::shared_ptr<RobotModel> robot_;
   Eigen::VectorXd joint_lower_, joint_upper_, velocity_limits_, torque_limits_;
-  std::vector<std::string> constraint_names_;
   std::vector<std::string> check_point_labels_;
+  std::optional<ConstraintLayout> constraints_;  // built last, from the limits above
 };
 
 }  // namespace safeprio::engine

@@ -1,0 +1,43 @@
+#include "safeprio/engine/scenario/schema.hpp"
+
+#include <map>
+#include <stdexcept>
+
+namespace safeprio::engine::schema {
+
+const std::vector<Section>& sections() {
+  static const std::vector<Section> table = {
+      {"", {"name", "robot", "initial_state", "tasks", "priorities", "obstacles", "constraints", "fitness", "episode",
+            "optimizer", "repetitions", "seed"}, {}},
+      {"robot", {"urdf", "packages", "actuated_joints", "locked_joints", "points"}, {}},
+      {"robot.points[]", {"name", "link", "offset"}, {}},
+      {"initial_state", {"q", "q_deg", "qd", "qd_deg"}, {"q_deg", "qd_deg"}},
+      {"tasks[]", {"name", "type", "frame", "target", "target_deg", "kp", "kd", "lambda", "metric", "pinv_tolerance"},
+       {"target_deg"}},
+      {"priorities", {"rbf_per_task", "width", "lower", "upper"}, {}},
+      {"obstacles[]", {"name", "type", "center", "half_extents", "radius", "rpy_deg", "normal", "offset"}, {}},
+      {"constraints", {"aggregation", "sample_stride", "joint_position", "joint_velocity", "torque", "obstacle_distance"}, {}},
+      {"constraints.joint_position", {"lower", "lower_deg", "upper", "upper_deg"}, {"lower_deg", "upper_deg"}},
+      {"constraints.joint_velocity", {"limits", "limits_deg"}, {"limits_deg"}},
+      {"constraints.torque", {"limits"}, {}},
+      {"constraints.obstacle_distance", {"check_points", "clearance"}, {}},
+      {"fitness", {"stride", "terms"}, {}},
+      {"fitness.terms[]", {"type", "task", "norm", "weight", "clip", "scale"}, {}},
+      {"episode", {"duration", "dt", "divergence_velocity", "stop_at_first_violation"}, {}},
+      {"optimizer", {"algorithm", "budget", "exploration", "start", "options"}, {}},
+  };
+  return table;
+}
+
+const std::vector<std::string>& keys_of(const std::string& path) {
+  static const std::map<std::string, std::vector<std::string>> all = [] {
+    std::map<std::string, std::vector<std::string>> out;
+    for (const Section& s : sections()) out[s.path] = s.keys;
+    return out;
+  }();
+  const auto it = all.find(path);
+  if (it == all.end()) throw std::out_of_range("scenario schema has no mapping '" + path + "'");
+  return it->second;
+}
+
+}  // namespace safeprio::engine::schema

@@ -1,0 +1,201 @@
+// The scenario schema's writer cannot drift from its parser: a scenario that
+// uses every key of the schema (schema.hpp) is parsed, written, parsed and
+// written again; the two texts must be equal, the written text must contain
+// every key the writer is meant to emit, and the scenario test texts must
+// themselves use every key of the table (so a key added to the parser without
+// the writer fails here).
+#include "safeprio/engine/scenario/schema.hpp"
+
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <set>
+
+#include "engine/scenario_support.hpp"
+
+namespace safeprio::engine {
+namespace {
+
+// Every key in SI units, every enumerated value of the obstacle and term types.
+const std::string kEverySiKey = R"(
+name: every_key
+robot:
+  urdf: ../robots/kuka_lwr4/kuka_lwr4.urdf
+  packages: {lwr: ../robots/kuka_lwr4}
+  actuated_joints: [joint_1, joint_2, joint_3, joint_4, joint_5, joint_6]
+  locked_joints: {joint_7: 0.25}
+  points:
+    - {name: tip, link: link_6, offset: [0, 0, 0.1]}
+initial_state:
+  q: [0, 1.5, 0, -1.5, 0, 1.5]
+  qd: [0, 0, 0, 0, 0, 0.125]
+tasks:
+  - name: ee
+    type: cartesian_position
+    frame: tip
+    target: [0.1, -0.6, 0.7]
+    kp: 70
+    kd: [110, 110, 100]
+    lambda: 0.001
+    metric: inertia
+    pinv_tolerance: 1.0e-8
+  - name: posture
+    type: posture
+    target: [-1.5, 1.5, 0, -1.5, 0, 0]
+    kp: 40
+    kd: 90
+priorities:
+  rbf_per_task: 4
+  width: 1.5
+  lower: -10
+  upper: 12
+obstacles:
+  - {name: wall, type: box, center: [0.1, -0.5, 0.7], half_extents: [0.2, 0.005, 0.3], rpy_deg: [0, 0, 30]}
+  - {name: ball, type: sphere, center: [0.5, 0.5, 0.5], radius: 0.1}
+  - {name: floor, type: plane, normal: [0, 0, 1], offset: -0.01}
+constraints:
+  aggregation: integral
+  sample_stride: 5
+  joint_position: {lower: -2.5, upper: [2.5, 2, 2.5, 2, 2.5, 2]}
+  joint_velocity: {limits: 1.5}
+  torque: {limits: [300, 300, 150, 150, 100, 40]}
+  obstacle_distance: {check_points: [tip, link_4], clearance: 0.02}
+fitness:
+  stride: 20
+  terms:
+    - {type: tracking, task: ee, norm: l2, weight: 0.5, clip: 4000, scale: 4000}
+    - {type: effort, weight: 0.5, clip: 1.0e7, scale: 1.0e7}
+episode:
+  duration: 2
+  dt: 0.002
+  divergence_velocity: 50
+  stop_at_first_violation: false
+optimizer:
+  algorithm: cmaes-vanilla
+  budget: 123
+  exploration: 0.2
+  start: [0, 0, 0, 0, 1, 1, 1, 1]
+  options: {lambda: 8, restart: true, mode: fast}
+repetitions: 3
+seed: 42
+)";
+
+// The keys in degrees that the SI text cannot hold beside their SI twins.
+const std::string kEveryDegreeKey = R"(
+robot: {urdf: ../robots/kuka_lwr4/kuka_lwr4.urdf}
+initial_state: {q_deg: [0, 90, 0, -90, 0, 90, 0], qd_deg: [0, 0, 0, 0, 0, 0, 30]}
+tasks:
+  - {name: posture, type: posture, target_deg: [-90, 90, 0, -90, 0, 0, 0], kp: 40, kd: 90}
+constraints:
+  joint_position: {lower_deg: -170, upper_deg: 170}
+  joint_velocity: {limits_deg: 100}
+fitness:
+  terms: [{type: effort}]
+optimizer: {start: [0, 0, 0, 0, 0]}
+)";
+
+// Key paths of `node` per schema section ("tasks[]" for list items);
+// mappings of user names (packages, options, ...) are not descended into.
+void collect(const YAML::Node& node, const std::string& section, std::map<std::string, std::set<std::string>>& out) {
+  const auto& sections = schema::sections();
+  const bool known = std::any_of(sections.begin(), sections.end(), [&](const auto& s) { return s.path == section; });
+  if (!known) return;
+  if (node.IsSequence()) {
+    for (const auto& item : node) collect(item, section + "[]", out);
+    return;
+  }
+  if (!node.IsMap()) return;
+  for (const auto& item : node) {
+    const auto key = item.first.as<std::string>();
+    out[section].insert(key);
+    const std::string child = section.empty() ? key : section + "." + key;
+    if (item.second.IsSequence()) {
+      for (const auto& element : item.second) collect(element, child + "[]", out);
+    } else {
+      collect(item.second, child, out);
+    }
+  }
+}
+
+std::map<std::string, std::set<std::string>> keys_in(const std::string& text) {
+  std::map<std::string, std::set<std::string>> out;
+  collect(YAML::Load(text), "", out);
+  return out;
+}
+
+TEST(ScenarioSchema, TestTextsUseEveryKeyOfTheSchema) {
+  auto used = keys_in(kEverySiKey);
+  for (const auto& [section, keys] : keys_in(kEveryDegreeKey)) used[section].insert(keys.begin(), keys.end());
+  for (const auto& section : schema::sections())
+    for (const auto& key : section.keys)
+      EXPECT_TRUE(used[section.path].count(key)) << "the round-trip texts do not use '" << key << "' of '" << section.path
+                                                 << "': add it to this test and to the writer";
+}
+
+TEST(ScenarioSchema, WriterEmitsEveryKeyAndIsAFixedPointOfTheParser) {
+  const Scenario first = testing::parse_text(kEverySiKey);
+  const std::string written = to_yaml(first);
+  const Scenario second = parse_scenario(written, "written.yaml", "/");
+  EXPECT_EQ(to_yaml(second), written);
+
+  const auto emitted = keys_in(written);
+  for (const auto& section : schema::sections()) {
+    for (const auto& key : section.keys) {
+      const bool input_only =
+          std::find(section.input_only.begin(), section.input_only.end(), key) != section.input_only.end();
+      const bool present = emitted.count(section.path) && emitted.at(section.path).count(key);
+      EXPECT_EQ(present, !input_only) << "'" << section.path << "." << key << "' "
+                                      << (input_only ? "is input-only but was written" : "was not written");
+    }
+  }
+  // The values themselves survive (17 significant digits: exact).
+  EXPECT_EQ(second.q0, first.q0);
+  EXPECT_EQ(second.qd0, first.qd0);
+  ASSERT_EQ(second.tasks.size(), 2u);
+  EXPECT_EQ(second.tasks[0].kd, first.tasks[0].kd);
+  EXPECT_EQ(second.tasks[0].torque.metric, first.tasks[0].torque.metric);
+  EXPECT_EQ(second.tasks[0].torque.lambda, 0.001);
+  EXPECT_EQ(second.robot.locked_positions.at("joint_7"), 0.25);
+  EXPECT_EQ(second.robot.packages, first.robot.packages);
+  ASSERT_EQ(second.obstacles.size(), 3u);
+  EXPECT_TRUE(second.obstacles[0].pose.rotation.isApprox(first.obstacles[0].pose.rotation, 1e-15));
+  EXPECT_EQ(second.obstacles[2].offset_m, -0.01);
+  EXPECT_EQ(second.constraints.aggregation, Aggregation::kIntegral);
+  EXPECT_EQ(second.constraints.velocity_limits, first.constraints.velocity_limits);
+  EXPECT_EQ(second.fitness.terms[0].norm, ErrorNorm::kL2);
+  EXPECT_EQ(second.fitness.terms[1].type, FitnessTermType::kEffort);
+  EXPECT_EQ(second.priorities.width_s, 1.5);
+  EXPECT_EQ(second.episode.stop_at_first_violation, false);
+  EXPECT_EQ(second.optimizer.options, first.optimizer.options);
+  EXPECT_EQ(second.optimizer.start, first.optimizer.start);
+  EXPECT_EQ(second.seed, 42u);
+  EXPECT_EQ(second.repetitions, 3);
+}
+
+TEST(ScenarioSchema, DegreeKeysAreWrittenInRadians) {
+  const Scenario s = testing::parse_text(kEveryDegreeKey);
+  const Scenario back = parse_scenario(to_yaml(s), "written.yaml", "/");
+  EXPECT_NEAR(back.q0(1), std::numbers::pi / 2, 1e-15);
+  EXPECT_NEAR(back.qd0(6), std::numbers::pi / 6, 1e-15);
+  EXPECT_EQ(back.tasks[0].target, s.tasks[0].target);
+  EXPECT_EQ(back.constraints.joint_lower, s.constraints.joint_lower);
+  EXPECT_NEAR(back.constraints.velocity_limits(0), 100.0 * std::numbers::pi / 180.0, 1e-15);
+}
+
+TEST(ScenarioSchema, EverySpellingParsesBackToItsValue) {
+  for (const auto& s : schema::kTaskTypes) EXPECT_EQ(schema::parse(schema::kTaskTypes, s.text), s.value);
+  for (const auto& s : schema::kObstacleTypes) EXPECT_EQ(schema::parse(schema::kObstacleTypes, s.text), s.value);
+  for (const auto& s : schema::kAggregations) EXPECT_EQ(schema::parse(schema::kAggregations, s.text), s.value);
+  for (const auto& s : schema::kFitnessTermTypes) EXPECT_EQ(schema::parse(schema::kFitnessTermTypes, s.text), s.value);
+  for (const auto& s : schema::kErrorNorms) EXPECT_EQ(schema::parse(schema::kErrorNorms, s.text), s.value);
+  EXPECT_FALSE(schema::parse(schema::kErrorNorms, "l3").has_value());
+  EXPECT_EQ(schema::choices(schema::kObstacleTypes), "box, sphere or plane");
+  EXPECT_EQ(schema::choices(schema::kAggregations), "max or integral");
+  EXPECT_THROW(schema::keys_of("no.such.section"), std::out_of_range);
+}
+
+}  // namespace
+}  // namespace safeprio::engine
