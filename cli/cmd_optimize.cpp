@@ -1,5 +1,5 @@
 // `safeprio optimize SCENARIO`: learn safe task priorities for a scenario
-// (engine/experiment.hpp) and write the run directory (docs/FORMATS.md).
+// (engine/experiment/experiment.hpp) and write the run directory (docs/FORMATS.md).
 #include "command.hpp"
 #include "safeprio/engine/experiment/checkpoint.hpp"
 #include "safeprio/engine/experiment/experiment.hpp"

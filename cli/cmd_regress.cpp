@@ -1,5 +1,5 @@
 // `safeprio regress BASELINE.json...`: regression tests of controller changes
-// against stored best fitnesses (engine/regression.hpp, docs/REGRESSION.md).
+// against stored best fitnesses (engine/experiment/regression.hpp, docs/REGRESSION.md).
 // Exit 0 when every check passes, 1 when one fails, 2 for bad input.
 #include "command.hpp"
 #include "safeprio/engine/experiment/regression.hpp"

@@ -1,7 +1,7 @@
 # RB1 (Modugno et al., Humanoids 2016, Sec. IV): a KUKA LWR4+ reaches behind
 # a wall with its end effector, under joint-position, joint-torque and
 # obstacle-distance constraints. Numbers from the paper and the authors' code
-# (docs: /work/shared/design/FACTS.md §5).
+# (docs/PAPER.md §1.6, §2 and §5).
 #
 # Deviations from the paper / the authors' code, on purpose:
 # - Simulation: fixed 1 ms control and Bullet step (semi-implicit), instead of

@@ -1,7 +1,7 @@
 # RB2 (Modugno et al., Humanoids 2016, Sec. IV): RB1 with a second wall and
 # joint-velocity limits: 50 constraints (14 joint, 14 torque, 14 velocity,
 # 8 distance). Numbers from the paper and the authors' code
-# (docs: /work/shared/design/FACTS.md §5).
+# (docs/PAPER.md §1.6, §2 and §5).
 #
 # Deviations from the paper / the authors' code, on purpose:
 # - Simulation: fixed 1 ms control and Bullet step (semi-implicit), instead of
@@ -12,7 +12,8 @@
 #   authors'.
 # - Each wall is a box 1 cm thick centred on the authors' plane (y = -0.5 m,
 #   x = -0.4 m), so distances are measured to its surface, 5 mm in front.
-# - FACTS gives torque limits only for RB1; RB2 keeps RB1's (an assumption).
+# - The authors give torque limits only for RB1; RB2 keeps RB1's (an assumption,
+#   docs/PAPER.md §5.3).
 # - Constraint samples and fitness sums are taken at control steps
 #   k = 0, 10, 20, ... < 20000 (every 10th sample, the authors' stride);
 #   the torque sampled at step k is the one applied during that step.

@@ -1,7 +1,7 @@
-// The analytic constrained benchmarks (FACTS.md §4; the paper and its authors'
+// The analytic constrained benchmarks (docs/PAPER.md §4; the paper and its authors'
 // code, Arnold & Hansen 2012). Optima are the published ones, quoted with the
 // digits the CEC 2006 suite report gives (g06, g07, g09, g10, HB = its g04),
-// which agree with the 7-digit values of FACTS.md §4.
+// which agree with the 7-digit values of docs/PAPER.md §4.
 //
 // Box choices that the sources leave open (documented project choices):
 // - TR2: [-100, 100]^2 (start (50, 50) is well inside).

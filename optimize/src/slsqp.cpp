@@ -16,7 +16,7 @@
 // Box bounds go to NLopt, which keeps its iterates inside them.
 //
 // SLSQP walks active constraints from slightly outside and its returned point
-// may be an earlier iterate (FACTS.md §3.5), so the result is the best point
+// may be an earlier iterate (docs/PAPER.md §3.5), so the result is the best point
 // among everything evaluated (including difference points) that is feasible
 // within `feasibility_tolerance` (default 0: g_j <= 0 exactly). To make its
 // final iterates land inside rather than just outside, NLopt sees each

@@ -1,4 +1,4 @@
-// The figures of one optimization run (issue list 1–9), built from panels.
+// The nine figures of one optimization run (docs/FORMATS.md, report files), built from panels.
 #include "figures/run_panels.hpp"
 #include "data/series.hpp"
 

@@ -22,7 +22,7 @@ struct FrameState {
 /// τ = M(q) q̈ + f(q, q̇) at the state of the last filled view, one
 /// recursive Newton–Euler pass, offered by the simulator. For the authors'
 /// UF form every task torque is M y_i, so the controller's whole torque is
-/// the inverse dynamics of the blended acceleration Σ α_i y_i (FACTS §1)
+/// the inverse dynamics of the blended acceleration Σ α_i y_i (docs/PAPER.md §1.4)
 /// and M never has to be formed. Must not allocate.
 class InverseDynamics {
  public:

@@ -1,4 +1,4 @@
-// The soft-priority multi-task torque controller (paper Eq. 1; FACTS §1):
+// The soft-priority multi-task torque controller (paper Eq. 1; docs/PAPER.md §1.3):
 // u = Σ_i α_i u_i + f, with u_i the Unified-Framework torque of task i and f
 // the bias (Coriolis, centrifugal, gravity) added once. Limits are not
 // enforced here: they are constraints of the optimization.

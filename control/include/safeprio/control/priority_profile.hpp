@@ -1,4 +1,4 @@
-// Soft task priorities α_i(t) (paper Eq. 2; FACTS §2).
+// Soft task priorities α_i(t) (paper Eq. 2; docs/PAPER.md §2).
 //
 // Each task's priority is the authors' sigmoid of a normalized Gaussian-RBF
 // blend: r_i(t) = Σ_k π_ik ψ_k(t) / Σ_k ψ_k(t), α_i(t) = S(r_i(t)), with

@@ -1,5 +1,5 @@
 // Minimum-norm solution y = X⁺ b of a small system, as the λ = 0 branch of
-// the UF torque needs it every control step (FACTS §1, §5: the elbow
+// the UF torque needs it every control step (docs/PAPER.md §1.3, §5.5: the elbow
 // Jacobian always has rank 2, so X⁺ must be a true, rank-revealing
 // pseudo-inverse; Jᵀ(J Jᵀ)⁻¹ blows up).
 //

@@ -1,4 +1,4 @@
-// Per-task torque of the Unified Framework (paper Sec. II-A; FACTS §1).
+// Per-task torque of the Unified Framework (paper Sec. II-A; docs/PAPER.md §1.2–1.3).
 //
 // The UF torque minimizes uᵀ N u subject to A M⁻¹ u = b. Writing the metric
 // as N⁻¹ = S Sᵀ and X = A M⁻¹ S, every variant is u = S y with

@@ -1,5 +1,5 @@
 // The analytic constrained benchmarks of Arnold & Hansen (2012) used by the
-// paper: g06, g07, g09, g10, HB, TR2, 2.40, 2.41 (FACTS.md §4).
+// paper: g06, g07, g09, g10, HB, TR2, 2.40, 2.41 (docs/PAPER.md §4).
 #pragma once
 
 #include "safeprio/optimize/problem.hpp"

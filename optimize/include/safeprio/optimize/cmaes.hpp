@@ -1,4 +1,4 @@
-// (μ/μ_w, λ)-CMA-ES (Hansen's tutorial, 2016 defaults; FACTS.md §3.1) with
+// (μ/μ_w, λ)-CMA-ES (Hansen's tutorial, 2016 defaults; docs/PAPER.md §3.1) with
 // the constraint handling as a policy that turns a generation's evaluations
 // into ranking values:
 //   "cmaes"           ObjectivePolicy: rank on f alone (unconstrained problems);

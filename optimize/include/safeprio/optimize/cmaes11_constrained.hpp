@@ -1,5 +1,5 @@
 // (1+1)-CMA-ES with active covariance update and covariance constrained
-// adaptation (Arnold & Hansen, GECCO 2012; paper Sec. III-D; FACTS.md §3.4),
+// adaptation (Arnold & Hansen, GECCO 2012; paper Sec. III-D; docs/PAPER.md §3.4),
 // registered as "cmaes11-constrained".
 //
 // Constraints first: a candidate violating any constraint costs no objective
@@ -50,7 +50,7 @@ struct Cmaes11Params {
   long max_box_resamples = 100000;  ///< ["max_box_resamples"]
   double f_target = -std::numeric_limits<double>::infinity();  ///< stop once best f <= this ["f_target"]
 
-  /// FACTS.md §3.4 defaults for dimension n.
+  /// docs/PAPER.md §3.4 defaults for dimension n.
   static Cmaes11Params defaults(int n);
   /// defaults(n) with settings.options applied; rejects unknown keys.
   static Cmaes11Params from_settings(const OptimizerSettings& settings);

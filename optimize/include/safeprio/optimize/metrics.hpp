@@ -43,7 +43,7 @@ RunMetrics compute_metrics(const Problem& problem, const OptimizerResult& result
                            const std::vector<TracePoint>& trace);
 
 /// The benchmark's success criterion: f − f* <= tol·max(1, |f*|) with zero
-/// summed violation (tol = 1e-6 in the paper's protocol as the issue states it).
+/// summed violation (tol = 1e-6: the paper states none; the project's choice, docs/PAPER.md §4.8).
 bool is_success(double f_best, double violation, double f_star, double tol = 1e-6);
 
 /// Median and quartiles by linear interpolation between order statistics

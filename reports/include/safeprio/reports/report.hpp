@@ -22,7 +22,7 @@ struct ReportFigure {
   std::vector<std::string> problems;  ///< inputs missing or unreadable for this figure
 };
 
-/// Figures of a run directory, in the order: convergence, priorities,
+/// Figures of a run directory, in this order (docs/FORMATS.md): convergence, priorities,
 /// torques, joints, errors and distances, paths, filmstrip, CMA-ES internals,
 /// summary. Missing inputs give panels that say what is missing.
 /// `no_robot_reason` says why `robot` is null (shown on the filmstrip).

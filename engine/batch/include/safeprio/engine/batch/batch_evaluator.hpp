@@ -65,7 +65,7 @@ class RolloutProblem final : public optimize::Problem {
 };
 
 /// Candidates waiting for an evaluation slot, shared by the threads of a
-/// BatchEvaluator (local slots) and a remote side (engine/mpi_cluster.hpp).
+/// BatchEvaluator (local slots) and a remote side (engine/batch/mpi_cluster.hpp).
 /// Any slot may take any candidate: an evaluation depends only on the
 /// candidate and the mode, so results do not depend on the schedule.
 /// Thread-safe.
@@ -108,7 +108,7 @@ class CandidateQueue {
   bool closed_ = false;
 };
 
-/// Evaluation capacity in other processes (engine/mpi_cluster.hpp). A remote
+/// Evaluation capacity in other processes (engine/batch/mpi_cluster.hpp). A remote
 /// evaluation must equal problem.evaluate(x, mode) bit for bit, which holds
 /// when the other side evaluates the same scenario with the same build.
 class RemoteEvaluator {

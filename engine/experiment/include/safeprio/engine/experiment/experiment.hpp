@@ -37,7 +37,7 @@ struct ExperimentOptions {
   /// Polled at every iteration boundary; non-zero (a signal number) stops the
   /// run like stop_after, with RunStatus::kInterrupted.
   const std::atomic<int>* interrupt = nullptr;
-  /// Evaluation slots in other processes (engine/mpi_cluster.hpp) that share
+  /// Evaluation slots in other processes (engine/batch/mpi_cluster.hpp) that share
   /// every batch with the local threads; results do not depend on them.
   const RemoteEvaluator* remote = nullptr;
 };
