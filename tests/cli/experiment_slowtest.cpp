@@ -1,4 +1,4 @@
-// The README's main job at the budget: the (1+1)-CMA-ES with
+// The README's main job, at budget 300 instead of its 500: the (1+1)-CMA-ES with
 // covariance constrained adaptation improves RB1 from its feasible start and
 // ends with zero violations.
 #include <gtest/gtest.h>

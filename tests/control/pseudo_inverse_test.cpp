@@ -61,7 +61,7 @@ INSTANTIATE_TEST_SUITE_P(PseudoInverse, Shapes,
                          });
 
 TEST(PseudoInverse, ElbowLikeJacobianWithStructuralZerosHasRankTwo) {
-  // The LWR elbow point depends on joints 1 and 2 only (FACTS §5).
+  // The LWR elbow point depends on joints 1 and 2 only (docs/PAPER.md §5.5).
   std::mt19937 gen(5);
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(3, 7);
   J.leftCols(2) = randn(gen, 3, 2);

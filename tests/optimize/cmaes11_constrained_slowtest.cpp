@@ -12,7 +12,7 @@ namespace {
 
 TEST(Cmaes11ConstrainedStudy, FortySeedsOnEveryAnalyticProblem) {
   // Median objective evaluations of an independent sketch of the method
-  // (FACTS.md §4; 21 runs each, target 1e-8·max(1,|f*|), stricter than ours).
+  // (docs/PAPER.md §4.10; 21 runs each, target 1e-8·max(1,|f*|), stricter than ours).
   const std::map<std::string, double> reference = {{"TR2", 412},  {"g06", 307},  {"g07", 1984}, {"g09", 1274},
                                                    {"g10", 3662}, {"HB", 943},   {"2.40", 1237}, {"2.41", 1158}};
   for (const std::string& name : analytic_problem_names()) {

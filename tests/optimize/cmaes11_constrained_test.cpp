@@ -14,7 +14,7 @@ namespace {
 using testing::SmoothFunction;
 
 TEST(Cmaes11Constrained, DefaultConstantsAtN10) {
-  // FACTS.md §3.4 evaluated by hand at n = 10.
+  // docs/PAPER.md §3.4 evaluated by hand at n = 10.
   const Cmaes11Params p = Cmaes11Params::defaults(10);
   EXPECT_DOUBLE_EQ(p.d, 6.0);
   EXPECT_DOUBLE_EQ(p.c, 1.0 / 6.0);

@@ -13,7 +13,7 @@ namespace {
 using testing::SmoothFunction;
 
 TEST(Cmaes, DefaultConstantsAtN10MatchHansensTutorial) {
-  const CmaesParams p = CmaesParams::defaults(10);  // FACTS.md §3.1, four significant digits
+  const CmaesParams p = CmaesParams::defaults(10);  // docs/PAPER.md §3.1, four significant digits
   EXPECT_EQ(p.lambda, 10);
   EXPECT_EQ(p.mu, 5);
   EXPECT_NEAR(p.weights.sum(), 1.0, 1e-15);

@@ -95,7 +95,7 @@ inline OptimizerSettings settings_for(const Problem& problem, std::uint64_t seed
   return s;
 }
 
-/// Success as the issue defines it: f − f* <= tol·max(1, |f*|) at a feasible point.
+/// Success as docs/PAPER.md §4.8 defines it: f − f* <= tol·max(1, |f*|) at a feasible point.
 inline bool reached(const OptimizerResult& r, double f_star, double tol) {
   return r.feasible && r.f_best - f_star <= tol * std::max(1.0, std::abs(f_star));
 }

@@ -56,7 +56,7 @@ TEST_F(Icub, UpperBodyLoadsWithMeshesAndTheFilesLimits) {
     EXPECT_EQ(model.body(i).limits.lower, joint->limits->lower) << joint->name;
     EXPECT_EQ(model.body(i).limits.upper, joint->limits->upper) << joint->name;
   }
-  // FACTS §6: shoulder_roll 0 / 160.8 deg, elbow 15 / 106 deg.
+  // docs/PAPER.md §6.1: shoulder_roll 0 / 160.8 deg, elbow 15 / 106 deg.
   EXPECT_NEAR(model.body(model.joint_index("r_shoulder_roll")).limits.upper * 180 / M_PI, 160.8, 0.05);
   EXPECT_NEAR(model.body(model.joint_index("l_elbow")).limits.lower * 180 / M_PI, 15.0, 0.05);
 

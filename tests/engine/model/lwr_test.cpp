@@ -1,4 +1,4 @@
-// The KUKA LWR4+ asset against FACTS §5: kinematics, limits, gravity compensation.
+// The KUKA LWR4+ asset against docs/PAPER.md §5: kinematics, limits, gravity compensation.
 #include "safeprio/engine/sim/sim_world.hpp"
 #include "safeprio/engine/model/urdf_loader.hpp"
 
