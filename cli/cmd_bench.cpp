@@ -57,6 +57,10 @@ RunFunction setup_bench(CLI::App& bench) {
   analytic->add_option("--threads", opts->config.threads, "Worker threads (0 = all); results do not depend on it")
       ->capture_default_str();
   analytic->add_option("--seed", opts->config.seed, "Seed of the whole benchmark")->capture_default_str();
+  analytic->add_option("--feasibility-tolerance", opts->config.feasibility_tolerance,
+                       "A point counts as feasible when its summed violation sum_j max(0, g_j) is at most this "
+                       "(absolute), for every method alike; see docs/BENCHMARKS.md")
+      ->capture_default_str();
   analytic->add_option("--start", opts->start,
                        "Start point x1,...,xn for every optimizer (one problem only; default: the problem's "
                        "published or found feasible start)");
@@ -69,6 +73,8 @@ RunFunction setup_bench(CLI::App& bench) {
     const optimize::BenchmarkResults results = optimize::run_benchmark(config);
     optimize::write_benchmark(opts->out, results);
     std::cout << optimize::summary_table(optimize::summarize(results));
+    std::cout << "feasible: summed violation <= " << config.feasibility_tolerance
+              << " (absolute); success: feasible and f - f* <= 1e-6 max(1, |f*|)\n";
     std::cout << "wrote " << opts->out << "/results.json and summary.csv (" << results.runs.size() << " runs, "
               << results.wall_s << " s)\n";
     if (!opts->no_report) {

@@ -1,7 +1,17 @@
-// The analytic constrained benchmarks (FACTS.md §4; the paper and its authors'
-// code, Arnold & Hansen 2012). Optima are the published ones, quoted with the
-// digits the CEC 2006 suite report gives (g06, g07, g09, g10, HB = its g04),
-// which agree with the 7-digit values of FACTS.md §4.
+// The analytic constrained benchmarks of the paper (Sec. IV; Arnold & Hansen
+// 2012; g06, g07, g09, g10 and HB = g04 of the CEC 2006 suite).
+//
+// Optima: the published points (CEC 2006 best-known solutions) polished into
+// the exact local solution of the problems as written here. Each x* solves the
+// KKT system of its active set (active constraints and box faces, all
+// multipliers > 0) by Newton's method in 60-digit arithmetic from the
+// published point, and is quoted with 21 significant digits; f* is f(x*) from
+// the same computation. Rounded to doubles, every constraint holds at x* to
+// 1e-9 absolute (analytic_problems_test checks it). The published digits alone
+// are not enough: g10's published x* violates g4 by 3.7e-5 and g5 by 3.7e-4.
+// Shifts from the published points: g06, HB < 3e-15; g07, g09 < 1e-7; g10
+// up to 1.1e-5 (g10 is flat along a direction that trades x2 for x3: a
+// published feasible g10 point 1.5e-5 away is worse by only 3.6e-12 in f).
 //
 // Box choices that the sources leave open (documented project choices):
 // - TR2: [-100, 100]^2 (start (50, 50) is well inside).
@@ -81,8 +91,8 @@ AnalyticSpec g06() {
   s.constraints = 2;
   s.lower = vec({13.0, 0.0});
   s.upper = vec({100.0, 100.0});
-  s.x_star = vec({14.095, 0.84296078921547957});
-  s.f_star = -6961.8138755801685;
+  s.x_star = vec({14.095, 0.842960789215478184125});
+  s.f_star = -6961.81387558013927760;
   s.f = [](const double* x) { return std::pow(x[0] - 10.0, 3) + std::pow(x[1] - 20.0, 3); };
   s.g = [](const double* x, double* g) {
     g[0] = -sq(x[0] - 5.0) - sq(x[1] - 5.0) + 100.0;
@@ -97,10 +107,11 @@ AnalyticSpec g07() {
   s.constraints = 8;
   s.lower = Eigen::VectorXd::Constant(10, -10.0);
   s.upper = Eigen::VectorXd::Constant(10, 10.0);
-  s.x_star = vec({2.17199634142692, 2.3636830416034, 8.77392573913157, 5.09598443745173,
-                  0.990654756560493, 1.43057392853463, 1.32164415364306, 9.82872576524495,
-                  8.2800915887356, 8.3759266477347});
-  s.f_star = 24.30620906818;
+  s.x_star = vec({2.17199637125545525544, 2.36368297369727982168, 8.77392573847685040253,
+                  5.09598448794845275508, 0.990654764963859158827, 1.43057397893631589454,
+                  1.32164420816170330318, 9.8287258078863210866, 8.2800916700983458182,
+                  8.37592666392132334544});
+  s.f_star = 24.3062090681798092861;
   s.start = vec({2.2222, 3.7037, 6.6667, 8.8889, 0.0, 6.6667, 0.0, 0.0, 6.6667, 6.6667});
   s.f = [](const double* x) {
     return sq(x[0]) + sq(x[1]) + x[0] * x[1] - 14.0 * x[0] - 16.0 * x[1] + sq(x[2] - 10.0) +
@@ -126,10 +137,10 @@ AnalyticSpec g09() {
   s.constraints = 4;
   s.lower = Eigen::VectorXd::Constant(7, -10.0);
   s.upper = Eigen::VectorXd::Constant(7, 10.0);
-  s.x_star = vec({2.33049935147405174, 1.95137236847114592, -0.477541399510615805,
-                  4.36572624923625874, -0.624486959100388983, 1.03813099410962173,
-                  1.5942266780671519});
-  s.f_star = 680.630057374402;
+  s.x_star = vec({2.33049937287956999522, 1.95137237289688897071, -0.477541392388871627848,
+                  4.36572623365581015478, -0.624486970526817410402, 1.03813101860795833894,
+                  1.5942267116118684511});
+  s.f_star = 680.630057374402148954;
   s.start = Eigen::VectorXd::Zero(7);
   s.f = [](const double* x) {
     return sq(x[0] - 10.0) + 5.0 * sq(x[1] - 12.0) + std::pow(x[2], 4) + 3.0 * sq(x[3] - 11.0) +
@@ -151,10 +162,10 @@ AnalyticSpec g10() {
   s.constraints = 6;
   s.lower = vec({100.0, 1000.0, 1000.0, 10.0, 10.0, 10.0, 10.0, 10.0});
   s.upper = vec({1e4, 1e4, 1e4, 1000.0, 1000.0, 1000.0, 1000.0, 1000.0});
-  s.x_star = vec({579.306685017979589, 1359.97067807935605, 5109.97065743133317,
-                  182.017699656900148, 295.601173702746792, 217.982300343099709,
-                  286.416525654643232, 395.601173702746735});
-  s.f_star = 7049.24802052867;
+  s.x_star = vec({579.306684425355105432, 1359.97066805165505386, 5109.97066805165505386,
+                  182.017699581119917605, 295.601173277933797846, 217.982300418880082395,
+                  286.416526303186119759, 395.601173277933797846});
+  s.f_star = 7049.24802052866521315;
   s.f = [](const double* x) { return x[0] + x[1] + x[2]; };
   s.g = [](const double* x, double* g) {
     g[0] = -1.0 + 0.0025 * (x[3] + x[5]);
@@ -176,8 +187,8 @@ AnalyticSpec hb() {
   s.constraints = 6;
   s.lower = vec({78.0, 33.0, 27.0, 27.0, 27.0});
   s.upper = vec({102.0, 45.0, 45.0, 45.0, 45.0});
-  s.x_star = vec({78.0, 33.0, 29.9952560256815985, 45.0, 36.7758129057882073});
-  s.f_star = -30665.538671783317;
+  s.x_star = vec({78.0, 33.0, 29.9952560256815987605, 45.0, 36.7758129057882048944});
+  s.f_star = -30665.5386717833158983;
   s.start = vec({90.0, 35.0, 36.0, 36.0, 36.0});
   s.f = [](const double* x) {
     return 5.3578547 * sq(x[2]) + 0.8356891 * x[0] * x[4] + 37.293239 * x[0] - 40792.141;

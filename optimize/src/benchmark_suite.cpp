@@ -4,6 +4,8 @@
 #include "safeprio/optimize/feasible_start.hpp"
 #include "safeprio/optimize/random.hpp"
 
+#include "optimizer_common.hpp"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -16,6 +18,7 @@
 #include <fstream>
 #include <iomanip>
 #include <limits>
+#include <mutex>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -66,6 +69,39 @@ std::string join_reasons(const std::vector<std::string>& reasons) {
   return out;
 }
 
+/// The benchmark's judge: forwards every evaluation of a run to the problem
+/// and keeps the best point by the benchmark's feasibility rule.
+class JudgedProblem final : public Problem {
+ public:
+  JudgedProblem(const Problem& inner, double feasibility_tolerance)
+      : inner_(inner), best_(feasibility_tolerance) {}
+
+  std::string name() const override { return inner_.name(); }
+  int dimension() const override { return inner_.dimension(); }
+  int constraint_count() const override { return inner_.constraint_count(); }
+  Bounds bounds() const override { return inner_.bounds(); }
+  std::optional<Eigen::VectorXd> optimum() const override { return inner_.optimum(); }
+  std::optional<double> optimal_value() const override { return inner_.optimal_value(); }
+  std::optional<Eigen::VectorXd> published_start() const override { return inner_.published_start(); }
+
+  Evaluation evaluate(const Eigen::VectorXd& x, EvaluationMode mode) const override {
+    Evaluation e = inner_.evaluate(x, mode);
+    std::lock_guard lock(mutex_);
+    best_.offer(x, e);
+    return e;
+  }
+
+  detail::BestTracker best() const {
+    std::lock_guard lock(mutex_);
+    return best_;
+  }
+
+ private:
+  const Problem& inner_;
+  mutable std::mutex mutex_;
+  mutable detail::BestTracker best_;
+};
+
 BenchmarkRun run_one(const Problem& problem, const std::string& algo, int rep, const Eigen::VectorXd& x0,
                      const BenchmarkConfig& config) {
   BenchmarkRun run;
@@ -86,13 +122,17 @@ BenchmarkRun run_one(const Problem& problem, const std::string& algo, int rep, c
   const auto start = std::chrono::steady_clock::now();
   auto optimizer = make_optimizer(algo, settings);
   run.trace.reserve(static_cast<std::size_t>(config.budget));
-  run.result = optimize::run(*optimizer, problem, [&run](const Optimizer& o) {
-    const OptimizerResult now = o.result();
-    run.trace.push_back({now.evaluations, now.f_best, now.violation});
+  const JudgedProblem judged(problem, config.feasibility_tolerance);
+  run.result = optimize::run(*optimizer, judged, [&run, &judged](const Optimizer& o) {
+    const detail::BestTracker best = judged.best();
+    run.trace.push_back({o.result().evaluations, best.f(), best.violation()});
   });
   run.wall_s = seconds_since(start);
+  run.reported_f_best = run.result.f_best;
+  run.reported_feasible = run.result.feasible;
+  judged.best().fill(run.result);
   run.metrics = compute_metrics(problem, run.result, run.trace);
-  run.success = is_success(run.result.f_best, run.metrics.m2, run.f_star);
+  run.success = is_success(run.result.f_best, run.metrics.m2, run.f_star, config.feasibility_tolerance);
   return run;
 }
 
@@ -117,6 +157,9 @@ void validate(const BenchmarkConfig& config) {
     throw std::invalid_argument("bench: --budget must be >= 1 evaluation, got " + std::to_string(config.budget));
   if (!(config.exploration > 0.0 && config.exploration <= 1.0))
     throw std::invalid_argument("bench: --exploration must be in (0, 1], got " + format_number(config.exploration));
+  if (!(std::isfinite(config.feasibility_tolerance) && config.feasibility_tolerance >= 0.0))
+    throw std::invalid_argument("bench: --feasibility-tolerance must be finite and >= 0, got " +
+                                format_number(config.feasibility_tolerance));
   if (config.threads < 0) throw std::invalid_argument("bench: --threads must be >= 0 (0 = all)");
   if (config.problems.empty()) throw std::invalid_argument("bench: --problems is empty");
   if (config.algos.empty()) throw std::invalid_argument("bench: --algos is empty");
@@ -246,7 +289,7 @@ std::string reproducing_command(const BenchmarkConfig& c) {
   std::ostringstream out;
   out << "safeprio bench analytic --problems " << join(c.problems) << " --algos " << join(c.algos) << " --reps "
       << c.reps << " --budget " << c.budget << " --exploration " << format_number(c.exploration) << " --seed "
-      << c.seed;
+      << c.seed << " --feasibility-tolerance " << format_number(c.feasibility_tolerance);
   if (c.start) {
     out << " --start ";
     for (Eigen::Index i = 0; i < c.start->size(); ++i) out << (i ? "," : "") << format_number((*c.start)[i]);
@@ -278,6 +321,8 @@ json results_to_json(const BenchmarkResults& results, std::size_t max_trace_rows
                     {"m3", r.metrics.m3},
                     {"m4", number(r.metrics.m4)},
                     {"f_best", number(r.result.f_best)},
+                    {"reported_f_best", number(r.reported_f_best)},
+                    {"reported_feasible", r.reported_feasible},
                     {"f_star", number(r.f_star)},
                     {"x_best", vector_json(r.result.x_best)},
                     {"objective_evaluations", r.result.objective_evaluations},
@@ -299,6 +344,7 @@ json results_to_json(const BenchmarkResults& results, std::size_t max_trace_rows
           {"exploration", c.exploration},
           {"seed", c.seed},
           {"success_tolerance", 1e-6},
+          {"feasibility_tolerance", c.feasibility_tolerance},
           {"wall_s", results.wall_s},
           {"runs", runs}};
 }

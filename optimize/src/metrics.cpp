@@ -31,8 +31,8 @@ RunMetrics compute_metrics(const Problem& problem, const OptimizerResult& result
   return m;
 }
 
-bool is_success(double f_best, double violation, double f_star, double tol) {
-  return violation == 0.0 && f_best - f_star <= tol * std::max(1.0, std::abs(f_star));
+bool is_success(double f_best, double violation, double f_star, double feasibility_tolerance, double tol) {
+  return violation <= feasibility_tolerance && f_best - f_star <= tol * std::max(1.0, std::abs(f_star));
 }
 
 Quartiles quartiles(std::vector<double> values) {

@@ -120,8 +120,8 @@ EvaluationCounts EvaluationCounts::from_json(const json& j) {
 }
 
 bool BestTracker::offer(const Eigen::VectorXd& x, const Evaluation& e) {
-  const bool feasible = e.feasible() && e.objective_evaluated && !std::isnan(e.f);
-  const double violation = e.violation();
+  const double violation = e.violation();  // NaN constraints count as +inf
+  const bool feasible = violation <= tolerance_ && e.objective_evaluated && !std::isnan(e.f);
   bool better;
   if (empty()) {
     better = true;

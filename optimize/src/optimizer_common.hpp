@@ -54,8 +54,11 @@ struct EvaluationCounts {
 };
 
 /// Best feasible point seen; while none is feasible, the least violating one.
+/// "Feasible" means objective evaluated and summed violation Σ max(0, g_j)
+/// <= feasibility_tolerance (default 0: every g_j <= 0; NaN never feasible).
 class BestTracker {
  public:
+  explicit BestTracker(double feasibility_tolerance = 0.0) : tolerance_(feasibility_tolerance) {}
   /// Returns true when (x, e) became the best.
   bool offer(const Eigen::VectorXd& x, const Evaluation& e);
   bool empty() const { return x_.size() == 0; }
@@ -74,6 +77,7 @@ class BestTracker {
   double f_ = std::numeric_limits<double>::quiet_NaN();
   double violation_ = std::numeric_limits<double>::infinity();
   bool feasible_ = false;
+  double tolerance_ = 0.0;
 };
 
 /// The result every method reports.

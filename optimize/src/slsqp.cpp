@@ -16,12 +16,16 @@
 // Box bounds go to NLopt, which keeps its iterates inside them.
 //
 // SLSQP walks active constraints from slightly outside and its returned point
-// may be an earlier iterate (FACTS.md §3.5), so the result is the best point
+// may be an earlier iterate, so the result is the best point
 // among everything evaluated (including difference points) that is feasible
 // within `feasibility_tolerance` (default 0: g_j <= 0 exactly). To make its
 // final iterates land inside rather than just outside, NLopt sees each
 // constraint shifted by a small margin: g_j + margin·(1 + |g_j(x0)|) <= 0
-// (option `constraint_margin`, default 1e-9).
+// (option `constraint_margin`, default 1e-9). The margin does not always
+// suffice: on g06 the iterates after the start stay about 3e-9 outside, so by
+// this strict rule the result is the start. `bench analytic` therefore judges
+// every method by one feasibility tolerance over all the points it evaluated
+// (optimize/benchmark_suite.hpp, docs/BENCHMARKS.md), not by this result.
 //
 // Options: gradient ("forward" = 0 / "central" = 1, numeric), xtol_rel
 // (1e-10), ftol_rel (1e-12), constraint_margin, feasibility_tolerance.

@@ -34,6 +34,8 @@ BenchData parse_bench_results(const std::string& json_text, const std::string& s
   b.algos = string_list(j, "algos", source);
   b.reps = static_cast<int>(jf::integer(j, "reps", source));
   b.budget = jf::integer(j, "budget", source);
+  b.feasibility_tolerance = jf::number(j, "feasibility_tolerance", source);
+  b.success_tolerance = jf::number(j, "success_tolerance", source);
   const auto& runs = jf::array(j, "runs", source);
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const auto& e = runs[i];

@@ -63,7 +63,9 @@ ReportFigure metrics_figure(const BenchData& b, const std::string& problem) {
   const FigureOptions o = FigureOptions::grid(1400, 1000, 2, 2);
   ReportFigure f{"bench_" + problem + "_metrics.png",
                  "Problem " + problem + ": m1–m4 per algorithm over the repetitions (boxes: quartiles and median; "
-                 "whiskers: 1.5 IQR; circles: outliers; paper Fig. 7).",
+                 "whiskers: 1.5 IQR; circles: outliers; paper Fig. 7). A run counts as feasible when m2 ≤ τ, "
+                 "the feasibility tolerance of the benchmark (dashed line in the m2 panel), and as a success when "
+                 "it is feasible and f − f* ≤ the success tolerance·max(1, |f*|).",
                  Figure(o), {}, {}};
   f.figure.title("Benchmark " + problem + " — metrics over repetitions");
   double f_star = std::numeric_limits<double>::quiet_NaN();
@@ -87,9 +89,14 @@ ReportFigure metrics_figure(const BenchData& b, const std::string& problem) {
     ax.title(spec.title).ylabel(spec.ylabel).xlabel("algorithm");
     if (wants_log(groups)) ax.yscale(Scale::kLog);
     ax.boxplot(groups, names);
+    if (m == 1 && std::isfinite(b.feasibility_tolerance) && b.feasibility_tolerance > 0 && ax.has_data())
+      ax.hline(b.feasibility_tolerance, {colors::kVermillion, 1.5, true, "τ = " + precise(b.feasibility_tolerance)});
     if (m == 3 && std::isfinite(f_star)) ax.hline(f_star, {colors::kVermillion, 1.5, true, "f* = " + precise(f_star)});
     if (!ax.has_data()) ax.message(std::string("no finite ") + spec.name + " values in results.json for " + problem);
   }
+  f.numbers.emplace_back("feasibility tolerance τ (m2 ≤ τ)", std::isfinite(b.feasibility_tolerance)
+                                                                 ? precise(b.feasibility_tolerance)
+                                                                 : std::string("not stated in results.json"));
   for (const auto& algo : b.algos) {
     const auto runs = runs_of(b, problem, algo);
     if (runs.empty()) continue;

@@ -50,6 +50,21 @@ void write_text(const std::filesystem::path& path, const std::string& text) {
   if (!out) throw std::runtime_error(path.string() + ": write failed");
 }
 
+/// How the benchmark judged feasibility and success, from results.json.
+std::string judging_text(const BenchData& b) {
+  std::ostringstream md;
+  md << "Feasible: summed violation m2 = Σ max(0, g_j) ≤ τ = ";
+  if (std::isfinite(b.feasibility_tolerance)) {
+    md << format_number(b.feasibility_tolerance) << " (absolute, the same rule for every algorithm)";
+  } else {
+    md << "not stated in results.json (older file)";
+  }
+  md << ". Success: feasible and f − f* ≤ "
+     << (std::isfinite(b.success_tolerance) ? format_number(b.success_tolerance) : std::string("(not stated)"))
+     << "·max(1, |f*|).";
+  return md.str();
+}
+
 std::string summary_table(const BenchData& b) {
   std::ostringstream md;
   md << "| problem | algorithm | runs | successes | median m1 | median m2 | median m3 | median m4 |\n"
@@ -104,6 +119,7 @@ std::vector<std::filesystem::path> write_report(const std::filesystem::path& dir
     md << "Problems: " << bench.problems.size() << ", algorithms: " << bench.algos.size()
        << ", repetitions: " << bench.reps << ", budget: " << bench.budget << " evaluations, runs: " << bench.runs.size()
        << ".\n\n"
+       << judging_text(bench) << "\n\n"
        << summary_table(bench) << "\n";
     write_figures(md, figures, dir, written);
   } else {

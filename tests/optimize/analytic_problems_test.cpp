@@ -43,7 +43,11 @@ constexpr double kTol = 1e-6;
 
 class AnalyticProblemTest : public ::testing::TestWithParam<std::string> {};
 
-TEST_P(AnalyticProblemTest, OptimumHasPublishedValueAndIsFeasible) {
+// x* is a solution, not a rounded neighbour of one: every constraint holds at
+// x* to 1e-9 ABSOLUTE (in double arithmetic, as the optimizers see it; no
+// scaling by the size of the constraint's terms), and f(x*) = f* to 1e-9
+// relative. m1 and the success test measure against this point.
+TEST_P(AnalyticProblemTest, OptimumIsFeasibleAbsolutelyAndHasItsValue) {
   const auto p = make_analytic_problem(GetParam());
   ASSERT_TRUE(p->optimum() && p->optimal_value());
   const Eigen::VectorXd x = *p->optimum();
@@ -52,9 +56,9 @@ TEST_P(AnalyticProblemTest, OptimumHasPublishedValueAndIsFeasible) {
   EXPECT_TRUE(p->bounds().contains(x));
   const Evaluation e = full(*p, x);
   ASSERT_EQ(static_cast<int>(e.g.size()), p->constraint_count());
-  EXPECT_LE(std::abs(e.f - f_star), kTol * std::max(1.0, std::abs(f_star)));
+  EXPECT_LE(std::abs(e.f - f_star), 1e-9 * std::abs(f_star)) << "f(x*) = " << e.f;
   for (int j = 0; j < p->constraint_count(); ++j) {
-    EXPECT_LE(e.g[static_cast<std::size_t>(j)], kTol * constraint_scale(*p, x, j)) << "g" << j + 1;
+    EXPECT_LE(e.g[static_cast<std::size_t>(j)], 1e-9) << "g" << j + 1;
   }
 }
 

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <mutex>
 #include <sstream>
 
@@ -131,7 +132,8 @@ TEST(BenchmarkSuite, RecordsTheMetricsOfEachRun) {
     EXPECT_EQ(r.metrics.m2, e.violation());
     EXPECT_EQ(r.metrics.m4, r.result.f_best);
     EXPECT_EQ(r.f_star, *p->optimal_value());
-    EXPECT_EQ(r.success, e.feasible() && r.result.f_best - r.f_star <= 1e-6 * std::max(1.0, std::abs(r.f_star)));
+    EXPECT_EQ(r.result.feasible, e.violation() <= 1e-8);
+    EXPECT_EQ(r.success, e.violation() <= 1e-8 && r.result.f_best - r.f_star <= 1e-6 * std::max(1.0, std::abs(r.f_star)));
     EXPECT_LE(r.result.evaluations, 600);
     ASSERT_FALSE(r.trace.empty());
     EXPECT_EQ(r.trace.back().evaluations, r.result.evaluations);
@@ -144,8 +146,26 @@ TEST(BenchmarkSuite, RecordsTheMetricsOfEachRun) {
   EXPECT_EQ(results.runs[3].result.x_best, results.runs[5].result.x_best);
 }
 
+// A method that evaluates one batch, reports what tell() put in result_ and stops.
+class OneBatchMethod : public Optimizer {
+ public:
+  std::vector<std::string> stop() const override {
+    return result_.evaluations > 0 ? std::vector<std::string>{"done"} : std::vector<std::string>{};
+  }
+  OptimizerResult result() const override {
+    OptimizerResult r = result_;
+    r.stop_reasons = stop();
+    return r;
+  }
+  nlohmann::json state() const override { return nlohmann::json::object(); }
+  void set_state(const nlohmann::json&) override {}
+
+ protected:
+  OptimizerResult result_;
+};
+
 // A method that records the settings it was built with, evaluates x0 once and stops.
-class SettingsRecorder final : public Optimizer {
+class SettingsRecorder final : public OneBatchMethod {
  public:
   static std::vector<OptimizerSettings>& seen() {
     static std::vector<OptimizerSettings> all;
@@ -169,20 +189,9 @@ class SettingsRecorder final : public Optimizer {
     result_.evaluations = result_.objective_evaluations = result_.constraint_evaluations = 1;
     result_.iterations = 1;
   }
-  std::vector<std::string> stop() const override {
-    return result_.evaluations > 0 ? std::vector<std::string>{"done"} : std::vector<std::string>{};
-  }
-  OptimizerResult result() const override {
-    OptimizerResult r = result_;
-    r.stop_reasons = stop();
-    return r;
-  }
-  nlohmann::json state() const override { return nlohmann::json::object(); }
-  void set_state(const nlohmann::json&) override {}
 
  private:
   Eigen::VectorXd x0_;
-  OptimizerResult result_;
 };
 
 TEST(BenchmarkSuite, EveryMethodGetsTheSameStartStepBudgetAndItsOwnSeed) {
@@ -215,6 +224,87 @@ TEST(BenchmarkSuite, EveryMethodGetsTheSameStartStepBudgetAndItsOwnSeed) {
     EXPECT_EQ(r.metrics.m2, 0.0);
     EXPECT_EQ(r.metrics.m3, 1);
   }
+}
+
+// A method that evaluates three fixed points of TR2 (g = 2 − x1 − x2) in one
+// batch and reports the first, the only one with g <= 0 exactly.
+class ThreePointMethod final : public OneBatchMethod {
+ public:
+  static std::vector<Eigen::VectorXd> points() {
+    return {Eigen::Vector2d(1.5, 1.5),                        // g = −1, f = 4.5
+            Eigen::Vector2d(1.0 - 2.5e-9, 1.0 - 2.5e-9),      // g = 5e-9, f ≈ 2 − 1e-8
+            Eigen::Vector2d(1.0 - 1e-8, 1.0 - 1e-8)};         // g = 2e-8, f ≈ 2 − 4e-8
+  }
+  std::string name() const override { return "three-point"; }
+  std::vector<Eigen::VectorXd> ask() override { return points(); }
+  void tell(const std::vector<Eigen::VectorXd>& x, const std::vector<Evaluation>& e) override {
+    result_.x_best = x[0];
+    result_.f_best = e[0].f;
+    result_.feasible = true;
+    result_.violation = 0.0;
+    result_.evaluations = result_.objective_evaluations = result_.constraint_evaluations = 3;
+    result_.iterations = 1;
+  }
+};
+
+TEST(BenchmarkSuite, JudgesEveryEvaluatedPointByTheFeasibilityTolerance) {
+  register_optimizer("three-point", [](const OptimizerSettings&) { return std::make_unique<ThreePointMethod>(); });
+  BenchmarkConfig c;
+  c.problems = {"TR2"};
+  c.algos = {"three-point"};
+  c.reps = 1;
+  const auto p = make_analytic_problem("TR2");
+  const auto pts = ThreePointMethod::points();
+  {
+    // τ = 1e-8: the second point (violation 5e-9) is the best feasible one,
+    // the third (2e-8) is not feasible; the method's own pick is kept beside.
+    const BenchmarkRun r = run_benchmark(c).runs.at(0);
+    EXPECT_EQ(r.result.x_best, pts[1]);
+    EXPECT_EQ(r.result.f_best, p->evaluate(pts[1], EvaluationMode::kFull).f);
+    EXPECT_TRUE(r.result.feasible);
+    EXPECT_EQ(r.metrics.m2, p->evaluate(pts[1], EvaluationMode::kFull).violation());
+    EXPECT_GT(r.metrics.m2, 0.0);
+    EXPECT_LE(r.metrics.m2, 1e-8);
+    EXPECT_TRUE(r.success);
+    EXPECT_EQ(r.reported_f_best, 4.5);
+    EXPECT_TRUE(r.reported_feasible);
+    ASSERT_EQ(r.trace.size(), 1u);
+    EXPECT_EQ(r.trace[0].f_best, r.result.f_best);
+    EXPECT_EQ(r.trace[0].violation, r.metrics.m2);
+  }
+  {
+    // τ = 0: only g <= 0 counts, and 4.5 is far from f* = 2.
+    c.feasibility_tolerance = 0.0;
+    const BenchmarkRun r = run_benchmark(c).runs.at(0);
+    EXPECT_EQ(r.result.x_best, pts[0]);
+    EXPECT_EQ(r.metrics.m2, 0.0);
+    EXPECT_FALSE(r.success);
+  }
+  {
+    // τ = 1e-7 admits the third point too, and it is the better one.
+    c.feasibility_tolerance = 1e-7;
+    EXPECT_EQ(run_benchmark(c).runs.at(0).result.x_best, pts[2]);
+  }
+  c.feasibility_tolerance = -1e-9;
+  expect_invalid(c, "--feasibility-tolerance");
+  c.feasibility_tolerance = std::numeric_limits<double>::quiet_NaN();
+  expect_invalid(c, "--feasibility-tolerance");
+}
+
+// SLSQP walks g06's two active constraints from just outside (about 3e-9):
+// judged by τ = 1e-8 it reaches f*, and the judged point is never worse than
+// the one the method picks by its own strict rule.
+TEST(BenchmarkSuite, SlsqpReachesTheOptimumOfG06WithinTheTolerance) {
+  BenchmarkConfig c;
+  c.problems = {"g06"};
+  c.algos = {"slsqp"};
+  c.reps = 1;
+  const BenchmarkRun r = run_benchmark(c).runs.at(0);
+  const auto p = make_analytic_problem("g06");
+  EXPECT_TRUE(r.success) << "f_best " << r.result.f_best << ", m2 " << r.metrics.m2;
+  EXPECT_NEAR(r.result.f_best, *p->optimal_value(), 1e-6 * std::abs(*p->optimal_value()));
+  EXPECT_LE(r.metrics.m2, 1e-8);
+  EXPECT_LE(r.result.f_best, r.reported_f_best);
 }
 
 TEST(BenchmarkSuite, InfeasibleStartIsRefusedByCmaes11Constrained) {
@@ -267,12 +357,15 @@ TEST(BenchmarkSuite, SummaryAndFilesFollowTheFormat) {
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 2);
 
   const nlohmann::json j = results_to_json(results, 5);
-  for (const char* key : {"version", "command", "problems", "algos", "reps", "budget", "exploration", "seed", "runs"})
+  EXPECT_EQ(j["feasibility_tolerance"], 1e-8);
+  EXPECT_NE(j["command"].get<std::string>().find("--feasibility-tolerance 1e-08"), std::string::npos);
+  for (const char* key : {"version", "command", "problems", "algos", "reps", "budget", "exploration", "seed",
+                          "success_tolerance", "feasibility_tolerance", "runs"})
     EXPECT_TRUE(j.contains(key)) << key;
   const auto& run = j["runs"][0];
   for (const char* key : {"problem", "algo", "rep", "seed", "m1", "m2", "m3", "m4", "f_best", "f_star", "x_best",
                           "objective_evaluations", "constraint_evaluations", "evaluations", "iterations",
-                          "feasible", "success", "stop_reason", "wall_s", "trace"})
+                          "feasible", "reported_f_best", "reported_feasible", "success", "stop_reason", "wall_s", "trace"})
     EXPECT_TRUE(run.contains(key)) << key;
   // Thinned to 5 evenly spaced rows of 12, keeping the first and the last.
   ASSERT_EQ(run["trace"].size(), 5u);

@@ -75,14 +75,20 @@ TEST(ComputeMetrics, SumsOnlyViolatedConstraints) {
   EXPECT_DOUBLE_EQ(compute_metrics(*p, r, {}).m2, expected);
 }
 
-TEST(IsSuccess, RelativeToleranceAndZeroViolation) {
-  EXPECT_TRUE(is_success(24.306209 + 2e-5, 0.0, 24.306209));   // 2e-5 <= 1e-6 · 24.3
-  EXPECT_FALSE(is_success(24.306209 + 3e-5, 0.0, 24.306209));  // 3e-5 >  2.43e-5
-  EXPECT_TRUE(is_success(2.0 + 1e-6, 0.0, 2.0));             // max(1, |f*|) = 2
-  EXPECT_TRUE(is_success(0.5e-6, 0.0, 0.0));                  // max(1, 0) = 1
-  EXPECT_TRUE(is_success(-30665.5, 0.0, -30665.5));
-  EXPECT_TRUE(is_success(-30700.0, 0.0, -30665.5));           // better than f* counts
-  EXPECT_FALSE(is_success(24.306209, 1e-12, 24.306209));      // any violation fails
+TEST(IsSuccess, RelativeToleranceAndFeasibilityTolerance) {
+  EXPECT_TRUE(is_success(24.306209 + 2e-5, 0.0, 24.306209, 0.0));   // 2e-5 <= 1e-6 · 24.3
+  EXPECT_FALSE(is_success(24.306209 + 3e-5, 0.0, 24.306209, 0.0));  // 3e-5 >  2.43e-5
+  EXPECT_TRUE(is_success(2.0 + 1e-6, 0.0, 2.0, 0.0));             // max(1, |f*|) = 2
+  EXPECT_TRUE(is_success(0.5e-6, 0.0, 0.0, 0.0));                  // max(1, 0) = 1
+  EXPECT_TRUE(is_success(-30665.5, 0.0, -30665.5, 0.0));
+  EXPECT_TRUE(is_success(-30700.0, 0.0, -30665.5, 0.0));           // better than f* counts
+  EXPECT_FALSE(is_success(24.306209, 1e-12, 24.306209, 0.0));      // τ = 0: any violation fails
+  // The summed violation is compared with τ absolutely, whatever the size of f*.
+  EXPECT_TRUE(is_success(-6961.8138, 3e-9, -6961.8138, 1e-8));
+  EXPECT_TRUE(is_success(-6961.8138, 1e-8, -6961.8138, 1e-8));     // the bound itself is feasible
+  EXPECT_FALSE(is_success(-6961.8138, 1.1e-8, -6961.8138, 1e-8));
+  EXPECT_FALSE(is_success(2.0, std::numeric_limits<double>::quiet_NaN(), 2.0, 1e-8));
+  EXPECT_FALSE(is_success(std::numeric_limits<double>::quiet_NaN(), 0.0, 2.0, 1e-8));
 }
 
 TEST(Quartiles, TypeSevenInterpolation) {

@@ -1,5 +1,6 @@
 // The analytic constrained benchmarks of Arnold & Hansen (2012) used by the
-// paper: g06, g07, g09, g10, HB, TR2, 2.40, 2.41 (FACTS.md §4).
+// paper (Sec. IV): g06, g07, g09, g10, HB, TR2, 2.40, 2.41. Each publishes
+// x* and f* (feasible to 1e-9 absolute, see analytic_problems.cpp).
 #pragma once
 
 #include "safeprio/optimize/problem.hpp"

@@ -4,7 +4,18 @@
 //
 // Protocol: every method starts from the same feasible point per problem (the
 // published start, else feasible_start()'s projection), initial step =
-// exploration × box width, the same evaluation budget. Runs execute in
+// exploration × box width, the same evaluation budget.
+//
+// Judging: the benchmark does not take a method's word for its best point. It
+// sees every point the method evaluates and keeps, by one rule for all
+// methods, the best of them that is feasible within the feasibility tolerance
+// τ: summed violation Σ_j max(0, g_j) <= τ (absolute; the quantity m2 reports).
+// Default τ = 1e-8 (docs/BENCHMARKS.md gives the reasons: above the double
+// round-off of every constraint of the suite at its optimum, below anything
+// that could buy a success, since the most f can gain from a violation τ is
+// about Σ λ_j τ <= 1.2e-4, under the success margin 1e-6·max(1, |f*|) on
+// every problem). x_best, f_best, feasible, m1–m4 and the trace all refer to
+// that judged point; the method's own reported best is kept beside it. Runs execute in
 // parallel; each run's seed comes from (seed, problem name, method name, rep)
 // only, and results are stored by run index, so the output is bitwise
 // identical for any thread count. Only the wall-time fields differ between
@@ -32,6 +43,8 @@ struct BenchmarkConfig {
   double exploration = 0.1;   ///< initial step as a fraction of the box width
   int threads = 0;            ///< worker threads; 0 = all hardware threads
   std::uint64_t seed = 1;
+  /// τ: a point counts as feasible when Σ_j max(0, g_j) <= τ (absolute).
+  double feasibility_tolerance = 1e-8;
   /// Overrides the start of every method (only with a single problem); used to
   /// check how methods treat an infeasible start.
   std::optional<Eigen::VectorXd> start;
@@ -39,6 +52,7 @@ struct BenchmarkConfig {
 
 /// Throws std::invalid_argument naming the offending setting: unknown problem
 /// or method, reps < 1, budget < 1, exploration not in (0, 1], threads < 0,
+/// feasibility_tolerance not finite and >= 0,
 /// duplicates, a start of the wrong size or outside the box or with several problems.
 void validate(const BenchmarkConfig& config);
 
@@ -52,10 +66,15 @@ struct BenchmarkRun {
   std::string problem, algo;
   int rep = 0;
   std::uint64_t seed = 0;
+  /// The method's result, with x_best, f_best, feasible and violation replaced
+  /// by the judged best (see "Judging" above).
   OptimizerResult result;
+  /// What the method itself reported as its best (judged by its own rule).
+  double reported_f_best = 0.0;
+  bool reported_feasible = false;
   RunMetrics metrics;
   double f_star = 0.0;
-  bool success = false;       ///< is_success(f_best, m2, f*) with tolerance 1e-6
+  bool success = false;       ///< is_success(f_best, m2, f*, τ): m2 <= τ and f within 1e-6 relative
   double wall_s = 0.0;        ///< the run's wall time (the only nondeterministic field)
   std::vector<TracePoint> trace;  ///< one row per tell(), complete (thinned only when written)
 };

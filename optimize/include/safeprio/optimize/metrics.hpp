@@ -42,9 +42,10 @@ long settling_step(const std::vector<TracePoint>& trace, double delta = 0.025);
 RunMetrics compute_metrics(const Problem& problem, const OptimizerResult& result,
                            const std::vector<TracePoint>& trace);
 
-/// The benchmark's success criterion: f − f* <= tol·max(1, |f*|) with zero
-/// summed violation (tol = 1e-6 in the paper's protocol as the issue states it).
-bool is_success(double f_best, double violation, double f_star, double tol = 1e-6);
+/// The benchmark's success criterion: f − f* <= tol·max(1, |f*|) with the
+/// summed violation within the feasibility tolerance, violation <= τ (tol =
+/// 1e-6; τ is the benchmark's, docs/BENCHMARKS.md). NaN fails.
+bool is_success(double f_best, double violation, double f_star, double feasibility_tolerance, double tol = 1e-6);
 
 /// Median and quartiles by linear interpolation between order statistics
 /// (Hyndman & Fan type 7, as NumPy's default): q(p) = x_(⌊h⌋) + (h − ⌊h⌋)(x_(⌊h⌋+1) − x_(⌊h⌋)),

@@ -28,6 +28,11 @@ struct BenchData {
   std::vector<std::string> problems, algos;  ///< in results.json order
   int reps = 0;
   long budget = 0;
+  /// τ the benchmark judged feasibility by (Σ max(0, g_j) <= τ); NaN when
+  /// results.json does not state it (files from before it was recorded).
+  double feasibility_tolerance = 0;
+  /// Success margin on f − f*, relative to max(1, |f*|); NaN when absent.
+  double success_tolerance = 0;
   std::vector<BenchRun> runs;
 };
 
