@@ -112,7 +112,8 @@ ReportFigure convergence_figure(const BenchData& b, const std::string& problem) 
   ReportFigure f{"bench_" + problem + "_convergence.png",
                  "Problem " + problem + ": best feasible f − f* against evaluations, median and interquartile band "
                  "over repetitions per algorithm (log scale; values at or below the floor are drawn at the floor; a repetition "
-                 "without a feasible point yet counts as +∞, so a median line starts once half of them are feasible).",
+                 "without a feasible point yet (summed violation > τ, the benchmark's feasibility tolerance) counts as +∞, "
+                 "so a median line starts once half of them are feasible).",
                  Figure(o), {}, {}};
   f.figure.title("Benchmark " + problem + " — convergence");
   Axes& ax = f.figure.at(0, 0);
@@ -133,6 +134,9 @@ ReportFigure convergence_figure(const BenchData& b, const std::string& problem) 
   ax.title("Median and interquartile band over repetitions")
       .ylabel("best feasible f − f* (floor " + format_number(floor) + ")");
   const auto grid = series::linspace(0.0, max_evals > 0 ? max_evals : 1.0, 240);
+  // A row is feasible by the benchmark's own rule, violation <= τ (g <= 0
+  // exactly for a results.json that does not state τ).
+  const double tau = std::isfinite(b.feasibility_tolerance) ? b.feasibility_tolerance : 0.0;
   std::size_t i = 0;
   for (const auto& algo : b.algos) {
     const auto runs = runs_of(b, problem, algo);
@@ -143,9 +147,9 @@ ReportFigure convergence_figure(const BenchData& b, const std::string& problem) 
       std::vector<double> xs, gap;
       for (const auto& row : r->trace) {
         xs.push_back(row[0]);
-        // f_best is the best overall while nothing feasible is known (violation > 0):
+        // f_best is the best overall while nothing feasible is known (violation > τ):
         // such rows have no feasible f − f* and count as +inf in the quartiles.
-        const bool feasible = std::isfinite(row[1]) && row[2] == 0.0;
+        const bool feasible = std::isfinite(row[1]) && row[2] <= tau;
         gap.push_back(feasible ? std::max(row[1] - r->f_star, floor) : std::numeric_limits<double>::infinity());
       }
       curves.push_back(series::step_at(xs, gap, grid));

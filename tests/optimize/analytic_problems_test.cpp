@@ -33,8 +33,8 @@ Eigen::VectorXd gradient(const Problem& p, const Eigen::VectorXd& x, int j) {
 }
 
 // Magnitude of constraint j's first-order terms at x: 1 + Σ_i |x_i ∂g_j/∂x_i|.
-// Published optima are rounded, so a constraint active at x* evaluates to
-// roughly (relative rounding) × this scale, not to 0.
+// x* is stored in double, so a constraint active at x* evaluates to about
+// round-off × this scale, not to 0 (used to find the active set).
 double constraint_scale(const Problem& p, const Eigen::VectorXd& x, int j) {
   return 1.0 + (x.array() * gradient(p, x, j).array()).abs().sum();
 }

@@ -62,7 +62,8 @@ std::string without_wall_column(const std::string& csv) {
 }
 
 const std::string kSmall =
-    "--problems TR2,g09 --algos cmaes11-constrained,slsqp --reps 4 --budget 800 --exploration 0.1 --seed 5";
+    "--problems TR2,g09 --algos cmaes11-constrained,slsqp --reps 4 --budget 800 --exploration 0.1 --seed 5 "
+    "--feasibility-tolerance 2e-08";
 
 TEST(CmdBench, ThreadCountDoesNotChangeTheResults) {
   const fs::path one = kOutRoot / "threads1", two = kOutRoot / "threads2";
@@ -85,6 +86,9 @@ TEST(CmdBench, ThreadCountDoesNotChangeTheResults) {
     EXPECT_NE(a.out.find(needle), std::string::npos) << needle << " in\n" << a.out;
   // The stored command reproduces the run (threads and out left out).
   EXPECT_EQ(ja["command"], "safeprio bench analytic " + kSmall);
+  // The tolerance the runs were judged by is stated with them.
+  EXPECT_EQ(ja["feasibility_tolerance"], 2e-8);
+  EXPECT_NE(a.out.find("summed violation <= 2e-08"), std::string::npos) << a.out;
 }
 
 TEST(CmdBench, BadInputExitsWithTwoAndSaysWhy) {
@@ -99,6 +103,7 @@ TEST(CmdBench, BadInputExitsWithTwoAndSaysWhy) {
       {"--algos slsqp --budget -10", "--budget"},
       {"--algos slsqp --reps 0", "--reps"},
       {"--algos slsqp --exploration 0", "--exploration"},
+      {"--algos slsqp --feasibility-tolerance -1e-9", "--feasibility-tolerance"},
       {"--problems TR2 --algos cmaes11-constrained --start 0,0 --reps 2 --budget 50", "cmaes11-constrained"},
       {"--problems TR2 --start 0,zero", "--start"},
   };

@@ -99,6 +99,10 @@ TEST(Report, EveryBenchmarkFigureIsProducedForASyntheticBenchmarkDirectory) {
   const std::string md = slurp(dir / "report.md");
   EXPECT_THAT(md, HasSubstr("| g06 | slsqp | 7 |"));
   EXPECT_THAT(md, HasSubstr("![bench_TR2_metrics.png](bench_TR2_metrics.png)"));
+  // The rule the runs were judged by is stated, from results.json.
+  EXPECT_THAT(md, HasSubstr("≤ τ = 1e-08 (absolute"));
+  EXPECT_THAT(md, HasSubstr("f − f* ≤ 1e-06·max(1, |f*|)"));
+  EXPECT_THAT(md, HasSubstr("| feasibility tolerance τ (m2 ≤ τ) | 1e-08 |"));
 }
 
 TEST(Report, SameDirectoryGivesTheSameBytes) {
@@ -203,14 +207,38 @@ TEST(Report, BenchmarkWithoutRunsStillGivesAFigure) {
   expect_images(files);
 }
 
-TEST(Report, InfeasibleTracesCountAsWorstNotAsConverged) {
+/// A synthetic g06 benchmark of one algorithm whose best has summed violation
+/// `violation` in every trace row.
+nlohmann::json g06_with_violation(const std::string& algo, double violation) {
   testing::SyntheticBench cfg;
   cfg.problems = {"g06"};
-  cfg.algos = {"never-feasible"};
+  cfg.algos = {algo};
   auto j = testing::bench_results_json(cfg);
   for (auto& run : j["runs"]) {
-    for (auto& row : run["trace"]) row[2] = 1.0;  // the best is always infeasible
+    for (auto& row : run["trace"]) row[2] = violation;
   }
+  return j;
+}
+
+TEST(Report, TraceRowsAreFeasibleByTheStatedTolerance) {
+  auto j = g06_with_violation("slsqp", 3e-9);  // inside τ = 1e-8
+  auto final_median = [](const nlohmann::json& results) {
+    const auto figs = bench_figures(parse_bench_results(results.dump(), "results.json"));
+    for (const auto& [what, value] : figs.at(1).numbers) {
+      if (what == "final median f − f*, slsqp") return value;
+    }
+    return std::string("absent");
+  };
+  EXPECT_NE(final_median(j), "no feasible point in half the runs");
+  j["feasibility_tolerance"] = 1e-9;  // now 3e-9 is a violation
+  EXPECT_EQ(final_median(j), "no feasible point in half the runs");
+  j.erase("feasibility_tolerance");   // an older file: g <= 0 exactly
+  EXPECT_EQ(final_median(j), "no feasible point in half the runs");
+  EXPECT_TRUE(std::isnan(parse_bench_results(j.dump(), "results.json").feasibility_tolerance));
+}
+
+TEST(Report, InfeasibleTracesCountAsWorstNotAsConverged) {
+  const auto j = g06_with_violation("never-feasible", 1.0);  // the best is always infeasible
   const BenchData b = parse_bench_results(j.dump(), "results.json");
   const auto figs = bench_figures(b);
   ASSERT_EQ(figs.size(), 2u);

@@ -198,7 +198,7 @@ inline nlohmann::json bench_results_json(const SyntheticBench& cfg) {
   }
   return {{"version", "0.1.0"}, {"command", "safeprio bench analytic --out synthetic"}, {"problems", cfg.problems},
           {"algos", cfg.algos}, {"reps", cfg.reps}, {"budget", cfg.budget}, {"exploration", 0.1}, {"seed", 1},
-          {"runs", runs}};
+          {"success_tolerance", 1e-6}, {"feasibility_tolerance", 1e-8}, {"runs", runs}};
 }
 
 inline void write_bench_dir(const std::filesystem::path& dir, const SyntheticBench& cfg = {}) {
