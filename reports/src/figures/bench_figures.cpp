@@ -63,7 +63,9 @@ ReportFigure metrics_figure(const BenchData& b, const std::string& problem) {
   const FigureOptions o = FigureOptions::grid(1400, 1000, 2, 2);
   ReportFigure f{"bench_" + problem + "_metrics.png",
                  "Problem " + problem + ": m1–m4 per algorithm over the repetitions (boxes: quartiles and median; "
-                 "whiskers: 1.5 IQR; circles: outliers; paper Fig. 7).",
+                 "whiskers: 1.5 IQR; circles: outliers; paper Fig. 7). A run counts as feasible when m2 ≤ τ, "
+                 "the feasibility tolerance of the benchmark (dashed line in the m2 panel), and as a success when "
+                 "it is feasible and f − f* ≤ the success tolerance·max(1, |f*|).",
                  Figure(o), {}, {}};
   f.figure.title("Benchmark " + problem + " — metrics over repetitions");
   double f_star = std::numeric_limits<double>::quiet_NaN();
@@ -87,9 +89,14 @@ ReportFigure metrics_figure(const BenchData& b, const std::string& problem) {
     ax.title(spec.title).ylabel(spec.ylabel).xlabel("algorithm");
     if (wants_log(groups)) ax.yscale(Scale::kLog);
     ax.boxplot(groups, names);
+    if (m == 1 && std::isfinite(b.feasibility_tolerance) && b.feasibility_tolerance > 0 && ax.has_data())
+      ax.hline(b.feasibility_tolerance, {colors::kVermillion, 1.5, true, "τ = " + precise(b.feasibility_tolerance)});
     if (m == 3 && std::isfinite(f_star)) ax.hline(f_star, {colors::kVermillion, 1.5, true, "f* = " + precise(f_star)});
     if (!ax.has_data()) ax.message(std::string("no finite ") + spec.name + " values in results.json for " + problem);
   }
+  f.numbers.emplace_back("feasibility tolerance τ (m2 ≤ τ)", std::isfinite(b.feasibility_tolerance)
+                                                                 ? precise(b.feasibility_tolerance)
+                                                                 : std::string("not stated in results.json"));
   for (const auto& algo : b.algos) {
     const auto runs = runs_of(b, problem, algo);
     if (runs.empty()) continue;
@@ -105,7 +112,8 @@ ReportFigure convergence_figure(const BenchData& b, const std::string& problem) 
   ReportFigure f{"bench_" + problem + "_convergence.png",
                  "Problem " + problem + ": best feasible f − f* against evaluations, median and interquartile band "
                  "over repetitions per algorithm (log scale; values at or below the floor are drawn at the floor; a repetition "
-                 "without a feasible point yet counts as +∞, so a median line starts once half of them are feasible).",
+                 "without a feasible point yet (summed violation > τ, the benchmark's feasibility tolerance) counts as +∞, "
+                 "so a median line starts once half of them are feasible).",
                  Figure(o), {}, {}};
   f.figure.title("Benchmark " + problem + " — convergence");
   Axes& ax = f.figure.at(0, 0);
@@ -126,6 +134,9 @@ ReportFigure convergence_figure(const BenchData& b, const std::string& problem) 
   ax.title("Median and interquartile band over repetitions")
       .ylabel("best feasible f − f* (floor " + format_number(floor) + ")");
   const auto grid = series::linspace(0.0, max_evals > 0 ? max_evals : 1.0, 240);
+  // A row is feasible by the benchmark's own rule, violation <= τ (g <= 0
+  // exactly for a results.json that does not state τ).
+  const double tau = std::isfinite(b.feasibility_tolerance) ? b.feasibility_tolerance : 0.0;
   std::size_t i = 0;
   for (const auto& algo : b.algos) {
     const auto runs = runs_of(b, problem, algo);
@@ -136,9 +147,9 @@ ReportFigure convergence_figure(const BenchData& b, const std::string& problem) 
       std::vector<double> xs, gap;
       for (const auto& row : r->trace) {
         xs.push_back(row[0]);
-        // f_best is the best overall while nothing feasible is known (violation > 0):
+        // f_best is the best overall while nothing feasible is known (violation > τ):
         // such rows have no feasible f − f* and count as +inf in the quartiles.
-        const bool feasible = std::isfinite(row[1]) && row[2] == 0.0;
+        const bool feasible = std::isfinite(row[1]) && row[2] <= tau;
         gap.push_back(feasible ? std::max(row[1] - r->f_star, floor) : std::numeric_limits<double>::infinity());
       }
       curves.push_back(series::step_at(xs, gap, grid));
