@@ -92,10 +92,14 @@ TEST(OptimizerRun, CountsObjectiveAndConstraintEvaluationsAsTheProblemDid) {
   }
 }
 
+// The library's own methods, read before any test registers a fake one (tests
+// of one executable share the registry when run in one process).
+const std::vector<std::string> kLibraryMethods = optimizer_names();
+
 TEST(OptimizerRun, StopsAtTheBudgetForEveryMethod) {
   const testing::SmoothFunction rosenbrock(testing::SmoothFunction::Kind::kRosenbrock, 6);
-  for (const auto& name : optimizer_names()) {
-    if (name == "test-alias") continue;
+  ASSERT_FALSE(kLibraryMethods.empty());
+  for (const auto& name : kLibraryMethods) {
     OptimizerSettings s;
     s.bounds = rosenbrock.bounds();
     s.x0 = Eigen::VectorXd::Constant(6, -2.0);
