@@ -1,22 +1,20 @@
 // `safeprio optimize SCENARIO`: learn safe task priorities for a scenario
 // (engine/experiment.hpp) and write the run directory (docs/FORMATS.md).
 #include "command.hpp"
+#include "safeprio/engine/batch/mpi_run.hpp"
 #include "safeprio/engine/experiment/checkpoint.hpp"
 #include "safeprio/engine/experiment/experiment.hpp"
-#include "safeprio/engine/batch/mpi_cluster.hpp"
+#include "safeprio/engine/experiment/interrupt_scope.hpp"
 #include "safeprio/version.hpp"
 
 #include "safeprio/reports/report.hpp"
 
-#include <csignal>
 #include <unistd.h>
 
-#include <atomic>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
-#include <thread>
 
 namespace safeprio::cli {
 namespace {
@@ -40,35 +38,6 @@ struct OptimizeOptions {
 // A stopped run is not a failure nor bad input: the job is unfinished and
 // --resume continues it (sysexits.h EX_TEMPFAIL: "try again later").
 constexpr int kStoppedExitCode = 75;
-
-// The signal handler may only touch a lock-free atomic.
-std::atomic<int> g_interrupt{0};
-static_assert(std::atomic<int>::is_always_lock_free);
-
-extern "C" void on_interrupt(int signal) { g_interrupt.store(signal); }
-
-// Ctrl-C / SIGTERM ask the run to checkpoint at the next iteration boundary;
-// SA_RESETHAND makes a second one end the process at once.
-class InterruptScope {
- public:
-  InterruptScope() {
-    struct sigaction action {};
-    action.sa_handler = on_interrupt;
-    sigemptyset(&action.sa_mask);
-    action.sa_flags = SA_RESETHAND;
-    sigaction(SIGINT, &action, &old_int_);
-    sigaction(SIGTERM, &action, &old_term_);
-  }
-  ~InterruptScope() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  InterruptScope(const InterruptScope&) = delete;
-  InterruptScope& operator=(const InterruptScope&) = delete;
-
- private:
-  struct sigaction old_int_ {}, old_term_ {};
-};
 
 engine::Scenario load_with_overrides(const OptimizeOptions& o) {
   engine::Scenario scenario = engine::load_scenario(o.scenario);
@@ -101,11 +70,10 @@ int run_optimize(const OptimizeOptions& o, const engine::ScenarioModel& model, c
   options.checkpoint_every = o.checkpoint_every;
   options.stop_after = o.stop_after;
   options.resume = o.resume.has_value();
-  options.interrupt = &g_interrupt;
   options.remote = remote;
-  g_interrupt.store(0);
   const engine::ExperimentResult result = [&] {
-    const InterruptScope scope;
+    const engine::InterruptScope scope;
+    options.interrupt = &scope.received();
     return engine::run_experiment(model, options);
   }();
 
@@ -137,8 +105,9 @@ int run_optimize(const OptimizeOptions& o) {
   return run_optimize(o, model, out, nullptr);
 }
 
-// SPMD under mpirun (docs/MPI.md): every rank loads the scenario; rank 0
-// runs the experiment, the others evaluate what it sends and print nothing.
+// SPMD under mpirun (docs/MPI.md, engine/batch/mpi_run.hpp): every rank
+// loads the scenario; rank 0 runs the experiment, the others evaluate what it
+// sends and print nothing.
 int run_optimize_mpi(const OptimizeOptions& o) {
   const engine::MpiSession session;
   std::optional<engine::ScenarioModel> model;
@@ -150,39 +119,16 @@ int run_optimize_mpi(const OptimizeOptions& o) {
   } catch (const std::exception& e) {
     error = e.what();
   }
-  // Bad input fails on every rank alike; the lowest failing rank says why.
-  if (const int failed = session.first_failure(error.empty()); failed >= 0) {
-    if (session.rank() == failed) std::cerr << "safeprio: error: " << error << '\n';
+  const std::uint64_t fingerprint =
+      model ? std::stoull(engine::fnv1a64_hex(engine::to_yaml(model->scenario()) + kVersion), nullptr, 16) : 0;
+  const int threads = engine::resolve_thread_count(o.threads);
+  const engine::RankAgreement agreement = engine::agree_on_experiment(session, error, fingerprint, threads);
+  if (!agreement.agreed()) {
+    if (!agreement.error.empty()) std::cerr << "safeprio: error: " << agreement.error << '\n';
     return kBadInput;
   }
-  const std::uint64_t config =
-      std::stoull(engine::fnv1a64_hex(engine::to_yaml(model->scenario()) + kVersion), nullptr, 16);
-  const bool same = session.broadcast(config) == config;
-  if (const int failed = session.first_failure(same); failed >= 0) {
-    if (session.rank() == failed)
-      std::cerr << "safeprio: error: rank " << failed << " has another scenario or safeprio version than rank 0 "
-                << "(the scenario, its files and the binary must be the same on every machine)\n";
-    return kBadInput;
-  }
-  const int threads = o.threads >= 1 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const std::vector<int> slots = session.all_gather(threads);
-
-  if (session.rank() != 0) {
-    const auto shared = std::shared_ptr<const engine::ScenarioModel>(&*model, [](const engine::ScenarioModel*) {});
-    const engine::RolloutProblem problem(shared);
-    // mpirun passes Ctrl-C on as SIGTERM to every rank: rank 0 then ends the
-    // run at the next iteration boundary (checkpoint, exit 128+signal) and
-    // needs the workers until then; it stops them itself.
-    std::signal(SIGINT, SIG_IGN);
-    std::signal(SIGTERM, SIG_IGN);
-    try {
-      return engine::serve_batches(session, problem, threads);
-    } catch (const std::exception& e) {
-      std::cerr << "safeprio: error: rank " << session.rank() << ": " << e.what() << '\n';
-      session.abort(kBadInput);
-    }
-  }
-  engine::MpiDispatcher dispatcher(session, slots, model->scenario().parameter_count());
+  if (session.rank() != 0) return engine::run_worker_rank(session, *model, threads, kBadInput);
+  engine::MpiDispatcher dispatcher(session, agreement.slots, model->scenario().parameter_count());
   // The workers leave with rank 0's exit status (2 when this throws: the
   // dispatcher's destructor).
   const int code = run_optimize(o, *model, out, &dispatcher);

@@ -2,7 +2,7 @@
 // best solution and checks that fitness and constraint values are bitwise
 // equal to the stored ones (exit 1 if not).
 #include "command.hpp"
-#include "safeprio/engine/batch/batch_evaluator.hpp"
+#include "safeprio/engine/batch/rollout_problem.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -40,12 +40,12 @@ int run_replay(const ReplayOptions& o) {
   const nlohmann::json stored = read_json(o.result);
   for (const char* key : {"best_params", "best_fitness", "constraints"})
     if (!stored.contains(key)) throw std::invalid_argument(o.result + ": " + key + ": missing key");
-  auto model = std::make_shared<const engine::ScenarioModel>(engine::load_scenario(o.scenario));
+  const engine::ScenarioModel model(engine::load_scenario(o.scenario));
   const auto params_list = stored["best_params"].get<std::vector<double>>();
   const Eigen::VectorXd params = Eigen::Map<const Eigen::VectorXd>(params_list.data(), static_cast<Eigen::Index>(params_list.size()));
-  if (params.size() != model->scenario().parameter_count())
+  if (params.size() != model.scenario().parameter_count())
     throw std::invalid_argument(o.result + ": best_params: expected " +
-                                std::to_string(model->scenario().parameter_count()) + " values for " + o.scenario +
+                                std::to_string(model.scenario().parameter_count()) + " values for " + o.scenario +
                                 ", got " + std::to_string(params.size()));
   const engine::RolloutProblem problem(model);
   const engine::RolloutResult r = problem.rollout(params, {});

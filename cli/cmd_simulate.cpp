@@ -1,7 +1,7 @@
 // `safeprio simulate SCENARIO --params v1,... | --result FILE [--out CSV]`:
 // one recorded rollout of given priority parameters.
 #include "command.hpp"
-#include "safeprio/engine/batch/batch_evaluator.hpp"
+#include "safeprio/engine/batch/rollout_problem.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -32,8 +32,8 @@ std::vector<double> params_from_result(const std::string& path) {
 }
 
 int run_simulate(const SimulateOptions& o) {
-  auto model = std::make_shared<const engine::ScenarioModel>(engine::load_scenario(o.scenario));
-  const auto& s = model->scenario();
+  const engine::ScenarioModel model(engine::load_scenario(o.scenario));
+  const auto& s = model.scenario();
   const std::vector<double> values = o.result.empty() ? o.params : params_from_result(o.result);
   const Eigen::VectorXd params = Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
   const std::string source = o.result.empty() ? "--params" : o.result;
@@ -49,7 +49,7 @@ int run_simulate(const SimulateOptions& o) {
   std::cout << std::setprecision(10) << "fitness " << r.fitness << ", " << r.violated_count() << " of "
             << r.constraints.size() << " constraints violated" << (r.status.empty() ? "" : ", " + r.status) << "\n";
   for (std::size_t i = 0; i < r.constraints.size(); ++i)
-    if (!(r.constraints[i] <= 0.0)) std::cout << "  violated " << model->constraint_names()[i] << " = " << r.constraints[i] << "\n";
+    if (!(r.constraints[i] <= 0.0)) std::cout << "  violated " << model.constraint_names()[i] << " = " << r.constraints[i] << "\n";
   if (!o.out.empty()) {
     r.series.write_csv(o.out);
     std::cout << "wrote " << o.out << " (" << r.series.rows() << " rows)\n";

@@ -5,4 +5,4 @@ file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 safeprio_add_library(engine_model
   SOURCES ${sources}
   PUBLIC_DEPS Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE_DEPS PkgConfig::URDFDOM assimp::assimp PkgConfig::BULLET)
+  PRIVATE_DEPS safeprio::optimize PkgConfig::URDFDOM assimp::assimp PkgConfig::BULLET)

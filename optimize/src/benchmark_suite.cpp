@@ -2,7 +2,9 @@
 
 #include "safeprio/optimize/analytic_problems.hpp"
 #include "safeprio/optimize/feasible_start.hpp"
+#include "safeprio/optimize/json_number.hpp"
 #include "safeprio/optimize/random.hpp"
+#include "safeprio/optimize/text.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -51,15 +53,6 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-/// JSON cannot hold NaN/inf: they are written as null (docs/FORMATS.md).
-json number(double value) { return std::isfinite(value) ? json(value) : json(nullptr); }
-
-json vector_json(const Eigen::VectorXd& v) {
-  json out = json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(number(v[i]));
-  return out;
-}
-
 std::string join_reasons(const std::vector<std::string>& reasons) {
   std::string out;
   for (const auto& r : reasons) out += (out.empty() ? "" : ";") + r;
@@ -102,13 +95,6 @@ double median_of(const std::vector<const BenchmarkRun*>& runs, double (*field)(c
   return quartiles(std::move(values)).median;
 }
 
-std::string format_number(double value) {
-  if (std::isnan(value)) return "nan";
-  std::ostringstream out;
-  out << std::setprecision(10) << value;
-  return out.str();
-}
-
 }  // namespace
 
 void validate(const BenchmarkConfig& config) {
@@ -116,7 +102,7 @@ void validate(const BenchmarkConfig& config) {
   if (config.budget < 1)
     throw std::invalid_argument("bench: --budget must be >= 1 evaluation, got " + std::to_string(config.budget));
   if (!(config.exploration > 0.0 && config.exploration <= 1.0))
-    throw std::invalid_argument("bench: --exploration must be in (0, 1], got " + format_number(config.exploration));
+    throw std::invalid_argument("bench: --exploration must be in (0, 1], got " + format_number(config.exploration, 10));
   if (config.threads < 0) throw std::invalid_argument("bench: --threads must be >= 0 (0 = all)");
   if (config.problems.empty()) throw std::invalid_argument("bench: --problems is empty");
   if (config.algos.empty()) throw std::invalid_argument("bench: --algos is empty");
@@ -245,11 +231,11 @@ std::vector<BenchmarkSummaryRow> summarize(const BenchmarkResults& results) {
 std::string reproducing_command(const BenchmarkConfig& c) {
   std::ostringstream out;
   out << "safeprio bench analytic --problems " << join(c.problems) << " --algos " << join(c.algos) << " --reps "
-      << c.reps << " --budget " << c.budget << " --exploration " << format_number(c.exploration) << " --seed "
+      << c.reps << " --budget " << c.budget << " --exploration " << format_number(c.exploration, 10) << " --seed "
       << c.seed;
   if (c.start) {
     out << " --start ";
-    for (Eigen::Index i = 0; i < c.start->size(); ++i) out << (i ? "," : "") << format_number((*c.start)[i]);
+    for (Eigen::Index i = 0; i < c.start->size(); ++i) out << (i ? "," : "") << format_number((*c.start)[i], 10);
   }
   return out.str();
 }
@@ -267,19 +253,19 @@ json results_to_json(const BenchmarkResults& results, std::size_t max_trace_rows
       const std::size_t i = keep == 1 ? 0 : k * (rows - 1) / (keep - 1);
       if (i == last) continue;
       last = i;
-      trace.push_back({r.trace[i].evaluations, number(r.trace[i].f_best), number(r.trace[i].violation)});
+      trace.push_back({r.trace[i].evaluations, number_or_null(r.trace[i].f_best), number_or_null(r.trace[i].violation)});
     }
     runs.push_back({{"problem", r.problem},
                     {"algo", r.algo},
                     {"rep", r.rep},
                     {"seed", r.seed},
-                    {"m1", number(r.metrics.m1)},
-                    {"m2", number(r.metrics.m2)},
+                    {"m1", number_or_null(r.metrics.m1)},
+                    {"m2", number_or_null(r.metrics.m2)},
                     {"m3", r.metrics.m3},
-                    {"m4", number(r.metrics.m4)},
-                    {"f_best", number(r.result.f_best)},
-                    {"f_star", number(r.f_star)},
-                    {"x_best", vector_json(r.result.x_best)},
+                    {"m4", number_or_null(r.metrics.m4)},
+                    {"f_best", number_or_null(r.result.f_best)},
+                    {"f_star", number_or_null(r.f_star)},
+                    {"x_best", numbers_or_null(r.result.x_best)},
                     {"objective_evaluations", r.result.objective_evaluations},
                     {"constraint_evaluations", r.result.constraint_evaluations},
                     {"evaluations", r.result.evaluations},
@@ -308,11 +294,11 @@ std::string summary_csv(const std::vector<BenchmarkSummaryRow>& rows) {
   out << "problem,algo,n,success_rate,m1_q1,m1_median,m1_q3,m2_q1,m2_median,m2_q3,m3_q1,m3_median,m3_q3,"
          "m4_q1,m4_median,m4_q3,objective_evaluations_median,constraint_evaluations_median,wall_s_median\n";
   for (const auto& r : rows) {
-    out << r.problem << ',' << r.algo << ',' << r.n << ',' << format_number(r.success_rate);
+    out << r.problem << ',' << r.algo << ',' << r.n << ',' << format_number(r.success_rate, 10);
     for (const Quartiles& q : {r.m1, r.m2, r.m3, r.m4})
-      out << ',' << format_number(q.q1) << ',' << format_number(q.median) << ',' << format_number(q.q3);
-    out << ',' << format_number(r.objective_evaluations_median) << ','
-        << format_number(r.constraint_evaluations_median) << ',' << format_number(r.wall_s_median) << '\n';
+      out << ',' << format_number(q.q1, 10) << ',' << format_number(q.median, 10) << ',' << format_number(q.q3, 10);
+    out << ',' << format_number(r.objective_evaluations_median, 10) << ','
+        << format_number(r.constraint_evaluations_median, 10) << ',' << format_number(r.wall_s_median, 10) << '\n';
   }
   return out.str();
 }
@@ -338,13 +324,8 @@ void write_benchmark(const std::filesystem::path& dir, const BenchmarkResults& r
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::invalid_argument("bench: cannot create output directory " + dir.string() + ": " + ec.message());
-  auto write = [&](const std::filesystem::path& path, const std::string& text) {
-    std::ofstream file(path, std::ios::binary);
-    file << text;
-    if (!file.good()) throw std::invalid_argument("bench: cannot write " + path.string());
-  };
-  write(dir / "results.json", results_to_json(results).dump(1) + "\n");
-  write(dir / "summary.csv", summary_csv(summarize(results)));
+  write_text(dir / "results.json", results_to_json(results).dump(1) + "\n");
+  write_text(dir / "summary.csv", summary_csv(summarize(results)));
 }
 
 }  // namespace safeprio::optimize

@@ -78,6 +78,7 @@ class Cmaes11Constrained final : public Optimizer {
 
   std::string name() const override { return kName; }
   EvaluationMode evaluation_mode() const override { return EvaluationMode::kConstraintsFirst; }
+  bool needs_feasible_start() const override { return true; }
 
   std::vector<Eigen::VectorXd> ask() override;
   void tell(const std::vector<Eigen::VectorXd>& candidates, const std::vector<Evaluation>& evaluations) override;

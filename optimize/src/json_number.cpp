@@ -22,4 +22,12 @@ std::optional<double> double_from_json_if(const nlohmann::json& value) {
   return std::nullopt;
 }
 
+nlohmann::json number_or_null(double value) { return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(nullptr); }
+
+nlohmann::json numbers_or_null(const Eigen::VectorXd& v) {
+  nlohmann::json out = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(number_or_null(v[i]));
+  return out;
+}
+
 }  // namespace safeprio::optimize

@@ -39,7 +39,7 @@ std::vector<Eigen::VectorXd> batch(int size) {
 }
 
 void BM_LocalBatch(benchmark::State& state) {
-  const engine::RolloutProblem problem(short_rb1());
+  const engine::RolloutProblem problem(*short_rb1());
   const auto candidates = batch(static_cast<int>(state.range(0)));
   for (auto _ : state)
     for (const auto& x : candidates) benchmark::DoNotOptimize(problem.evaluate(x, optimize::EvaluationMode::kFull));
@@ -79,7 +79,7 @@ int main(int argc, char** argv) {
   std::optional<engine::MpiSession> session;
   if (under_mpirun && engine::mpi_built()) session.emplace();
   if (session && session->rank() != 0) {
-    const engine::RolloutProblem problem(short_rb1());
+    const engine::RolloutProblem problem(*short_rb1());
     return engine::serve_batches(*session, problem, 1);
   }
   std::optional<engine::MpiDispatcher> dispatcher;

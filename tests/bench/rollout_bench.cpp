@@ -96,7 +96,7 @@ BENCHMARK(BM_StepParts)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
 // rollouts) at 1 and 2 threads; compare rollouts_per_s for the speed-up.
 void BM_BatchRb2(benchmark::State& state) {
   const auto model = scenario_model("rb2");
-  const engine::RolloutProblem problem(model);
+  const engine::RolloutProblem problem(*model);
   const engine::BatchEvaluator batch(problem, static_cast<int>(state.range(0)));
   const auto xs = candidates(*model, 8);
   batch.evaluate(xs, optimize::EvaluationMode::kFull);  // create the workers
@@ -110,7 +110,7 @@ BENCHMARK(BM_BatchRb2)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTi
 // also measure load imbalance from rollouts that diverge early.
 void BM_BatchRb2FullLength(benchmark::State& state) {
   const auto model = scenario_model("rb2");
-  const engine::RolloutProblem problem(model);
+  const engine::RolloutProblem problem(*model);
   const engine::BatchEvaluator batch(problem, static_cast<int>(state.range(0)));
   const auto xs = candidates(*model, 12, 0.05);
   batch.evaluate(xs, optimize::EvaluationMode::kFull);  // create the workers
@@ -122,7 +122,7 @@ BENCHMARK(BM_BatchRb2FullLength)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)-
 // What stopping at the first violation saves on the same candidates.
 void BM_BatchRb2StopAtFirstViolation(benchmark::State& state) {
   const auto model = scenario_model("rb2");
-  const engine::RolloutProblem problem(model);
+  const engine::RolloutProblem problem(*model);
   const engine::BatchEvaluator batch(problem, 1);
   const auto xs = candidates(*model, 8);
   for (auto _ : state) benchmark::DoNotOptimize(batch.evaluate(xs, optimize::EvaluationMode::kConstraintsFirst));

@@ -69,6 +69,29 @@ TEST(OptimizerRegistry, RegisterOptimizerAddsAMethod) {
                std::invalid_argument);
 }
 
+// A driver checks the start up front when the method says it needs a
+// feasible one; what the method says must match what its tell() does.
+TEST(OptimizerRegistry, NeedsFeasibleStartIsTrueExactlyForMethodsThatRejectAnInfeasibleStart) {
+  int needing = 0;
+  for (const auto& name : optimizer_names()) {
+    OptimizerSettings s = counting_settings(60);
+    s.x0 = Eigen::Vector2d(0, 0);  // violates both constraints
+    auto opt = make_optimizer(name, s);
+    const CountingProblem problem;
+    bool rejected = false;
+    try {
+      run(*opt, problem);
+    } catch (const std::invalid_argument&) {
+      rejected = true;
+    }
+    EXPECT_EQ(opt->needs_feasible_start(), rejected) << name;
+    needing += opt->needs_feasible_start() ? 1 : 0;
+  }
+  EXPECT_GE(needing, 1);  // cmaes11-constrained at least
+  EXPECT_TRUE(make_optimizer("cmaes11-constrained", counting_settings(10))->needs_feasible_start());
+  EXPECT_FALSE(make_optimizer("cmaes", counting_settings(10))->needs_feasible_start());
+}
+
 TEST(OptimizerRun, CountsObjectiveAndConstraintEvaluationsAsTheProblemDid) {
   for (const std::string algo : {"cmaes11-constrained", "cmaes-vanilla", "cmaes-adaptive"}) {
     CountingProblem problem;

@@ -1,6 +1,8 @@
 #include "safeprio/engine/experiment/regression.hpp"
 
-#include "safeprio/engine/batch/batch_evaluator.hpp"
+#include "safeprio/engine/batch/rollout_problem.hpp"
+#include "safeprio/optimize/json_number.hpp"
+#include "safeprio/optimize/text.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -16,9 +18,8 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using nlohmann::ordered_json;
-
-// JSON has no NaN or infinity: non-finite values are written as null.
-json number(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+using optimize::format_number;
+using optimize::number_or_null;
 
 std::string type_of(const json& j) {
   if (j.is_null()) return "null";
@@ -148,13 +149,6 @@ std::string relative_to_file(const std::string& scenario_file, const std::string
   return relative.empty() ? scenario.string() : relative.generic_string();
 }
 
-std::string format_number(double x, int precision) {
-  std::ostringstream out;
-  out.precision(precision);
-  out << x;
-  return out.str();
-}
-
 }  // namespace
 
 std::string utc_now_iso8601() {
@@ -256,7 +250,7 @@ ordered_json to_json(const Baseline& b) {
   if (optimization)
     j["run"] = {{"algorithm", b.algorithm}, {"seed", b.seed}, {"budget", b.budget}, {"repetitions", b.repetitions}};
   j["solution"] = {{"params", b.params},
-                   {"fitness", number(b.fitness)},
+                   {"fitness", number_or_null(b.fitness)},
                    {"constraints", b.constraints},
                    {"violations", b.violations},
                    {"evaluations", b.evaluations}};
@@ -360,7 +354,7 @@ Baseline baseline_from_start(const std::string& scenario_file, const std::string
   const Eigen::VectorXd& start = model->scenario().optimizer.start;
   if (start.size() == 0)
     throw BaselineError(model->scenario().error_prefix("optimizer.start") + "no start point to store");
-  const RolloutResult rollout = RolloutProblem(model).rollout(start, {});
+  const RolloutResult rollout = RolloutProblem(*model).rollout(start, {});
   if (!std::isfinite(rollout.fitness))
     throw BaselineError(model->scenario().error_prefix("optimizer.start") + "the start's rollout has no finite fitness (" +
                         rollout.status + ")");
@@ -387,7 +381,7 @@ BaselineOutcome check_baseline(const Baseline& b, const RegressionOptions& optio
 
   // Replay: the stored priorities under the current controller and physics.
   const Eigen::Map<const Eigen::VectorXd> params(b.params.data(), static_cast<Eigen::Index>(b.params.size()));
-  const RolloutResult replay = RolloutProblem(model).rollout(params, {});
+  const RolloutResult replay = RolloutProblem(*model).rollout(params, {});
   CheckResult rc;
   rc.kind = CheckKind::kReplay;
   rc.stored_fitness = b.fitness;
@@ -488,10 +482,10 @@ ordered_json regression_json(const std::vector<BaselineOutcome>& outcomes, const
       failed += c.passed ? 0 : 1;
       ordered_json item = {{"check", check_name(c.kind)},
                    {"passed", c.passed},
-                   {"stored_fitness", number(c.stored_fitness)},
-                   {"fitness", number(c.fitness)},
-                   {"difference", number(c.difference)},
-                   {"tolerance", number(c.tolerance)},
+                   {"stored_fitness", number_or_null(c.stored_fitness)},
+                   {"fitness", number_or_null(c.fitness)},
+                   {"difference", number_or_null(c.difference)},
+                   {"tolerance", number_or_null(c.tolerance)},
                    {"stored_violations", c.stored_violations},
                    {"violations", c.violations},
                    {"status", c.status},

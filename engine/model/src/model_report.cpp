@@ -1,6 +1,7 @@
 #include "safeprio/engine/model/model_report.hpp"
 
 #include "safeprio/engine/model/rigid_body_dynamics.hpp"
+#include "safeprio/optimize/json_number.hpp"
 
 #include <algorithm>
 #include <iomanip>
@@ -8,11 +9,11 @@
 namespace safeprio::engine {
 namespace {
 
-nlohmann::json vector_json(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+using optimize::numbers_or_null;
 
 nlohmann::json matrix_json(const Eigen::MatrixXd& m) {
   nlohmann::json rows = nlohmann::json::array();
-  for (Eigen::Index r = 0; r < m.rows(); ++r) rows.push_back(vector_json(m.row(r).transpose()));
+  for (Eigen::Index r = 0; r < m.rows(); ++r) rows.push_back(numbers_or_null(m.row(r).transpose()));
   return rows;
 }
 
@@ -56,11 +57,11 @@ nlohmann::json model_report_json(const RobotModel& model, const Eigen::VectorXd&
   out["joint_names"] = model.joint_names();
   out["total_mass_kg"] = model.total_mass_kg();
   out["load_time_s"] = model.load_time_s();
-  out["q"] = vector_json(q);
-  out["qd"] = vector_json(qd);
-  out["gravity_mps2"] = vector_json(gravity_mps2);
+  out["q"] = numbers_or_null(q);
+  out["qd"] = numbers_or_null(qd);
+  out["gravity_mps2"] = numbers_or_null(gravity_mps2);
   out["M"] = matrix_json(e.mass);
-  out["bias"] = vector_json(e.bias);
+  out["bias"] = numbers_or_null(e.bias);
   nlohmann::json joints = nlohmann::json::array();
   for (const auto& body : model.bodies()) {
     joints.push_back({{"name", body.joint_name},
@@ -82,7 +83,7 @@ nlohmann::json model_report_json(const RobotModel& model, const Eigen::VectorXd&
     link_kinematics(model, e.ws, link, position, jacobian);
     links.push_back({{"name", link.name},
                      {"body", link.body < 0 ? std::string("base") : model.body(link.body).joint_name},
-                     {"position", vector_json(position)},
+                     {"position", numbers_or_null(position)},
                      {"jacobian", matrix_json(jacobian)}});
   }
   out["links"] = links;

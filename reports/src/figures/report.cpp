@@ -2,10 +2,10 @@
 #include "safeprio/reports/report.hpp"
 
 #include "safeprio/reports/model_geometry.hpp"
+#include "safeprio/optimize/text.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <set>
 #include <sstream>
 
@@ -41,13 +41,6 @@ void write_figures(std::ostringstream& md, std::vector<ReportFigure>& figures, c
     }
     if (!seen.empty()) md << "\n";
   }
-}
-
-void write_text(const std::filesystem::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw std::runtime_error(path.string() + ": cannot open for writing");
-  out << text;
-  if (!out) throw std::runtime_error(path.string() + ": write failed");
 }
 
 std::string summary_table(const BenchData& b) {
@@ -135,7 +128,7 @@ std::vector<std::filesystem::path> write_report(const std::filesystem::path& dir
     write_figures(md, figures, dir, written);
   }
   const auto md_path = dir / "report.md";
-  write_text(md_path, md.str());
+  optimize::write_text(md_path, md.str());
   written.push_back(md_path);
   return written;
 }

@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <thread>
+
 namespace safeprio::engine {
 namespace {
 
@@ -25,7 +28,7 @@ std::vector<Eigen::VectorXd> random_candidates(int count, int n) {
 
 TEST(RolloutProblem, FlipsTheSignOnceAndReportsStatus) {
   const auto model = short_rb2();
-  const RolloutProblem problem(model);
+  const RolloutProblem problem(*model);
   EXPECT_EQ(problem.dimension(), 15);
   EXPECT_EQ(problem.constraint_count(), 50);
   const Eigen::VectorXd start = model->scenario().optimizer.start;
@@ -39,7 +42,8 @@ TEST(RolloutProblem, FlipsTheSignOnceAndReportsStatus) {
 TEST(RolloutProblem, ConstraintsFirstSkipsTheObjectiveOfInfeasiblePoints) {
   Scenario s = testing::parse_text(testing::short_rb("rb2", "2"));
   s.constraints.torque_limits.setConstant(1.0);  // gravity alone violates these at t = 0
-  const RolloutProblem problem(std::make_shared<const ScenarioModel>(std::move(s)));
+  const ScenarioModel model(std::move(s));
+  const RolloutProblem problem(model);
   const optimize::Evaluation e =
       problem.evaluate(problem.model().scenario().optimizer.start, optimize::EvaluationMode::kConstraintsFirst);
   ASSERT_FALSE(e.feasible());
@@ -49,7 +53,7 @@ TEST(RolloutProblem, ConstraintsFirstSkipsTheObjectiveOfInfeasiblePoints) {
 
 TEST(BatchEvaluator, OneAndTwoThreadsGiveBitwiseIdenticalEvaluations) {
   const auto model = short_rb2();
-  const RolloutProblem problem(model);
+  const RolloutProblem problem(*model);
   const auto candidates = random_candidates(6, 15);
   const BatchEvaluator one(problem, 1), two(problem, 2);
   for (auto mode : {optimize::EvaluationMode::kFull, optimize::EvaluationMode::kConstraintsFirst}) {
@@ -66,6 +70,13 @@ TEST(BatchEvaluator, OneAndTwoThreadsGiveBitwiseIdenticalEvaluations) {
     }
   }
   EXPECT_EQ(two.threads(), 2);
+  EXPECT_EQ(two.concurrency(), 2);  // no remote slots
+}
+
+TEST(BatchEvaluator, ThreadCountZeroMeansEveryCore) {
+  EXPECT_EQ(resolve_thread_count(3), 3);
+  EXPECT_EQ(resolve_thread_count(0), static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  EXPECT_EQ(resolve_thread_count(-1), resolve_thread_count(0));
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 // rank has) takes candidates from the CandidateQueue. Results, step counts
 // and whole experiments must equal the purely local ones bit for bit, and a
 // remote failure must reach the caller.
+#include "safeprio/engine/batch/batch_evaluator.hpp"
 #include "safeprio/engine/experiment/experiment.hpp"
 
 #include "engine/scenario_support.hpp"
@@ -25,7 +26,7 @@ std::shared_ptr<const ScenarioModel> short_rb1(const std::string& duration_s) {
 class ThreadRemote final : public RemoteEvaluator {
  public:
   ThreadRemote(std::shared_ptr<const ScenarioModel> model, int slots, bool fail = false) : fail_(fail) {
-    for (int i = 0; i < slots; ++i) problems_.push_back(std::make_unique<RolloutProblem>(model));
+    for (int i = 0; i < slots; ++i) problems_.push_back(std::make_unique<RolloutProblem>(*model));
     for (int i = 0; i < slots; ++i) threads_.emplace_back([this, i] { serve(*problems_[static_cast<std::size_t>(i)]); });
   }
   ~ThreadRemote() override {
@@ -89,7 +90,7 @@ TEST(RemoteBatch, SharedBatchesEqualLocalOnesAndCountEveryStep) {
   const auto model = short_rb1("0.3");
   const auto candidates = random_candidates(*model, 9);
   for (const auto mode : {optimize::EvaluationMode::kFull, optimize::EvaluationMode::kConstraintsFirst}) {
-    const RolloutProblem local_problem(model), shared_problem(model);
+    const RolloutProblem local_problem(*model), shared_problem(*model);
     const auto expected = BatchEvaluator(local_problem, 1).evaluate(candidates, mode);
     const ThreadRemote remote(model, 2);
     const BatchEvaluator shared(shared_problem, 2, &remote);
@@ -106,7 +107,7 @@ TEST(RemoteBatch, SharedBatchesEqualLocalOnesAndCountEveryStep) {
 TEST(RemoteBatch, ConcurrentCallersOfOneCandidateEachGetTheirOwnResult) {
   const auto model = short_rb1("0.2");
   const auto candidates = random_candidates(*model, 12);
-  const RolloutProblem local_problem(model), shared_problem(model);
+  const RolloutProblem local_problem(*model), shared_problem(*model);
   const auto expected = BatchEvaluator(local_problem, 1).evaluate(candidates, optimize::EvaluationMode::kFull);
   const ThreadRemote remote(model, 2);
   const BatchEvaluator shared(shared_problem, 1, &remote);
@@ -126,7 +127,7 @@ TEST(RemoteBatch, ConcurrentCallersOfOneCandidateEachGetTheirOwnResult) {
 
 TEST(RemoteBatch, RemoteFailureReachesTheCaller) {
   const auto model = short_rb1("0.1");
-  const RolloutProblem problem(model);
+  const RolloutProblem problem(*model);
   const ThreadRemote remote(model, 1, /*fail=*/true);
   const BatchEvaluator shared(problem, 1, &remote);
   const auto candidates = random_candidates(*model, 16);

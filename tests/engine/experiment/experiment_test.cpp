@@ -8,6 +8,7 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 
 namespace safeprio::engine {
 namespace {
@@ -112,6 +113,48 @@ TEST(Experiment, InfeasibleStartForCmaes11IsAScenarioError) {
     EXPECT_NE(message.find("bad.yaml: optimizer.start: infeasible start for cmaes11-constrained"), std::string::npos)
         << message;
   }
+}
+
+// cmaes with a demand for a feasible start: run_experiment must ask the method, not know its name.
+class PickyCmaes final : public optimize::Optimizer {
+ public:
+  explicit PickyCmaes(const optimize::OptimizerSettings& s) : inner_(optimize::make_optimizer("cmaes", s)) {}
+  std::string name() const override { return "test-picky-cmaes"; }
+  bool needs_feasible_start() const override { return true; }
+  std::vector<Eigen::VectorXd> ask() override { return inner_->ask(); }
+  void tell(const std::vector<Eigen::VectorXd>& x, const std::vector<optimize::Evaluation>& e) override {
+    inner_->tell(x, e);
+  }
+  std::vector<std::string> stop() const override { return inner_->stop(); }
+  optimize::OptimizerResult result() const override { return inner_->result(); }
+  nlohmann::json state() const override { return inner_->state(); }
+  void set_state(const nlohmann::json& state) override { inner_->set_state(state); }
+
+ private:
+  std::unique_ptr<optimize::Optimizer> inner_;
+};
+
+TEST(Experiment, TheOptimizerSaysWhetherItNeedsAFeasibleStart) {
+  optimize::register_optimizer("test-picky-cmaes",
+                               [](const optimize::OptimizerSettings& s) { return std::make_unique<PickyCmaes>(s); });
+  Scenario s = testing::parse_text(testing::short_rb("rb1", "2"), "bad.yaml");
+  s.constraints.torque_limits.setConstant(1.0);  // gravity alone violates these at t = 0
+  s.optimizer.budget = 6;
+  s.optimizer.algorithm = "test-picky-cmaes";
+  const ScenarioModel picky(s);
+  try {
+    run_experiment(picky, {});
+    FAIL() << "expected a ScenarioError";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("optimizer.start: infeasible start for test-picky-cmaes"), std::string::npos)
+        << e.what();
+  }
+  // Plain cmaes may start anywhere.
+  s.optimizer.algorithm = "cmaes";
+  const ExperimentResult r = run_experiment(ScenarioModel(s), {});
+  EXPECT_FALSE(r.start.feasible());
+  EXPECT_GT(r.evaluations, 0);
+  EXPECT_LE(r.evaluations, 6);
 }
 
 TEST(Experiment, UnknownAlgorithmIsAScenarioError) {

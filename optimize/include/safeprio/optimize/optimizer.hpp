@@ -48,6 +48,10 @@ class Optimizer {
   virtual std::string name() const = 0;
   /// How the candidates of the next tell() must be evaluated.
   virtual EvaluationMode evaluation_mode() const { return EvaluationMode::kFull; }
+  /// True when the method keeps a feasible parent from the first iteration
+  /// on, so settings.x0 must be feasible (tell() rejects an infeasible one);
+  /// a driver can check the start before spending a run on it.
+  virtual bool needs_feasible_start() const { return false; }
 
   /// Candidates to evaluate next (one or more, each inside the bounds).
   virtual std::vector<Eigen::VectorXd> ask() = 0;

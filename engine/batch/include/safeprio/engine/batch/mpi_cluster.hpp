@@ -4,7 +4,8 @@
 // BatchEvaluator shares each batch between its own threads and an
 // MpiDispatcher, whose one communication thread sends waiting candidates to
 // idle worker ranks and stores what they send back. Worker ranks run
-// serve_batches() until rank 0 tells them to stop. Candidates and results
+// serve_batches() until rank 0 tells them to stop (mpi_run.hpp: the roles
+// and how the ranks agree on the experiment first). Candidates and results
 // travel as raw bytes (doubles bit for bit), and an evaluation depends only
 // on its candidate and mode, so results do not depend on the ranks or the
 // schedule. This header does not need <mpi.h>; without MPI in the build
@@ -12,6 +13,7 @@
 #pragma once
 
 #include "safeprio/engine/batch/batch_evaluator.hpp"
+#include "safeprio/engine/batch/rank_group.hpp"
 
 #include <cstdint>
 #include <memory>
@@ -27,23 +29,20 @@ bool mpi_built();
 /// MPI from construction to destruction (MPI_Init_thread … MPI_Finalize) on
 /// MPI_COMM_WORLD. Asks for MPI_THREAD_SERIALIZED: rank 0 talks from its
 /// communication thread, never from two threads at once.
-class MpiSession {
+class MpiSession final : public RankGroup {
  public:
   /// Throws std::invalid_argument without MPI in the build, std::runtime_error
   /// when the library cannot give the thread level.
   MpiSession();
-  ~MpiSession();
+  ~MpiSession() override;
   MpiSession(const MpiSession&) = delete;
   MpiSession& operator=(const MpiSession&) = delete;
 
-  int rank() const { return rank_; }
-  int size() const { return size_; }
-  /// Collective: the lowest rank that passed ok = false, or −1.
-  int first_failure(bool ok) const;
-  /// Collective: rank 0's value on every rank.
-  std::uint64_t broadcast(std::uint64_t value) const;
-  /// Collective: every rank's value, in rank order, on every rank.
-  std::vector<int> all_gather(int value) const;
+  int rank() const override { return rank_; }
+  int size() const override { return size_; }
+  int first_failure(bool ok) const override;
+  std::uint64_t broadcast(std::uint64_t value) const override;
+  std::vector<int> all_gather(int value) const override;
   /// Ends every rank (MPI_Abort): the last resort when ranks cannot agree to stop.
   [[noreturn]] void abort(int code) const;
 

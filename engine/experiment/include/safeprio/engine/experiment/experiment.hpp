@@ -3,7 +3,8 @@
 // best_rollout.csv).
 #pragma once
 
-#include "safeprio/engine/batch/batch_evaluator.hpp"
+#include "safeprio/engine/batch/remote_evaluator.hpp"
+#include "safeprio/engine/rollout/rollout.hpp"
 #include "safeprio/engine/scenario/scenario_model.hpp"
 #include "safeprio/optimize/optimizer.hpp"
 
@@ -37,7 +38,7 @@ struct ExperimentOptions {
   /// Polled at every iteration boundary; non-zero (a signal number) stops the
   /// run like stop_after, with RunStatus::kInterrupted.
   const std::atomic<int>* interrupt = nullptr;
-  /// Evaluation slots in other processes (engine/mpi_cluster.hpp) that share
+  /// Evaluation slots in other processes (engine/batch/mpi_cluster.hpp) that share
   /// every batch with the local threads; results do not depend on them.
   const RemoteEvaluator* remote = nullptr;
 };
@@ -81,8 +82,9 @@ struct ExperimentResult {
 /// directory. Results are bitwise identical for any thread count, and a run
 /// stopped and resumed (any number of times) ends with the same files as an
 /// uninterrupted one. Throws ScenarioError when the algorithm is unknown or
-/// needs a feasible start and the start is infeasible, CheckpointError when a
-/// resume finds no valid checkpoint of this experiment.
+/// needs a feasible start (optimize::Optimizer::needs_feasible_start) and the
+/// start is infeasible, CheckpointError when a resume finds no valid
+/// checkpoint of this experiment.
 ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOptions& options);
 
 /// The log.csv header for a problem of `dimension` parameters.

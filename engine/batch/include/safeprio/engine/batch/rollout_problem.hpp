@@ -1,0 +1,65 @@
+// The scenario's rollout as an optimize::Problem.
+//
+// Sign convention: the robot maximizes φ, optimize/ minimizes f. The flip
+// happens in exactly one place, objective_from_fitness (and its inverse for
+// reporting), used by RolloutProblem::evaluate.
+#pragma once
+
+#include "safeprio/engine/rollout/rollout.hpp"
+#include "safeprio/optimize/problem.hpp"
+
+#include <memory>
+#include <mutex>
+#include <vector>
+
+namespace safeprio::engine {
+
+/// f = −φ, the optimizer's objective for a fitness.
+inline double objective_from_fitness(double fitness) { return -fitness; }
+/// φ = −f, the fitness for an optimizer objective.
+inline double fitness_from_objective(double objective) { return -objective; }
+
+/// The scenario's rollout as a constrained problem: minimize −φ(π) subject
+/// to g(π) ≤ 0 in the priority box. evaluate() is thread-safe: each call
+/// borrows a Rollout worker from a pool (created on demand, one per
+/// concurrent caller, reused afterwards). A rollout is fully reset, so the
+/// result does not depend on which worker ran it.
+class RolloutProblem final : public optimize::Problem {
+ public:
+  /// Borrows `model`, which must outlive the problem (as for Rollout).
+  explicit RolloutProblem(const ScenarioModel& model);
+  explicit RolloutProblem(ScenarioModel&&) = delete;  // would dangle
+  ~RolloutProblem() override;
+
+  std::string name() const override { return model_.scenario().name; }
+  int dimension() const override { return model_.scenario().parameter_count(); }
+  int constraint_count() const override { return model_.constraint_count(); }
+  optimize::Bounds bounds() const override { return model_.scenario().bounds(); }
+  std::optional<Eigen::VectorXd> published_start() const override { return model_.scenario().optimizer.start; }
+
+  /// kConstraintsFirst with episode.stop_at_first_violation stops the rollout
+  /// at the first violated sample. A diverged rollout is an infeasible
+  /// evaluation with its status set.
+  optimize::Evaluation evaluate(const Eigen::VectorXd& x, optimize::EvaluationMode mode) const override;
+  /// Full rollout (optionally recorded), for reports and replays.
+  RolloutResult rollout(const Eigen::VectorXd& x, const RolloutOptions& options) const;
+
+  const ScenarioModel& model() const { return model_; }
+  /// Control steps simulated by all evaluate() calls so far, including those
+  /// other processes simulated for this problem (add_simulated_steps).
+  long simulated_steps() const;
+  /// Counts steps that another process (an MPI worker rank) simulated for
+  /// evaluations of this problem.
+  void add_simulated_steps(long steps) const;
+
+ private:
+  std::unique_ptr<Rollout> acquire() const;
+  void release(std::unique_ptr<Rollout> worker) const;
+
+  const ScenarioModel& model_;
+  mutable std::mutex mutex_;
+  mutable std::vector<std::unique_ptr<Rollout>> idle_;
+  mutable long simulated_steps_ = 0;
+};
+
+}  // namespace safeprio::engine

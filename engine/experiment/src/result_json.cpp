@@ -1,0 +1,104 @@
+#include "result_json.hpp"
+
+#include "safeprio/optimize/json_number.hpp"
+
+#include <vector>
+
+namespace safeprio::engine {
+namespace {
+
+using optimize::number_or_null;
+using optimize::numbers_or_null;
+
+nlohmann::json model_json(const ScenarioModel& model) {
+  const Scenario& s = model.scenario();
+  nlohmann::json joints = nlohmann::json::array();
+  const auto names = model.robot().joint_names();
+  for (int j = 0; j < model.dof(); ++j)
+    joints.push_back({{"name", names[static_cast<std::size_t>(j)]},
+                      {"lower", number_or_null(model.joint_lower()(j))},
+                      {"upper", number_or_null(model.joint_upper()(j))},
+                      {"velocity", number_or_null(model.velocity_limits()(j))},
+                      {"effort", number_or_null(model.torque_limits()(j))}});
+  nlohmann::json tasks = nlohmann::json::array();
+  for (const auto& t : s.tasks) tasks.push_back(t.name);
+  nlohmann::json obstacles = nlohmann::json::array();
+  for (const auto& o : s.obstacles) {
+    nlohmann::json item = {{"name", o.name}};
+    switch (o.type) {
+      case ObstacleType::kBox:
+        item["type"] = "box";
+        item["half_extents"] = numbers_or_null(o.half_extents_m);
+        break;
+      case ObstacleType::kSphere:
+        item["type"] = "sphere";
+        item["radius"] = o.radius_m;
+        break;
+      case ObstacleType::kPlane:
+        item["type"] = "plane";
+        item["normal"] = numbers_or_null(o.normal);
+        item["offset"] = o.offset_m;
+        break;
+    }
+    item["center"] = numbers_or_null(o.pose.translation_m);
+    nlohmann::json rotation = nlohmann::json::array();
+    for (int r = 0; r < 3; ++r) rotation.push_back(numbers_or_null(o.pose.rotation.row(r).transpose()));
+    item["rotation"] = rotation;
+    obstacles.push_back(item);
+  }
+  return {{"joints", joints},
+          {"tasks", tasks},
+          {"checkpoints", model.check_point_labels()},
+          {"obstacles", obstacles},
+          {"clearance_m", s.constraints.clearance_m}};
+}
+
+}  // namespace
+
+nlohmann::json result_json(const ScenarioModel& model, const ExperimentResult& out, const std::string& version,
+                           const ExecutionFigures& execution) {
+  const Scenario& s = model.scenario();
+  nlohmann::json rep_json = nlohmann::json::array();
+  for (const auto& r : out.repetitions)
+    rep_json.push_back({{"rep", r.rep},
+                        {"seed", r.seed},
+                        {"best_fitness", number_or_null(r.best_fitness)},
+                        {"violations", r.violations},
+                        {"evaluations", r.optimizer.evaluations},
+                        {"objective_evaluations", r.optimizer.objective_evaluations},
+                        {"iterations", r.optimizer.iterations},
+                        {"stop_reasons", r.optimizer.stop_reasons},
+                        {"best_params", numbers_or_null(r.optimizer.x_best)}});
+  std::vector<double> constraints;
+  for (double g : out.best.constraints) constraints.push_back(g);
+  return {{"scenario", s.name},
+          {"scenario_file", s.source_file},
+          {"algo", s.optimizer.algorithm},
+          {"seed", s.seed},
+          {"version", version},
+          {"budget", s.optimizer.budget},
+          {"exploration", s.optimizer.exploration},
+          {"aggregation", aggregation_name(s.constraints.aggregation)},
+          {"start_params", numbers_or_null(out.start_params)},
+          {"start_fitness", number_or_null(out.start.fitness)},
+          {"start_violations", out.start.violated_count()},
+          {"best_params", numbers_or_null(out.best_params)},
+          {"best_fitness", number_or_null(out.best.fitness)},
+          {"best_status", out.best.status},
+          {"constraints", constraints},
+          {"constraint_names", model.constraint_names()},
+          {"n_constraints", model.constraint_count()},
+          {"violations", out.best.violated_count()},
+          {"evaluations", out.evaluations},
+          {"objective_evaluations", out.objective_evaluations},
+          {"simulated_steps", out.simulated_steps},
+          {"repetitions", rep_json},
+          {"model", model_json(model)},
+          {"wall_s", out.wall_s},
+          {"execution",
+           {{"threads", execution.threads},
+            {"remote_slots", execution.remote_slots},
+            {"resumes", execution.resumes}}}};
+}
+
+}  // namespace safeprio::engine

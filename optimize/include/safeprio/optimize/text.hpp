@@ -1,0 +1,19 @@
+// Small text helpers shared by every layer above (the engine's run files,
+// reports, benchmarks): a number spelled for people and CSV files, and a
+// whole text file written in one go.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+namespace safeprio::optimize {
+
+/// `value` with `precision` significant digits (std::ostream's default
+/// notation); NaN is always spelled "nan" (never "-nan").
+std::string format_number(double value, int precision);
+
+/// Replaces `path` with `text`; throws std::runtime_error naming the file
+/// when it cannot be opened or written.
+void write_text(const std::filesystem::path& path, const std::string& text);
+
+}  // namespace safeprio::optimize
