@@ -139,7 +139,7 @@ TEST(Experiment, TheOptimizerSaysWhetherItNeedsAFeasibleStart) {
                                [](const optimize::OptimizerSettings& s) { return std::make_unique<PickyCmaes>(s); });
   Scenario s = testing::parse_text(testing::short_rb("rb1", "2"), "bad.yaml");
   s.constraints.torque_limits.setConstant(1.0);  // gravity alone violates these at t = 0
-  s.optimizer.budget = 6;
+  s.optimizer.budget = 24;  // two CMA-ES generations of 12
   s.optimizer.algorithm = "test-picky-cmaes";
   const ScenarioModel picky(s);
   try {
@@ -153,8 +153,7 @@ TEST(Experiment, TheOptimizerSaysWhetherItNeedsAFeasibleStart) {
   s.optimizer.algorithm = "cmaes";
   const ExperimentResult r = run_experiment(ScenarioModel(s), {});
   EXPECT_FALSE(r.start.feasible());
-  EXPECT_GT(r.evaluations, 0);
-  EXPECT_LE(r.evaluations, 6);
+  EXPECT_EQ(r.evaluations, 24);
 }
 
 TEST(Experiment, UnknownAlgorithmIsAScenarioError) {
