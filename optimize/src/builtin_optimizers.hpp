@@ -17,6 +17,7 @@ std::unique_ptr<Optimizer> make_cmaes_optimizer(const OptimizerSettings& setting
 std::unique_ptr<Optimizer> make_cmaes_vanilla_optimizer(const OptimizerSettings& settings);
 std::unique_ptr<Optimizer> make_cmaes_adaptive_optimizer(const OptimizerSettings& settings);
 std::unique_ptr<Optimizer> make_cmaes11_constrained_optimizer(const OptimizerSettings& settings);
+std::unique_ptr<Optimizer> make_cmaes11_restarts_optimizer(const OptimizerSettings& settings);  // cmaes11_restarts.cpp
 std::unique_ptr<Optimizer> make_slsqp_optimizer(const OptimizerSettings& settings);  // slsqp.cpp
 
 }  // namespace safeprio::optimize::detail

@@ -21,6 +21,7 @@ constexpr BuiltinOptimizer kBuiltinOptimizers[] = {
     {"cmaes-vanilla", &detail::make_cmaes_vanilla_optimizer},
     {"cmaes-adaptive", &detail::make_cmaes_adaptive_optimizer},
     {"cmaes11-constrained", &detail::make_cmaes11_constrained_optimizer},
+    {"cmaes11-restarts", &detail::make_cmaes11_restarts_optimizer},
     {"slsqp", &detail::make_slsqp_optimizer},
 };
 
