@@ -557,7 +557,8 @@ ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOpti
   ExperimentResult out;
   out.start_params = s.optimizer.start;
   out.start = problem.rollout(out.start_params, {});
-  const bool needs_feasible_start = s.optimizer.algorithm == "cmaes11-constrained";
+  const bool needs_feasible_start =
+      s.optimizer.algorithm == "cmaes11-constrained" || s.optimizer.algorithm == "cmaes11-restarts";
   if (needs_feasible_start && !out.start.feasible()) {
     std::string violated;
     for (std::size_t i = 0; i < out.start.constraints.size(); ++i)

@@ -205,7 +205,9 @@ void Cmaes11Restarts::tell(const std::vector<Eigen::VectorXd>& candidates,
   if (best_.offer(candidates[0], e)) best_evaluation_ = e;
   if (e.feasible() && e.objective_evaluated) {
     ++local_feasible_;
-    if (e.f < local_best_f_ - p_.tol_fun * std::max(1.0, std::abs(local_best_f_))) {
+    // (The first feasible sample of a run always improves on its +inf.)
+    if (!std::isfinite(local_best_f_) ||
+        e.f < local_best_f_ - p_.tol_fun * std::max(1.0, std::abs(local_best_f_))) {
       local_best_f_ = e.f;
       local_best_at_ = local_feasible_;
     }

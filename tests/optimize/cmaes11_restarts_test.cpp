@@ -110,6 +110,24 @@ TEST(Cmaes11Restarts, EqualsThePlainOnePlusOneUntilItsFirstRestart) {
   EXPECT_EQ(plain.result.x_best, wrapped.result.x_best);
 }
 
+TEST(Cmaes11Restarts, ARunThatKeepsImprovingIsNotRestarted) {
+  // On the sphere the (1+1) succeeds with probability about 2/11 per sample:
+  // 100 failures in a row (probability ~1e-9) do not happen, so with a
+  // patience of 100 (and every strict improvement counting, tol_fun 0) the
+  // first local run must last the whole budget.
+  const testing::SmoothFunction sphere(testing::SmoothFunction::Kind::kSphere, 5);
+  OptimizerSettings s;
+  s.bounds = sphere.bounds();
+  s.x0 = Eigen::VectorXd::Constant(5, 3.0);
+  s.initial_step = 0.1 * s.bounds.width();
+  s.seed = 4;
+  s.max_evaluations = 600;
+  s.options = {{"patience", 100}, {"tol_fun", 0.0}};
+  const Trace t = trace(kAlgo, sphere, s);
+  EXPECT_EQ(t.max_restarts, 0);
+  EXPECT_LT(t.result.f_best, 1e-6);
+}
+
 TEST(Cmaes11Restarts, RestartsNeverReturnAnInfeasibleBestNorExceedTheBudget) {
   // A short patience forces many restarts on problems whose optimum lies on
   // constraints: the best is feasible after every tell, every point lies in the
