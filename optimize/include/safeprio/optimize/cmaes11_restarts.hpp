@@ -1,7 +1,8 @@
 // The constrained (1+1)-CMA-ES restarted from its best feasible point with
 // BIPOP-style alternating step sizes, registered as "cmaes11-restarts"
 // (optimize/src/cmaes11_restarts.cpp describes the method; docs/FIFTH_METHOD.md
-// the measurements that chose it).
+// its measurements: it reaches the analytic optima but, so far, does not beat
+// cmaes11-constrained on RB1/RB2 at 1000 evaluations).
 #pragma once
 
 #include "safeprio/optimize/cmaes11_constrained.hpp"
