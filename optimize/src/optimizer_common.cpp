@@ -100,9 +100,13 @@ double Options::number(const char* key, double fallback) const {
 long Options::integer(const char* key, long fallback) const {
   if (!options_.contains(key)) return fallback;
   const auto& v = options_.at(key);
-  if (!v.is_number_integer())
-    throw std::invalid_argument(method_ + " options: '" + key + "' must be an integer, got " + v.dump());
-  return v.get<long>();
+  if (v.is_number_integer()) return v.get<long>();
+  // Scenario files hand every number over as a double: 12 and 12.0 are the same option.
+  if (v.is_number_float()) {
+    const double x = v.get<double>();
+    if (std::isfinite(x) && x == std::floor(x) && std::abs(x) <= 9e15) return static_cast<long>(x);
+  }
+  throw std::invalid_argument(method_ + " options: '" + key + "' must be an integer, got " + v.dump());
 }
 
 void EvaluationCounts::add(const Evaluation& e, int constraint_count) {

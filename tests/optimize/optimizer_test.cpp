@@ -139,3 +139,25 @@ TEST(OptimizerRun, StopsAtTheBudgetForEveryMethod) {
 
 }  // namespace
 }  // namespace safeprio::optimize
+
+namespace safeprio::optimize {
+namespace {
+
+// Scenario files hand options over as doubles: an integer option takes 12.0
+// as 12 and still refuses a fraction.
+TEST(OptimizerOptions, IntegerOptionsAcceptWholeDoublesOnly) {
+  OptimizerSettings s;
+  s.bounds = {Eigen::Vector2d(-1, -1), Eigen::Vector2d(1, 1)};
+  s.x0 = Eigen::Vector2d(0.5, 0.5);
+  s.initial_step = Eigen::Vector2d(0.1, 0.1);
+  s.max_evaluations = 10;
+  s.options = {{"stall_iterations", 12.0}};
+  EXPECT_NO_THROW(make_optimizer("cmaes11-constrained", s));
+  s.options = {{"stall_iterations", 12.5}};
+  EXPECT_THROW(make_optimizer("cmaes11-constrained", s), std::invalid_argument);
+  s.options = {{"stall_iterations", "twelve"}};
+  EXPECT_THROW(make_optimizer("cmaes11-constrained", s), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace safeprio::optimize
