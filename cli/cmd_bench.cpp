@@ -1,5 +1,6 @@
 // `safeprio bench analytic`: the paper's comparison of constrained optimizers
 // on analytic problems (Sec. IV), see optimize/benchmark_suite.hpp.
+#include "bench_robot.hpp"
 #include "command.hpp"
 
 #include "safeprio/optimize/benchmark_suite.hpp"
@@ -67,7 +68,9 @@ RunFunction setup_bench(CLI::App& bench) {
   analytic->add_option("--out", opts->out, "Output directory (results.json, summary.csv)")->required();
   analytic->add_flag("--no-report", opts->no_report, "Do not render the PNG report");
 
-  return [opts] {
+  const RunFunction robot = setup_bench_robot(bench);
+  return [opts, robot, analytic] {
+    if (!analytic->parsed()) return robot();
     optimize::BenchmarkConfig config = opts->config;
     if (!opts->start.empty()) config.start = parse_start(opts->start);
     const optimize::BenchmarkResults results = optimize::run_benchmark(config);

@@ -30,6 +30,7 @@ BenchData parse_bench_results(const std::string& json_text, const std::string& s
   if (!j.is_object()) throw InputError(source + ": expected a JSON object");
   BenchData b;
   b.command = jf::string(j, "command", source);
+  b.kind = jf::string(j, "kind", source, "analytic");
   b.problems = string_list(j, "problems", source);
   b.algos = string_list(j, "algos", source);
   b.reps = static_cast<int>(jf::integer(j, "reps", source));

@@ -60,7 +60,9 @@ std::string precise(double v) {
 }
 
 ReportFigure metrics_figure(const BenchData& b, const std::string& problem) {
-  const FigureOptions o = FigureOptions::grid(1400, 1000, 2, 2);
+  // A robot benchmark has no optimum: m2, m3, m4 only (paper Fig. 7 bottom row).
+  const bool robot = b.kind == "robot";
+  const FigureOptions o = robot ? FigureOptions::grid(1800, 600, 1, 3) : FigureOptions::grid(1400, 1000, 2, 2);
   ReportFigure f{"bench_" + problem + "_metrics.png",
                  "Problem " + problem + ": m1–m4 per algorithm over the repetitions (boxes: quartiles and median; "
                  "whiskers: 1.5 IQR; circles: outliers; paper Fig. 7). A run counts as feasible when m2 ≤ τ, "
@@ -69,7 +71,7 @@ ReportFigure metrics_figure(const BenchData& b, const std::string& problem) {
                  Figure(o), {}, {}};
   f.figure.title("Benchmark " + problem + " — metrics over repetitions");
   double f_star = std::numeric_limits<double>::quiet_NaN();
-  for (int m = 0; m < 4; ++m) {
+  for (int m = robot ? 1 : 0; m < 4; ++m) {
     const MetricSpec& spec = kMetrics[m];
     std::vector<std::vector<double>> groups;
     std::vector<std::string> names;
@@ -85,8 +87,8 @@ ReportFigure metrics_figure(const BenchData& b, const std::string& problem) {
       groups.push_back(std::move(v));
       names.push_back(algo);
     }
-    Axes& ax = f.figure.axes(m);
-    ax.title(spec.title).ylabel(spec.ylabel).xlabel("algorithm");
+    Axes& ax = f.figure.axes(robot ? m - 1 : m);
+    ax.title(spec.title).ylabel(robot && m == 3 ? "f(x_best) = −φ (fitness, negated)" : spec.ylabel).xlabel("algorithm");
     if (wants_log(groups)) ax.yscale(Scale::kLog);
     ax.boxplot(groups, names);
     if (m == 1 && std::isfinite(b.feasibility_tolerance) && b.feasibility_tolerance > 0 && ax.has_data())
@@ -104,6 +106,42 @@ ReportFigure metrics_figure(const BenchData& b, const std::string& problem) {
     f.numbers.emplace_back("success rate, " + algo,
                            std::to_string(ok) + "/" + std::to_string(runs.size()));
   }
+  return f;
+}
+
+/// Without an optimum (robot scenarios): the best feasible f = −φ itself,
+/// median and interquartile band per algorithm, linear scale.
+ReportFigure robot_convergence(const BenchData& b, const std::string& problem, ReportFigure f, double max_evals) {
+  f.caption = "Scenario " + problem + ": best feasible f = −φ (the negated fitness, minimized) against evaluations, "
+              "median and interquartile band over repetitions per algorithm. A repetition without a feasible point "
+              "yet (a constraint value > 0) counts as +∞, so a median line starts once half of them are feasible.";
+  Axes& ax = f.figure.at(0, 0);
+  ax.yscale(Scale::kLinear).ylabel("best feasible f = −φ").title("Median and interquartile band over repetitions");
+  const auto grid = series::linspace(0.0, max_evals > 0 ? max_evals : 1.0, 240);
+  std::size_t i = 0;
+  for (const auto& algo : b.algos) {
+    const auto runs = runs_of(b, problem, algo);
+    if (runs.empty()) continue;
+    std::vector<std::vector<double>> curves;
+    for (const BenchRun* r : runs) {
+      if (r->trace.empty()) continue;
+      std::vector<double> xs, best;
+      for (const auto& row : r->trace) {
+        xs.push_back(row[0]);
+        best.push_back(std::isfinite(row[1]) && row[2] <= b.feasibility_tolerance ? row[1]
+                                                                                   : std::numeric_limits<double>::infinity());
+      }
+      curves.push_back(series::step_at(xs, best, grid));
+    }
+    const Color c = series_color(i++);
+    if (curves.empty()) continue;
+    const auto q = series::quartiles_across(curves, std::numeric_limits<double>::infinity());
+    if (curves.size() > 1) ax.band(grid, q.q1, q.q3, c, 0.22);
+    ax.line(grid, q.median, {c, 2.5, series_dashed(i - 1), algo + " (" + std::to_string(curves.size()) + " runs)"});
+    f.numbers.emplace_back("final median best feasible f, " + algo,
+                           std::isinf(q.median.back()) ? "no feasible point in half the runs" : format_number(q.median.back()));
+  }
+  if (!ax.has_data()) ax.message("no feasible point in any trace of " + problem);
   return f;
 }
 
@@ -127,6 +165,7 @@ ReportFigure convergence_figure(const BenchData& b, const std::string& problem) 
       if (std::isfinite(row[0])) max_evals = std::max(max_evals, row[0]);
     }
   }
+  if (!std::isfinite(floor) && b.kind == "robot") return robot_convergence(b, problem, std::move(f), max_evals);
   if (!std::isfinite(floor)) {
     ax.message("results.json: no f_star for " + problem + ": f − f* unknown");
     return f;

@@ -46,6 +46,9 @@ void write_figures(std::ostringstream& md, std::vector<ReportFigure>& figures, c
 /// How the benchmark judged feasibility and success, from results.json.
 std::string judging_text(const BenchData& b) {
   std::ostringstream md;
+  if (b.kind == "robot")
+    return "Feasible: every constraint value of a full rollout of the best is ≤ 0 (tolerance τ = 0; m2 = Σ max(0, "
+           "g_j) of that rollout). m4 = f(x_best) = −φ, minimized. No optimum is known: m1 and successes do not apply.";
   md << "Feasible: summed violation m2 = Σ max(0, g_j) ≤ τ = ";
   if (std::isfinite(b.feasibility_tolerance)) {
     md << format_number(b.feasibility_tolerance) << " (absolute, the same rule for every algorithm)";
@@ -60,7 +63,9 @@ std::string judging_text(const BenchData& b) {
 
 std::string summary_table(const BenchData& b) {
   std::ostringstream md;
-  md << "| problem | algorithm | runs | successes | median m1 | median m2 | median m3 | median m4 |\n"
+  const bool robot = b.kind == "robot";
+  md << "| problem | algorithm | runs | " << (robot ? "feasible" : "successes")
+     << " | median m1 | median m2 | median m3 | median m4 |\n"
         "|---|---|---|---|---|---|---|---|\n";
   for (const auto& p : b.problems) {
     for (const auto& a : b.algos) {
@@ -69,7 +74,7 @@ std::string summary_table(const BenchData& b) {
       for (const auto& r : b.runs) {
         if (r.problem != p || r.algo != a) continue;
         ++n;
-        ok += r.success ? 1 : 0;
+        ok += (robot ? r.feasible : r.success) ? 1 : 0;
         const double v[4] = {r.m1, r.m2, r.m3, r.m4};
         for (int k = 0; k < 4; ++k) {
           if (std::isfinite(v[k])) m[k].push_back(v[k]);

@@ -25,6 +25,9 @@ struct BenchRun {
 struct BenchData {
   std::filesystem::path dir;
   std::string command;
+  /// "robot" for `bench robot` (no optimum: m1 absent, convergence of f
+  /// itself), else "analytic".
+  std::string kind = "analytic";
   std::vector<std::string> problems, algos;  ///< in results.json order
   int reps = 0;
   long budget = 0;
