@@ -125,7 +125,9 @@ TEST(BenchRobot, RecordsAndThreadIndependence) {
   }
   // The (1+1) with covariance constrained adaptation keeps a feasible best.
   for (const auto& r : a["runs"])
-    if (r["algo"] == "cmaes11-constrained") EXPECT_EQ(r["m2"].get<double>(), 0.0);
+    if (r["algo"] == "cmaes11-constrained") {
+      EXPECT_EQ(r["m2"].get<double>(), 0.0);
+    }
   EXPECT_TRUE(fs::exists(one / "bench_rb1_metrics.png"));
   EXPECT_TRUE(fs::exists(one / "bench_rb1_convergence.png"));
   EXPECT_NE(read(one / "report.md").find("| rb1 | cmaes11-constrained | 2 |"), std::string::npos);

@@ -69,6 +69,10 @@ ReportFigure metrics_figure(const BenchData& b, const std::string& problem) {
                  "the feasibility tolerance of the benchmark (dashed line in the m2 panel), and as a success when "
                  "it is feasible and f − f* ≤ the success tolerance·max(1, |f*|).",
                  Figure(o), {}, {}};
+  if (robot)
+    f.caption = "Scenario " + problem + ": m2, m3, m4 per algorithm over the repetitions, every run from the "
+                "scenario's feasible start (boxes: quartiles and median; whiskers: 1.5 IQR; circles: outliers; paper "
+                "Fig. 7 bottom row). m2 > 0: the returned best violates a constraint in a full rollout; m4 = −φ.";
   f.figure.title("Benchmark " + problem + " — metrics over repetitions");
   double f_star = std::numeric_limits<double>::quiet_NaN();
   for (int m = robot ? 1 : 0; m < 4; ++m) {
