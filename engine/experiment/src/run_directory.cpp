@@ -57,7 +57,8 @@ RunDirectory RunDirectory::start(const std::string& dir, const std::string& conf
   optimize::write_text(path / "config.yaml", config);
   const std::string header = log_header(dimension);
   std::ofstream log(path / "log.csv", std::ios::binary | std::ios::trunc);
-  log << header << '\n';
+  // On disk before any checkpoint counts it (a kill -9 loses what is buffered).
+  log << header << '\n' << std::flush;
   checked(log, path / "log.csv");
   return RunDirectory(path, std::move(fingerprint), std::move(log), header.size() + 1, 0);
 }
