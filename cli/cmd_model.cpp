@@ -20,6 +20,8 @@ struct ModelOptions {
   std::string q;
   std::string qd;
   bool json = false;
+  std::string inertia = "strict";
+  bool check = false;
 };
 
 // A comma-separated list of `dof` finite numbers (empty text: zeros).
@@ -59,11 +61,20 @@ RunFunction setup_model(CLI::App& sub) {
       ->delimiter(',');
   sub.add_option("--q", options->q, "Joint positions, comma-separated (rad or m; default 0)");
   sub.add_option("--qd", options->qd, "Joint velocities, comma-separated (default 0)");
+  sub.add_option("--inertia", options->inertia,
+                 "Non-physical inertia of a simulated (merged) body: strict (refuse), repair (make it physical), "
+                 "warn (keep it)")
+      ->check(CLI::IsMember({"strict", "repair", "warn"}));
+  sub.add_flag("--check", options->check,
+               "Also print what was merged, repaired or ignored, and each joint origin's distance to its parent "
+               "link's collision shapes");
   sub.add_flag("--json", options->json, "Print JSON: dof, joint_names, M, bias, links [{name, position, jacobian}]");
   return [options] {
     engine::LoadOptions load;
     load.actuated_joints = options->joints;
     for (const auto& package : options->packages) load.packages.insert(engine::parse_package_option(package));
+    load.inertia = engine::parse_inertia_policy(options->inertia);
+    load.check = options->check;
     const engine::RobotModel model = engine::load_urdf(options->urdf, load);
     const Eigen::VectorXd q = parse_vector("--q", options->q, model.dof());
     const Eigen::VectorXd qd = parse_vector("--qd", options->qd, model.dof());
@@ -72,6 +83,10 @@ RunFunction setup_model(CLI::App& sub) {
       std::cout << engine::model_report_json(model, q, qd, gravity).dump(2) << '\n';
     } else {
       engine::print_model_report(std::cout, model, q, qd, gravity);
+      if (options->check) {
+        std::cout << "check:\n";
+        engine::print_load_check(std::cout, model);
+      }
     }
     return int{kSuccess};
   };

@@ -68,5 +68,42 @@ TEST(CmdModel, BadInputExitsWithCodeTwoAndAMessage) {
   expect_bad_input("/nonexistent.urdf", "/nonexistent.urdf");
 }
 
+// A two-link arm whose second body is not physical, and whose first joint
+// lies 0.9 m above the base's box.
+constexpr const char* kCheckRobot = R"(<robot name="check">
+  <link name="base"><collision><geometry><box size="0.1 0.1 0.1"/></geometry></collision></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/><origin xyz="0 0 0.95"/>
+    <axis xyz="0 1 0"/><limit lower="-1" upper="1" velocity="1" effort="1"/></joint>
+  <link name="a"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j2" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0 0 0.3"/>
+    <axis xyz="0 1 0"/><limit lower="-1" upper="1" velocity="1" effort="1"/></joint>
+  <link name="b"><inertial><mass value="1"/><inertia ixx="0.001" iyy="0.001" izz="0.004" ixy="0" ixz="0" iyz="0"/></inertial></link>
+</robot>)";
+
+TEST(CmdModel, InertiaPolicyAndCheck) {
+  const std::string path = test::write_file("check_robot.urdf", kCheckRobot);
+  expect_bad_input(path, "body of joint 'j2' (links 'b'): the merged inertia violates the triangle inequality");
+  expect_bad_input(path, "--inertia repair");
+  expect_bad_input(path + " --inertia lenient", "--inertia");
+  const CommandResult repaired = run_model(path + " --inertia repair --check");
+  ASSERT_EQ(repaired.exit_code, 0) << repaired.output;
+  EXPECT_NE(repaired.output.find("repaired: body of joint 'j2' (links 'b'): principal moments 0.001, 0.001, 0.004 -> "
+                                 "0.002, 0.002, 0.004"),
+            std::string::npos)
+      << repaired.output;
+  EXPECT_NE(repaired.output.find("1 joints checked, largest gap 900.0 mm, 1 beyond 50.0 mm"), std::string::npos)
+      << repaired.output;
+  EXPECT_NE(repaired.output.find("FAR joint 'j1': 900.0 mm from link 'base', link 'a' has no shapes"),
+            std::string::npos)
+      << repaired.output;
+  const CommandResult warned = run_model(path + " --inertia warn --json");
+  ASSERT_EQ(warned.exit_code, 0) << warned.output;
+  const auto json = nlohmann::json::parse(warned.output);
+  ASSERT_EQ(json["load_report"]["ignored"].size(), 1u);
+  EXPECT_NE(json["load_report"]["ignored"][0].get<std::string>().find("simulated as given"), std::string::npos);
+  // M22 keeps the given tensor: iyy + m·0 (the COM is on the axis).
+  EXPECT_NEAR(json["M"][1][1].get<double>(), 0.001, 1e-15);
+}
+
 }  // namespace
 }  // namespace safeprio::engine

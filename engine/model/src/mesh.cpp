@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <limits>
 #include <filesystem>
 #include <queue>
@@ -50,8 +51,20 @@ MeshVertices load_mesh(const std::string& path, const Eigen::Vector3d& scale) {
   if (scene == nullptr || scene->mRootNode == nullptr) {
     throw std::invalid_argument("mesh file '" + path + "' cannot be read: " + importer.GetErrorString());
   }
+  // COLLADA files state their unit and up axis; assimp applies both through
+  // the root node's transform, turning the file into its own y-up frame. A
+  // URDF link frame is z-up, so a COLLADA mesh is turned y-up → z-up once
+  // more: a Z_UP file then keeps its raw coordinates (times its unit), a Y_UP
+  // file has y turned into z and an X_UP file x into z, as the file's up axis
+  // says (and as Bullet's own URDF importer does). Other formats carry no up
+  // axis and are taken as they are.
+  std::string extension = std::filesystem::path(path).extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  aiMatrix4x4 root;
+  if (extension == ".dae") root = aiMatrix4x4(1, 0, 0, 0, 0, 0, -1, 0, 0, 1, 0, 0, 0, 0, 0, 1);
   MeshVertices out;
-  collect_node(*scene, *scene->mRootNode, aiMatrix4x4(), scale, out);
+  collect_node(*scene, *scene->mRootNode, root, scale, out);
   if (out.vertices_m.empty()) throw std::invalid_argument("mesh file '" + path + "' has no vertices");
   for (const auto& v : out.vertices_m) {
     if (!v.allFinite()) throw std::invalid_argument("mesh file '" + path + "' has a non-finite vertex");

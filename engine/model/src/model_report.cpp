@@ -3,6 +3,8 @@
 #include "safeprio/engine/model/rigid_body_dynamics.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <sstream>
 #include <iomanip>
 
 namespace safeprio::engine {
@@ -86,7 +88,61 @@ nlohmann::json model_report_json(const RobotModel& model, const Eigen::VectorXd&
                      {"jacobian", matrix_json(jacobian)}});
   }
   out["links"] = links;
+  out["load_report"] = load_report_json(model);
   return out;
+}
+
+nlohmann::json load_report_json(const RobotModel& model) {
+  const LoadReport& r = model.load_report();
+  nlohmann::json clearances = nlohmann::json::array();
+  for (const auto& c : r.clearances) {
+    auto finite_or_null = [](double d) { return std::isfinite(d) ? nlohmann::json(d) : nlohmann::json(); };
+    clearances.push_back({{"joint", c.joint},
+                          {"parent_link", c.parent_link},
+                          {"child_link", c.child_link},
+                          {"parent_distance_m", finite_or_null(c.parent_distance_m)},
+                          {"child_distance_m", finite_or_null(c.child_distance_m)}});
+  }
+  return {{"merged", r.merged}, {"repaired", r.repaired}, {"ignored", r.ignored}, {"clearances", clearances}};
+}
+
+int print_load_check(std::ostream& out, const RobotModel& model) {
+  const LoadReport& r = model.load_report();
+  auto section = [&out](const char* title, const std::vector<std::string>& items) {
+    out << "  " << title << " (" << items.size() << "):\n";
+    for (const auto& item : items) out << "    " << item << "\n";
+  };
+  section("merged", r.merged);
+  section("repaired", r.repaired);
+  section("ignored", r.ignored);
+  int far = 0;
+  int checked = 0;
+  double worst = 0.0;
+  for (const auto& c : r.clearances) {
+    if (!std::isfinite(c.distance_m())) continue;  // neither link has shapes
+    ++checked;
+    worst = std::max(worst, c.distance_m());
+    if (c.distance_m() > kJointClearanceWarning_m) ++far;
+  }
+  out << std::fixed << std::setprecision(1) << "  joint origins vs the collision shapes of the links they join: "
+      << checked << " joints checked, largest gap " << 1e3 * worst << " mm, " << far << " beyond "
+      << 1e3 * kJointClearanceWarning_m << " mm\n";
+  for (const auto& c : r.clearances) {
+    if (!std::isfinite(c.distance_m()) || c.distance_m() <= kJointClearanceWarning_m) continue;
+    auto gap = [](double d, const std::string& link) {
+      std::ostringstream text;
+      text << std::fixed << std::setprecision(1);
+      if (std::isfinite(d)) {
+        text << 1e3 * d << " mm from link '" << link << "'";
+      } else {
+        text << "link '" << link << "' has no shapes";
+      }
+      return text.str();
+    };
+    out << "    FAR joint '" << c.joint << "': " << gap(c.parent_distance_m, c.parent_link) << ", "
+        << gap(c.child_distance_m, c.child_link) << " (a mesh in the wrong frame, unit or scale?)\n";
+  }
+  return far;
 }
 
 void print_model_report(std::ostream& out, const RobotModel& model, const Eigen::VectorXd& q,
@@ -99,6 +155,8 @@ void print_model_report(std::ostream& out, const RobotModel& model, const Eigen:
   out << std::setprecision(4) << "  total mass " << model.total_mass_kg() << " kg (base " << model.base_mass().mass_kg
       << " kg, base hull vertices " << hull_vertices(model.base_shapes()) << ")\n";
   out << "  dof " << model.dof() << "\n";
+  for (const auto& note : model.load_report().repaired) out << "  repaired: " << note << "\n";
+  for (const auto& note : model.load_report().ignored) out << "  ignored: " << note << "\n";
   out << "  " << std::left << std::setw(22) << "joint" << std::right << std::setw(12) << "lower" << std::setw(12)
       << "upper" << std::setw(12) << "velocity" << std::setw(12) << "effort" << std::setw(10) << "mass_kg"
       << std::setw(8) << "shapes" << std::setw(8) << "hull_v" << std::setw(10) << "hull_err" << "\n";

@@ -107,6 +107,8 @@ void ModelBuilder::add_locked(LockedJoint joint) { model_.locked_.push_back(std:
 
 void ModelBuilder::set_load_time(double seconds) { model_.load_time_s_ = seconds; }
 
+void ModelBuilder::set_load_report(LoadReport report) { model_.report_ = std::move(report); }
+
 RobotModel ModelBuilder::finish() { return std::move(model_); }
 
 }  // namespace safeprio::engine

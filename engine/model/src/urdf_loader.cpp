@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -98,6 +99,8 @@ class Loader {
     ModelBuilder builder(urdf->getName(), label_);
     const urdf::Link& root = *urdf->getRoot();
     visit(root, -1, Pose{});
+    validate_body_inertias();
+    note_merges();
     order_bodies();
     MassProperties base_mass;
     std::vector<CollisionShape> base_shapes;
@@ -114,6 +117,7 @@ class Loader {
     for (auto& locked : locked_) builder.add_locked(locked);
     const auto elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     builder.set_load_time(elapsed);
+    builder.set_load_report(std::move(report_));
     RobotModel model = builder.finish();
     check_mass_matrix(model);
     return model;
@@ -127,6 +131,8 @@ class Loader {
     Pose in_body;
     MassProperties mass;  // in the body frame
     std::vector<CollisionShape> shapes;
+    std::string unphysical;  // why the link's own tensor is not physical (judged on its body)
+    std::string via;         // "fixed joint 'x'" or "locked joint 'x'" that merged it, empty for a body's own link
   };
 
   [[noreturn]] void fail(const std::string& what) const { throw ModelError(label_ + ": " + what); }
@@ -180,13 +186,29 @@ class Loader {
     return false;
   }
 
-  void visit(const urdf::Link& link, int body, const Pose& in_body) {
+  void visit(const urdf::Link& link, int body, const Pose& in_body, const std::string& via = {},
+             int clearance = -1) {
     Part part;
     part.link = link.name;
     part.body = body;
     part.in_body = in_body;
-    part.mass = link_mass(link, in_body);
+    part.via = via;
+    part.mass = link_mass(link, in_body, body, part.unphysical);
     if (options_.load_collision) part.shapes = link_shapes(link, in_body);
+    // The incoming joint's origin is this link's origin.
+    if (clearance >= 0) {
+      report_.clearances[static_cast<std::size_t>(clearance)].child_distance_m =
+          distance_to_shapes(part.shapes, in_body.translation_m);
+    }
+    std::map<std::string, int> clearance_of;  // child joint → its entry in the report
+    if (options_.check) {
+      for (const auto& joint_ptr : link.child_joints) {
+        const Eigen::Vector3d origin = in_body.apply(to_eigen(joint_ptr->parent_to_joint_origin_transform.position));
+        clearance_of[joint_ptr->name] = static_cast<int>(report_.clearances.size());
+        report_.clearances.push_back(JointClearance{joint_ptr->name, link.name, joint_ptr->child_link_name,
+                                                    distance_to_shapes(part.shapes, origin), 0.0});
+      }
+    }
     if (body >= 0) {
       Body& b = bodies_[static_cast<std::size_t>(body)];
       accumulate(b.mass, part.mass);
@@ -199,8 +221,9 @@ class Loader {
                                       [&](const auto& l) { return l->name == joint.child_link_name; });
       if (child == link.child_links.end()) fail("joint '" + joint.name + "': child link not found");
       const Pose origin = in_body * to_pose(joint.parent_to_joint_origin_transform);
+      const int clearance_index = options_.check ? clearance_of.at(joint.name) : -1;
       if (joint.type == urdf::Joint::FIXED) {
-        visit(**child, body, origin);
+        visit(**child, body, origin, "fixed joint '" + joint.name + "'", clearance_index);
         continue;
       }
       if (!is_movable(joint)) {
@@ -210,7 +233,11 @@ class Loader {
       const Eigen::Vector3d axis = to_eigen(joint.axis);
       if (!(axis.norm() > 1e-9) || !axis.allFinite()) fail("joint '" + joint.name + "': <axis> is zero or not finite");
       const Eigen::Vector3d unit_axis = axis.normalized();
-      if (actuated(joint.name)) {
+      if (joint.mimic && actuated(joint.name) && !options_.actuated_joints.empty()) {
+        report_.ignored.push_back("joint '" + joint.name + "' mimics joint '" + joint.mimic->joint_name +
+                                  "' but is selected as actuated: it moves independently (no coupling simulated)");
+      }
+      if (actuated(joint.name) && !(joint.mimic && options_.actuated_joints.empty())) {
         Body b;
         b.joint_name = joint.name;
         b.link_name = joint.child_link_name;
@@ -221,10 +248,9 @@ class Loader {
         b.axis = unit_axis;
         b.limits = limits(joint);
         bodies_.push_back(std::move(b));
-        visit(**child, static_cast<int>(bodies_.size()) - 1, Pose{});
+        visit(**child, static_cast<int>(bodies_.size()) - 1, Pose{}, {}, clearance_index);
       } else {
-        const auto it = options_.locked_positions.find(joint.name);
-        const double value = it == options_.locked_positions.end() ? 0.0 : it->second;
+        const double value = locked_position(joint);
         locked_.push_back(LockedJoint{joint.name, value});
         Pose motion;
         if (joint.type == urdf::Joint::PRISMATIC) {
@@ -232,9 +258,50 @@ class Loader {
         } else {
           motion.rotation = Eigen::AngleAxisd(value, unit_axis).toRotationMatrix();
         }
-        visit(**child, body, origin * motion);
+        visit(**child, body, origin * motion, "locked joint '" + joint.name + "'", clearance_index);
       }
     }
+  }
+
+  // A locked joint's position: the given one, else for a mimic joint
+  // offset + multiplier × its leader's locked position (0 when the leader is
+  // actuated: its reference position), else 0.
+  double locked_position(const urdf::Joint& joint) {
+    if (const auto it = options_.locked_positions.find(joint.name); it != options_.locked_positions.end()) {
+      return it->second;
+    }
+    if (!joint.mimic) return 0.0;
+    const auto leader = options_.locked_positions.find(joint.mimic->joint_name);
+    const double leader_position = leader == options_.locked_positions.end() ? 0.0 : leader->second;
+    const double value = joint.mimic->offset + joint.mimic->multiplier * leader_position;
+    std::ostringstream note;
+    note << "joint '" << joint.name << "' mimics joint '" << joint.mimic->joint_name << "' (multiplier "
+         << joint.mimic->multiplier << ", offset " << joint.mimic->offset << "): locked at " << value
+         << "; safeprio simulates no joint coupling (select it with --joints / robot.actuated_joints to move it "
+            "independently)";
+    report_.ignored.push_back(note.str());
+    return value;
+  }
+
+  static double distance_to_shapes(const std::vector<CollisionShape>& shapes, const Eigen::Vector3d& p_body) {
+    double distance = std::numeric_limits<double>::infinity();
+    for (const auto& shape : shapes) distance = std::min(distance, distance_to_shape(shape, p_body));
+    return distance;
+  }
+
+  static double distance_to_shape(const CollisionShape& shape, const Eigen::Vector3d& p_body) {
+    const Eigen::Vector3d p = shape.pose.inverse().apply(p_body);
+    switch (shape.type) {
+      case ShapeType::kSphere: return std::max(0.0, p.norm() - shape.radius_m);
+      case ShapeType::kBox: return (p.cwiseAbs() - shape.half_extents_m).cwiseMax(0.0).norm();
+      case ShapeType::kCylinder: {
+        const double radial = std::max(0.0, std::hypot(p.x(), p.y()) - shape.radius_m);
+        const double axial = std::max(0.0, std::abs(p.z()) - 0.5 * shape.length_m);
+        return std::hypot(radial, axial);
+      }
+      case ShapeType::kConvexHull: return distance_to_hull(shape.vertices_m, p);
+    }
+    return std::numeric_limits<double>::infinity();
   }
 
   JointLimits limits(const urdf::Joint& joint) const {
@@ -261,32 +328,134 @@ class Loader {
     return out;
   }
 
-  MassProperties link_mass(const urdf::Link& link, const Pose& in_body) const {
+  // A link's mass properties in its body's frame. Only what no merging can
+  // mend fails here; a non-physical tensor is noted in `unphysical` and
+  // judged on the merged body (validate_body_inertias).
+  MassProperties link_mass(const urdf::Link& link, const Pose& in_body, int body, std::string& unphysical) {
     MassProperties out;
     if (!link.inertial) return out;
     const urdf::Inertial& in = *link.inertial;
     const std::string where = "link '" + link.name + "' <inertial>: ";
-    if (!std::isfinite(in.mass) || in.mass < 0.0) fail(where + "mass must be finite and >= 0, got " + std::to_string(in.mass));
+    if (!std::isfinite(in.mass) || in.mass < 0.0) {
+      fail(where + "mass must be finite and >= 0, got " + std::to_string(in.mass) + "; fix <mass value>");
+    }
     Eigen::Matrix3d inertia;
     inertia << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
-    if (!inertia.allFinite()) fail(where + "inertia is not finite");
-    const Eigen::Vector3d principal = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(inertia).eigenvalues();
-    // Relative tolerance: CAD exports round the six entries to ~6 digits.
-    const double tolerance = 1e-6 * std::max(principal.cwiseAbs().maxCoeff(), 1e-12);
-    if (principal.minCoeff() < -tolerance) {
-      fail(where + "inertia is not positive semi-definite (principal moments " + vector_text(principal) + ")");
+    if (!inertia.allFinite()) fail(where + "<inertia> is not finite; fix ixx..izz");
+    if (in.mass == 0.0 && inertia.cwiseAbs().maxCoeff() > 0.0) {
+      if (body < 0) {
+        report_.ignored.push_back(where + "inertia given for zero mass on the fixed base: ignored (the base does not "
+                                          "move; Bullet's convention for a fixed base)");
+        return out;
+      }
+      if (options_.inertia == InertiaPolicy::kStrict) {
+        fail(where + "inertia given for zero mass on a moving link; expected <mass value> > 0 or a zero <inertia>: "
+                     "fix the file, or load with --inertia repair|warn (scenario robot.inertia) to ignore it");
+      }
+      report_.ignored.push_back(where + "inertia given for zero mass on a moving link: ignored");
+      return out;
     }
-    if (principal[0] + principal[1] < principal[2] - tolerance) {
-      fail(where + "inertia violates the triangle inequality I1 + I2 >= I3 (principal moments " +
-           vector_text(principal) + ")");
-    }
-    if (in.mass == 0.0 && principal.maxCoeff() > 0.0) fail(where + "inertia given for zero mass");
+    unphysical = tensor_problem(inertia, in.mass);
     const Pose frame = in_body * to_pose(in.origin);
     out.mass_kg = in.mass;
     out.com_m = frame.translation_m;
     // The inertial frame may be rotated: express the tensor in body axes.
     out.inertia_kgm2 = frame.rotation * inertia * frame.rotation.transpose();
     return out;
+  }
+
+  // Why a symmetric tensor is not a physical inertia, empty when it is. The
+  // tolerance is relative, 1e-6 (CAD exports round the six entries to ~6
+  // digits), of the largest principal moment or, for a tensor that is all but
+  // zero (a point mass written with rounding noise), of m (1 mm)^2.
+  static std::string tensor_problem(const Eigen::Matrix3d& inertia, double mass_kg) {
+    const Eigen::Vector3d principal = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(inertia).eigenvalues();
+    const double tolerance = 1e-6 * std::max({principal.cwiseAbs().maxCoeff(), mass_kg * 1e-6, 1e-12});
+    if (principal.minCoeff() < -tolerance) {
+      return "inertia is not positive semi-definite (principal moments " + vector_text(principal) + ")";
+    }
+    if (principal[0] + principal[1] < principal[2] - tolerance) {
+      return "inertia violates the triangle inequality I1 + I2 >= I3 (principal moments " + vector_text(principal) +
+             ")";
+    }
+    return {};
+  }
+
+  // The nearest physical tensor with the same principal axes: negative
+  // principal moments raised to 0, then the two smaller ones raised equally
+  // until I1 + I2 = I3.
+  static Eigen::Matrix3d repaired_tensor(const Eigen::Matrix3d& inertia, Eigen::Vector3d& before,
+                                         Eigen::Vector3d& after) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(inertia);
+    before = solver.eigenvalues();
+    after = before.cwiseMax(0.0);
+    const double deficit = after[2] - after[0] - after[1];
+    if (deficit > 0.0) {
+      after[0] += 0.5 * deficit;
+      after[1] += 0.5 * deficit;
+    }
+    const Eigen::Matrix3d axes = solver.eigenvectors();
+    Eigen::Matrix3d out = axes * after.asDiagonal() * axes.transpose();
+    return 0.5 * (out + out.transpose());
+  }
+
+  // Judges what is simulated: the merged tensor of every moving body.
+  void validate_body_inertias() {
+    for (std::size_t b = 0; b < bodies_.size(); ++b) {
+      Body& body = bodies_[b];
+      std::string links;
+      std::string link_problems;
+      for (const auto& part : parts_) {
+        if (part.body != static_cast<int>(b)) continue;
+        links += (links.empty() ? "'" : ", '") + part.link + "'";
+        if (!part.unphysical.empty()) link_problems += "; link '" + part.link + "' alone: " + part.unphysical;
+      }
+      const std::string problem = body.mass.mass_kg > 0.0 ? tensor_problem(body.mass.inertia_kgm2, body.mass.mass_kg) : std::string();
+      const std::string what = "body of joint '" + body.joint_name + "' (links " + links + ")";
+      if (problem.empty()) {
+        if (!link_problems.empty()) {
+          report_.merged.push_back(what + " has a physical merged inertia although" + link_problems.substr(1));
+        }
+        continue;
+      }
+      switch (options_.inertia) {
+        case InertiaPolicy::kStrict:
+          fail(what + ": the merged " + problem + link_problems +
+               "; fix the <inertia> of these links, or load with --inertia repair (scenario robot.inertia: repair) "
+               "to make it physical");
+        case InertiaPolicy::kRepair: {
+          Eigen::Vector3d before, after;
+          body.mass.inertia_kgm2 = repaired_tensor(body.mass.inertia_kgm2, before, after);
+          report_.repaired.push_back(what + ": principal moments " + vector_text(before) + " -> " +
+                                     vector_text(after) + " kg m^2 (" + problem + ")");
+          break;
+        }
+        case InertiaPolicy::kWarn:
+          report_.ignored.push_back(what + ": simulated as given although the merged " + problem);
+          break;
+      }
+    }
+    for (const auto& part : parts_) {
+      if (part.body < 0 && !part.unphysical.empty()) {
+        report_.ignored.push_back("link '" + part.link + "' on the fixed base: " + part.unphysical +
+                                  " (the base does not move)");
+      }
+    }
+  }
+
+  void note_merges() {
+    auto describe = [this](int body, const std::string& what) {
+      std::string links;
+      for (const auto& part : parts_) {
+        if (part.body != body || part.via.empty()) continue;
+        links += (links.empty() ? "" : ", ") + ("'" + part.link + "' (" + part.via + ")");
+      }
+      if (!links.empty()) report_.merged.push_back(what + " includes " + links);
+    };
+    describe(-1, "the fixed base");
+    for (std::size_t b = 0; b < bodies_.size(); ++b) {
+      describe(static_cast<int>(b), "body of joint '" + bodies_[b].joint_name + "'");
+    }
   }
 
   static std::string vector_text(const Eigen::Vector3d& v) {
@@ -428,6 +597,7 @@ class Loader {
   std::vector<int> rank_;     // DFS index → final index
   std::vector<LockedJoint> locked_;
   std::map<std::string, CachedHull> hull_cache_;
+  LoadReport report_;
 };
 
 std::vector<std::string> split(const std::string& text, char separator) {
@@ -449,7 +619,43 @@ std::string find_in_dir(const std::string& dir, const std::string& package) {
   return {};
 }
 
+// RFC 3986 percent-decoding (`my%20meshes` → `my meshes`).
+std::string percent_decoded(const std::string& text, const std::string& uri, const std::string& context) {
+  std::string out;
+  out.reserve(text.size());
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] != '%') {
+      out += text[i];
+      continue;
+    }
+    if (i + 2 >= text.size() || !std::isxdigit(static_cast<unsigned char>(text[i + 1])) ||
+        !std::isxdigit(static_cast<unsigned char>(text[i + 2]))) {
+      throw ModelError(context + ": URI '" + uri + "' has a malformed percent escape at offset " + std::to_string(i) +
+                       "; expected %XX with two hex digits (write a literal % as %25)");
+    }
+    out += static_cast<char>(std::stoi(text.substr(i + 1, 2), nullptr, 16));
+    i += 2;
+  }
+  return out;
+}
+
 }  // namespace
+
+InertiaPolicy parse_inertia_policy(const std::string& text) {
+  if (text == "strict") return InertiaPolicy::kStrict;
+  if (text == "repair") return InertiaPolicy::kRepair;
+  if (text == "warn") return InertiaPolicy::kWarn;
+  throw std::invalid_argument("inertia policy '" + text + "': expected strict, repair or warn");
+}
+
+const char* inertia_policy_name(InertiaPolicy policy) {
+  switch (policy) {
+    case InertiaPolicy::kStrict: return "strict";
+    case InertiaPolicy::kRepair: return "repair";
+    case InertiaPolicy::kWarn: return "warn";
+  }
+  return "strict";
+}
 
 std::pair<std::string, std::string> parse_package_option(const std::string& text) {
   const auto eq = text.find('=');
@@ -463,15 +669,31 @@ std::string resolve_mesh_uri(const std::string& uri, const std::string& base_dir
                              const std::string& context) {
   const std::string package_scheme = "package://";
   const std::string file_scheme = "file://";
-  if (uri.rfind(file_scheme, 0) == 0) return uri.substr(file_scheme.size());
-  if (uri.rfind(package_scheme, 0) != 0) {
-    const fs::path path(uri);
+  auto relative_to_base = [&base_dir](const std::string& text) {
+    const fs::path path(text);
     return path.is_absolute() ? path.string() : (fs::path(base_dir) / path).string();
+  };
+  if (uri.rfind(file_scheme, 0) == 0) {
+    // file:///abs/path or file://localhost/abs/path; the non-standard
+    // file://relative/path that some files use resolves like a relative path.
+    std::string rest = uri.substr(file_scheme.size());
+    if (rest.rfind("localhost/", 0) == 0) rest = rest.substr(std::string("localhost").size());
+    return relative_to_base(percent_decoded(rest, uri, context));
   }
-  const std::string rest = uri.substr(package_scheme.size());
+  if (uri.rfind(package_scheme, 0) != 0) return relative_to_base(uri);
+  // package:///NAME/PATH (an empty authority, as some published files
+  // write) reads as package://NAME/PATH, the way Pinocchio resolves it.
+  std::string rest = uri.substr(package_scheme.size());
+  rest.erase(0, std::min(rest.find_first_not_of('/'), rest.size()));
   const auto slash = rest.find('/');
   const std::string package = rest.substr(0, slash);
-  const std::string relative = slash == std::string::npos ? std::string() : rest.substr(slash + 1);
+  if (package.empty()) {
+    throw ModelError(context + ": URI '" + uri +
+                     "' has no package name; expected package://NAME/PATH: write the package name after "
+                     "package:// or give the mesh as a path relative to the URDF file");
+  }
+  const std::string relative =
+      slash == std::string::npos ? std::string() : percent_decoded(rest.substr(slash + 1), uri, context);
   std::string root;
   if (const auto it = options.packages.find(package); it != options.packages.end()) root = it->second;
   std::string searched = "--package options";
@@ -495,10 +717,18 @@ std::string resolve_mesh_uri(const std::string& uri, const std::string& base_dir
         if (!root.empty()) break;
       }
     }
+    if (const char* env = std::getenv("AMENT_PREFIX_PATH"); root.empty() && env != nullptr) {
+      searched += ", AMENT_PREFIX_PATH=" + std::string(env) + " (PREFIX/share/NAME)";
+      for (const auto& entry : split(env, ':')) {
+        if (fs::is_directory(fs::path(entry) / "share" / package)) root = (fs::path(entry) / "share" / package).string();
+        if (!root.empty()) break;
+      }
+    }
   }
   if (root.empty()) {
-    throw ModelError(context + ": package '" + package + "' is not known (searched " + searched +
-                     "); give --package " + package + "=DIR or set SAFEPRIO_PACKAGE_PATH");
+    throw ModelError(context + ": package '" + package + "' of URI '" + uri + "' is not known (searched " + searched +
+                     "); give --package " + package + "=DIR or set SAFEPRIO_PACKAGE_PATH, ROS_PACKAGE_PATH or "
+                     "AMENT_PREFIX_PATH");
   }
   return (fs::path(root) / relative).string();
 }

@@ -200,6 +200,7 @@ RobotSpec parse_robot(const Reader& r, const YAML::Node& node) {
       robot.locked_positions[name] = r.number(item.second, "robot.locked_joints." + name);
     }
   }
+  robot.inertia = r.choice(node, path, "inertia", schema::kInertiaPolicies, InertiaPolicy::kStrict);
   if (const auto points = node["points"]; points.IsDefined()) {
     if (!points.IsSequence()) r.fail(points, "robot.points", "expected a list of {name, link, offset}");
     for (std::size_t i = 0; i < points.size(); ++i) {

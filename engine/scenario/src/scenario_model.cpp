@@ -22,6 +22,7 @@ ScenarioModel::ScenarioModel(Scenario scenario) : scenario_(std::move(scenario))
   options.actuated_joints = s.robot.actuated_joints;
   options.locked_positions = s.robot.locked_positions;
   options.packages = s.robot.packages;
+  options.inertia = s.robot.inertia;
   options.load_collision = false;  // distances are measured from check points, not link shapes
   try {
     robot_ = std::make_shared<RobotModel>(load_urdf(s.robot.urdf, options));

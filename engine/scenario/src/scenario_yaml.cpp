@@ -42,6 +42,8 @@ std::string to_yaml(const Scenario& s) {
     for (const auto& [name, q] : s.robot.locked_positions) out << YAML::Key << name << YAML::Value << q;
     out << YAML::EndMap;
   }
+  if (s.robot.inertia != InertiaPolicy::kStrict)
+    out << YAML::Key << "inertia" << YAML::Value << schema::spell(schema::kInertiaPolicies, s.robot.inertia);
   if (!s.robot.points.empty()) {
     out << YAML::Key << "points" << YAML::Value << YAML::BeginSeq;
     for (const auto& p : s.robot.points) {

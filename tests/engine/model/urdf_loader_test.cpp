@@ -132,7 +132,7 @@ TEST(UrdfLoader, BadInputNamesTheFileAndTheElement) {
   expect_error(replaced(good, "type=\"revolute\"", "type=\"helical\""), "Joint [j] has no known type [helical]");
   expect_error(replaced(good, "type=\"revolute\"", "type=\"floating\""), "joint 'j' has type 'floating'");
   expect_error(replaced(good, "<mass value=\"1\"/>", "<mass value=\"-1\"/>"), "link 'arm' <inertial>: mass");
-  expect_error(replaced(good, "ixx=\"0.01\"", "ixx=\"0.05\""), "link 'arm' <inertial>: inertia violates the triangle");
+  expect_error(replaced(good, "ixx=\"0.01\"", "ixx=\"0.05\""), "body of joint 'j' (links 'arm'): the merged inertia violates the triangle");
   LoadOptions unknown_joint;
   unknown_joint.actuated_joints = {"elbow"};
   expect_error(good, "joint 'elbow'", unknown_joint);

@@ -27,6 +27,7 @@ robot:
   packages: {lwr: ../robots/kuka_lwr4}
   actuated_joints: [joint_1, joint_2, joint_3, joint_4, joint_5, joint_6]
   locked_joints: {joint_7: 0.25}
+  inertia: repair
   points:
     - {name: tip, link: link_6, offset: [0, 0, 0.1]}
 initial_state:
@@ -160,6 +161,7 @@ TEST(ScenarioSchema, WriterEmitsEveryKeyAndIsAFixedPointOfTheParser) {
   EXPECT_EQ(second.tasks[0].torque.lambda, 0.001);
   EXPECT_EQ(second.robot.locked_positions.at("joint_7"), 0.25);
   EXPECT_EQ(second.robot.packages, first.robot.packages);
+  EXPECT_EQ(second.robot.inertia, InertiaPolicy::kRepair);
   ASSERT_EQ(second.obstacles.size(), 3u);
   EXPECT_TRUE(second.obstacles[0].pose.rotation.isApprox(first.obstacles[0].pose.rotation, 1e-15));
   EXPECT_EQ(second.obstacles[2].offset_m, -0.01);

@@ -21,4 +21,18 @@ nlohmann::json model_report_json(const RobotModel& model, const Eigen::VectorXd&
 void print_model_report(std::ostream& out, const RobotModel& model, const Eigen::VectorXd& q,
                         const Eigen::VectorXd& qd, const Eigen::Vector3d& gravity_mps2);
 
+/// A joint origin farther than this from its parent link's collision shapes
+/// is flagged by the check: joints sit inside or on the links they join, so
+/// a larger gap means a mesh loaded in the wrong frame, unit or scale.
+inline constexpr double kJointClearanceWarning_m = 0.05;
+
+/// `safeprio model --check`: what loading merged, repaired and ignored, and
+/// every joint origin's distance to its parent link's collision shapes
+/// (model loaded with LoadOptions::check). Returns the number of joints
+/// farther than kJointClearanceWarning_m.
+int print_load_check(std::ostream& out, const RobotModel& model);
+
+/// The load report as JSON: merged, repaired, ignored, clearances.
+nlohmann::json load_report_json(const RobotModel& model);
+
 }  // namespace safeprio::engine

@@ -106,6 +106,28 @@ struct LockedJoint {
   double position = 0.0;  ///< rad or m
 };
 
+/// How far a joint origin lies from the collision shapes of the two links it
+/// joins (0 inside, +infinity for a link without shapes). A joint sits on at
+/// least one of them, so a large `distance_m()` means a mesh loaded in the
+/// wrong frame, unit or scale.
+struct JointClearance {
+  std::string joint;
+  std::string parent_link;
+  std::string child_link;
+  double parent_distance_m = 0.0;
+  double child_distance_m = 0.0;
+  double distance_m() const { return parent_distance_m < child_distance_m ? parent_distance_m : child_distance_m; }
+};
+
+/// What loading did beyond reading the file, for `safeprio model --check`:
+/// each entry is one sentence naming the link or joint concerned.
+struct LoadReport {
+  std::vector<std::string> merged;    ///< links merged into one body, link tensors judged on the merged body
+  std::vector<std::string> repaired;  ///< inertia tensors changed (--inertia repair)
+  std::vector<std::string> ignored;   ///< data not simulated: zero-mass inertias, mimic couplings, warned tensors
+  std::vector<JointClearance> clearances;  ///< filled when LoadOptions::check is set
+};
+
 class RobotModel {
  public:
   /// Number of actuated joints (= bodies).
@@ -137,6 +159,7 @@ class RobotModel {
   const std::string& name() const { return name_; }
   const std::string& source_file() const { return source_file_; }
   double load_time_s() const { return load_time_s_; }
+  const LoadReport& load_report() const { return report_; }
 
   /// Joint-space vectors sized dof(): lower/upper position, velocity, effort limits.
   Eigen::VectorXd lower_limits() const;
@@ -149,6 +172,7 @@ class RobotModel {
   std::string name_;
   std::string source_file_;
   double load_time_s_ = 0.0;
+  LoadReport report_;
   std::vector<Body> bodies_;
   MassProperties base_mass_;
   std::vector<CollisionShape> base_shapes_;
@@ -170,6 +194,7 @@ class ModelBuilder {
   void add_link(LinkFrame link);
   void add_locked(LockedJoint joint);
   void set_load_time(double seconds);
+  void set_load_report(LoadReport report);
   RobotModel finish();
 
  private:

@@ -11,6 +11,7 @@
 
 #include "safeprio/control/unified_framework.hpp"
 #include "safeprio/engine/model/obstacle.hpp"
+#include "safeprio/engine/model/urdf_loader.hpp"
 #include "safeprio/optimize/problem.hpp"
 
 #include <Eigen/Core>
@@ -42,6 +43,7 @@ struct RobotSpec {
   std::vector<std::string> actuated_joints;        ///< empty: every movable joint
   std::map<std::string, double> locked_positions;  ///< rad or m
   std::vector<PointSpec> points;
+  InertiaPolicy inertia = InertiaPolicy::kStrict;  ///< non-physical merged inertias (urdf_loader.hpp)
 };
 
 enum class TaskType { kCartesianPosition, kPosture };

@@ -23,6 +23,8 @@ struct Spelling {
   const char* text;
 };
 
+inline constexpr Spelling<InertiaPolicy> kInertiaPolicies[] = {
+    {InertiaPolicy::kStrict, "strict"}, {InertiaPolicy::kRepair, "repair"}, {InertiaPolicy::kWarn, "warn"}};
 inline constexpr Spelling<TaskType> kTaskTypes[] = {{TaskType::kCartesianPosition, "cartesian_position"},
                                                     {TaskType::kPosture, "posture"}};
 inline constexpr Spelling<ObstacleType> kObstacleTypes[] = {
