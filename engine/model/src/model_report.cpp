@@ -142,6 +142,25 @@ int print_load_check(std::ostream& out, const RobotModel& model) {
     out << "    FAR joint '" << c.joint << "': " << gap(c.parent_distance_m, c.parent_link) << ", "
         << gap(c.child_distance_m, c.child_link) << " (a mesh in the wrong frame, unit or scale?)\n";
   }
+  // A link mesh turned about its own origin keeps the joint on the child's
+  // shapes, so also list the largest gaps on the parent side: on a sound
+  // robot they are link frames placed at the far joint (DH-style), with a
+  // mesh in the wrong frame they are most of the joints.
+  std::vector<const JointClearance*> by_parent;
+  for (const auto& c : r.clearances) {
+    if (std::isfinite(c.parent_distance_m)) by_parent.push_back(&c);
+  }
+  std::sort(by_parent.begin(), by_parent.end(),
+            [](const JointClearance* a, const JointClearance* b) { return a->parent_distance_m > b->parent_distance_m; });
+  int beyond = 0;
+  for (const auto* c : by_parent) beyond += c->parent_distance_m > kJointClearanceWarning_m ? 1 : 0;
+  out << "  parent side alone: " << beyond << " of " << by_parent.size() << " joints beyond "
+      << 1e3 * kJointClearanceWarning_m << " mm from their parent link's shapes";
+  for (std::size_t i = 0; i < std::min<std::size_t>(by_parent.size(), 3); ++i) {
+    out << (i == 0 ? "; largest: '" : ", '") << by_parent[i]->joint << "' " << 1e3 * by_parent[i]->parent_distance_m
+        << " mm";
+  }
+  out << "\n";
   return far;
 }
 

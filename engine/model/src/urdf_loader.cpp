@@ -579,7 +579,17 @@ class Loader {
     Eigen::LDLT<Eigen::MatrixXd> ldlt(mass);
     const Eigen::VectorXd d = ldlt.vectorD();
     if (ldlt.info() != Eigen::Success || d.minCoeff() <= 1e-12 * std::max(1.0, d.maxCoeff())) {
-      fail("the mass matrix at q = 0 is singular: some joint moves no inertia about its axis");
+      // M_ii is the inertia joint i moves about its axis: name the joints
+      // for which it vanishes.
+      std::string joints;
+      for (int i = 0; i < n; ++i) {
+        if (mass(i, i) <= 1e-12 * std::max(1.0, mass.diagonal().maxCoeff())) {
+          joints += (joints.empty() ? " (joint '" : ", '") + model.body(i).joint_name + "'";
+        }
+      }
+      fail("the mass matrix at q = 0 is singular: some joint moves no inertia about its axis" +
+           (joints.empty() ? std::string() : joints + ")") +
+           "; give the links it moves an <inertia> about that axis, or lock the joint (leave it out of --joints)");
     }
   }
 

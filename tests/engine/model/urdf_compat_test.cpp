@@ -460,6 +460,8 @@ TEST(UrdfCompat, CheckFlagsJointsFarFromTheirParentShapes) {
             std::string::npos)
       << out.str();
   EXPECT_NE(out.str().find("FAR joint 'l2_antenna_joint': 170.0 mm from link 'l2'"), std::string::npos) << out.str();
+  // On the parent side j2 is off too: 3 of the 4 joints.
+  EXPECT_NE(out.str().find("parent side alone: 3 of 4 joints beyond 50.0 mm"), std::string::npos) << out.str();
 }
 
 }  // namespace
