@@ -9,7 +9,6 @@
 
 #include <algorithm>
 #include <array>
-#include <cctype>
 #include <limits>
 #include <filesystem>
 #include <queue>
@@ -47,24 +46,19 @@ MeshVertices load_mesh(const std::string& path, const Eigen::Vector3d& scale) {
   // Only vertex positions matter for convex hulls: no normals, no UVs.
   importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TEXCOORDS |
                                                           aiComponent_COLORS | aiComponent_MATERIALS);
+  // COLLADA files state a unit and an up axis. assimp applies the unit
+  // through the root node's transform (kept: node transforms are applied
+  // below) and by default also turns the file into its y-up frame, which
+  // turned every Z_UP mesh −90° about x. URDF tools in ROS (RViz, MoveIt)
+  // ignore the up axis and take the coordinates as link-frame coordinates,
+  // and published files rely on it (docs/ROBOTS.md): so do we.
+  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
   const aiScene* scene = importer.ReadFile(path, aiProcess_RemoveComponent);
   if (scene == nullptr || scene->mRootNode == nullptr) {
     throw std::invalid_argument("mesh file '" + path + "' cannot be read: " + importer.GetErrorString());
   }
-  // COLLADA files state their unit and up axis; assimp applies both through
-  // the root node's transform, turning the file into its own y-up frame. A
-  // URDF link frame is z-up, so a COLLADA mesh is turned y-up → z-up once
-  // more: a Z_UP file then keeps its raw coordinates (times its unit), a Y_UP
-  // file has y turned into z and an X_UP file x into z, as the file's up axis
-  // says (and as Bullet's own URDF importer does). Other formats carry no up
-  // axis and are taken as they are.
-  std::string extension = std::filesystem::path(path).extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  aiMatrix4x4 root;
-  if (extension == ".dae") root = aiMatrix4x4(1, 0, 0, 0, 0, 0, -1, 0, 0, 1, 0, 0, 0, 0, 0, 1);
   MeshVertices out;
-  collect_node(*scene, *scene->mRootNode, root, scale, out);
+  collect_node(*scene, *scene->mRootNode, aiMatrix4x4(), scale, out);
   if (out.vertices_m.empty()) throw std::invalid_argument("mesh file '" + path + "' has no vertices");
   for (const auto& v : out.vertices_m) {
     if (!v.allFinite()) throw std::invalid_argument("mesh file '" + path + "' has a non-finite vertex");

@@ -118,8 +118,9 @@ void expect_same_extents(const Extents& a, const Extents& b, const std::string& 
 
 const std::vector<Eigen::Vector3d> kRaw = box_corners({-0.01, -0.02, 0.0}, {0.03, 0.05, 0.5});
 
-// COLLADA: the unit and the up axis are honoured exactly once, into the URDF's
-// z-up link frame; the same vertices as STL (no unit, no axis) are the truth.
+// COLLADA: the unit is applied exactly once and the up axis not at all (as
+// RViz and MoveIt read URDF meshes, and as published files rely on: see
+// docs/ROBOTS.md); the same vertices as STL (no unit, no axis) are the truth.
 TEST(UrdfCompat, ColladaUpAxisAndUnitAreHonouredOnce) {
   const std::string dir = compat_dir("dae");
   write_text(dir + "/box.stl", ascii_stl(kRaw));
@@ -136,19 +137,12 @@ TEST(UrdfCompat, ColladaUpAxisAndUnitAreHonouredOnce) {
   expect_same_extents(extents(load_mesh(dir + "/z_up_mm.dae", Eigen::Vector3d::Ones()).vertices_m), stl,
                       "Z_UP in mm vs STL");
 
-  // Y_UP: the file's +y is up, so it becomes +z (x stays x, right-handed).
+  // Y_UP and X_UP (assimp would turn both into its y-up frame).
   write_text(dir + "/y_up.dae", collada(kRaw, "Y_UP", 1.0));
-  std::vector<Eigen::Vector3d> y_up;
-  for (const auto& p : kRaw) y_up.emplace_back(p.x(), -p.z(), p.y());
-  expect_same_extents(extents(load_mesh(dir + "/y_up.dae", Eigen::Vector3d::Ones()).vertices_m), extents(y_up),
-                      "Y_UP");
-
-  // X_UP: the file's +x becomes +z.
-  write_text(dir + "/x_up.dae", collada(kRaw, "X_UP", 1.0));
-  std::vector<Eigen::Vector3d> x_up;
-  for (const auto& p : kRaw) x_up.emplace_back(-p.y(), -p.z(), p.x());
-  expect_same_extents(extents(load_mesh(dir + "/x_up.dae", Eigen::Vector3d::Ones()).vertices_m), extents(x_up),
-                      "X_UP");
+  expect_same_extents(extents(load_mesh(dir + "/y_up.dae", Eigen::Vector3d::Ones()).vertices_m), stl, "Y_UP vs STL");
+  write_text(dir + "/x_up_mm.dae", collada(mm, "X_UP", 0.001));
+  expect_same_extents(extents(load_mesh(dir + "/x_up_mm.dae", Eigen::Vector3d::Ones()).vertices_m), stl,
+                      "X_UP in mm vs STL");
 
   // URDF scale applies on top, per axis, in the link frame.
   expect_same_extents(extents(load_mesh(dir + "/z_up.dae", Eigen::Vector3d(2.0, 1.0, 0.5)).vertices_m),
@@ -438,13 +432,13 @@ TEST(UrdfCompat, MimicJointsAreLockedToTheirLeader) {
   EXPECT_NEAR(a.in_body.translation_m.x(), 0.03, 1e-15);
 }
 
-// The check flags a joint that lies far from its parent's shapes: here a Y_UP
-// mesh authored as if it were z-up.
+// The check flags a joint that lies far from its parent's shapes: here link
+// meshes exported turned −90° about x (y where z should be).
 TEST(UrdfCompat, CheckFlagsJointsFarFromTheirParentShapes) {
   const std::string dir = compat_dir("far");
-  // Authored z-up (l1 from z = 0 to 0.5, l2 from 0 to 0.4) but declared Y_UP.
-  write_text(dir + "/meshes/l1.dae", collada(box_corners({-0.03, -0.03, 0.0}, {0.03, 0.03, 0.5}), "Y_UP", 1.0));
-  write_text(dir + "/meshes/l2.dae", collada(box_corners({-0.03, -0.03, 0.0}, {0.03, 0.03, 0.4}), "Y_UP", 1.0));
+  // l1 should reach from z = 0 to 0.5 and l2 from 0 to 0.4; both lie along −y.
+  write_text(dir + "/meshes/l1.dae", collada(box_corners({-0.03, -0.5, -0.03}, {0.03, 0.0, 0.03}), "Z_UP", 1.0));
+  write_text(dir + "/meshes/l2.dae", collada(box_corners({-0.03, -0.4, -0.03}, {0.03, 0.0, 0.03}), "Z_UP", 1.0));
   const std::string xml = replaced(replaced(kArm, "MESH1", dir + "/meshes/l1.dae"),
                                    "<origin xyz=\"0 0 0.2\"/><geometry><cylinder radius=\"0.03\" length=\"0.4\"/>",
                                    "<geometry><mesh filename=\"" + dir + "/meshes/l2.dae\"/>");
