@@ -46,6 +46,13 @@ MeshVertices load_mesh(const std::string& path, const Eigen::Vector3d& scale) {
   // Only vertex positions matter for convex hulls: no normals, no UVs.
   importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TEXCOORDS |
                                                           aiComponent_COLORS | aiComponent_MATERIALS);
+  // COLLADA files state a unit and an up axis. assimp applies the unit
+  // through the root node's transform (kept: node transforms are applied
+  // below) and by default also turns the file into its y-up frame, which
+  // turned every Z_UP mesh −90° about x. URDF tools in ROS (RViz, MoveIt)
+  // ignore the up axis and take the coordinates as link-frame coordinates,
+  // and published files rely on it (docs/ROBOTS.md): so do we.
+  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
   const aiScene* scene = importer.ReadFile(path, aiProcess_RemoveComponent);
   if (scene == nullptr || scene->mRootNode == nullptr) {
     throw std::invalid_argument("mesh file '" + path + "' cannot be read: " + importer.GetErrorString());

@@ -4,6 +4,8 @@
 #include "safeprio/optimize/json_number.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <sstream>
 #include <iomanip>
 
 namespace safeprio::engine {
@@ -87,7 +89,80 @@ nlohmann::json model_report_json(const RobotModel& model, const Eigen::VectorXd&
                      {"jacobian", matrix_json(jacobian)}});
   }
   out["links"] = links;
+  out["load_report"] = load_report_json(model);
   return out;
+}
+
+nlohmann::json load_report_json(const RobotModel& model) {
+  const LoadReport& r = model.load_report();
+  nlohmann::json clearances = nlohmann::json::array();
+  for (const auto& c : r.clearances) {
+    auto finite_or_null = [](double d) { return std::isfinite(d) ? nlohmann::json(d) : nlohmann::json(); };
+    clearances.push_back({{"joint", c.joint},
+                          {"parent_link", c.parent_link},
+                          {"child_link", c.child_link},
+                          {"parent_distance_m", finite_or_null(c.parent_distance_m)},
+                          {"child_distance_m", finite_or_null(c.child_distance_m)}});
+  }
+  return {{"merged", r.merged}, {"repaired", r.repaired}, {"ignored", r.ignored}, {"clearances", clearances}};
+}
+
+int print_load_check(std::ostream& out, const RobotModel& model) {
+  const LoadReport& r = model.load_report();
+  auto section = [&out](const char* title, const std::vector<std::string>& items) {
+    out << "  " << title << " (" << items.size() << "):\n";
+    for (const auto& item : items) out << "    " << item << "\n";
+  };
+  section("merged", r.merged);
+  section("repaired", r.repaired);
+  section("ignored", r.ignored);
+  int far = 0;
+  int checked = 0;
+  double worst = 0.0;
+  for (const auto& c : r.clearances) {
+    if (!std::isfinite(c.distance_m())) continue;  // neither link has shapes
+    ++checked;
+    worst = std::max(worst, c.distance_m());
+    if (c.distance_m() > kJointClearanceWarning_m) ++far;
+  }
+  out << std::fixed << std::setprecision(1) << "  joint origins vs the collision shapes of the links they join: "
+      << checked << " joints checked, largest gap " << 1e3 * worst << " mm, " << far << " beyond "
+      << 1e3 * kJointClearanceWarning_m << " mm\n";
+  for (const auto& c : r.clearances) {
+    if (!std::isfinite(c.distance_m()) || c.distance_m() <= kJointClearanceWarning_m) continue;
+    auto gap = [](double d, const std::string& link) {
+      std::ostringstream text;
+      text << std::fixed << std::setprecision(1);
+      if (std::isfinite(d)) {
+        text << 1e3 * d << " mm from link '" << link << "'";
+      } else {
+        text << "link '" << link << "' has no shapes";
+      }
+      return text.str();
+    };
+    out << "    FAR joint '" << c.joint << "': " << gap(c.parent_distance_m, c.parent_link) << ", "
+        << gap(c.child_distance_m, c.child_link) << " (a mesh in the wrong frame, unit or scale?)\n";
+  }
+  // A link mesh turned about its own origin keeps the joint on the child's
+  // shapes, so also list the largest gaps on the parent side: on a sound
+  // robot they are link frames placed at the far joint (DH-style), with a
+  // mesh in the wrong frame they are most of the joints.
+  std::vector<const JointClearance*> by_parent;
+  for (const auto& c : r.clearances) {
+    if (std::isfinite(c.parent_distance_m)) by_parent.push_back(&c);
+  }
+  std::sort(by_parent.begin(), by_parent.end(),
+            [](const JointClearance* a, const JointClearance* b) { return a->parent_distance_m > b->parent_distance_m; });
+  int beyond = 0;
+  for (const auto* c : by_parent) beyond += c->parent_distance_m > kJointClearanceWarning_m ? 1 : 0;
+  out << "  parent side alone: " << beyond << " of " << by_parent.size() << " joints beyond "
+      << 1e3 * kJointClearanceWarning_m << " mm from their parent link's shapes";
+  for (std::size_t i = 0; i < std::min<std::size_t>(by_parent.size(), 3); ++i) {
+    out << (i == 0 ? "; largest: '" : ", '") << by_parent[i]->joint << "' " << 1e3 * by_parent[i]->parent_distance_m
+        << " mm";
+  }
+  out << "\n";
+  return far;
 }
 
 void print_model_report(std::ostream& out, const RobotModel& model, const Eigen::VectorXd& q,
@@ -100,6 +175,8 @@ void print_model_report(std::ostream& out, const RobotModel& model, const Eigen:
   out << std::setprecision(4) << "  total mass " << model.total_mass_kg() << " kg (base " << model.base_mass().mass_kg
       << " kg, base hull vertices " << hull_vertices(model.base_shapes()) << ")\n";
   out << "  dof " << model.dof() << "\n";
+  for (const auto& note : model.load_report().repaired) out << "  repaired: " << note << "\n";
+  for (const auto& note : model.load_report().ignored) out << "  ignored: " << note << "\n";
   out << "  " << std::left << std::setw(22) << "joint" << std::right << std::setw(12) << "lower" << std::setw(12)
       << "upper" << std::setw(12) << "velocity" << std::setw(12) << "effort" << std::setw(10) << "mass_kg"
       << std::setw(8) << "shapes" << std::setw(8) << "hull_v" << std::setw(10) << "hull_err" << "\n";
