@@ -15,6 +15,7 @@ option(SAFEPRIO_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(SAFEPRIO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
 include(Warnings)
 include(Sanitizers)
 include(Dependencies)
@@ -30,6 +31,8 @@ foreach(lib optimize control engine reports)
   endif()
 endforeach()
 add_subdirectory(cli)
+# `cmake --install`, the CMake package find_package(safeprio) and the .deb (CPack).
+include(SafeprioInstall)
 
 if(SAFEPRIO_BUILD_TESTS)
   enable_testing()

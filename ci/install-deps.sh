@@ -5,12 +5,15 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config git
+  ccache                              # compiler cache (the CI templates keep it between jobs)
   libeigen3-dev                       # linear algebra everywhere
   libnlopt-dev libnlopt-cxx-dev       # SLSQP baseline
   libbullet-dev libbullet-extras-dev  # multibody dynamics + GJK (bullet-float64)
   liburdfdom-dev liburdfdom-headers-dev  # URDF parsing
   libassimp-dev                       # STL / DAE / OBJ meshes
   libopencv-dev fonts-dejavu-core     # PNG reports, antialiased text
+  libxml2-utils                       # xmllint: JUnit files checked against assets/schemas/junit.xsd
+  chromium                            # headless browser: the HTML report test
   libcli11-dev                        # command line
   libyaml-cpp-dev nlohmann-json3-dev  # scenarios, results
   libtbb-dev                          # thread pool

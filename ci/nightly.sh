@@ -7,6 +7,12 @@
 #
 #   ci/nightly.sh
 #
+# Writes NIGHTLY_OUT/{bench,rb1,rb2,regression} with their reports, the JUnit
+# files NIGHTLY_OUT/bench-junit.xml and regress-junit.xml, and
+# NIGHTLY_OUT/<stage>.log, and
+# NIGHTLY_OUT/summary.md (one table of the stages and the key numbers), which
+# is also appended to $GITHUB_STEP_SUMMARY when that is set (GitHub Actions).
+#
 # Environment: BUILD_DIR (default build), NIGHTLY_OUT (default runs/nightly),
 # THREADS (worker threads per stage, default 2), JOBS (build parallelism, default 2).
 set -uo pipefail
@@ -23,23 +29,51 @@ safeprio="$build/bin/safeprio"
 mkdir -p "$out"
 
 status=0
+summary="$out/summary.md"
+printf '# safeprio nightly\n\n%s\n\n| stage | exit | time (s) |\n|---|---|---|\n' "$("$safeprio" version | head -n 1)" >"$summary"
 stage() {
   local name=$1
   shift
   local start=$SECONDS
   echo "nightly: $name: $*"
-  "$@"
-  local rc=$?
+  "$@" 2>&1 | tee "$out/$name.log"
+  local rc=${PIPESTATUS[0]}
   echo "nightly: $name: exit $rc after $((SECONDS - start)) s"
+  echo "| $name | $rc | $((SECONDS - start)) |" >>"$summary"
   [ "$rc" -gt "$status" ] && status=$rc
   return 0
 }
+# The run report's headline numbers, for the summary.
+key_numbers() {
+  local name=$1 report=$2
+  [ -f "$report" ] || return 0
+  echo "" >>"$summary"
+  echo "## $name" >>"$summary"
+  echo "" >>"$summary"
+  grep -E '^\| (best fitness|start fitness|violated constraints|evaluations|wall time)' "$report" >"$out/.rows" || true
+  if [ -s "$out/.rows" ]; then
+    printf '| quantity | value |\n|---|---|\n' >>"$summary"
+    cat "$out/.rows" >>"$summary"
+  fi
+  rm -f "$out/.rows"
+}
 
 "$safeprio" version
-stage bench "$safeprio" bench analytic --threads "$threads" --out "$out/bench"
+stage bench "$safeprio" bench analytic --threads "$threads" --out "$out/bench" --junit "$out/bench-junit.xml"
 stage rb1 "$safeprio" optimize assets/scenarios/rb1.yaml --threads "$threads" --quiet --out "$out/rb1"
 stage rb2 "$safeprio" optimize assets/scenarios/rb2.yaml --threads "$threads" --quiet --out "$out/rb2"
 stage regression env BUILD_DIR="$build" REGRESSION_OUT="$out/regression" \
-  bash ci/regression.sh --threads "$threads" --report
-echo "nightly: done, exit $status (reports: $out/*/report.md)"
+  bash ci/regression.sh --threads "$threads" --report --junit "$out/regress-junit.xml"
+key_numbers rb1 "$out/rb1/report.md"
+key_numbers rb2 "$out/rb2/report.md"
+if [ -f "$out/regression/regression.json" ]; then
+  printf '\n## regression\n\n```\n' >>"$summary"
+  grep -E "^(PASS|FAIL) " "$out/regression.log" >>"$summary" || true
+  printf '```\n' >>"$summary"
+fi
+printf '\nOverall exit status: %s (reports: report.md / report.html in each stage directory).\n' "$status" >>"$summary"
+if [ -n "${GITHUB_STEP_SUMMARY:-}" ]; then
+  cat "$summary" >>"$GITHUB_STEP_SUMMARY"
+fi
+echo "nightly: done, exit $status (reports: $out/*/report.md, summary: $summary)"
 exit "$status"

@@ -3,6 +3,7 @@
 #include "command.hpp"
 
 #include "safeprio/optimize/benchmark_suite.hpp"
+#include "safeprio/reports/junit.hpp"
 #include "safeprio/reports/report.hpp"
 
 #include <iostream>
@@ -18,7 +19,39 @@ struct BenchAnalyticOptions {
   std::string start;  // comma-separated coordinates, empty = the problem's feasible start
   std::string out;
   bool no_report = false;
+  std::string junit;
+  double min_success = 0.0;
 };
+
+// One test case per problem × algorithm (docs/CI.md). It fails when
+//  - a run's final best point is infeasible (summed violation m2 > τ): a
+//    constrained optimizer that hands back an unsafe answer is broken,
+//    whatever its objective; or
+//  - the success rate (feasible and f − f* within 1e-6 relative) is below
+//    --junit-min-success.
+reports::JunitSuite junit_suite(const optimize::BenchmarkResults& results, double min_success) {
+  reports::JunitSuite suite{"safeprio bench analytic", {}, {}};
+  const double tau = results.config.feasibility_tolerance;
+  for (const auto& row : optimize::summarize(results)) {
+    int infeasible = 0;
+    double wall = 0.0, worst_m2 = 0.0;
+    for (const auto& run : results.runs) {
+      if (run.problem != row.problem || run.algo != row.algo) continue;
+      wall += run.wall_s;
+      if (!(run.metrics.m2 <= tau)) ++infeasible;
+      if (!(run.metrics.m2 <= worst_m2)) worst_m2 = run.metrics.m2;
+    }
+    std::ostringstream text;
+    text << row.problem << " " << row.algo << ": success rate " << row.success_rate << " (" << row.n
+         << " runs, required >= " << min_success << "), " << infeasible << " runs end infeasible (m2 > tau = " << tau
+         << ", worst m2 " << worst_m2 << ")";
+    std::string message;
+    if (infeasible > 0) message = "FAIL " + text.str() + ": a final best point violates the constraints";
+    else if (row.success_rate < min_success) message = "FAIL " + text.str() + ": success rate too low";
+    suite.cases.push_back({"bench." + row.problem, row.algo, wall, !message.empty(), message, text.str()});
+  }
+  return suite;
+}
 
 Eigen::VectorXd parse_start(const std::string& text) {
   std::vector<double> values;
@@ -66,6 +99,13 @@ RunFunction setup_bench(CLI::App& bench) {
                        "published or found feasible start)");
   analytic->add_option("--out", opts->out, "Output directory (results.json, summary.csv)")->required();
   analytic->add_flag("--no-report", opts->no_report, "Do not render the PNG report");
+  auto* junit = analytic->add_option("--junit", opts->junit,
+                                     "Write a JUnit XML file: one test case per problem x algorithm, failing when a "
+                                     "run ends infeasible or the success rate is below --junit-min-success");
+  analytic->add_option("--junit-min-success", opts->min_success, "Success rate a JUnit test case requires")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str()
+      ->needs(junit);
 
   return [opts] {
     optimize::BenchmarkConfig config = opts->config;
@@ -77,11 +117,25 @@ RunFunction setup_bench(CLI::App& bench) {
               << " (absolute); success: feasible and f - f* <= 1e-6 max(1, |f*|)\n";
     std::cout << "wrote " << opts->out << "/results.json and summary.csv (" << results.runs.size() << " runs, "
               << results.wall_s << " s)\n";
+    int status = kSuccess;
+    if (!opts->junit.empty()) {
+      const reports::JunitSuite suite = junit_suite(results, opts->min_success);
+      reports::write_junit(opts->junit, {suite});
+      int failed = 0;
+      for (const auto& c : suite.cases) {
+        if (c.failed) {
+          std::cout << c.message << "\n";
+          ++failed;
+        }
+      }
+      std::cout << "wrote " << opts->junit << " (" << suite.cases.size() << " test cases, " << failed << " failed)\n";
+      if (failed > 0) status = kCheckFailed;
+    }
     if (!opts->no_report) {
       const auto files = reports::write_report(opts->out);
       std::cout << "report: " << files.size() << " files, " << opts->out << "/report.md" << "\n";
     }
-    return int{kSuccess};
+    return status;
   };
 }
 

@@ -1,5 +1,6 @@
 // `safeprio optimize SCENARIO`: learn safe task priorities for a scenario
 // (engine/experiment/experiment.hpp) and write the run directory (docs/FORMATS.md).
+#include "assets.hpp"
 #include "command.hpp"
 #include "safeprio/engine/experiment/checkpoint.hpp"
 #include "safeprio/engine/experiment/experiment.hpp"
@@ -192,7 +193,9 @@ int run_optimize_mpi(const OptimizeOptions& o) {
 
 RunFunction setup_optimize(CLI::App& app) {
   auto o = std::make_shared<OptimizeOptions>();
-  app.add_option("scenario", o->scenario, "Scenario file (YAML)")->required()->check(CLI::ExistingFile);
+  app.add_option("scenario", o->scenario, "Scenario file (YAML) or bundled scenario name (rb1, rb2)")
+      ->required()
+      ->transform(file_or_bundled("scenarios", ".yaml"));
   app.add_option("--algo", o->algo, "Optimizer by registry name (default: the scenario's)");
   app.add_option("--budget", o->budget, "Evaluations per repetition (default: the scenario's)")
       ->check(CLI::PositiveNumber);

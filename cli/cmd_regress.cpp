@@ -1,8 +1,10 @@
 // `safeprio regress BASELINE.json...`: regression tests of controller changes
 // against stored best fitnesses (engine/experiment/regression.hpp, docs/REGRESSION.md).
 // Exit 0 when every check passes, 1 when one fails, 2 for bad input.
+#include "assets.hpp"
 #include "command.hpp"
 #include "safeprio/engine/experiment/regression.hpp"
+#include "safeprio/reports/junit.hpp"
 #include "safeprio/reports/report.hpp"
 #include "safeprio/version.hpp"
 
@@ -22,6 +24,7 @@ struct RegressOptions {
   bool replay_only = false;
   int threads = 0;
   std::string out;
+  std::string junit;  ///< JUnit XML: one test case per check
   bool update = false;
   bool report = false;
   std::string create;  ///< a run directory or a scenario file
@@ -29,6 +32,20 @@ struct RegressOptions {
 };
 
 engine::Provenance provenance_now() { return {kVersion, kCommit, engine::utc_now_iso8601()}; }
+
+// One test case per check: classname the baseline's name, name the check,
+// failure message the FAIL line that the console shows.
+reports::JunitSuite junit_suite(const std::vector<engine::BaselineOutcome>& outcomes, const engine::Provenance& p) {
+  reports::JunitSuite suite{"safeprio regress", p.date, {}};
+  for (const auto& outcome : outcomes) {
+    for (const auto& c : outcome.checks) {
+      const std::string line = engine::describe(outcome, c);
+      suite.cases.push_back({fs::path(outcome.file).stem().string(), engine::check_name(c.kind), c.wall_s, !c.passed,
+                             c.passed ? std::string() : line, line});
+    }
+  }
+  return suite;
+}
 
 nlohmann::json read_result(const fs::path& file) {
   std::ifstream in(file);
@@ -63,8 +80,9 @@ int create_baseline(const RegressOptions& o) {
   return kSuccess;
 }
 
-int run_regress(const RegressOptions& o) {
+int run_regress(RegressOptions o) {
   if (!o.create.empty()) return create_baseline(o);
+  for (auto& file : o.baselines) file = resolve_file_or_bundled(file, "baselines", ".json");
   if (o.report && o.out.empty()) throw std::invalid_argument("--report needs --out DIR");
 
   // Every baseline and scenario is validated before anything runs, so that
@@ -104,6 +122,10 @@ int run_regress(const RegressOptions& o) {
     std::ofstream(file) << summary.dump(2) << "\n";
     std::cout << "wrote " << file.string() << "\n";
   }
+  if (!o.junit.empty()) {
+    reports::write_junit(o.junit, {junit_suite(outcomes, provenance)});
+    std::cout << "wrote " << o.junit << "\n";
+  }
 
   if (!o.update) return failed == 0 ? kSuccess : kCheckFailed;
   // An intentional change: store the new results, whatever the checks said,
@@ -125,12 +147,14 @@ int run_regress(const RegressOptions& o) {
 
 RunFunction setup_regress(CLI::App& app) {
   auto o = std::make_shared<RegressOptions>();
-  app.add_option("baselines", o->baselines, "Baseline files (assets/baselines/*.json)")->required();
+  app.add_option("baselines", o->baselines, "Baseline files (assets/baselines/*.json) or bundled baseline names (rb1, rb1_start, ...)")
+      ->required();
   auto* replay_only = app.add_flag("--replay-only", o->replay_only, "Only re-simulate the stored solutions");
   app.add_option("--threads", o->threads, "Worker threads for the optimizations (0 = all cores); results do not depend on it")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   auto* out = app.add_option("--out", o->out, "Write DIR/regression.json and each optimization's run directory DIR/<baseline name>");
+  auto* junit = app.add_option("--junit", o->junit, "Write a JUnit XML file: one test case per check, the FAIL line as failure message");
   auto* report = app.add_flag("--report", o->report, "Render the report of each optimization's run directory (needs --out)");
   auto* update = app.add_flag("--update", o->update,
                               "Rewrite the baselines from the new results (an intentional change); tolerances are kept");
@@ -147,7 +171,7 @@ RunFunction setup_regress(CLI::App& app) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str()
       ->needs(create);
-  create->excludes(replay_only)->excludes(out)->excludes(update)->excludes(report);
+  create->excludes(replay_only)->excludes(out)->excludes(update)->excludes(report)->excludes(junit);
   return [o] { return run_regress(*o); };
 }
 

@@ -1,6 +1,7 @@
 // `safeprio replay SCENARIO --result DIR/result.json`: re-simulates the stored
 // best solution and checks that fitness and constraint values are bitwise
 // equal to the stored ones (exit 1 if not).
+#include "assets.hpp"
 #include "command.hpp"
 #include "safeprio/engine/batch/batch_evaluator.hpp"
 
@@ -63,7 +64,9 @@ int run_replay(const ReplayOptions& o) {
 
 RunFunction setup_replay(CLI::App& app) {
   auto o = std::make_shared<ReplayOptions>();
-  app.add_option("scenario", o->scenario, "Scenario file (YAML)")->required()->check(CLI::ExistingFile);
+  app.add_option("scenario", o->scenario, "Scenario file (YAML) or bundled scenario name")
+      ->required()
+      ->transform(file_or_bundled("scenarios", ".yaml"));
   app.add_option("--result", o->result, "result.json of a run")->required()->check(CLI::ExistingFile);
   return [o] { return run_replay(*o); };
 }

@@ -1,5 +1,6 @@
 // `safeprio simulate SCENARIO --params v1,... | --result FILE [--out CSV]`:
 // one recorded rollout of given priority parameters.
+#include "assets.hpp"
 #include "command.hpp"
 #include "safeprio/engine/batch/batch_evaluator.hpp"
 
@@ -59,7 +60,9 @@ int run_simulate(const SimulateOptions& o) {
 
 RunFunction setup_simulate(CLI::App& app) {
   auto o = std::make_shared<SimulateOptions>();
-  app.add_option("scenario", o->scenario, "Scenario file (YAML)")->required()->check(CLI::ExistingFile);
+  app.add_option("scenario", o->scenario, "Scenario file (YAML) or bundled scenario name")
+      ->required()
+      ->transform(file_or_bundled("scenarios", ".yaml"));
   auto* params = app.add_option("--params", o->params, "Priority parameters v1,v2,... (task-major)")->delimiter(',');
   auto* result = app.add_option("--result", o->result, "Take best_params from a result.json")->check(CLI::ExistingFile);
   params->excludes(result);

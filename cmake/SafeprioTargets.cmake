@@ -10,10 +10,14 @@ function(safeprio_add_library name)
   endif()
   add_library(safeprio_${name} STATIC ${ARG_SOURCES})
   add_library(safeprio::${name} ALIAS safeprio_${name})
-  target_include_directories(safeprio_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_include_directories(safeprio_${name} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(safeprio_${name} PUBLIC ${ARG_PUBLIC_DEPS}
-                                         PRIVATE safeprio::warnings ${ARG_PRIVATE_DEPS})
-  set_target_properties(safeprio_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+                                         PRIVATE $<BUILD_INTERFACE:safeprio::warnings> ${ARG_PRIVATE_DEPS})
+  set_target_properties(safeprio_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${name})
+  # Installed with its headers and exported as safeprio::NAME (cmake/SafeprioInstall.cmake).
+  set_property(GLOBAL APPEND PROPERTY SAFEPRIO_INSTALL_TARGETS safeprio_${name})
+  set_property(GLOBAL APPEND PROPERTY SAFEPRIO_INSTALL_HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include)
 endfunction()
 
 # safeprio_add_gtest(NAME LIBRARY PREFIX LABEL SOURCES ... LIBS ...)

@@ -19,3 +19,5 @@ add_library(safeprio::engine ALIAS safeprio_engine)
 target_link_libraries(safeprio_engine INTERFACE
   safeprio::engine_model safeprio::engine_sim safeprio::engine_scenario
   safeprio::engine_rollout safeprio::engine_batch safeprio::engine_experiment)
+set_target_properties(safeprio_engine PROPERTIES EXPORT_NAME engine)
+set_property(GLOBAL APPEND PROPERTY SAFEPRIO_INSTALL_TARGETS safeprio_engine)

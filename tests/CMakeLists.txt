@@ -12,3 +12,12 @@ add_test(NAME layering.include_directions
 add_test(NAME layering.self_contained
          COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_self_contained.cmake)
 set_tests_properties(layering.include_directions layering.self_contained PROPERTIES LABELS unit)
+
+# The installed package (tests/install): the relocated prefix with the source
+# tree hidden, a consumer project built against it, the .deb files.
+set(SAFEPRIO_INSTALL_TEST ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh)
+add_test(NAME install.binary COMMAND bash ${SAFEPRIO_INSTALL_TEST} ${CMAKE_SOURCE_DIR} ${PROJECT_BINARY_DIR} binary)
+add_test(NAME install.consumer COMMAND bash ${SAFEPRIO_INSTALL_TEST} ${CMAKE_SOURCE_DIR} ${PROJECT_BINARY_DIR} consumer)
+add_test(NAME install.deb COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/deb_test.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(install.binary PROPERTIES LABELS integration TIMEOUT 300)
+set_tests_properties(install.consumer install.deb PROPERTIES LABELS slow TIMEOUT 900)

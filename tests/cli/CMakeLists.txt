@@ -12,7 +12,7 @@ set_tests_properties(cli.help cli.version cli.unknown_subcommand cli.no_subcomma
 # Integration tests that run the executable (its subcommands end to end).
 if(TARGET safeprio::engine AND TARGET safeprio::reports)
   safeprio_add_library_tests(cli LIBS safeprio::engine safeprio::reports nlohmann_json::nlohmann_json
-                             opencv_core opencv_imgproc opencv_imgcodecs)
+                             opencv_core opencv_imgproc opencv_imgcodecs yaml-cpp)
   if(TARGET cli_integration_tests)
     target_include_directories(cli_integration_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
   endif()

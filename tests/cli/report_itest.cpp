@@ -52,7 +52,7 @@ TEST(ReportCli, BenchAnalyticDirectory) {
   ASSERT_EQ(run("report \"" + dir.string() + "\"", dir.string() + ".report.log"), 0) << slurp(dir.string() + ".report.log");
   expect_pngs(dir, {"bench_TR2_metrics.png", "bench_TR2_convergence.png", "bench_g06_metrics.png",
                     "bench_g06_convergence.png"});
-  EXPECT_THAT(slurp(dir.string() + ".report.log"), HasSubstr("benchmark report: 5 files"));
+  EXPECT_THAT(slurp(dir.string() + ".report.log"), HasSubstr("benchmark report: 6 files"));
 }
 
 TEST(ReportCli, OptimizeRunDirectory) {

@@ -53,6 +53,7 @@ TEST(Report, EveryRunFigureIsProducedForASyntheticRunDirectory) {
   const auto files = write_report(dir);
   std::vector<std::string> expected = kRunFigures;
   expected.push_back("report.md");
+  expected.push_back("report.html");
   EXPECT_EQ(names(files), expected);
   expect_images(files);
   const std::string md = slurp(dir / "report.md");
@@ -94,7 +95,8 @@ TEST(Report, EveryBenchmarkFigureIsProducedForASyntheticBenchmarkDirectory) {
   EXPECT_EQ(detect_directory(dir), DirectoryKind::kBenchmark);
   const auto files = write_report(dir);
   EXPECT_EQ(names(files), (std::vector<std::string>{"bench_g06_metrics.png", "bench_g06_convergence.png",
-                                                    "bench_TR2_metrics.png", "bench_TR2_convergence.png", "report.md"}));
+                                                    "bench_TR2_metrics.png", "bench_TR2_convergence.png", "report.md",
+                                                    "report.html"}));
   expect_images(files);
   const std::string md = slurp(dir / "report.md");
   EXPECT_THAT(md, HasSubstr("| g06 | slsqp | 7 |"));
@@ -123,7 +125,7 @@ TEST(Report, MissingFilesGiveFiguresThatSayWhatIsMissing) {
   const fs::path dir = fresh_dir("run_log_only");
   testing::write_file(dir / "log.csv", testing::log_csv({}));
   const auto files = write_report(dir);
-  EXPECT_EQ(files.size(), kRunFigures.size() + 1);
+  EXPECT_EQ(files.size(), kRunFigures.size() + 2);
   expect_images(files);
   const std::string md = slurp(dir / "report.md");
   EXPECT_THAT(md, HasSubstr("**Missing input:**"));
@@ -146,7 +148,7 @@ TEST(Report, EmptyCsvNaNValuesAndNoRepetitionsDoNotBreakTheReport) {
                       "iteration,evaluations,sigma,axis_ratio,fitness,best_fitness,best_feasible_fitness,violation\n"
                       "0,10,nan,nan,nan,nan,nan,nan\n1,20,nan,nan,nan,nan,nan,nan\n");
   const auto files = write_report(dir);
-  EXPECT_EQ(files.size(), kRunFigures.size() + 1);
+  EXPECT_EQ(files.size(), kRunFigures.size() + 2);
   expect_images(files);
   const std::string md = slurp(dir / "report.md");
   EXPECT_THAT(md, HasSubstr("best_rollout.csv: empty file"));
@@ -203,7 +205,7 @@ TEST(Report, BenchmarkWithoutRunsStillGivesAFigure) {
   const fs::path dir = fresh_dir("bench_empty");
   testing::write_file(dir / "results.json", R"({"problems": [], "algos": [], "runs": []})");
   const auto files = write_report(dir);
-  ASSERT_EQ(files.size(), 2u);
+  ASSERT_EQ(files.size(), 3u);
   expect_images(files);
 }
 

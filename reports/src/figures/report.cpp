@@ -153,6 +153,9 @@ std::vector<std::filesystem::path> write_report(const std::filesystem::path& dir
   const auto md_path = dir / "report.md";
   write_text(md_path, md.str());
   written.push_back(md_path);
+  const auto html_path = dir / "report.html";
+  write_text(html_path, report_html(md.str(), dir));
+  written.push_back(html_path);
   return written;
 }
 

@@ -42,9 +42,15 @@ struct ReportOptions {
   bool load_robot = true;
 };
 
-/// Writes every figure of DIR plus DIR/report.md; returns the files written
-/// (PNGs in figure order, then report.md). Throws InputError when DIR is not
+/// Writes every figure of DIR plus DIR/report.md and DIR/report.html; returns
+/// the files written (PNGs in figure order, then report.md, report.html). Throws InputError when DIR is not
 /// a run or benchmark directory or results.json is unreadable.
 std::vector<std::filesystem::path> write_report(const std::filesystem::path& dir, const ReportOptions& options = {});
+
+/// report.md (as write_report writes it) as one self-contained HTML page:
+/// the images it names, read from `dir`, embedded as base64 data: URIs.
+std::string report_html(const std::string& markdown, const std::filesystem::path& dir);
+/// RFC 4648 base64 with padding.
+std::string base64_encode(const std::string& bytes);
 
 }  // namespace safeprio::reports

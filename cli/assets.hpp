@@ -1,0 +1,27 @@
+// Where the executable finds its bundled assets (robots, scenarios,
+// baselines, schemas): $SAFEPRIO_DATA_DIR when set, else share/safeprio
+// beside the executable's bin/ directory — the installed prefix, or the build
+// tree, which mirrors it. Never a path compiled into the binary, so an
+// installed prefix (or an unpacked .deb) can be moved.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <string>
+
+namespace safeprio::cli {
+
+/// The data directory; empty when neither $SAFEPRIO_DATA_DIR nor
+/// <exe>/../share/safeprio exists. `why` (if given) says what was looked at.
+std::filesystem::path data_dir(std::string* why = nullptr);
+
+/// A file argument that may also name a bundled asset: an existing file is
+/// kept as given; otherwise NAME resolves to DATA/<kind>/NAME<extension>
+/// (or DATA/<kind>/NAME). E.g. `safeprio optimize rb1` runs
+/// share/safeprio/scenarios/rb1.yaml. Fails naming both places looked at.
+CLI::Validator file_or_bundled(const std::string& kind, const std::string& extension);
+/// The same resolution outside option parsing; throws std::invalid_argument.
+std::string resolve_file_or_bundled(const std::string& value, const std::string& kind, const std::string& extension);
+
+}  // namespace safeprio::cli
