@@ -170,7 +170,7 @@ TEST(ReportHtml, HeadlessChromiumShowsEveryFigureOfARealRun) {
   const fs::path shot = dir / "screenshot.png";
   const auto chrome = run_command("cd " + dir.string() + " && HOME=" + dir.string() +
                                   " chromium --headless --no-sandbox --disable-gpu --hide-scrollbars "
-                                  "--window-size=1500,11000 --screenshot=" + shot.string() + " file://" +
+                                  "--window-size=1500,14000 --screenshot=" + shot.string() + " file://" +
                                   (dir / "alone.html").string());
   ASSERT_EQ(chrome.exit_code, 0) << chrome.output;
   const cv::Mat page = reports::testing::load(shot);

@@ -1,31 +1,13 @@
 #include "safeprio/reports/junit.hpp"
 
+#include "data/markup.hpp"
+
 #include <fstream>
 #include <iomanip>
 #include <sstream>
 
 namespace safeprio::reports {
 namespace {
-
-// Text and attribute values: the five XML escapes; control characters that
-// XML 1.0 forbids become spaces. UTF-8 passes through.
-std::string xml_escape(const std::string& s) {
-  std::string out;
-  out.reserve(s.size());
-  for (const char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\n' && c != '\r') out += ' ';
-        else out += c;
-    }
-  }
-  return out;
-}
 
 std::string seconds(double s) {
   std::ostringstream out;
@@ -56,18 +38,18 @@ std::string junit_xml(const std::vector<JunitSuite>& suites) {
       suite_failures += c.failed ? 1 : 0;
       suite_time += c.time_s > 0.0 ? c.time_s : 0.0;
     }
-    xml << "  <testsuite name=\"" << xml_escape(suite.name) << "\" tests=\"" << suite.cases.size() << "\" failures=\""
+    xml << "  <testsuite name=\"" << markup_escape(suite.name) << "\" tests=\"" << suite.cases.size() << "\" failures=\""
         << suite_failures << "\" errors=\"0\" skipped=\"0\" time=\"" << seconds(suite_time) << "\"";
-    if (!suite.timestamp.empty()) xml << " timestamp=\"" << xml_escape(suite.timestamp) << "\"";
+    if (!suite.timestamp.empty()) xml << " timestamp=\"" << markup_escape(suite.timestamp) << "\"";
     xml << ">\n";
     for (const auto& c : suite.cases) {
-      xml << "    <testcase classname=\"" << xml_escape(c.classname) << "\" name=\"" << xml_escape(c.name)
+      xml << "    <testcase classname=\"" << markup_escape(c.classname) << "\" name=\"" << markup_escape(c.name)
           << "\" time=\"" << seconds(c.time_s) << "\"";
       if (c.failed) {
-        xml << ">\n      <failure message=\"" << xml_escape(c.message) << "\" type=\"failure\">"
-            << xml_escape(c.details.empty() ? c.message : c.details) << "</failure>\n    </testcase>\n";
+        xml << ">\n      <failure message=\"" << markup_escape(c.message) << "\" type=\"failure\">"
+            << markup_escape(c.details.empty() ? c.message : c.details) << "</failure>\n    </testcase>\n";
       } else if (!c.details.empty()) {
-        xml << ">\n      <system-out>" << xml_escape(c.details) << "</system-out>\n    </testcase>\n";
+        xml << ">\n      <system-out>" << markup_escape(c.details) << "</system-out>\n    </testcase>\n";
       } else {
         xml << "/>\n";
       }

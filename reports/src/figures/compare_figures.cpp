@@ -94,17 +94,36 @@ ReportFigure convergence(const Side& a, const Side& b) {
   return f;
 }
 
-ReportFigure priorities(const Side& a, const Side& b) {
-  const auto tasks = union_of(names_of(*a.run, "alpha_"), names_of(*b.run, "alpha_"));
-  ReportFigure f{"compare_priorities.png", "Task priorities α_i(t) of each run's best solution, one panel per task.",
-                 grid_figure(tasks.size(), 3, 520, 380, "Priorities: A (blue) vs B (orange, dashed)"), {}, {}};
-  for (std::size_t i = 0; i < tasks.size(); ++i) {
+// One panel per best_rollout.csv column <prefix><name> (a task), A and B on each.
+struct ColumnPanels {
+  std::string prefix, file, caption, title, panel_title, ylabel;
+  bool unit_range;  ///< include 0 … 1 (priorities), else just 0
+};
+
+ReportFigure column_panels(const Side& a, const Side& b, const ColumnPanels& spec) {
+  const auto names = union_of(names_of(*a.run, spec.prefix), names_of(*b.run, spec.prefix));
+  ReportFigure f{spec.file, spec.caption, grid_figure(names.size(), 3, 520, 380, spec.title + ": A (blue) vs B (orange, dashed)"),
+                 {}, {}};
+  for (std::size_t i = 0; i < names.size(); ++i) {
     Axes& ax = f.figure.axes(static_cast<int>(i));
-    ax.title("α of " + tasks[i]).xlabel("time t (s)").ylabel("priority α").include_y(0.0).include_y(1.0);
-    for (const Side* s : {&a, &b}) column_line(ax, *s, "alpha_" + tasks[i], 1.0, s->label);
+    ax.title(spec.panel_title + names[i]).xlabel("time t (s)").ylabel(spec.ylabel).include_y(0.0);
+    if (spec.unit_range) ax.include_y(1.0);
+    for (const Side* s : {&a, &b}) column_line(ax, *s, spec.prefix + names[i], 1.0, s->label);
   }
-  if (tasks.empty()) f.figure.at(0, 0).message("no alpha_<task> columns in either best_rollout.csv");
+  if (names.empty()) f.figure.at(0, 0).message("no " + spec.prefix + "<task> columns in either best_rollout.csv");
   return f;
+}
+
+ReportFigure priorities(const Side& a, const Side& b) {
+  return column_panels(a, b, {"alpha_", "compare_priorities.png",
+                              "Task priorities α_i(t) of each run's best solution, one panel per task.", "Priorities",
+                              "α of ", "priority α", true});
+}
+
+ReportFigure errors(const Side& a, const Side& b) {
+  return column_panels(a, b, {"err_", "compare_errors.png",
+                              "Task error norms ‖e_i(t)‖ of each run's best solution, one panel per task.", "Task errors",
+                              "error of ", "‖e‖ (m or rad)", false});
 }
 
 ReportFigure torques(const Side& a, const Side& b) {
@@ -131,19 +150,6 @@ ReportFigure torques(const Side& a, const Side& b) {
       column_line(ax, *s, "u_" + joints[i], 1.0 / effort, s->label);
     }
   }
-  return f;
-}
-
-ReportFigure errors(const Side& a, const Side& b) {
-  const auto tasks = union_of(names_of(*a.run, "err_"), names_of(*b.run, "err_"));
-  ReportFigure f{"compare_errors.png", "Task error norms ‖e_i(t)‖ of each run's best solution, one panel per task.",
-                 grid_figure(tasks.size(), 3, 520, 380, "Task errors: A (blue) vs B (orange, dashed)"), {}, {}};
-  for (std::size_t i = 0; i < tasks.size(); ++i) {
-    Axes& ax = f.figure.axes(static_cast<int>(i));
-    ax.title("error of " + tasks[i]).xlabel("time t (s)").ylabel("‖e‖ (m or rad)").include_y(0.0);
-    for (const Side* s : {&a, &b}) column_line(ax, *s, "err_" + tasks[i], 1.0, s->label);
-  }
-  if (tasks.empty()) f.figure.at(0, 0).message("no err_<task> columns in either best_rollout.csv");
   return f;
 }
 

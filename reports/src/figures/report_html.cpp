@@ -5,6 +5,9 @@
 // paragraphs, `code` and **bold**.
 #include "safeprio/reports/report.hpp"
 
+#include "data/markup.hpp"
+
+#include <algorithm>
 #include <fstream>
 #include <iterator>
 #include <sstream>
@@ -12,19 +15,7 @@
 namespace safeprio::reports {
 namespace {
 
-std::string html_escape(const std::string& s) {
-  std::string out;
-  for (const char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
+std::string html_escape(const std::string& s) { return markup_escape(s); }
 
 // `code`, **bold** and the \| escape, on escaped text.
 std::string inline_html(const std::string& md) {
@@ -113,8 +104,11 @@ std::string report_html(const std::string& markdown, const std::filesystem::path
       body << "<table>\n";
       for (std::size_t r = 0; r < table.size(); ++r) {
         if (r == 1) continue;  // the |---| separator
+        const auto cells = table_cells(table[r]);
+        // A header of empty cells (a key-value table) is left out.
+        if (r == 0 && std::all_of(cells.begin(), cells.end(), [](const std::string& c) { return c.empty(); })) continue;
         body << "<tr>";
-        for (const auto& cell : table_cells(table[r])) {
+        for (const auto& cell : cells) {
           body << (r == 0 ? "<th>" : "<td>") << inline_html(cell) << (r == 0 ? "</th>" : "</td>");
         }
         body << "</tr>\n";
