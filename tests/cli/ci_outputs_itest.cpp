@@ -12,6 +12,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <regex>
 
@@ -137,20 +138,27 @@ TEST(BenchJunit, OneTestCasePerProblemAndAlgorithmFailingByTheDocumentedRule) {
   EXPECT_EQ(r.exit_code, failed > 0 ? 1 : 0) << r.output;
 }
 
-// Normalized correlation of `figure`, scaled to each width in [lo, hi], at
-// its best place in `shot`; the best over the widths (both images grey, /4).
-double best_match(const cv::Mat& shot, const cv::Mat& figure, int lo, int hi) {
-  cv::Mat g_shot, g_fig;
-  cv::cvtColor(shot, g_shot, cv::COLOR_BGR2GRAY);
-  cv::cvtColor(figure, g_fig, cv::COLOR_BGR2GRAY);
-  cv::resize(g_shot, g_shot, {}, 0.25, 0.25, cv::INTER_AREA);
+// Grey, blurred (so that the comparison does not depend on the image's
+// position modulo the reduction) and reduced 4 times.
+cv::Mat coarse(const cv::Mat& img) {
+  cv::Mat g;
+  cv::cvtColor(img, g, cv::COLOR_BGR2GRAY);
+  cv::GaussianBlur(g, g, {0, 0}, 3.0);
+  cv::resize(g, g, {}, 0.25, 0.25, cv::INTER_AREA);
+  return g;
+}
+
+// Best normalized correlation of `figure`, scaled to each width in
+// [lo, hi], anywhere in the coarse screenshot.
+double best_match(const cv::Mat& coarse_shot, const cv::Mat& figure, int lo, int hi) {
   double best = -1;
-  for (int w = lo; w <= hi; w += 4) {
-    const int tw = w / 4, th = static_cast<int>(std::lround(static_cast<double>(w) * figure.rows / figure.cols / 4));
-    if (tw < 8 || th < 8 || tw > g_shot.cols || th > g_shot.rows) continue;
-    cv::Mat t, score;
-    cv::resize(g_fig, t, {tw, th}, 0, 0, cv::INTER_AREA);
-    cv::matchTemplate(g_shot, t, score, cv::TM_CCOEFF_NORMED);
+  for (int w = lo; w <= hi; w += 2) {
+    const int h = static_cast<int>(std::lround(static_cast<double>(w) * figure.rows / figure.cols));
+    cv::Mat scaled, score;
+    cv::resize(figure, scaled, {w, h}, 0, 0, cv::INTER_AREA);
+    const cv::Mat t = coarse(scaled);
+    if (t.cols > coarse_shot.cols || t.rows > coarse_shot.rows) continue;
+    cv::matchTemplate(coarse_shot, t, score, cv::TM_CCOEFF_NORMED);
     double mx = 0;
     cv::minMaxLoc(score, nullptr, &mx);
     best = std::max(best, mx);
@@ -177,12 +185,15 @@ TEST(ReportHtml, HeadlessChromiumShowsEveryFigureOfARealRun) {
   ASSERT_FALSE(page.empty()) << chrome.output;
   ASSERT_EQ(page.cols, 1500);
   // Each figure shown at its own width, or scaled into the page's 1400 px column.
+  const cv::Mat coarse_page = coarse(page);
   for (const char* f : {"convergence.png", "priorities.png", "torques.png", "joints.png", "errors_distances.png",
                         "paths.png", "filmstrip.png", "cmaes.png", "summary.png"}) {
     const cv::Mat figure = reports::testing::load(dir / "run" / f);
     ASSERT_FALSE(figure.empty()) << f;
     const int shown = std::min(figure.cols, 1400);
-    EXPECT_GT(best_match(page, figure, shown - 48, shown + 4), 0.9) << f << " is not visible in " << shot;
+    const double match = best_match(coarse_page, figure, shown - 4, shown + 4);
+    EXPECT_GT(match, 0.95) << f << " is not visible in " << shot;
+    std::cout << "report.html in Chromium: " << f << " found with correlation " << match << "\n";
   }
 }
 

@@ -150,7 +150,9 @@ std::string check_template(const std::string& file) {
     EXPECT_TRUE(written.count(token)) << file << " keeps " << token << ", which none of its commands writes";
     ++kept;
   }
-  if (text.find("bash ci/nightly.sh") == std::string::npos) EXPECT_GT(kept, 0) << file << " keeps no JUnit file";
+  if (text.find("bash ci/nightly.sh") == std::string::npos) {
+    EXPECT_GT(kept, 0) << file << " keeps no JUnit file";
+  }
   return text;
 }
 
@@ -178,7 +180,13 @@ TEST(CiTemplates, GithubNightlyRunsNightlyShAndKeepsItsOutput) {
   EXPECT_NE(text.find("actions/cache"), std::string::npos);
   // The artifact directory is the one nightly.sh is told to write.
   EXPECT_EQ(doc["jobs"]["nightly"]["env"]["NIGHTLY_OUT"].as<std::string>(), "runs/nightly");
-  EXPECT_NE(text.find("path: runs/nightly"), std::string::npos);
+  bool uploaded = false;
+  for (const auto& step : doc["jobs"]["nightly"]["steps"]) {
+    if (step["uses"] && step["uses"].as<std::string>().rfind("actions/upload-artifact", 0) == 0) {
+      uploaded = step["with"]["path"].as<std::string>() == "runs/nightly";
+    }
+  }
+  EXPECT_TRUE(uploaded) << "runs/nightly is kept as an artifact";
 }
 
 TEST(CiTemplates, GitlabHasATestJobAndAScheduledNightlyJob) {
