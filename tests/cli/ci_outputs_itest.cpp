@@ -195,6 +195,20 @@ TEST(ReportHtml, HeadlessChromiumShowsEveryFigureOfARealRun) {
     EXPECT_GT(match, 0.95) << f << " is not visible in " << shot;
     std::cout << "report.html in Chromium: " << f << " found with correlation " << match << "\n";
   }
+  // Control: the same page with its images broken must not pass the same check.
+  std::string broken = read_all(dir / "alone.html");
+  for (std::size_t at = broken.find("base64,"); at != std::string::npos; at = broken.find("base64,", at + 8)) {
+    broken.replace(at, 7, "base64,!");
+  }
+  std::ofstream(dir / "broken.html") << broken;
+  const fs::path broken_shot = dir / "broken.png";
+  const auto chrome2 = run_command("cd " + dir.string() + " && HOME=" + dir.string() +
+                                   " chromium --headless --no-sandbox --disable-gpu --hide-scrollbars "
+                                   "--window-size=1500,14000 --screenshot=" + broken_shot.string() + " file://" +
+                                   (dir / "broken.html").string());
+  ASSERT_EQ(chrome2.exit_code, 0) << chrome2.output;
+  const cv::Mat convergence = reports::testing::load(dir / "run" / "convergence.png");
+  EXPECT_LT(best_match(coarse(reports::testing::load(broken_shot)), convergence, convergence.cols - 4, convergence.cols + 4), 0.8);
 }
 
 TEST(Compare, TwoRealRb1RunsOfDifferentSeedsAndARunWithItself) {
