@@ -50,7 +50,8 @@ key_numbers() {
   echo "" >>"$summary"
   echo "## $name" >>"$summary"
   echo "" >>"$summary"
-  grep -E '^\| (best fitness|start fitness|violated constraints|evaluations|wall time)' "$report" >"$out/.rows" || true
+  # The run table at the top of report.md, before the first figure's heading.
+  sed -n '1,/^## /p' "$report" | grep -E '^\| (best fitness|start fitness|violated constraints|evaluations|wall time) ' >"$out/.rows" || true
   if [ -s "$out/.rows" ]; then
     printf '| quantity | value |\n|---|---|\n' >>"$summary"
     cat "$out/.rows" >>"$summary"
