@@ -31,9 +31,10 @@ namespace {
 std::string resolve(std::string& value, const std::string& kind, const std::string& extension) {
   std::error_code ec;
   if (fs::is_regular_file(value, ec)) return {};
+  if (value.find('/') != std::string::npos) return "'" + value + "': no such file";
   std::string why;
   const fs::path data = data_dir(&why);
-  if (!data.empty() && value.find('/') == std::string::npos) {
+  if (!data.empty()) {
     for (const fs::path& candidate : {data / kind / (value + extension), data / kind / value}) {
       if (fs::is_regular_file(candidate, ec)) {
         value = candidate.string();
@@ -48,8 +49,14 @@ std::string resolve(std::string& value, const std::string& kind, const std::stri
 
 std::string resolve_file_or_bundled(const std::string& value, const std::string& kind, const std::string& extension) {
   std::string resolved = value;
-  if (const std::string error = resolve(resolved, kind, extension); !error.empty()) throw std::invalid_argument(error);
-  return resolved;
+  const std::string error = resolve(resolved, kind, extension);
+  if (error.empty()) return resolved;
+  // A path or file name is left to its reader, which says why it cannot be opened.
+  const bool bare_name = value.find('/') == std::string::npos &&
+                         (value.size() < extension.size() ||
+                          value.compare(value.size() - extension.size(), extension.size(), extension) != 0);
+  if (bare_name) throw std::invalid_argument(error);
+  return value;
 }
 
 CLI::Validator file_or_bundled(const std::string& kind, const std::string& extension) {

@@ -21,7 +21,9 @@ std::filesystem::path data_dir(std::string* why = nullptr);
 /// (or DATA/<kind>/NAME). E.g. `safeprio optimize rb1` runs
 /// share/safeprio/scenarios/rb1.yaml. Fails naming both places looked at.
 CLI::Validator file_or_bundled(const std::string& kind, const std::string& extension);
-/// The same resolution outside option parsing; throws std::invalid_argument.
+/// The same resolution outside option parsing: a bare NAME that resolves to
+/// nothing throws std::invalid_argument; a path (or NAME<extension>) that is
+/// no file is returned unchanged for its reader to report.
 std::string resolve_file_or_bundled(const std::string& value, const std::string& kind, const std::string& extension);
 
 }  // namespace safeprio::cli
