@@ -204,7 +204,7 @@ TEST(ReportHtml, HeadlessChromiumShowsEveryFigureOfARealRun) {
   const fs::path broken_shot = dir / "broken.png";
   const auto chrome2 = run_command("cd " + dir.string() + " && HOME=" + dir.string() +
                                    " chromium --headless --no-sandbox --disable-gpu --hide-scrollbars "
-                                   "--window-size=1500,14000 --screenshot=" + broken_shot.string() + " file://" +
+                                   "--window-size=1500,4000 --screenshot=" + broken_shot.string() + " file://" +
                                    (dir / "broken.html").string());
   ASSERT_EQ(chrome2.exit_code, 0) << chrome2.output;
   const cv::Mat convergence = reports::testing::load(dir / "run" / "convergence.png");
