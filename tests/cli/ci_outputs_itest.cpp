@@ -166,6 +166,14 @@ double best_match(const cv::Mat& coarse_shot, const cv::Mat& figure, int lo, int
   return best;
 }
 
+// Headless Chromium's screenshot of `page` in a 1500 px wide window.
+safeprio::test::CommandRun screenshot(const fs::path& page, const fs::path& png, int height) {
+  const std::string dir = page.parent_path().string();
+  return run_command("cd " + dir + " && HOME=" + dir + " chromium --headless --no-sandbox --disable-gpu --hide-scrollbars " +
+                     "--window-size=1500," + std::to_string(height) + " --screenshot=" + png.string() + " file://" +
+                     page.string());
+}
+
 TEST(ReportHtml, HeadlessChromiumShowsEveryFigureOfARealRun) {
   ASSERT_TRUE(have("chromium")) << "chromium missing: bash ci/install-deps.sh installs it";
   const fs::path dir = fresh_dir("html_rb1");
@@ -176,10 +184,7 @@ TEST(ReportHtml, HeadlessChromiumShowsEveryFigureOfARealRun) {
   // The page alone, away from its PNGs: everything it shows is inside it.
   fs::copy_file(html, dir / "alone.html");
   const fs::path shot = dir / "screenshot.png";
-  const auto chrome = run_command("cd " + dir.string() + " && HOME=" + dir.string() +
-                                  " chromium --headless --no-sandbox --disable-gpu --hide-scrollbars "
-                                  "--window-size=1500,14000 --screenshot=" + shot.string() + " file://" +
-                                  (dir / "alone.html").string());
+  const auto chrome = screenshot(dir / "alone.html", shot, 14000);
   ASSERT_EQ(chrome.exit_code, 0) << chrome.output;
   const cv::Mat page = reports::testing::load(shot);
   ASSERT_FALSE(page.empty()) << chrome.output;
@@ -202,10 +207,7 @@ TEST(ReportHtml, HeadlessChromiumShowsEveryFigureOfARealRun) {
   }
   std::ofstream(dir / "broken.html") << broken;
   const fs::path broken_shot = dir / "broken.png";
-  const auto chrome2 = run_command("cd " + dir.string() + " && HOME=" + dir.string() +
-                                   " chromium --headless --no-sandbox --disable-gpu --hide-scrollbars "
-                                   "--window-size=1500,4000 --screenshot=" + broken_shot.string() + " file://" +
-                                   (dir / "broken.html").string());
+  const auto chrome2 = screenshot(dir / "broken.html", broken_shot, 4000);
   ASSERT_EQ(chrome2.exit_code, 0) << chrome2.output;
   const cv::Mat convergence = reports::testing::load(dir / "run" / "convergence.png");
   EXPECT_LT(best_match(coarse(reports::testing::load(broken_shot)), convergence, convergence.cols - 4, convergence.cols + 4), 0.8);
