@@ -70,6 +70,7 @@ RunFunction setup_bench(CLI::App& bench) {
   return [opts] {
     optimize::BenchmarkConfig config = opts->config;
     if (!opts->start.empty()) config.start = parse_start(opts->start);
+    config.threads = capped_threads(config.threads);
     const optimize::BenchmarkResults results = optimize::run_benchmark(config);
     optimize::write_benchmark(opts->out, results);
     std::cout << optimize::summary_table(optimize::summarize(results));

@@ -11,6 +11,7 @@
 
 #include <unistd.h>
 
+#include <cctype>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -32,6 +33,7 @@ struct OptimizeOptions {
   long checkpoint_every = 200;
   long stop_after = 0;
   std::optional<std::string> resume;  ///< set by --resume; empty value: the --out directory
+  bool force = false;
   bool mpi = false;
 };
 
@@ -48,8 +50,16 @@ engine::Scenario load_with_overrides(const OptimizeOptions& o) {
   return scenario;
 }
 
+// A scenario name as one file name: no folders, no "..", nothing hidden.
+std::string safe_file_name(const std::string& name) {
+  std::string safe;
+  for (char c : name) safe += std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.' ? c : '_';
+  if (safe.empty() || safe.front() == '.') safe.insert(safe.begin(), '_');
+  return safe;
+}
+
 std::string out_dir(const OptimizeOptions& o, const engine::Scenario& scenario) {
-  std::string out = o.out.empty() ? "runs/" + scenario.name : o.out;
+  std::string out = o.out.empty() ? "runs/" + safe_file_name(scenario.name) : o.out;
   if (o.resume && !o.resume->empty()) {
     if (!o.out.empty() && std::filesystem::path(o.out).lexically_normal() !=
                               std::filesystem::path(*o.resume).lexically_normal())
@@ -62,7 +72,7 @@ std::string out_dir(const OptimizeOptions& o, const engine::Scenario& scenario) 
 int run_optimize(const OptimizeOptions& o, const engine::ScenarioModel& model, const std::string& out,
                  const engine::RemoteEvaluator* remote) {
   engine::ExperimentOptions options;
-  options.threads = o.threads;
+  options.threads = capped_threads(o.threads);
   options.out_dir = out;
   options.version = kVersion;
   options.progress = !o.quiet && isatty(STDERR_FILENO);
@@ -70,6 +80,7 @@ int run_optimize(const OptimizeOptions& o, const engine::ScenarioModel& model, c
   options.checkpoint_every = o.checkpoint_every;
   options.stop_after = o.stop_after;
   options.resume = o.resume.has_value();
+  options.force = o.force;
   options.remote = remote;
   const engine::ExperimentResult result = [&] {
     const engine::InterruptScope scope;
@@ -78,23 +89,27 @@ int run_optimize(const OptimizeOptions& o, const engine::ScenarioModel& model, c
   }();
 
   const auto& s = model.scenario();
-  if (result.status != engine::RunStatus::kComplete) {
+  if (result.status == engine::RunStatus::kAlreadyComplete) {
+    std::cout << out << ": the run is already complete (result.json, no checkpoint.json): nothing to resume\n";
+  } else if (result.status != engine::RunStatus::kComplete) {
     const bool stopped = result.status == engine::RunStatus::kStopped;
     std::cerr << (stopped ? "stopped after " + std::to_string(result.session_evaluations) + " evaluations (--stop-after)"
                           : "interrupted by signal " + std::to_string(result.interrupt_signal))
               << "; checkpoint written to " << result.checkpoint_file
               << "\nresume with the same command and --resume " << out << "\n";
     return stopped ? kStoppedExitCode : 128 + result.interrupt_signal;
+  } else {
+    std::cout << s.name << " with " << s.optimizer.algorithm << ": start fitness " << result.start.fitness
+              << ", best fitness " << result.best.fitness << ", " << result.best.violated_count() << " of "
+              << model.constraint_count() << " constraints violated, " << result.evaluations << " evaluations, "
+              << result.wall_s << " s\n";
   }
-  std::cout << s.name << " with " << s.optimizer.algorithm << ": start fitness " << result.start.fitness
-            << ", best fitness " << result.best.fitness << ", " << result.best.violated_count() << " of "
-            << model.constraint_count() << " constraints violated, " << result.evaluations << " evaluations, "
-            << result.wall_s << " s\n";
   if (!o.no_report) {
     const auto files = reports::write_report(out);
     std::cout << "report: " << files.size() << " files in " << out << "\n";
   }
-  std::cout << "wrote " << out << "/{config.yaml,log.csv,result.json,best_rollout.csv}\n";
+  if (result.status == engine::RunStatus::kComplete)
+    std::cout << "wrote " << out << "/{config.yaml,log.csv,result.json,best_rollout.csv}\n";
   return kSuccess;
 }
 
@@ -121,7 +136,7 @@ int run_optimize_mpi(const OptimizeOptions& o) {
   }
   const std::uint64_t fingerprint =
       model ? std::stoull(engine::fnv1a64_hex(engine::to_yaml(model->scenario()) + kVersion), nullptr, 16) : 0;
-  const int threads = engine::resolve_thread_count(o.threads);
+  const int threads = engine::resolve_thread_count(capped_threads(o.threads));
   const engine::RankAgreement agreement = engine::agree_on_experiment(session, error, fingerprint, threads);
   if (!agreement.agreed()) {
     if (!agreement.error.empty()) std::cerr << "safeprio: error: " << agreement.error << '\n';
@@ -162,6 +177,8 @@ RunFunction setup_optimize(CLI::App& app) {
                  "Continue the run in DIR (default: the --out directory) from its checkpoint.json; the result "
                  "equals an uninterrupted run's")
       ->expected(0, 1);
+  app.add_flag("--force", o->force,
+               "Replace the run in the --out directory (without it, a directory holding a run is refused)");
   app.add_flag("--mpi", o->mpi,
                "Share the evaluations with the other ranks of an mpirun job (docs/MPI.md); rank 0 writes the run");
   return [o] { return o->mpi ? run_optimize_mpi(*o) : run_optimize(*o); };

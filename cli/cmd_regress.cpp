@@ -3,6 +3,7 @@
 // Exit 0 when every check passes, 1 when one fails, 2 for bad input.
 #include "command.hpp"
 #include "safeprio/engine/experiment/regression.hpp"
+#include "safeprio/optimize/text.hpp"
 #include "safeprio/reports/report.hpp"
 #include "safeprio/version.hpp"
 
@@ -25,6 +26,7 @@ struct RegressOptions {
   bool update = false;
   bool report = false;
   std::string create;  ///< a run directory or a scenario file
+  bool force = false;  ///< --create may replace an existing BASELINE
   engine::BaselineTolerances tolerances;
 };
 
@@ -44,6 +46,9 @@ nlohmann::json read_result(const fs::path& file) {
 int create_baseline(const RegressOptions& o) {
   if (o.baselines.size() != 1) throw std::invalid_argument("--create writes exactly one BASELINE file");
   const std::string& file = o.baselines.front();
+  if (!o.force && fs::exists(file))
+    throw std::invalid_argument(file + ": exists already; --create does not replace a baseline without --force "
+                                "(--update rewrites baselines from new results)");
   engine::Baseline b;
   if (fs::is_directory(o.create)) {
     const fs::path result_file = fs::path(o.create) / "result.json";
@@ -84,7 +89,7 @@ int run_regress(const RegressOptions& o) {
   for (const auto& b : baselines) {
     engine::RegressionOptions ro;
     ro.replay_only = o.replay_only;
-    ro.threads = o.threads;
+    ro.threads = capped_threads(o.threads);
     ro.version = kVersion;
     if (!o.out.empty() && b.kind == engine::BaselineKind::kOptimization && !o.replay_only)
       ro.run_dir = (fs::path(o.out) / fs::path(b.file).stem()).string();
@@ -101,7 +106,7 @@ int run_regress(const RegressOptions& o) {
   if (!o.out.empty()) {
     fs::create_directories(o.out);
     const fs::path file = fs::path(o.out) / "regression.json";
-    std::ofstream(file) << summary.dump(2) << "\n";
+    optimize::write_text(file, summary.dump(2) + "\n");
     std::cout << "wrote " << file.string() << "\n";
   }
 
@@ -147,6 +152,7 @@ RunFunction setup_regress(CLI::App& app) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str()
       ->needs(create);
+  app.add_flag("--force", o->force, "With --create: replace an existing BASELINE file")->needs(create);
   create->excludes(replay_only)->excludes(out)->excludes(update)->excludes(report);
   return [o] { return run_regress(*o); };
 }

@@ -20,7 +20,12 @@ enum ExitCode : int {
   kSuccess = 0,      ///< the command did what was asked
   kCheckFailed = 1,  ///< ran fine, but a check (regression, tolerance) failed
   kBadInput = 2,     ///< bad usage or bad input (file, option value, model)
+  kWriteFailed = 74,  ///< an output file could not be written (sysexits.h EX_IOERR: disk full, read-only, ...)
 };
+
+/// --threads N as run: N capped at engine::max_thread_count(), with a note on
+/// stderr when capped (results do not depend on the thread count).
+int capped_threads(int requested);
 
 /// What a subcommand's setup leaves behind: the action to run once parsed.
 using RunFunction = std::function<int()>;

@@ -1,6 +1,8 @@
 // Thin entry point: builds the CLI11 app from the subcommand table, parses,
 // runs the chosen subcommand and maps failures to exit codes.
 #include "command.hpp"
+#include "safeprio/engine/batch/batch_evaluator.hpp"
+#include "safeprio/optimize/file_output.hpp"
 #include "safeprio/version.hpp"
 
 #include <algorithm>
@@ -8,6 +10,14 @@
 #include <iostream>
 
 namespace safeprio::cli {
+int capped_threads(int requested) {
+  const int most = engine::max_thread_count();
+  if (requested <= most) return requested;
+  std::cerr << "safeprio: note: --threads " << requested << " capped to " << most
+            << " (4 per hardware thread; results do not depend on it)\n";
+  return most;
+}
+
 std::vector<Command>& command_table() {
   static std::vector<Command> table;
   return table;
@@ -38,6 +48,10 @@ int main(int argc, char** argv) {
   }
   try {
     return chosen ? chosen() : kBadInput;
+  } catch (const safeprio::optimize::WriteError& e) {
+    // The files written before are intact (optimize/file_output.hpp).
+    std::cerr << "safeprio: error: " << e.what() << '\n';
+    return kWriteFailed;
   } catch (const std::exception& e) {
     std::cerr << "safeprio: error: " << e.what() << '\n';
     return kBadInput;

@@ -1,7 +1,8 @@
 #include "safeprio/optimize/text.hpp"
 
+#include "safeprio/optimize/file_output.hpp"
+
 #include <cmath>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 
@@ -15,12 +16,6 @@ std::string format_number(double value, int precision) {
   return out.str();
 }
 
-void write_text(const std::filesystem::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw std::runtime_error(path.string() + ": cannot write");
-  out << text;
-  out.close();
-  if (!out) throw std::runtime_error(path.string() + ": cannot write");
-}
+void write_text(const std::filesystem::path& path, const std::string& text) { write_file_atomic(path, text); }
 
 }  // namespace safeprio::optimize

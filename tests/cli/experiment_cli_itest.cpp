@@ -128,9 +128,18 @@ TEST(OptimizeCli, StopAfterExitsWithSeventyFiveAndResumeFinishesTheSameRun) {
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
   EXPECT_EQ(comparable_files(whole), comparable_files(split));
 
+  // A complete run has nothing to resume: success, nothing rewritten.
+  const auto before = fs::last_write_time(split / "result.json");
   const CommandRun again = run_cli(run + "--out " + split.string() + " --resume");
-  EXPECT_EQ(again.exit_code, 2) << again.output;
-  EXPECT_NE(again.output.find("no checkpoint to resume from"), std::string::npos) << again.output;
+  EXPECT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NE(again.output.find("the run is already complete"), std::string::npos) << again.output;
+  EXPECT_EQ(fs::last_write_time(split / "result.json"), before);
+  EXPECT_EQ(comparable_files(whole), comparable_files(split));
+
+  // Nothing to resume in a directory that does not exist.
+  const CommandRun missing = run_cli(run + "--resume " + (split / "no_such_run").string());
+  EXPECT_EQ(missing.exit_code, 2) << missing.output;
+  EXPECT_NE(missing.output.find("no checkpoint to resume from"), std::string::npos) << missing.output;
 }
 
 // Ctrl-C: the run checkpoints at the next iteration boundary and exits with

@@ -24,8 +24,11 @@ struct BatchEvaluator::Arena {
   tbb::task_arena arena;
 };
 
+int max_thread_count() { return 4 * static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+
 int resolve_thread_count(int threads) {
-  return threads >= 1 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return threads >= 1 ? std::min(threads, max_thread_count())
+                      : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
 BatchEvaluator::BatchEvaluator(const RolloutProblem& problem, int threads, const RemoteEvaluator* remote)

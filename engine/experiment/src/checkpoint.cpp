@@ -1,5 +1,6 @@
 #include "safeprio/engine/experiment/checkpoint.hpp"
 
+#include "safeprio/optimize/file_output.hpp"
 #include "safeprio/optimize/json_number.hpp"
 
 #include <cstdio>
@@ -149,16 +150,7 @@ Checkpoint checkpoint_from_json(const json& j, const std::string& file) {
 }
 
 void write_checkpoint(const std::string& file, const Checkpoint& checkpoint) {
-  const std::string temporary = file + ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    out << to_json(checkpoint).dump() << '\n';
-    out.flush();
-    if (!out) throw std::runtime_error(temporary + ": cannot write the checkpoint");
-  }
-  std::error_code error;
-  std::filesystem::rename(temporary, file, error);
-  if (error) throw std::runtime_error(file + ": cannot replace the checkpoint: " + error.message());
+  optimize::write_file_atomic(file, to_json(checkpoint).dump() + '\n', optimize::Durability::kSync);
 }
 
 Checkpoint read_checkpoint(const std::string& file) {
@@ -166,6 +158,12 @@ Checkpoint read_checkpoint(const std::string& file) {
   if (!in)
     throw CheckpointError(file + ": no checkpoint to resume from (the run finished, was never checkpointed, or "
                                  "the directory is wrong)");
+  // A checkpoint holds optimizer states and unwritten log rows: far below this.
+  constexpr std::uintmax_t kMaxBytes = std::uintmax_t{1} << 30;
+  std::error_code error;
+  if (const std::uintmax_t size = std::filesystem::file_size(file, error); !error && size > kMaxBytes)
+    throw CheckpointError(file + ": " + std::to_string(size) + " bytes, more than a checkpoint can be (" +
+                          std::to_string(kMaxBytes) + ")");
   std::stringstream text;
   text << in.rdbuf();
   json j;

@@ -10,7 +10,10 @@
 
 #include <oneapi/tbb/parallel_for.h>
 
+#include <filesystem>
+#include <fstream>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
 
 namespace safeprio::engine {
@@ -75,6 +78,19 @@ void restore(std::vector<Repetition>& reps, const Checkpoint& checkpoint, const 
   }
 }
 
+// A resume in a directory without a checkpoint: its config.yaml, if any,
+// must be this experiment's.
+void require_same_config(const std::string& dir, const std::string& config) {
+  const std::filesystem::path file = std::filesystem::path(dir) / "config.yaml";
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return;
+  std::stringstream text;
+  text << in.rdbuf();
+  if (text.str() != config)
+    throw CheckpointError(file.string() + ": cannot resume a different experiment: its scenario differs from this "
+                          "one (resume with the command that started the run)");
+}
+
 // The best feasible repetition (or the least violated one).
 int best_repetition(const std::vector<RepetitionResult>& repetitions) {
   int best = -1;
@@ -118,12 +134,26 @@ ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOpti
     const std::string config = to_yaml(s);
     RunFingerprint fingerprint{fnv1a64_hex(config), s.optimizer.algorithm, s.seed, s.optimizer.budget,
                                s.repetitions, options.version};
-    if (options.resume) {
+    if (options.resume && RunDirectory::state(options.out_dir) == RunDirectoryState::kAbsent)
+      RunDirectory::read_checkpoint(options.out_dir, fingerprint);  // throws: nothing to resume
+    // Locked before anything is read, so that what follows sees no other writer.
+    RunDirectory::Lock lock(options.out_dir);
+    const RunDirectoryState state = options.resume ? RunDirectory::state(options.out_dir) : RunDirectoryState::kNoRun;
+    if (state == RunDirectoryState::kComplete) {
+      require_same_config(options.out_dir, config);
+      out.status = RunStatus::kAlreadyComplete;
+      return out;
+    }
+    if (state == RunDirectoryState::kCheckpointed) {
       restored = RunDirectory::read_checkpoint(options.out_dir, fingerprint);
-      directory.emplace(RunDirectory::resume(options.out_dir, std::move(fingerprint), s.parameter_count(), restored));
+      directory.emplace(RunDirectory::resume(std::move(lock), options.out_dir, std::move(fingerprint),
+                                             s.parameter_count(), restored));
       restore(reps, restored, directory->checkpoint_file(), s.optimizer.algorithm);
     } else {
-      directory.emplace(RunDirectory::start(options.out_dir, config, std::move(fingerprint), s.parameter_count()));
+      // A resume of a run that died before its first checkpoint starts it again.
+      if (options.resume) require_same_config(options.out_dir, config);
+      directory.emplace(RunDirectory::start(std::move(lock), options.out_dir, config, std::move(fingerprint),
+                                            s.parameter_count(), options.force || options.resume, restored));
     }
   }
 

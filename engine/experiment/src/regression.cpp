@@ -1,6 +1,7 @@
 #include "safeprio/engine/experiment/regression.hpp"
 
 #include "safeprio/engine/batch/rollout_problem.hpp"
+#include "safeprio/optimize/file_output.hpp"
 #include "safeprio/optimize/json_number.hpp"
 #include "safeprio/optimize/text.hpp"
 
@@ -264,13 +265,7 @@ void write_baseline(const Baseline& baseline) {
   // Through a temporary file, so that a failed write never leaves half a baseline.
   const fs::path path(baseline.file);
   if (path.has_parent_path()) fs::create_directories(path.parent_path());
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << to_json(baseline).dump(2) << "\n";
-    if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
-  }
-  fs::rename(tmp, path);
+  optimize::write_file_atomic(path, to_json(baseline).dump(2) + "\n", optimize::Durability::kSync);
 }
 
 ScenarioModel load_baseline_scenario(const Baseline& b) {
@@ -416,6 +411,7 @@ BaselineOutcome check_baseline(const Baseline& b, const RegressionOptions& optio
   ExperimentOptions eo;
   eo.threads = options.threads;
   eo.out_dir = options.run_dir;
+  eo.force = true;  // regress --out DIR owns DIR/<baseline>: each check replaces its run
   eo.version = options.version;
   try {
     const ExperimentResult run = run_experiment(*model, eo);

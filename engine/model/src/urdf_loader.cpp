@@ -98,6 +98,11 @@ class Loader {
     ModelBuilder builder(urdf->getName(), label_);
     const urdf::Link& root = *urdf->getRoot();
     visit(root, -1, Pose{});
+    // The dynamics check below builds an n × n mass matrix.
+    constexpr std::size_t kMaxMovingBodies = 1000;
+    if (bodies_.size() > kMaxMovingBodies)
+      fail(std::to_string(bodies_.size()) + " actuated joints; at most " + std::to_string(kMaxMovingBodies) +
+           " are supported");
     order_bodies();
     MassProperties base_mass;
     std::vector<CollisionShape> base_shapes;
@@ -180,7 +185,39 @@ class Loader {
     return false;
   }
 
+  // Depth first from `link` (on `body` at `in_body`), with an explicit stack
+  // instead of recursion so that a chain of any length cannot overflow the
+  // call stack. A joint is handled right before its child's subtree, in the
+  // file's order: bodies are numbered depth first.
   void visit(const urdf::Link& link, int body, const Pose& in_body) {
+    struct Pending {
+      const urdf::Joint* joint;  // null: `link` itself
+      const urdf::Link* parent;
+      int body;
+      Pose in_body;
+    };
+    std::vector<Pending> stack{{nullptr, &link, body, in_body}};
+    while (!stack.empty()) {
+      const Pending next = stack.back();
+      stack.pop_back();
+      const urdf::Link* child = next.parent;
+      int child_body = next.body;
+      Pose child_pose = next.in_body;
+      if (next.joint != nullptr) {
+        const urdf::Joint& joint = *next.joint;
+        const auto found = std::find_if(next.parent->child_links.begin(), next.parent->child_links.end(),
+                                        [&](const auto& l) { return l->name == joint.child_link_name; });
+        if (found == next.parent->child_links.end()) fail("joint '" + joint.name + "': child link not found");
+        child = found->get();
+        enter_joint(joint, child_body, child_pose);
+      }
+      add_part(*child, child_body, child_pose);
+      for (auto it = child->child_joints.rbegin(); it != child->child_joints.rend(); ++it)
+        stack.push_back({it->get(), child, child_body, child_pose});
+    }
+  }
+
+  void add_part(const urdf::Link& link, int body, const Pose& in_body) {
     Part part;
     part.link = link.name;
     part.body = body;
@@ -193,48 +230,48 @@ class Loader {
       b.shapes.insert(b.shapes.end(), part.shapes.begin(), part.shapes.end());
     }
     parts_.push_back(std::move(part));
-    for (const auto& joint_ptr : link.child_joints) {
-      const urdf::Joint& joint = *joint_ptr;
-      const auto child = std::find_if(link.child_links.begin(), link.child_links.end(),
-                                      [&](const auto& l) { return l->name == joint.child_link_name; });
-      if (child == link.child_links.end()) fail("joint '" + joint.name + "': child link not found");
-      const Pose origin = in_body * to_pose(joint.parent_to_joint_origin_transform);
-      if (joint.type == urdf::Joint::FIXED) {
-        visit(**child, body, origin);
-        continue;
-      }
-      if (!is_movable(joint)) {
-        fail("joint '" + joint.name + "' has type '" + joint_type_name(joint.type) +
-             "'; expected revolute, continuous, prismatic or fixed");
-      }
-      const Eigen::Vector3d axis = to_eigen(joint.axis);
-      if (!(axis.norm() > 1e-9) || !axis.allFinite()) fail("joint '" + joint.name + "': <axis> is zero or not finite");
-      const Eigen::Vector3d unit_axis = axis.normalized();
-      if (actuated(joint.name)) {
-        Body b;
-        b.joint_name = joint.name;
-        b.link_name = joint.child_link_name;
-        b.parent = body;
-        b.type = joint.type == urdf::Joint::PRISMATIC ? JointType::kPrismatic : JointType::kRevolute;
-        b.rotation_in_parent = origin.rotation;
-        b.origin_in_parent_m = origin.translation_m;
-        b.axis = unit_axis;
-        b.limits = limits(joint);
-        bodies_.push_back(std::move(b));
-        visit(**child, static_cast<int>(bodies_.size()) - 1, Pose{});
-      } else {
-        const auto it = options_.locked_positions.find(joint.name);
-        const double value = it == options_.locked_positions.end() ? 0.0 : it->second;
-        locked_.push_back(LockedJoint{joint.name, value});
-        Pose motion;
-        if (joint.type == urdf::Joint::PRISMATIC) {
-          motion.translation_m = unit_axis * value;
-        } else {
-          motion.rotation = Eigen::AngleAxisd(value, unit_axis).toRotationMatrix();
-        }
-        visit(**child, body, origin * motion);
-      }
+  }
+
+  // `joint` from a link on `body` at `in_body`: leaves in them where its
+  // child link sits (a new body for an actuated joint).
+  void enter_joint(const urdf::Joint& joint, int& body, Pose& in_body) {
+    const Pose origin = in_body * to_pose(joint.parent_to_joint_origin_transform);
+    if (joint.type == urdf::Joint::FIXED) {
+      in_body = origin;
+      return;
     }
+    if (!is_movable(joint)) {
+      fail("joint '" + joint.name + "' has type '" + joint_type_name(joint.type) +
+           "'; expected revolute, continuous, prismatic or fixed");
+    }
+    const Eigen::Vector3d axis = to_eigen(joint.axis);
+    if (!(axis.norm() > 1e-9) || !axis.allFinite()) fail("joint '" + joint.name + "': <axis> is zero or not finite");
+    const Eigen::Vector3d unit_axis = axis.normalized();
+    if (actuated(joint.name)) {
+      Body b;
+      b.joint_name = joint.name;
+      b.link_name = joint.child_link_name;
+      b.parent = body;
+      b.type = joint.type == urdf::Joint::PRISMATIC ? JointType::kPrismatic : JointType::kRevolute;
+      b.rotation_in_parent = origin.rotation;
+      b.origin_in_parent_m = origin.translation_m;
+      b.axis = unit_axis;
+      b.limits = limits(joint);
+      bodies_.push_back(std::move(b));
+      body = static_cast<int>(bodies_.size()) - 1;
+      in_body = Pose{};
+      return;
+    }
+    const auto it = options_.locked_positions.find(joint.name);
+    const double value = it == options_.locked_positions.end() ? 0.0 : it->second;
+    locked_.push_back(LockedJoint{joint.name, value});
+    Pose motion;
+    if (joint.type == urdf::Joint::PRISMATIC) {
+      motion.translation_m = unit_axis * value;
+    } else {
+      motion.rotation = Eigen::AngleAxisd(value, unit_axis).toRotationMatrix();
+    }
+    in_body = origin * motion;
   }
 
   JointLimits limits(const urdf::Joint& joint) const {
@@ -511,6 +548,12 @@ RobotModel load_urdf_string(const std::string& xml, const std::string& label, co
 RobotModel load_urdf(const std::string& path, const LoadOptions& options) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ModelError(path + ": cannot open the URDF file");
+  // Far above any robot's description (the iCub's is about 0.2 MB).
+  constexpr std::uintmax_t kMaxBytes = 64u << 20;
+  std::error_code error;
+  if (const std::uintmax_t size = fs::file_size(path, error); !error && size > kMaxBytes)
+    throw ModelError(path + ": " + std::to_string(size) + " bytes; a URDF file may have at most " +
+                     std::to_string(kMaxBytes) + " bytes");
   std::ostringstream text;
   text << in.rdbuf();
   const fs::path base = fs::absolute(fs::path(path)).parent_path();

@@ -1,7 +1,8 @@
 #include "safeprio/engine/rollout/rollout.hpp"
 
+#include "safeprio/optimize/file_output.hpp"
+
 #include <cmath>
-#include <fstream>
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
@@ -23,16 +24,18 @@ std::size_t TimeSeries::column(const std::string& name) const {
   throw std::out_of_range("time series has no column '" + name + "'");
 }
 
-void TimeSeries::write_csv(const std::string& path) const {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error(path + ": cannot write");
+std::string TimeSeries::csv() const {
+  std::ostringstream out;
   for (std::size_t c = 0; c < columns.size(); ++c) out << (c ? "," : "") << columns[c];
   out << '\n' << std::setprecision(17);
   for (std::size_t r = 0; r < rows(); ++r) {
     for (std::size_t c = 0; c < columns.size(); ++c) out << (c ? "," : "") << at(r, c);
     out << '\n';
   }
+  return out.str();
 }
+
+void TimeSeries::write_csv(const std::string& path) const { optimize::write_file_atomic(path, csv()); }
 
 int RolloutResult::violated_count() const {
   int count = 0;

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <numbers>
 #include <optional>
 #include <sstream>
@@ -36,10 +37,15 @@ class Reader {
   }
 
   // Rejects keys outside `allowed`, suggesting the nearest one.
+  // and duplicate keys (yaml-cpp would keep the first silently).
   void check_keys(const YAML::Node& map, const std::string& path, const std::vector<std::string>& allowed) const {
     if (!map.IsMap()) fail(map, path, "expected a mapping");
+    std::map<std::string, int> lines;
     for (const auto& item : map) {
       const auto key = item.first.as<std::string>();
+      const auto [first, fresh] = lines.emplace(key, item.first.Mark().line + 1);
+      if (!fresh)
+        fail(item.first, join(path, key), "duplicate key (first given at line " + std::to_string(first->second) + ")");
       if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
       std::string best;
       int best_distance = std::numeric_limits<int>::max();
@@ -62,27 +68,38 @@ class Reader {
     return node;
   }
 
-  double number(const YAML::Node& node, const std::string& path) const {
+  // A finite number (`allow_infinity`: also .inf, for "no limit").
+  double number(const YAML::Node& node, const std::string& path, bool allow_infinity = false) const {
     if (!node.IsScalar()) fail(node, path, "expected a number");
     const std::string text = node.Scalar();
-    if (text == ".inf" || text == "inf") return std::numeric_limits<double>::infinity();
+    if (text == "-.inf" || text == "-inf") fail(node, path, "expected a finite number, got '" + text + "'");
+    if (text == ".inf" || text == "inf") {
+      if (allow_infinity) return std::numeric_limits<double>::infinity();
+      fail(node, path, "expected a finite number, got '" + text + "'");
+    }
+    double value = 0.0;
     try {
       std::size_t used = 0;
-      const double value = std::stod(text, &used);
+      value = std::stod(text, &used);
       if (used != text.size()) throw std::invalid_argument(text);
-      return value;
+    } catch (const std::out_of_range&) {
+      fail(node, path, "expected a finite number, got '" + text + "' (out of the double range)");
     } catch (const std::exception&) {
       fail(node, path, "expected a number, got '" + text + "'");
     }
+    if (!std::isfinite(value)) fail(node, path, "expected a finite number, got '" + text + "'");
+    return value;
   }
 
-  double number(const YAML::Node& map, const std::string& path, const std::string& key, double fallback) const {
+  double number(const YAML::Node& map, const std::string& path, const std::string& key, double fallback,
+                bool allow_infinity = false) const {
     const YAML::Node node = map[key];
-    return node.IsDefined() ? number(node, join(path, key)) : fallback;
+    return node.IsDefined() ? number(node, join(path, key), allow_infinity) : fallback;
   }
 
-  double positive(const YAML::Node& map, const std::string& path, const std::string& key, double fallback) const {
-    const double value = number(map, path, key, fallback);
+  double positive(const YAML::Node& map, const std::string& path, const std::string& key, double fallback,
+                  bool allow_infinity = false) const {
+    const double value = number(map, path, key, fallback, allow_infinity);
     if (!(value > 0.0)) fail(map[key], join(path, key), "expected a positive number, got " + std::to_string(value));
     return value;
   }
@@ -344,7 +361,7 @@ FitnessSpec parse_fitness(const Reader& r, const YAML::Node& node) {
     }
     term.weight = r.number(terms[i], tp, "weight", 1.0);
     if (!(term.weight >= 0.0)) r.fail(terms[i]["weight"], tp + ".weight", "expected a number >= 0");
-    term.clip = r.positive(terms[i], tp, "clip", std::numeric_limits<double>::infinity());
+    term.clip = r.positive(terms[i], tp, "clip", std::numeric_limits<double>::infinity(), true);
     term.scale = r.positive(terms[i], tp, "scale", 1.0);
     f.terms.push_back(term);
   }

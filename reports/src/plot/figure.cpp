@@ -3,6 +3,8 @@
 
 #include "plot/text_renderer.hpp"
 
+#include "safeprio/optimize/file_output.hpp"
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -908,10 +910,7 @@ std::vector<std::uint8_t> Figure::png() {
 
 void Figure::save(const std::filesystem::path& path) {
   const auto bytes = png();
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw std::runtime_error(path.string() + ": cannot open for writing");
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-  if (!out) throw std::runtime_error(path.string() + ": write failed");
+  optimize::write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 }  // namespace safeprio::reports

@@ -38,6 +38,16 @@ TEST(RegressCli, BaselineFromARunPassesAndWritesTheRunDirectory) {
   EXPECT_NE(b["provenance"]["commit"], "");
   EXPECT_EQ(b["solution"]["fitness"], read_json(dir / "run" / "result.json")["best_fitness"]);
 
+  // --create does not replace a baseline unless --force.
+  const std::string stored = testing::read_text(baseline.string());
+  const CommandRun again = run_safeprio("regress " + baseline.string() + " --create " + (dir / "run").string());
+  EXPECT_EQ(again.exit_code, 2) << again.output;
+  EXPECT_TRUE(contains(again.output, baseline.string() + ": exists already")) << again.output;
+  EXPECT_EQ(testing::read_text(baseline.string()), stored);
+  const CommandRun forced =
+      run_safeprio("regress " + baseline.string() + " --create " + (dir / "run").string() + " --force");
+  EXPECT_EQ(forced.exit_code, 0) << forced.output;
+
   const fs::path out = dir / "out";
   const CommandRun r = run_safeprio("regress " + baseline.string() + " --threads 2 --out " + out.string());
   EXPECT_EQ(r.exit_code, 0) << r.output;

@@ -12,8 +12,8 @@ namespace safeprio::optimize {
 /// notation); NaN is always spelled "nan" (never "-nan").
 std::string format_number(double value, int precision);
 
-/// Replaces `path` with `text`; throws std::runtime_error naming the file
-/// when it cannot be opened or written.
+/// Replaces `path` with `text` atomically (write_file_atomic in
+/// file_output.hpp); throws WriteError naming the file and the reason.
 void write_text(const std::filesystem::path& path, const std::string& text);
 
 }  // namespace safeprio::optimize

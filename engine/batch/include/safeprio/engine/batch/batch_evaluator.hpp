@@ -10,7 +10,11 @@
 
 namespace safeprio::engine {
 
-/// `threads`, or the hardware concurrency (at least 1) when threads < 1.
+/// The most threads an evaluator runs: 4 per hardware thread (more only
+/// cost memory; oneTBB fails on arenas of tens of thousands).
+int max_thread_count();
+/// `threads` capped at max_thread_count(), or the hardware concurrency (at
+/// least 1) when threads < 1.
 int resolve_thread_count(int threads);
 
 /// Evaluates a batch of candidates on a fixed number of threads (oneTBB),

@@ -76,8 +76,9 @@ nlohmann::json to_json(const Checkpoint& checkpoint);
 /// Parses and validates; `file` names it in messages. Throws CheckpointError.
 Checkpoint checkpoint_from_json(const nlohmann::json& json, const std::string& file);
 
-/// Writes `file` via a temporary in the same folder and a rename, so the file
-/// is always either the previous or the new checkpoint, never a torn one.
+/// Writes `file` via a temporary in the same folder, fsync and a rename, so
+/// the file is always either the previous or the new checkpoint, never a torn
+/// one. Throws optimize::WriteError.
 void write_checkpoint(const std::string& file, const Checkpoint& checkpoint);
 /// Reads `file`; throws CheckpointError naming it when missing or corrupt.
 Checkpoint read_checkpoint(const std::string& file);

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <iosfwd>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -33,8 +34,14 @@ struct ExperimentOptions {
   /// Stop once this call has done this many evaluations (summed over the
   /// repetitions; 0 = no limit): checkpoint and return RunStatus::kStopped.
   long stop_after = 0;
-  /// Continue from out_dir/checkpoint.json instead of starting afresh.
+  /// Continue from out_dir/checkpoint.json instead of starting afresh. A
+  /// directory without a checkpoint but with this experiment's result is
+  /// complete (RunStatus::kAlreadyComplete); one where the earlier session
+  /// died before its first checkpoint starts again from the beginning.
   bool resume = false;
+  /// Start afresh in an out_dir that holds a run (without it, such a
+  /// directory is refused with RunDirectoryError).
+  bool force = false;
   /// Polled at every iteration boundary; non-zero (a signal number) stops the
   /// run like stop_after, with RunStatus::kInterrupted.
   const std::atomic<int>* interrupt = nullptr;
@@ -47,6 +54,22 @@ enum class RunStatus {
   kComplete,     ///< every repetition finished; the run directory is complete
   kStopped,      ///< options.stop_after reached; checkpoint written
   kInterrupted,  ///< options.interrupt set; checkpoint written
+  kAlreadyComplete,  ///< options.resume of a complete run directory: nothing was done
+};
+
+/// A run directory that cannot be used: another process holds it, or it
+/// holds a run that a new one would replace (bad input: CLI exit 2).
+class RunDirectoryError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+/// What a run directory holds.
+enum class RunDirectoryState {
+  kAbsent,        ///< no such directory
+  kNoRun,         ///< no checkpoint.json and no result.json (empty, or a run that died before checkpointing)
+  kCheckpointed,  ///< checkpoint.json: resumable
+  kComplete,      ///< result.json and best_rollout.csv, no checkpoint.json
 };
 
 struct RepetitionResult {

@@ -36,6 +36,8 @@ struct TimeSeries {
   /// Index of a column; throws std::out_of_range when absent.
   std::size_t column(const std::string& name) const;
   /// CSV with a header line, full double precision.
+  std::string csv() const;
+  /// Replaces `path` with csv() atomically; throws optimize::WriteError.
   void write_csv(const std::string& path) const;
 };
 
