@@ -68,7 +68,8 @@ TEST(WriteText, AFileThatCannotBeWrittenIsNamed) {
     write_text(file, "x");
     FAIL() << "expected an error";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find(file.string() + ": cannot write"), std::string::npos) << e.what();
+    // Written through FILE.tmp and a rename (file_output.hpp), so the temporary is named.
+    EXPECT_EQ(std::string(e.what()), file.string() + ".tmp: cannot open for writing: No such file or directory");
   }
 }
 
