@@ -141,7 +141,7 @@ std::string command_for(const std::string& file, const std::string& options) {
 
 TEST(CrashResume, OneRepetitionKilledAtRandomInstantsResumesToTheSameFiles) {
   const CrashFigures f = kill_and_resume("one_rep", command_for("one_rep.yaml", "--budget 40 --reps 1 --threads 1"),
-                                         14, 13);
+                                         16, 13);
   EXPECT_GE(f.killed_while_running, 8);
   EXPECT_EQ(f.equal, 16);
 }
