@@ -99,6 +99,11 @@ class Loader {
     ModelBuilder builder(urdf->getName(), label_);
     const urdf::Link& root = *urdf->getRoot();
     visit(root, -1, Pose{});
+    // The dynamics check below builds an n × n mass matrix.
+    constexpr std::size_t kMaxMovingBodies = 1000;
+    if (bodies_.size() > kMaxMovingBodies)
+      fail(std::to_string(bodies_.size()) + " actuated joints; at most " + std::to_string(kMaxMovingBodies) +
+           " are supported");
     validate_body_inertias();
     note_merges();
     order_bodies();
@@ -186,8 +191,45 @@ class Loader {
     return false;
   }
 
-  void visit(const urdf::Link& link, int body, const Pose& in_body, const std::string& via = {},
-             int clearance = -1) {
+  // Depth first from `link` (on `body` at `in_body`), with an explicit stack
+  // instead of recursion so that a chain of any length cannot overflow the
+  // call stack. A joint is handled right before its child's subtree, in the
+  // file's order: bodies are numbered depth first.
+  void visit(const urdf::Link& link, int body, const Pose& in_body) {
+    struct Pending {
+      const urdf::Joint* joint;  // null: `link` itself
+      const urdf::Link* parent;
+      int body;
+      Pose in_body;
+      int clearance;  // the joint's entry in report_.clearances, or -1
+    };
+    std::vector<Pending> stack{{nullptr, &link, body, in_body, -1}};
+    while (!stack.empty()) {
+      const Pending next = stack.back();
+      stack.pop_back();
+      const urdf::Link* child = next.parent;
+      int child_body = next.body;
+      Pose child_pose = next.in_body;
+      std::string via;
+      if (next.joint != nullptr) {
+        const urdf::Joint& joint = *next.joint;
+        const auto found = std::find_if(next.parent->child_links.begin(), next.parent->child_links.end(),
+                                        [&](const auto& l) { return l->name == joint.child_link_name; });
+        if (found == next.parent->child_links.end()) fail("joint '" + joint.name + "': child link not found");
+        child = found->get();
+        via = enter_joint(joint, child_body, child_pose);
+      }
+      const std::vector<int> clearances = add_part(*child, child_body, child_pose, via, next.clearance);
+      for (std::size_t i = child->child_joints.size(); i-- > 0;)
+        stack.push_back({child->child_joints[i].get(), child, child_body, child_pose, clearances[i]});
+    }
+  }
+
+  // One link on `body` at `in_body`, reached through `via` (empty: a body's
+  // own link). Returns each child joint's entry in report_.clearances (-1
+  // without --check).
+  std::vector<int> add_part(const urdf::Link& link, int body, const Pose& in_body, const std::string& via,
+                            int clearance) {
     Part part;
     part.link = link.name;
     part.body = body;
@@ -200,11 +242,12 @@ class Loader {
       report_.clearances[static_cast<std::size_t>(clearance)].child_distance_m =
           distance_to_shapes(part.shapes, in_body.translation_m);
     }
-    std::map<std::string, int> clearance_of;  // child joint → its entry in the report
+    std::vector<int> clearance_of(link.child_joints.size(), -1);
     if (options_.check) {
-      for (const auto& joint_ptr : link.child_joints) {
+      for (std::size_t i = 0; i < link.child_joints.size(); ++i) {
+        const auto& joint_ptr = link.child_joints[i];
         const Eigen::Vector3d origin = in_body.apply(to_eigen(joint_ptr->parent_to_joint_origin_transform.position));
-        clearance_of[joint_ptr->name] = static_cast<int>(report_.clearances.size());
+        clearance_of[i] = static_cast<int>(report_.clearances.size());
         report_.clearances.push_back(JointClearance{joint_ptr->name, link.name, joint_ptr->child_link_name,
                                                     distance_to_shapes(part.shapes, origin), 0.0});
       }
@@ -215,52 +258,55 @@ class Loader {
       b.shapes.insert(b.shapes.end(), part.shapes.begin(), part.shapes.end());
     }
     parts_.push_back(std::move(part));
-    for (const auto& joint_ptr : link.child_joints) {
-      const urdf::Joint& joint = *joint_ptr;
-      const auto child = std::find_if(link.child_links.begin(), link.child_links.end(),
-                                      [&](const auto& l) { return l->name == joint.child_link_name; });
-      if (child == link.child_links.end()) fail("joint '" + joint.name + "': child link not found");
-      const Pose origin = in_body * to_pose(joint.parent_to_joint_origin_transform);
-      const int clearance_index = options_.check ? clearance_of.at(joint.name) : -1;
-      if (joint.type == urdf::Joint::FIXED) {
-        visit(**child, body, origin, "fixed joint '" + joint.name + "'", clearance_index);
-        continue;
-      }
-      if (!is_movable(joint)) {
-        fail("joint '" + joint.name + "' has type '" + joint_type_name(joint.type) +
-             "'; expected revolute, continuous, prismatic or fixed");
-      }
-      const Eigen::Vector3d axis = to_eigen(joint.axis);
-      if (!(axis.norm() > 1e-9) || !axis.allFinite()) fail("joint '" + joint.name + "': <axis> is zero or not finite");
-      const Eigen::Vector3d unit_axis = axis.normalized();
-      if (joint.mimic && actuated(joint.name) && !options_.actuated_joints.empty()) {
-        report_.ignored.push_back("joint '" + joint.name + "' mimics joint '" + joint.mimic->joint_name +
-                                  "' but is selected as actuated: it moves independently (no coupling simulated)");
-      }
-      if (actuated(joint.name) && !(joint.mimic && options_.actuated_joints.empty())) {
-        Body b;
-        b.joint_name = joint.name;
-        b.link_name = joint.child_link_name;
-        b.parent = body;
-        b.type = joint.type == urdf::Joint::PRISMATIC ? JointType::kPrismatic : JointType::kRevolute;
-        b.rotation_in_parent = origin.rotation;
-        b.origin_in_parent_m = origin.translation_m;
-        b.axis = unit_axis;
-        b.limits = limits(joint);
-        bodies_.push_back(std::move(b));
-        visit(**child, static_cast<int>(bodies_.size()) - 1, Pose{}, {}, clearance_index);
-      } else {
-        const double value = locked_position(joint);
-        locked_.push_back(LockedJoint{joint.name, value});
-        Pose motion;
-        if (joint.type == urdf::Joint::PRISMATIC) {
-          motion.translation_m = unit_axis * value;
-        } else {
-          motion.rotation = Eigen::AngleAxisd(value, unit_axis).toRotationMatrix();
-        }
-        visit(**child, body, origin * motion, "locked joint '" + joint.name + "'", clearance_index);
-      }
+    return clearance_of;
+  }
+
+  // `joint` from a link on `body` at `in_body`: leaves in them where its
+  // child link sits (a new body for an actuated joint) and returns how the
+  // child was merged into its parent's body ("fixed joint 'j'", "locked joint
+  // 'j'", or empty for a new body).
+  std::string enter_joint(const urdf::Joint& joint, int& body, Pose& in_body) {
+    const Pose origin = in_body * to_pose(joint.parent_to_joint_origin_transform);
+    if (joint.type == urdf::Joint::FIXED) {
+      in_body = origin;
+      return "fixed joint '" + joint.name + "'";
     }
+    if (!is_movable(joint)) {
+      fail("joint '" + joint.name + "' has type '" + joint_type_name(joint.type) +
+           "'; expected revolute, continuous, prismatic or fixed");
+    }
+    const Eigen::Vector3d axis = to_eigen(joint.axis);
+    if (!(axis.norm() > 1e-9) || !axis.allFinite()) fail("joint '" + joint.name + "': <axis> is zero or not finite");
+    const Eigen::Vector3d unit_axis = axis.normalized();
+    if (joint.mimic && actuated(joint.name) && !options_.actuated_joints.empty()) {
+      report_.ignored.push_back("joint '" + joint.name + "' mimics joint '" + joint.mimic->joint_name +
+                                "' but is selected as actuated: it moves independently (no coupling simulated)");
+    }
+    if (actuated(joint.name) && !(joint.mimic && options_.actuated_joints.empty())) {
+      Body b;
+      b.joint_name = joint.name;
+      b.link_name = joint.child_link_name;
+      b.parent = body;
+      b.type = joint.type == urdf::Joint::PRISMATIC ? JointType::kPrismatic : JointType::kRevolute;
+      b.rotation_in_parent = origin.rotation;
+      b.origin_in_parent_m = origin.translation_m;
+      b.axis = unit_axis;
+      b.limits = limits(joint);
+      bodies_.push_back(std::move(b));
+      body = static_cast<int>(bodies_.size()) - 1;
+      in_body = Pose{};
+      return {};
+    }
+    const double value = locked_position(joint);
+    locked_.push_back(LockedJoint{joint.name, value});
+    Pose motion;
+    if (joint.type == urdf::Joint::PRISMATIC) {
+      motion.translation_m = unit_axis * value;
+    } else {
+      motion.rotation = Eigen::AngleAxisd(value, unit_axis).toRotationMatrix();
+    }
+    in_body = origin * motion;
+    return "locked joint '" + joint.name + "'";
   }
 
   // A locked joint's position: the given one, else for a mimic joint
@@ -751,6 +797,12 @@ RobotModel load_urdf_string(const std::string& xml, const std::string& label, co
 RobotModel load_urdf(const std::string& path, const LoadOptions& options) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ModelError(path + ": cannot open the URDF file");
+  // Far above any robot's description (the iCub's is about 0.2 MB).
+  constexpr std::uintmax_t kMaxBytes = 64u << 20;
+  std::error_code error;
+  if (const std::uintmax_t size = fs::file_size(path, error); !error && size > kMaxBytes)
+    throw ModelError(path + ": " + std::to_string(size) + " bytes; a URDF file may have at most " +
+                     std::to_string(kMaxBytes) + " bytes");
   std::ostringstream text;
   text << in.rdbuf();
   const fs::path base = fs::absolute(fs::path(path)).parent_path();
