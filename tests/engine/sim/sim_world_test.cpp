@@ -46,6 +46,13 @@ TEST(SimWorld, BulletFollowsInverseDynamicsOnTheLwr) {
   expect_bullet_follows_inverse_dynamics(load_urdf(test::lwr_urdf()), 2);
 }
 
+TEST(SimWorld, BulletFollowsInverseDynamicsOnTheIcubUpperBody) {
+  LoadOptions options;
+  options.load_collision = false;
+  expect_bullet_follows_inverse_dynamics(
+      load_urdf(std::string(SAFEPRIO_SOURCE_DIR) + "/assets/robots/icub_upper_body/icub_upper_body.urdf", options), 3);
+}
+
 TEST(SimWorld, ViewFramesMatchBulletLinkPositions) {
   const RobotModel model = test::branchy_model();
   SimWorld world(model);
