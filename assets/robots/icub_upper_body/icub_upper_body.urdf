@@ -7,8 +7,12 @@
       <mass value="5.09143"/>
       <inertia ixx="0.0249124" ixy="-1.55458e-05" ixz="0.00170968" iyy="0.0139679" iyz="5.93488e-06" izz="0.0202112"/>
     </inertial>
-    <visual><geometry><mesh filename="meshes/root_link.stl"/></geometry></visual>
-    <collision><geometry><mesh filename="meshes/root_link.stl"/></geometry></collision>
+    <visual><geometry><mesh filename="meshes/root_link_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/root_link_0.stl"/></geometry></collision>
+    <visual><geometry><mesh filename="meshes/root_link_1.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/root_link_1.stl"/></geometry></collision>
+    <visual><geometry><mesh filename="meshes/root_link_2.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/root_link_2.stl"/></geometry></collision>
   </link>
   <joint name="torso_pitch" type="revolute">
     <parent link="root_link"/><child link="torso_1"/>
@@ -35,8 +39,8 @@
       <mass value="0.425685"/>
       <inertia ixx="0.000829234" ixy="2.37006e-08" ixz="9.25231e-08" iyy="0.000436517" iyz="-1.74814e-07" izz="0.000604802"/>
     </inertial>
-    <visual><geometry><mesh filename="meshes/torso_2.stl"/></geometry></visual>
-    <collision><geometry><mesh filename="meshes/torso_2.stl"/></geometry></collision>
+    <visual><geometry><mesh filename="meshes/torso_2_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/torso_2_0.stl"/></geometry></collision>
   </link>
   <joint name="torso_yaw" type="revolute">
     <parent link="torso_2"/><child link="chest"/>
@@ -50,8 +54,10 @@
       <mass value="9.44779"/>
       <inertia ixx="0.106414005811" ixy="0.000207839890695" ixz="0.000299615773137" iyy="0.0536125556182" iyz="-0.0127012139136" izz="0.0843074147579"/>
     </inertial>
-    <visual><geometry><mesh filename="meshes/chest.stl"/></geometry></visual>
-    <collision><geometry><mesh filename="meshes/chest.stl"/></geometry></collision>
+    <visual><geometry><mesh filename="meshes/chest_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/chest_0.stl"/></geometry></collision>
+    <visual><geometry><mesh filename="meshes/chest_1.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/chest_1.stl"/></geometry></collision>
   </link>
   <joint name="r_shoulder_pitch" type="revolute">
     <parent link="chest"/><child link="r_shoulder_1"/>
@@ -65,8 +71,8 @@
       <mass value="0.114862"/>
       <inertia ixx="2.24541e-05" ixy="-1.65173e-08" ixz="-3.55626e-06" iyy="2.29582e-05" iyz="-6.13337e-08" izz="1.00116e-05"/>
     </inertial>
-    <visual><geometry><mesh filename="meshes/r_shoulder_1.stl"/></geometry></visual>
-    <collision><geometry><mesh filename="meshes/r_shoulder_1.stl"/></geometry></collision>
+    <visual><geometry><mesh filename="meshes/r_shoulder_1_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/r_shoulder_1_0.stl"/></geometry></collision>
   </link>
   <joint name="r_shoulder_roll" type="revolute">
     <parent link="r_shoulder_1"/><child link="r_shoulder_2"/>
@@ -93,8 +99,8 @@
       <mass value="1.104234"/>
       <inertia ixx="0.000715257799036" ixy="3.29446878123e-06" ixz="0.000249446646967" iyy="0.00163688875633" iyz="8.78260935562e-07" izz="0.00145834153045"/>
     </inertial>
-    <visual><geometry><mesh filename="meshes/r_shoulder_3.stl"/></geometry></visual>
-    <collision><geometry><mesh filename="meshes/r_shoulder_3.stl"/></geometry></collision>
+    <visual><geometry><mesh filename="meshes/r_shoulder_3_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/r_shoulder_3_0.stl"/></geometry></collision>
   </link>
   <joint name="r_elbow" type="revolute">
     <parent link="r_shoulder_3"/><child link="r_elbow_1"/>
@@ -121,8 +127,8 @@
       <mass value="0.6347"/>
       <inertia ixx="0.000370044" ixy="-1.65419e-06" ixz="0.00010538" iyy="0.000672279" iyz="1.1456e-06" izz="0.000553637"/>
     </inertial>
-    <visual><geometry><mesh filename="meshes/r_forearm.stl"/></geometry></visual>
-    <collision><geometry><mesh filename="meshes/r_forearm.stl"/></geometry></collision>
+    <visual><geometry><mesh filename="meshes/r_forearm_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/r_forearm_0.stl"/></geometry></collision>
   </link>
   <joint name="r_wrist_pitch" type="revolute">
     <parent link="r_forearm"/><child link="r_wrist_1"/>
@@ -149,8 +155,10 @@
       <mass value="0.248289"/>
       <inertia ixx="0.000162381" ixy="-2.3536e-06" ixz="3.61526e-05" iyy="0.00043138" iyz="2.07146e-05" izz="0.00030575"/>
     </inertial>
-    <visual><geometry><mesh filename="meshes/r_hand.stl"/></geometry></visual>
-    <collision><geometry><mesh filename="meshes/r_hand.stl"/></geometry></collision>
+    <visual><geometry><mesh filename="meshes/r_hand_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/r_hand_0.stl"/></geometry></collision>
+    <visual><geometry><mesh filename="meshes/r_hand_1.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/r_hand_1.stl"/></geometry></collision>
   </link>
   <joint name="l_shoulder_pitch" type="revolute">
     <parent link="chest"/><child link="l_shoulder_1"/>
@@ -164,8 +172,8 @@
       <mass value="0.114882"/>
       <inertia ixx="2.24676e-05" ixy="-1.77064e-08" ixz="3.55951e-06" iyy="2.29712e-05" iyz="6.57597e-08" izz="1.00139e-05"/>
     </inertial>
-    <visual><geometry><mesh filename="meshes/l_shoulder_1.stl"/></geometry></visual>
-    <collision><geometry><mesh filename="meshes/l_shoulder_1.stl"/></geometry></collision>
+    <visual><geometry><mesh filename="meshes/l_shoulder_1_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/l_shoulder_1_0.stl"/></geometry></collision>
   </link>
   <joint name="l_shoulder_roll" type="revolute">
     <parent link="l_shoulder_1"/><child link="l_shoulder_2"/>
@@ -192,8 +200,8 @@
       <mass value="1.105929"/>
       <inertia ixx="0.000715590512711" ixy="-3.60194355486e-06" ixz="-0.000249646486134" iyy="0.00164141586116" iyz="2.42204533298e-06" izz="0.00146226773135"/>
     </inertial>
-    <visual><geometry><mesh filename="meshes/l_shoulder_3.stl"/></geometry></visual>
-    <collision><geometry><mesh filename="meshes/l_shoulder_3.stl"/></geometry></collision>
+    <visual><geometry><mesh filename="meshes/l_shoulder_3_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/l_shoulder_3_0.stl"/></geometry></collision>
   </link>
   <joint name="l_elbow" type="revolute">
     <parent link="l_shoulder_3"/><child link="l_elbow_1"/>
@@ -220,8 +228,8 @@
       <mass value="0.636185"/>
       <inertia ixx="0.000371447" ixy="4.34562e-06" ixz="-0.000105871" iyy="0.000674229" iyz="4.05222e-06" izz="0.000557115"/>
     </inertial>
-    <visual><geometry><mesh filename="meshes/l_forearm.stl"/></geometry></visual>
-    <collision><geometry><mesh filename="meshes/l_forearm.stl"/></geometry></collision>
+    <visual><geometry><mesh filename="meshes/l_forearm_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/l_forearm_0.stl"/></geometry></collision>
   </link>
   <joint name="l_wrist_pitch" type="revolute">
     <parent link="l_forearm"/><child link="l_wrist_1"/>
@@ -248,8 +256,10 @@
       <mass value="0.247806"/>
       <inertia ixx="0.000162491" ixy="2.96453e-06" ixz="-3.68906e-05" iyy="0.000430657" iyz="2.06885e-05" izz="0.000304729"/>
     </inertial>
-    <visual><geometry><mesh filename="meshes/l_hand.stl"/></geometry></visual>
-    <collision><geometry><mesh filename="meshes/l_hand.stl"/></geometry></collision>
+    <visual><geometry><mesh filename="meshes/l_hand_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/l_hand_0.stl"/></geometry></collision>
+    <visual><geometry><mesh filename="meshes/l_hand_1.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/l_hand_1.stl"/></geometry></collision>
   </link>
   <joint name="r_hand_dh_frame_joint" type="fixed">
     <parent link="r_hand"/><child link="r_hand_dh_frame"/>

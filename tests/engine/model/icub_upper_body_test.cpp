@@ -82,7 +82,7 @@ TEST(IcubUpperBody, SeventeenJointsWithThePapersLimitsAndTheAssumedTorques) {
   // Every moving link has its own primitives except the torso's first two.
   int with_shapes = 0;
   for (const auto& body : model.bodies()) with_shapes += body.shapes.empty() ? 0 : 1;
-  EXPECT_EQ(with_shapes, 8);  // torso_2, chest, and 3 per arm
+  EXPECT_EQ(with_shapes, 10);  // torso_2, chest, and per arm shoulder_1, shoulder_3, forearm, hand
   EXPECT_FALSE(model.base_shapes().empty());
   // Mass of the 17 moving bodies: the iCub v2.5 upper body with the head.
   std::printf("icub_upper_body: moving mass %.3f kg\n", model.total_mass_kg());
