@@ -68,10 +68,11 @@ Rollout::Rollout(const ScenarioModel& model) : model_(model) {
   error_ = Eigen::VectorXd::Zero(dof > 3 ? dof : 3);
   distances_ = Eigen::MatrixXd::Zero(world_->n_check_points(), static_cast<Eigen::Index>(s.obstacles.size()));
   for (const auto& term : s.fitness.terms) {
-    int index = -1;
-    for (std::size_t i = 0; i < s.tasks.size(); ++i)
-      if (term.type == FitnessTermType::kTracking && s.tasks[i].name == term.task) index = static_cast<int>(i);
-    tracking_task_.push_back(index);
+    std::vector<int> indices;
+    for (const auto& name : term.tasks)
+      for (std::size_t i = 0; i < s.tasks.size(); ++i)
+        if (s.tasks[i].name == name) indices.push_back(static_cast<int>(i));
+    tracking_tasks_.push_back(std::move(indices));
   }
   term_sums_.assign(s.fitness.terms.size(), 0.0);
   sample_.assign(static_cast<std::size_t>(model.constraint_count()), 0.0);
@@ -125,7 +126,6 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
   const int steps = s.episode.steps();
   const double dt = s.episode.dt_s;
   const int c_stride = s.constraints.sample_stride;
-  const int f_stride = s.fitness.stride;
   std::string failure;
   int k = 0;
   for (; k < steps; ++k) {
@@ -151,13 +151,10 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
         return result;
       }
     }
-    if (k % f_stride == 0) {
-      for (std::size_t j = 0; j < term_sums_.size(); ++j) {
-        const int task = tracking_task_[j];
-        if (task < 0) {
-          term_sums_[j] += u_.squaredNorm();
-          continue;
-        }
+    for (std::size_t j = 0; j < term_sums_.size(); ++j) {
+      if (k % s.fitness.terms[j].stride != 0) continue;
+      if (s.fitness.terms[j].type == FitnessTermType::kEffort) term_sums_[j] += u_.squaredNorm();
+      for (const int task : tracking_tasks_[j]) {
         auto e = error_.head(3);
         controller_->task(task).error(view_, e);
         switch (s.fitness.terms[j].norm) {

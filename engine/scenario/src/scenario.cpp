@@ -337,11 +337,16 @@ FitnessSpec parse_fitness(const Reader& r, const YAML::Node& node) {
     r.require(terms[i], tp, "type");
     term.type = r.choice(terms[i], tp, "type", schema::kFitnessTermTypes, term.type);
     if (term.type == FitnessTermType::kTracking) {
-      term.task = r.text(r.require(terms[i], tp, "task"), tp + ".task");
+      if (terms[i]["task"].IsDefined() == terms[i]["tasks"].IsDefined())
+        r.fail(terms[i], tp, "a tracking term takes either task (one name) or tasks (a list of names)");
+      if (terms[i]["task"].IsDefined()) term.tasks = {r.text(terms[i]["task"], tp + ".task")};
+      else term.tasks = r.strings(terms[i]["tasks"], tp + ".tasks");
+      if (term.tasks.empty()) r.fail(terms[i]["tasks"], tp + ".tasks", "expected at least one task name");
       term.norm = r.choice(terms[i], tp, "norm", schema::kErrorNorms, ErrorNorm::kL1);
-    } else if (terms[i]["task"].IsDefined() || terms[i]["norm"].IsDefined()) {
-      r.fail(terms[i], tp, "an effort term (Σ‖u‖²) takes no task or norm");
+    } else if (terms[i]["task"].IsDefined() || terms[i]["tasks"].IsDefined() || terms[i]["norm"].IsDefined()) {
+      r.fail(terms[i], tp, "an effort term (Σ‖u‖²) takes no task, tasks or norm");
     }
+    term.stride = static_cast<int>(r.integer(terms[i], tp, "stride", f.stride, 1));
     term.weight = r.number(terms[i], tp, "weight", 1.0);
     if (!(term.weight >= 0.0)) r.fail(terms[i]["weight"], tp + ".weight", "expected a number >= 0");
     term.clip = r.positive(terms[i], tp, "clip", std::numeric_limits<double>::infinity());
@@ -483,11 +488,16 @@ Scenario parse_scenario(const std::string& yaml, const std::string& label, const
   s.fitness = parse_fitness(r, r.require(root, "", "fitness"));
   for (std::size_t i = 0; i < s.fitness.terms.size(); ++i) {
     const FitnessTerm& term = s.fitness.terms[i];
-    if (term.type != FitnessTermType::kTracking) continue;
-    const auto it = std::find_if(s.tasks.begin(), s.tasks.end(), [&](const TaskSpec& t) { return t.name == term.task; });
-    if (it == s.tasks.end() || it->type != TaskType::kCartesianPosition)
-      r.fail(root["fitness"]["terms"][i]["task"], "fitness.terms[" + std::to_string(i) + "].task",
-             "expected the name of a cartesian_position task, got '" + term.task + "'");
+    const YAML::Node node = root["fitness"]["terms"][i];
+    const bool one = node["task"].IsDefined();
+    for (std::size_t n = 0; n < term.tasks.size(); ++n) {
+      const std::string& name = term.tasks[n];
+      const auto it = std::find_if(s.tasks.begin(), s.tasks.end(), [&](const TaskSpec& t) { return t.name == name; });
+      if (it == s.tasks.end() || it->type != TaskType::kCartesianPosition)
+        r.fail(one ? node["task"] : node["tasks"][n],
+               "fitness.terms[" + std::to_string(i) + "]." + (one ? "task" : "tasks[" + std::to_string(n) + "]"),
+               "expected the name of a cartesian_position task, got '" + name + "'");
+    }
   }
   s.episode = parse_episode(r, root["episode"].IsDefined() ? root["episode"] : YAML::Node(YAML::NodeType::Map));
   s.optimizer = parse_optimizer(r, root["optimizer"].IsDefined() ? root["optimizer"] : YAML::Node(YAML::NodeType::Map),

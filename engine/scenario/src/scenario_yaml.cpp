@@ -154,9 +154,10 @@ std::string to_yaml(const Scenario& s) {
     out << YAML::Flow << YAML::BeginMap;
     out << YAML::Key << "type" << YAML::Value << schema::spell(schema::kFitnessTermTypes, t.type);
     if (t.type == FitnessTermType::kTracking) {
-      out << YAML::Key << "task" << YAML::Value << t.task;
+      out << YAML::Key << "tasks" << YAML::Value << YAML::Flow << t.tasks;
       out << YAML::Key << "norm" << YAML::Value << schema::spell(schema::kErrorNorms, t.norm);
     }
+    out << YAML::Key << "stride" << YAML::Value << t.stride;
     out << YAML::Key << "weight" << YAML::Value << t.weight;
     out << YAML::Key << "clip" << YAML::Value;
     put_number(out, t.clip);

@@ -22,7 +22,7 @@ const std::vector<Section>& sections() {
       {"constraints.torque", {"limits"}, {}},
       {"constraints.obstacle_distance", {"check_points", "clearance"}, {}},
       {"fitness", {"stride", "terms"}, {}},
-      {"fitness.terms[]", {"type", "task", "norm", "weight", "clip", "scale"}, {}},
+      {"fitness.terms[]", {"type", "task", "tasks", "norm", "stride", "weight", "clip", "scale"}, {"task"}},
       {"episode", {"duration", "dt", "divergence_velocity", "stop_at_first_violation"}, {}},
       {"optimizer", {"algorithm", "budget", "exploration", "start", "options"}, {}},
   };

@@ -84,8 +84,8 @@ TEST(IcubUpperBody, SeventeenJointsWithThePapersLimitsAndTheAssumedTorques) {
   for (const auto& body : model.bodies()) with_shapes += body.shapes.empty() ? 0 : 1;
   EXPECT_EQ(with_shapes, 10);  // torso_2, chest, and per arm shoulder_1, shoulder_3, forearm, hand
   EXPECT_FALSE(model.base_shapes().empty());
-  // Mass of the 17 moving bodies: the iCub v2.5 upper body with the head.
-  std::printf("icub_upper_body: moving mass %.3f kg\n", model.total_mass_kg());
+  // The iCub v2.5 upper body with the head, plus the waist.
+  std::printf("icub_upper_body: total mass with the fixed base %.3f kg\n", model.total_mass_kg());
 }
 
 TEST(IcubUpperBody, GravityCompensationHoldsItStill) {

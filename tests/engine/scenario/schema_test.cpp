@@ -66,7 +66,7 @@ constraints:
 fitness:
   stride: 20
   terms:
-    - {type: tracking, task: ee, norm: l2, weight: 0.5, clip: 4000, scale: 4000}
+    - {type: tracking, tasks: [ee], norm: l2, stride: 100, weight: 0.5, clip: 4000, scale: 4000}
     - {type: effort, weight: 0.5, clip: 1.0e7, scale: 1.0e7}
 episode:
   duration: 2
@@ -89,12 +89,13 @@ robot: {urdf: ../robots/kuka_lwr4/kuka_lwr4.urdf}
 initial_state: {q_deg: [0, 90, 0, -90, 0, 90, 0], qd_deg: [0, 0, 0, 0, 0, 0, 30]}
 tasks:
   - {name: posture, type: posture, target_deg: [-90, 90, 0, -90, 0, 0, 0], kp: 40, kd: 90}
+  - {name: hand, type: cartesian_position, frame: ee, target: [0.5, 0, 0.7], kp: 70, kd: 110}
 constraints:
   joint_position: {lower_deg: -170, upper_deg: 170}
   joint_velocity: {limits_deg: 100}
 fitness:
-  terms: [{type: effort}]
-optimizer: {start: [0, 0, 0, 0, 0]}
+  terms: [{type: effort}, {type: tracking, task: hand}]
+optimizer: {start: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0]}
 )";
 
 // Key paths of `node` per schema section ("tasks[]" for list items);
@@ -167,6 +168,9 @@ TEST(ScenarioSchema, WriterEmitsEveryKeyAndIsAFixedPointOfTheParser) {
   EXPECT_EQ(second.constraints.velocity_limits, first.constraints.velocity_limits);
   EXPECT_EQ(second.fitness.terms[0].norm, ErrorNorm::kL2);
   EXPECT_EQ(second.fitness.terms[1].type, FitnessTermType::kEffort);
+  EXPECT_EQ(second.fitness.terms[0].tasks, std::vector<std::string>{"ee"});
+  EXPECT_EQ(second.fitness.terms[0].stride, 100);
+  EXPECT_EQ(second.fitness.terms[1].stride, 20);  // fitness.stride, written out per term
   EXPECT_EQ(second.priorities.width_s, 1.5);
   EXPECT_EQ(second.episode.stop_at_first_violation, false);
   EXPECT_EQ(second.optimizer.options, first.optimizer.options);

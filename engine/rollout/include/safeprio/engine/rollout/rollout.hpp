@@ -97,7 +97,7 @@ class Rollout {
   control::ViewRequest view_request_;  ///< what the controller needs of the view
   Eigen::VectorXd alpha_, u_, error_;
   Eigen::MatrixXd distances_;
-  std::vector<int> tracking_task_;      ///< per fitness term: task index (−1: effort)
+  std::vector<std::vector<int>> tracking_tasks_;  ///< per fitness term: task indices (empty: effort)
   std::vector<double> term_sums_;
   std::vector<double> sample_;          ///< constraint values at one sample
 };

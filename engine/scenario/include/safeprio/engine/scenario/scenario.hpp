@@ -86,10 +86,14 @@ struct ConstraintSpec {
 enum class FitnessTermType { kTracking, kEffort };
 enum class ErrorNorm { kL1, kL2, kL2Squared };
 
-/// One term S_j of φ = −Σ_j weight_j · min(S_j, clip_j) / scale_j.
+/// One term S_j of φ = −Σ_j weight_j · min(S_j, clip_j) / scale_j; S_j sums
+/// over the control steps k with k % stride == 0 (docs/SCENARIOS.md).
 struct FitnessTerm {
   FitnessTermType type = FitnessTermType::kTracking;
-  std::string task;           ///< tracking: a Cartesian task's name
+  /// tracking: Cartesian tasks' names; S sums the error norms of all of them
+  /// (one clip on the sum, the paper's Eq. 6).
+  std::vector<std::string> tasks;
+  int stride = 10;            ///< this term's sampling stride (file default: fitness.stride)
   ErrorNorm norm = ErrorNorm::kL1;
   double weight = 0.5;
   double clip = std::numeric_limits<double>::infinity();

@@ -65,7 +65,8 @@ std::string choices(const Spelling<E> (&table)[N]) {
 /// The keys of one mapping of the file, in the order messages list them.
 /// `path` names it as messages do, with "[]" for the items of a list
 /// ("tasks[]"); `input_only` names the keys among them that the writer never
-/// emits (values in degrees: the writer writes SI units).
+/// emits (values in degrees: the writer writes SI units; a tracking term's
+/// one-name `task`: the writer writes the list `tasks`).
 struct Section {
   std::string path;
   std::vector<std::string> keys;
