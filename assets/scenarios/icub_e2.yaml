@@ -124,7 +124,13 @@ episode:
   stop_at_first_violation: true
 optimizer:
   algorithm: cmaes11-constrained
-  budget: 500
+  # Budget: 300 evaluations per repetition. Measured on E1 (3 repetitions x
+  # 150 evaluations, seed 1): the median best fitness rises from -0.231 to
+  # -0.113 in the first 25 evaluations, then in steps still at 120-150
+  # evaluations (-0.101 at 75, -0.080 at 150), so 150 has not settled; 300
+  # doubles the measured horizon and keeps the 25-repetition protocol near
+  # 25 x 300 x 0.25 s / 2 threads = 16 min on two free cores.
+  budget: 300
   exploration: 0.1       # initial step 0.1 x box width = 2.8
   start: [0, 0, 0, 0, 0,  0, 0, 0, 0, 0,  0, 0, 0, 0, 0,  0, 0, 0, 0, 0,  14, 14, 14, 14, 14]   # only the posture task on
 repetitions: 25
