@@ -11,6 +11,7 @@ packages=(
   liburdfdom-dev liburdfdom-headers-dev  # URDF parsing
   libassimp-dev                       # STL / DAE / OBJ meshes
   libopencv-dev fonts-dejavu-core     # PNG reports, antialiased text
+  libwebp-dev                         # animated WebP of the best rollout (report)
   libcli11-dev                        # command line
   libyaml-cpp-dev nlohmann-json3-dev  # scenarios, results
   libtbb-dev                          # thread pool

@@ -12,6 +12,9 @@ find_package(CLI11 REQUIRED)
 # Bullet in double precision (BT_USE_DOUBLE_PRECISION comes with the flags).
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
+# Animated WebP (report animations; the demuxer decodes them in tests).
+pkg_check_modules(WEBPMUX REQUIRED IMPORTED_TARGET libwebpmux libwebp)
+pkg_check_modules(WEBPDEMUX REQUIRED IMPORTED_TARGET libwebpdemux libwebp)
 # MPI is optional: without it `safeprio optimize --mpi` says so and exits 2.
 option(SAFEPRIO_WITH_MPI "Batch evaluation across processes with MPI (when an MPI library is found)" ON)
 set(SAFEPRIO_HAVE_MPI OFF)

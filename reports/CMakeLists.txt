@@ -12,7 +12,7 @@ endif()
 safeprio_add_library(reports
   SOURCES ${SAFEPRIO_REPORTS_SOURCES}
   PUBLIC_DEPS nlohmann_json::nlohmann_json Eigen3::Eigen
-  PRIVATE_DEPS ${SAFEPRIO_OPENCV_LIBS} yaml-cpp)
+  PRIVATE_DEPS ${SAFEPRIO_OPENCV_LIBS} yaml-cpp PkgConfig::WEBPMUX)
 if(TARGET safeprio_reports)
   target_include_directories(safeprio_reports SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
   target_include_directories(safeprio_reports PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -52,11 +52,13 @@ TEST(Report, EveryRunFigureIsProducedForASyntheticRunDirectory) {
   EXPECT_EQ(detect_directory(dir), DirectoryKind::kRun);
   const auto files = write_report(dir);
   std::vector<std::string> expected = kRunFigures;
+  expected.push_back("animation.webp");
   expected.push_back("report.md");
   EXPECT_EQ(names(files), expected);
   expect_images(files);
   const std::string md = slurp(dir / "report.md");
   for (const auto& f : kRunFigures) EXPECT_THAT(md, HasSubstr("![" + f + "](" + f + ")"));
+  EXPECT_THAT(md, HasSubstr("![animation.webp](animation.webp)"));
   EXPECT_THAT(md, HasSubstr("| best fitness φ | -0.4 |"));
   EXPECT_THAT(md, HasSubstr("closest approach"));
   EXPECT_THAT(md, HasSubstr("robot meshes unavailable"));  // no RobotGeometry given
@@ -113,7 +115,7 @@ TEST(Report, SameDirectoryGivesTheSameBytes) {
   const auto fb = write_report(b);
   ASSERT_EQ(fa.size(), fb.size());
   for (std::size_t i = 0; i < fa.size(); ++i) {
-    if (fa[i].extension() == ".png") {
+    if (fa[i].extension() == ".png" || fa[i].extension() == ".webp") {
       EXPECT_EQ(slurp(fa[i]), slurp(fb[i])) << fa[i].filename();
     }
   }

@@ -1,7 +1,12 @@
-// Figure 7: the robot at several instants of the best rollout, rendered
-// headless (orthographic, flat shading, painter's order) with the obstacles.
+// Figure 7 (and the paper's Fig. 8A): the robot at several instants of the
+// best rollout, rendered headless (orthographic, flat shading, painter's
+// order) with the obstacles; and the same scene at every 0.25 s as an
+// animated WebP (the paper's video).
 #include "figures/run_panels.hpp"
 #include "data/series.hpp"
+#include "plot/webp_animation.hpp"
+
+#include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -11,6 +16,9 @@ namespace safeprio::reports {
 namespace {
 
 constexpr int kFrames = 6;
+constexpr double kAnimationStepS = 0.25;    // simulated time between frames
+constexpr double kAnimationSpeedup = 2.5;   // playback speed over real time
+constexpr int kAnimationWidth = 480, kAnimationHeight = 400;
 const Color kObstacleColor{170, 170, 170};
 const Color kRobotColor{240, 160, 60};
 
@@ -49,6 +57,125 @@ struct Extent {
   bool empty() const { return !(x0 <= x1); }
 };
 
+
+// Everything drawing an instant needs, rendered once for a list of rows.
+struct Stage {
+  const std::vector<double>* time = nullptr;
+  std::vector<std::size_t> instants;  // rows of the rollout
+  std::vector<std::vector<ShadedTriangle>> rendered;
+  std::vector<std::string> frames;
+  std::vector<std::vector<Eigen::Vector2d>> frame_paths;
+  std::vector<Eigen::Vector2d> targets;
+  Extent extent;
+  double pad = 0.0;
+  std::string robot_problem;
+};
+
+// The rollout's rows to show: `count` evenly spaced from the first to the last.
+std::vector<std::size_t> even_rows(std::size_t rows, int count) {
+  std::vector<std::size_t> out;
+  for (int i = 0; i < count; ++i)
+    out.push_back(static_cast<std::size_t>(std::lround((rows - 1) * i / std::max(1.0, count - 1.0))));
+  return out;
+}
+
+// Renders `instants` of the rollout `t` (which must have a "t" column).
+Stage make_stage(const RunData& run, const CsvTable& t, const RobotGeometry* robot, const std::string& no_robot_reason,
+                 std::vector<std::size_t> instants) {
+  Stage st;
+  st.time = &t.column("t");
+  st.instants = std::move(instants);
+  st.frames = panels::frame_names(run);
+  const View view = View::oblique(-60.0 * std::numbers::pi / 180.0, 25.0 * std::numbers::pi / 180.0);
+  const Scene scene = obstacle_scene(run);
+
+  // Joint columns in the robot geometry's order (robot meshes need all of them).
+  std::vector<const std::vector<double>*> q_columns;
+  if (robot) {
+    for (const auto& name : robot->joint_names()) {
+      if (!t.has("q_" + name)) {
+        st.robot_problem = t.source() + ": no column 'q_" + name + "' for the robot's meshes";
+        q_columns.clear();
+        break;
+      }
+      q_columns.push_back(&t.column("q_" + name));
+    }
+  } else {
+    st.robot_problem = (no_robot_reason.empty() ? std::string("robot meshes unavailable") : no_robot_reason) +
+                       " — showing obstacles, targets, end effector and check points only";
+  }
+
+  // Render every instant first: the panels share limits so motion is comparable.
+  for (std::size_t k : st.instants) {
+    std::vector<PlacedMesh> meshes = scene.obstacles;
+    if (robot && !q_columns.empty()) {
+      Eigen::VectorXd q(static_cast<Eigen::Index>(q_columns.size()));
+      for (std::size_t j = 0; j < q_columns.size(); ++j) q[static_cast<Eigen::Index>(j)] = (*q_columns[j])[k];
+      if (q.allFinite()) {
+        for (auto pm : robot->meshes(q)) {
+          if (pm.color == colors::kGrey) pm.color = kRobotColor;
+          meshes.push_back(pm);
+        }
+      }
+    }
+    st.rendered.push_back(render_meshes(meshes, view));
+    for (const auto& tri : st.rendered.back()) {
+      for (const auto& p : tri.screen_m) st.extent.add(p);
+    }
+  }
+  st.frame_paths.resize(st.frames.size());
+  for (std::size_t fi = 0; fi < st.frames.size(); ++fi) {
+    const std::string base = "pos_" + st.frames[fi] + "_";
+    if (!t.has(base + "y") || !t.has(base + "z")) continue;
+    const auto &x = t.column(base + "x"), &y = t.column(base + "y"), &z = t.column(base + "z");
+    for (std::size_t k = 0; k < t.rows(); ++k) {
+      st.frame_paths[fi].push_back(view.project({x[k], y[k], z[k]}));
+      st.extent.add(st.frame_paths[fi].back());
+    }
+  }
+  if (run.scenario) {
+    for (const auto& target : run.scenario->targets) {
+      st.targets.push_back(view.project(target.position_m));
+      st.extent.add(st.targets.back());
+    }
+  }
+  if (st.extent.empty()) st.extent = {-1, 1, -1, 1};
+  st.pad = 0.06 * std::max({st.extent.x1 - st.extent.x0, st.extent.y1 - st.extent.y0, 0.1});
+  return st;
+}
+
+// Instant i of the stage into `ax`: robot, see-through obstacles, paths so far, targets.
+void draw_instant(Axes& ax, const Stage& st, std::size_t i, bool legend, double marker_scale) {
+  const std::size_t k = st.instants[i];
+  ax.title("t = " + format_number((*st.time)[k]) + " s").equal_aspect();
+  ax.xlim(st.extent.x0 - st.pad, st.extent.x1 + st.pad).ylim(st.extent.y0 - st.pad, st.extent.y1 + st.pad);
+  ax.legend(legend ? LegendPlace::kAuto : LegendPlace::kNone);
+  // Obstacles are see-through so the robot behind a wall stays visible.
+  for (const auto& tri : st.rendered[i]) {
+    ax.polygon({tri.screen_m[0].x(), tri.screen_m[1].x(), tri.screen_m[2].x()},
+               {tri.screen_m[0].y(), tri.screen_m[1].y(), tri.screen_m[2].y()}, tri.color, std::nullopt,
+               tri.translucent ? 0.45 : 1.0);
+  }
+  for (std::size_t fi = 0; fi < st.frames.size(); ++fi) {
+    const auto& path = st.frame_paths[fi];
+    if (path.empty()) continue;
+    std::vector<double> xs, ys;
+    for (std::size_t s = 0; s <= k && s < path.size(); ++s) {
+      xs.push_back(path[s].x());
+      ys.push_back(path[s].y());
+    }
+    const Color c = series_color(fi);
+    if (fi == 0) ax.line(xs, ys, {c, 1.5, true, {}});
+    ax.markers({path[std::min(k, path.size() - 1)].x()}, {path[std::min(k, path.size() - 1)].y()},
+               {c, fi == 0 ? Marker::kDiamond : Marker::kCircle, (fi == 0 ? 11.0 : 8.0) * marker_scale, true,
+                st.frames[fi]});
+  }
+  for (std::size_t g = 0; g < st.targets.size(); ++g) {
+    ax.markers({st.targets[g].x()}, {st.targets[g].y()},
+               {colors::kBlack, Marker::kStar, 13.0 * marker_scale, true, g == 0 ? "target" : ""});
+  }
+}
+
 }  // namespace
 
 ReportFigure filmstrip_figure(const RunData& run, const RobotGeometry* robot, const std::string& no_robot_reason) {
@@ -58,9 +185,6 @@ ReportFigure filmstrip_figure(const RunData& run, const RobotGeometry* robot, co
                  "order), with the obstacles and the end effector's path so far.",
                  Figure(o), {}, {}};
   f.figure.title(run.result ? "Filmstrip — " + run.result->scenario + ", " + run.result->algo : "Filmstrip");
-  const View view = View::oblique(-60.0 * std::numbers::pi / 180.0, 25.0 * std::numbers::pi / 180.0);
-  const Scene scene = obstacle_scene(run);
-
   if (!run.rollout) {
     f.problems.push_back(run.rollout_error);
     for (int i = 0; i < kFrames; ++i) {
@@ -74,107 +198,64 @@ ReportFigure filmstrip_figure(const RunData& run, const RobotGeometry* robot, co
     for (int i = 0; i < kFrames; ++i) f.figure.axes(i).message(t.source() + ": no time column 't'");
     return f;
   }
-  const auto& time = t.column("t");
-  const auto frames = panels::frame_names(run);
-
-  // Joint columns in the robot geometry's order (robot meshes need all of them).
-  std::vector<const std::vector<double>*> q_columns;
-  std::string robot_problem;
-  if (robot) {
-    for (const auto& name : robot->joint_names()) {
-      if (!t.has("q_" + name)) {
-        robot_problem = t.source() + ": no column 'q_" + name + "' for the robot's meshes";
-        q_columns.clear();
-        break;
-      }
-      q_columns.push_back(&t.column("q_" + name));
-    }
-  } else {
-    robot_problem = (no_robot_reason.empty() ? std::string("robot meshes unavailable") : no_robot_reason) +
-                    " — showing obstacles, targets, end effector and check points only";
-  }
-
-  std::vector<std::size_t> instants;
-  for (int i = 0; i < kFrames; ++i) {
-    instants.push_back(static_cast<std::size_t>(std::lround((t.rows() - 1) * i / (kFrames - 1.0))));
-  }
-
-  // Render every instant first: the panels share limits so motion is comparable.
-  std::vector<std::vector<ShadedTriangle>> rendered;
-  Extent extent;
-  for (std::size_t k : instants) {
-    std::vector<PlacedMesh> meshes = scene.obstacles;
-    if (robot && !q_columns.empty()) {
-      Eigen::VectorXd q(static_cast<Eigen::Index>(q_columns.size()));
-      for (std::size_t j = 0; j < q_columns.size(); ++j) q[static_cast<Eigen::Index>(j)] = (*q_columns[j])[k];
-      if (q.allFinite()) {
-        for (auto pm : robot->meshes(q)) {
-          if (pm.color == colors::kGrey) pm.color = kRobotColor;
-          meshes.push_back(pm);
-        }
-      }
-    }
-    rendered.push_back(render_meshes(meshes, view));
-    for (const auto& tri : rendered.back()) {
-      for (const auto& p : tri.screen_m) extent.add(p);
-    }
-  }
-  std::vector<std::vector<Eigen::Vector2d>> frame_paths(frames.size());
-  for (std::size_t fi = 0; fi < frames.size(); ++fi) {
-    const std::string base = "pos_" + frames[fi] + "_";
-    if (!t.has(base + "y") || !t.has(base + "z")) continue;
-    const auto &x = t.column(base + "x"), &y = t.column(base + "y"), &z = t.column(base + "z");
-    for (std::size_t k = 0; k < t.rows(); ++k) {
-      frame_paths[fi].push_back(view.project({x[k], y[k], z[k]}));
-      extent.add(frame_paths[fi].back());
-    }
-  }
-  std::vector<Eigen::Vector2d> targets;
-  if (run.scenario) {
-    for (const auto& target : run.scenario->targets) {
-      targets.push_back(view.project(target.position_m));
-      extent.add(targets.back());
-    }
-  }
-  if (extent.empty()) extent = {-1, 1, -1, 1};
-  const double pad = 0.06 * std::max({extent.x1 - extent.x0, extent.y1 - extent.y0, 0.1});
-
+  const Stage st = make_stage(run, t, robot, no_robot_reason, even_rows(t.rows(), kFrames));
   for (int i = 0; i < kFrames; ++i) {
     Axes& ax = f.figure.axes(i);
-    const std::size_t k = instants[static_cast<std::size_t>(i)];
-    ax.title("t = " + format_number(time[k]) + " s").xlabel("view x (m)").ylabel("view y (m)").equal_aspect();
-    ax.xlim(extent.x0 - pad, extent.x1 + pad).ylim(extent.y0 - pad, extent.y1 + pad);
-    ax.legend(i == 0 ? LegendPlace::kAuto : LegendPlace::kNone);
-    // Obstacles are see-through so the robot behind a wall stays visible.
-    for (const auto& tri : rendered[static_cast<std::size_t>(i)]) {
-      ax.polygon({tri.screen_m[0].x(), tri.screen_m[1].x(), tri.screen_m[2].x()},
-                 {tri.screen_m[0].y(), tri.screen_m[1].y(), tri.screen_m[2].y()}, tri.color, std::nullopt,
-                 tri.translucent ? 0.45 : 1.0);
-    }
-    for (std::size_t fi = 0; fi < frames.size(); ++fi) {
-      const auto& path = frame_paths[fi];
-      if (path.empty()) continue;
-      std::vector<double> xs, ys;
-      for (std::size_t s = 0; s <= k && s < path.size(); ++s) {
-        xs.push_back(path[s].x());
-        ys.push_back(path[s].y());
-      }
-      const Color c = series_color(fi);
-      if (fi == 0) ax.line(xs, ys, {c, 1.5, true, {}});
-      ax.markers({path[std::min(k, path.size() - 1)].x()}, {path[std::min(k, path.size() - 1)].y()},
-                 {c, fi == 0 ? Marker::kDiamond : Marker::kCircle, fi == 0 ? 11.0 : 8.0, true, frames[fi]});
-    }
-    for (std::size_t g = 0; g < targets.size(); ++g) {
-      ax.markers({targets[g].x()}, {targets[g].y()}, {colors::kBlack, Marker::kStar, 13.0, true, g == 0 ? "target" : ""});
-    }
+    ax.xlabel("view x (m)").ylabel("view y (m)");
+    draw_instant(ax, st, static_cast<std::size_t>(i), i == 0, 1.0);
   }
-  if (!robot_problem.empty()) {
-    f.figure.note(robot_problem);
-    f.problems.push_back(robot_problem);
+  if (!st.robot_problem.empty()) {
+    f.figure.note(st.robot_problem);
+    f.problems.push_back(st.robot_problem);
   }
-  f.numbers.emplace_back("instants shown", std::to_string(kFrames) + " from t = " + format_number(time[instants.front()]) +
-                                               " s to " + format_number(time[instants.back()]) + " s");
+  const auto& time = *st.time;
+  f.numbers.emplace_back("instants shown", std::to_string(kFrames) + " from t = " +
+                                               format_number(time[st.instants.front()]) + " s to " +
+                                               format_number(time[st.instants.back()]) + " s");
   return f;
+}
+
+ReportAnimation run_animation(const RunData& run, const RobotGeometry* robot, const std::string& no_robot_reason) {
+  ReportAnimation a;
+  a.file = "animation.webp";
+  a.caption = "The best rollout as an animation (animated WebP, one frame every 0.25 s of simulated time, played "
+              "at 2.5× real time): the robot, the see-through obstacles, the targets (stars) and the frames' paths.";
+  if (!run.rollout) {
+    a.problems.push_back(run.rollout_error);
+    return a;
+  }
+  const CsvTable& t = *run.rollout;
+  if (!t.has("t") || t.rows() < 2) {
+    a.problems.push_back(t.source() + ": no time column 't' or fewer than two rows");
+    return a;
+  }
+  // Rows nearest to t = 0, 0.25, 0.5, ... s (the rollout is recorded at a fixed stride).
+  const auto& time = t.column("t");
+  std::vector<std::size_t> rows;
+  for (std::size_t k = 0; k < t.rows(); ++k) {
+    const double next = kAnimationStepS * static_cast<double>(rows.size());
+    if (time[k] + 1e-9 >= next) rows.push_back(k);
+  }
+  if (rows.back() != t.rows() - 1) rows.push_back(t.rows() - 1);
+  const Stage st = make_stage(run, t, robot, no_robot_reason, rows);
+  std::vector<cv::Mat> frames;
+  for (std::size_t i = 0; i < st.instants.size(); ++i) {
+    Figure figure(FigureOptions::grid(kAnimationWidth, kAnimationHeight, 1, 1));
+    figure.title(run.result ? run.result->scenario + " — best rollout" : "best rollout");
+    draw_instant(figure.at(0, 0), st, i, i == 0, 0.8);
+    const std::vector<std::uint8_t> png = figure.png();
+    frames.push_back(cv::imdecode(png, cv::IMREAD_COLOR));
+  }
+  a.webp = encode_webp_animation(frames, static_cast<int>(std::lround(1000.0 * kAnimationStepS / kAnimationSpeedup)));
+  a.frames = static_cast<int>(frames.size());
+  a.width = kAnimationWidth;
+  a.height = kAnimationHeight;
+  if (!st.robot_problem.empty()) a.problems.push_back(st.robot_problem);
+  a.numbers.emplace_back("frames", std::to_string(a.frames) + " of " + std::to_string(kAnimationWidth) + " × " +
+                                       std::to_string(kAnimationHeight) + " px, " +
+                                       format_number(1000.0 * kAnimationStepS / kAnimationSpeedup) + " ms each");
+  a.numbers.emplace_back("file size", format_number(static_cast<double>(a.webp.size()) / 1024.0) + " KiB");
+  return a;
 }
 
 }  // namespace safeprio::reports

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 namespace safeprio::reports {
 namespace {
@@ -20,6 +21,25 @@ std::string md_escape(const std::string& s) {
     else out += c;
   }
   return out;
+}
+
+// The animation, shown inline like a PNG (browsers and code-hosting pages play WebP).
+void write_animation(std::ostringstream& md, const ReportAnimation& a, const std::filesystem::path& dir,
+                     std::vector<std::filesystem::path>& written) {
+  md << "## " << a.file << "\n\n";
+  if (!a.webp.empty()) {
+    const auto path = dir / a.file;
+    std::ofstream out(path, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(a.webp.data()), static_cast<std::streamsize>(a.webp.size()));
+    out.close();
+    if (!out) throw std::runtime_error(path.string() + ": cannot write");
+    written.push_back(path);
+    md << "![" << a.file << "](" << a.file << ")\n\n" << a.caption << "\n\n| quantity | value |\n|---|---|\n";
+    for (const auto& [what, value] : a.numbers) md << "| " << md_escape(what) << " | " << md_escape(value) << " |\n";
+    md << "\n";
+  }
+  for (const auto& p : a.problems) md << "> **Missing input:** " << md_escape(p) << "\n>\n";
+  md << "\n";
 }
 
 void write_figures(std::ostringstream& md, std::vector<ReportFigure>& figures, const std::filesystem::path& dir,
@@ -149,6 +169,7 @@ std::vector<std::filesystem::path> write_report(const std::filesystem::path& dir
       md << "> **Missing input:** " << md_escape(run.result_error) << "\n\n";
     }
     write_figures(md, figures, dir, written);
+    write_animation(md, run_animation(run, robot, why_not), dir, written);
   }
   const auto md_path = dir / "report.md";
   write_text(md_path, md.str());

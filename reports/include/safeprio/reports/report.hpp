@@ -6,6 +6,7 @@
 #include "safeprio/reports/robot_geometry.hpp"
 #include "safeprio/reports/run_data.hpp"
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <utility>
@@ -28,6 +29,20 @@ struct ReportFigure {
 /// `no_robot_reason` says why `robot` is null (shown on the filmstrip).
 std::vector<ReportFigure> run_figures(const RunData& run, const RobotGeometry* robot = nullptr,
                                       const std::string& no_robot_reason = {});
+/// The best rollout as an animated WebP (`animation.webp`: one frame every
+/// 0.25 s of simulated time, the filmstrip's scene). Without a rollout the
+/// bytes are empty and `problems` says why.
+struct ReportAnimation {
+  std::string file;
+  std::string caption;
+  std::vector<std::uint8_t> webp;
+  int frames = 0, width = 0, height = 0;
+  std::vector<std::pair<std::string, std::string>> numbers;
+  std::vector<std::string> problems;
+};
+ReportAnimation run_animation(const RunData& run, const RobotGeometry* robot = nullptr,
+                              const std::string& no_robot_reason = {});
+
 /// Per problem: box plots of m1..m4 per algorithm and the convergence of f − f*.
 std::vector<ReportFigure> bench_figures(const BenchData& bench);
 

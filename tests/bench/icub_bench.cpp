@@ -1,0 +1,87 @@
+// Speed of the iCub E2 rollout (17 DOF, four Cartesian tasks + posture, all
+// on, nine check points against the wall) against the bare Bullet step of the
+// same model, measured in the same run. Target: a control step costs at most
+// 1.3 x the bare step. Run: build/bin/icub_bench (Release).
+#include "safeprio/engine/rollout/rollout.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <memory>
+
+namespace {
+
+using namespace safeprio;
+using Clock = std::chrono::steady_clock;
+
+const engine::ScenarioModel& e2() {
+  static const engine::ScenarioModel model(engine::load_scenario(SAFEPRIO_SOURCE_DIR "/assets/scenarios/icub_e2.yaml"));
+  return model;
+}
+
+// Per iteration: one full 20 s E2 rollout with every task at α = 0.5, then
+// 20000 bare Bullet steps of the same world from the same start, holding the
+// start's gravity-compensation torque (the robot stays near its start).
+void BM_IcubE2StepVsBareBulletStep(benchmark::State& state) {
+  const auto& model = e2();
+  engine::Rollout rollout(model);
+  const Eigen::VectorXd alpha = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(model.scenario().tasks.size()), 0.5);
+  auto& world = rollout.world();
+  auto view = world.make_view();
+  world.reset(model.scenario().q0, model.scenario().qd0);
+  world.update_view(view);
+  const Eigen::VectorXd hold = view.bias;
+  const int steps = model.scenario().episode.steps();
+  double control_s = 0.0, bare_s = 0.0;
+  long control_steps = 0, bare_steps = 0;
+  for (auto _ : state) {
+    auto t0 = Clock::now();
+    const engine::RolloutResult r = rollout.run_fixed_alpha(alpha);
+    benchmark::DoNotOptimize(r.fitness);
+    control_s += std::chrono::duration<double>(Clock::now() - t0).count();
+    control_steps += r.steps;
+    world.reset(model.scenario().q0, model.scenario().qd0);
+    t0 = Clock::now();
+    for (int k = 0; k < steps; ++k) world.step(hold);
+    benchmark::ClobberMemory();
+    bare_s += std::chrono::duration<double>(Clock::now() - t0).count();
+    bare_steps += steps;
+  }
+  const double control_us = 1e6 * control_s / static_cast<double>(control_steps);
+  const double bare_us = 1e6 * bare_s / static_cast<double>(bare_steps);
+  state.counters["control_step_us"] = control_us;
+  state.counters["bare_bullet_step_us"] = bare_us;
+  state.counters["ratio"] = control_us / bare_us;
+  state.counters["rollout_s"] = control_s / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_IcubE2StepVsBareBulletStep)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+// The parts of one E2 step at the start state with every task on.
+void BM_IcubE2StepParts(benchmark::State& state) {
+  const auto& model = e2();
+  engine::Rollout rollout(model);
+  auto& world = rollout.world();
+  auto view = world.make_view();
+  world.reset(model.scenario().q0, model.scenario().qd0);
+  Eigen::VectorXd u(model.dof());
+  const Eigen::VectorXd alpha = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(model.scenario().tasks.size()), 0.5);
+  Eigen::MatrixXd d(world.n_check_points(), static_cast<Eigen::Index>(world.obstacles().size()));
+  const control::ViewRequest lean = rollout.controller().view_request(true);
+  world.update_view(view, lean);
+  rollout.controller().compute(view, alpha, u);
+  const int part = static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    switch (part) {
+      case 0: world.update_view(view, lean); break;
+      case 1: rollout.controller().compute(view, alpha, u); break;
+      case 2: world.check_point_distances(d); break;
+      case 3: world.step(u); world.set_state(model.scenario().q0, model.scenario().qd0); break;
+    }
+    benchmark::ClobberMemory();
+  }
+  static const char* names[] = {"update_view", "controller", "distances", "bullet_step+set_state"};
+  state.SetLabel(names[part]);
+}
+BENCHMARK(BM_IcubE2StepParts)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
+
+}  // namespace

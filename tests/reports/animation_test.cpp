@@ -1,0 +1,111 @@
+// The report's animation: decoded with libwebp's own demuxer, independent of
+// the encoder's code path.
+#include "safeprio/reports/report.hpp"
+
+#include "reports/synthetic_dirs.hpp"
+
+#include <gtest/gtest.h>
+
+#include <webp/demux.h>
+
+#include <cmath>
+#include <fstream>
+#include <iterator>
+
+namespace safeprio::reports {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Decoded {
+  int width = 0, height = 0, frames = 0, loop = -1;
+  std::vector<std::vector<std::uint8_t>> rgba;
+  std::vector<int> timestamps_ms;
+};
+
+Decoded decode(const std::vector<std::uint8_t>& bytes) {
+  Decoded d;
+  WebPData data{bytes.data(), bytes.size()};
+  WebPAnimDecoderOptions options;
+  EXPECT_TRUE(WebPAnimDecoderOptionsInit(&options));
+  options.color_mode = MODE_RGBA;
+  WebPAnimDecoder* decoder = WebPAnimDecoderNew(&data, &options);
+  if (!decoder) {
+    ADD_FAILURE() << "not an animated WebP libwebp can decode";
+    return d;
+  }
+  WebPAnimInfo info;
+  EXPECT_TRUE(WebPAnimDecoderGetInfo(decoder, &info));
+  d.width = static_cast<int>(info.canvas_width);
+  d.height = static_cast<int>(info.canvas_height);
+  d.frames = static_cast<int>(info.frame_count);
+  d.loop = static_cast<int>(info.loop_count);
+  while (WebPAnimDecoderHasMoreFrames(decoder)) {
+    std::uint8_t* pixels = nullptr;
+    int timestamp = 0;
+    if (!WebPAnimDecoderGetNext(decoder, &pixels, &timestamp)) {
+      ADD_FAILURE() << "frame " << d.rgba.size() << " does not decode";
+      break;
+    }
+    d.rgba.emplace_back(pixels, pixels + static_cast<std::size_t>(4 * d.width * d.height));
+    d.timestamps_ms.push_back(timestamp);
+  }
+  WebPAnimDecoderDelete(decoder);
+  return d;
+}
+
+TEST(Animation, DecodesToOneFramePerQuarterSecondOfDifferentImages) {
+  const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test_output" / "reports" / "animation";
+  fs::remove_all(dir);
+  testing::SyntheticRun cfg;
+  testing::write_run_dir(dir, cfg);
+  const RunData run = load_run(dir);
+  const ReportAnimation a = run_animation(run);
+  ASSERT_FALSE(a.webp.empty());
+  const Decoded d = decode(a.webp);
+  // One frame at t = 0, 0.25, ... up to the last recorded instant.
+  const int expected = static_cast<int>(std::floor(cfg.duration_s / 0.25 + 1e-9)) + 1 +
+                       (std::fmod(cfg.duration_s, 0.25) > 1e-9 ? 1 : 0);
+  EXPECT_EQ(d.frames, expected);
+  EXPECT_EQ(a.frames, expected);
+  ASSERT_EQ(static_cast<int>(d.rgba.size()), expected);
+  EXPECT_EQ(d.width, 480);
+  EXPECT_EQ(d.height, 400);
+  EXPECT_EQ(d.loop, 0);  // forever
+  EXPECT_EQ(d.timestamps_ms.front(), 100);  // each frame shown 100 ms (its end time)
+  EXPECT_EQ(d.timestamps_ms.back(), 100 * expected);
+  // The scene moves: every frame differs from the one before, in many pixels.
+  for (std::size_t i = 1; i < d.rgba.size(); ++i) {
+    std::size_t changed = 0;
+    for (std::size_t p = 0; p < d.rgba[i].size(); p += 4)
+      changed += (d.rgba[i][p] != d.rgba[i - 1][p] || d.rgba[i][p + 1] != d.rgba[i - 1][p + 1] ||
+                  d.rgba[i][p + 2] != d.rgba[i - 1][p + 2])
+                     ? 1
+                     : 0;
+    EXPECT_GT(changed, 100u) << "frame " << i;
+  }
+  // Not blank: the first frame has ink (non-white pixels).
+  std::size_t ink = 0;
+  for (std::size_t p = 0; p < d.rgba[0].size(); p += 4) ink += (d.rgba[0][p] < 200 || d.rgba[0][p + 2] < 200) ? 1 : 0;
+  EXPECT_GT(ink, 1000u);
+  // write_report writes the same bytes next to the PNGs.
+  write_report(dir);
+  std::ifstream in(dir / "animation.webp", std::ios::binary);
+  const std::vector<std::uint8_t> file{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  EXPECT_EQ(file, a.webp);
+}
+
+TEST(Animation, WithoutARolloutThereIsNoAnimationAndTheReportSaysWhy) {
+  const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test_output" / "reports" / "animation_none";
+  fs::remove_all(dir);
+  testing::write_run_dir(dir);
+  fs::remove(dir / "best_rollout.csv");
+  const ReportAnimation a = run_animation(load_run(dir));
+  EXPECT_TRUE(a.webp.empty());
+  ASSERT_FALSE(a.problems.empty());
+  write_report(dir);
+  EXPECT_FALSE(fs::exists(dir / "animation.webp"));
+}
+
+}  // namespace
+}  // namespace safeprio::reports
