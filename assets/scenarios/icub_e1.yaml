@@ -37,6 +37,11 @@
 # - Fitness sampled every 100th control step (0.1 s, the authors'
 #   simulator-record stride x 10), constraints every 10th (10 ms): with 10 ms
 #   fitness samples the clipped tracking term saturates from the start.
+# - Start (the authors start from a hand-tuned feasible point): only the
+#   posture task on (its parameters 14, the others 0), so the robot holds its
+#   start pose q0 = q*: feasible (0 of 73 constraints violated; the wall is
+#   24 cm in front of the waist and the torques are the gravity torques),
+#   phi = -0.2312.
 # - A rollout whose |qd| exceeds 100 rad/s (or turns non-finite) is ended as
 #   diverged: every constraint 1e6 and the worst fitness, -1.
 name: icub_e1

@@ -40,6 +40,11 @@
 # - Fitness sampled every 100th control step (0.1 s, the authors'
 #   simulator-record stride x 10), constraints every 10th (10 ms): with 10 ms
 #   fitness samples the clipped tracking term saturates from the start.
+# - Start (the authors start from a hand-tuned feasible point): only the
+#   posture task on (its parameters 14, the others 0), so the robot holds its
+#   start pose q0 = q*: feasible (0 of 77 constraints violated; the wall is
+#   24 cm in front of the waist and the torques are the gravity torques),
+#   phi = -0.3425.
 # - A rollout whose |qd| exceeds 100 rad/s (or turns non-finite) is ended as
 #   diverged: every constraint 1e6 and the worst fitness, -1.
 name: icub_e2
@@ -124,12 +129,12 @@ episode:
   stop_at_first_violation: true
 optimizer:
   algorithm: cmaes11-constrained
-  # Budget: 300 evaluations per repetition. Measured on E1 (3 repetitions x
-  # 150 evaluations, seed 1): the median best fitness rises from -0.231 to
-  # -0.113 in the first 25 evaluations, then in steps still at 120-150
-  # evaluations (-0.101 at 75, -0.080 at 150), so 150 has not settled; 300
-  # doubles the measured horizon and keeps the 25-repetition protocol near
-  # 25 x 300 x 0.25 s / 2 threads = 16 min on two free cores.
+  # Budget: 300 evaluations per repetition. Measured on E2 (3 repetitions x
+  # 150 evaluations, seed 1): the median best fitness rises from -0.343 to
+  # -0.218 in the first 25 evaluations, then slowly (-0.195 at 75, -0.182 at
+  # 100, -0.179 at 150; E1 likewise still gains at 150), so 150 has not
+  # settled; 300 doubles the measured horizon and keeps the 25-repetition
+  # protocol near 25 x 300 x 0.3 s / 2 threads = 20 min on two free cores.
   budget: 300
   exploration: 0.1       # initial step 0.1 x box width = 2.8
   start: [0, 0, 0, 0, 0,  0, 0, 0, 0, 0,  0, 0, 0, 0, 0,  0, 0, 0, 0, 0,  14, 14, 14, 14, 14]   # only the posture task on
