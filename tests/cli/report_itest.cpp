@@ -69,6 +69,15 @@ TEST(ReportCli, OptimizeRunDirectory) {
                     "paths.png", "filmstrip.png", "cmaes.png", "summary.png"});
   const std::string md = slurp(dir / "report.md");
   EXPECT_THAT(md, HasSubstr("# Run report: rb1"));
+  // The animation of the best RB1 rollout: a WebP file (RIFF....WEBP with an
+  // ANIM chunk), shown inline; tests/reports/animation_test.cpp decodes one.
+  const std::string webp = slurp(dir / "animation.webp");
+  ASSERT_GT(webp.size(), 1000u);
+  EXPECT_EQ(webp.substr(0, 4), "RIFF");
+  EXPECT_EQ(webp.substr(8, 4), "WEBP");
+  EXPECT_NE(webp.find("ANIM"), std::string::npos);
+  EXPECT_THAT(md, HasSubstr("![animation.webp](animation.webp)"));
+  EXPECT_THAT(md, HasSubstr("| frames | 81 of 480 × 400 px, 100 ms each |"));  // 0, 0.25, ..., 20 s
   // The robot itself is in the filmstrip (orange collision shapes), not only markers.
   if (md.find("robot meshes unavailable") == std::string::npos) {
     const cv::Mat film = testing::load(dir / "filmstrip.png");
