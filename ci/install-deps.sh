@@ -14,6 +14,7 @@ packages=(
   libopencv-dev fonts-dejavu-core     # PNG reports, antialiased text
   libxml2-utils                       # xmllint: JUnit files checked against assets/schemas/junit.xsd
   chromium                            # headless browser: the HTML report test
+  libwebp-dev                         # animated WebP of the best rollout (report)
   libcli11-dev                        # command line
   libyaml-cpp-dev nlohmann-json3-dev  # scenarios, results
   libtbb-dev                          # thread pool
