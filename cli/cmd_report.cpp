@@ -2,11 +2,13 @@
 // directory and DIR/report.md (see reports/report.hpp).
 #include "command.hpp"
 
+#include "safeprio/engine/model/urdf_loader.hpp"
 #include "safeprio/reports/report.hpp"
 
 #include <iostream>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace safeprio::cli {
 namespace {
@@ -14,6 +16,7 @@ namespace {
 struct ReportOptions {
   std::string dir;
   bool quiet = false;
+  std::vector<std::string> packages;
 };
 
 RunFunction setup_report(CLI::App& sub) {
@@ -22,9 +25,14 @@ RunFunction setup_report(CLI::App& sub) {
       ->required()
       ->check(CLI::ExistingDirectory);
   sub.add_flag("--quiet", opts->quiet, "Do not list the files written");
+  sub.add_option("--package", opts->packages,
+                 "Resolve package://NAME/ to DIR for the robot's meshes (NAME=DIR, repeatable; after config.yaml's "
+                 "robot.packages, before the environment)");
   return [opts] {
     const auto kind = reports::detect_directory(opts->dir);
-    const auto files = reports::write_report(opts->dir);
+    reports::ReportOptions options;
+    for (const auto& package : opts->packages) options.packages.insert(engine::parse_package_option(package));
+    const auto files = reports::write_report(opts->dir, options);
     if (!opts->quiet) {
       std::cout << (kind == reports::DirectoryKind::kBenchmark ? "benchmark" : "run") << " report: " << files.size()
                 << " files\n";

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <random>
 
 #include "common/malloc_counter.hpp"
@@ -30,7 +32,7 @@ TEST(NoAllocation, ControlStepOfSevenDofArmWithEveryMetric) {
   std::mt19937 gen(3);
   std::normal_distribution<double> normal;
   auto randn = [&](int r, int c) { return Eigen::MatrixXd(Eigen::MatrixXd::NullaryExpr(r, c, [&] { return normal(gen); })); };
-  DynamicsView view(kDof, 2);
+  DynamicsView view(kDof, 2, 1, true);
   const Eigen::MatrixXd R = randn(kDof, kDof);
   view.mass_matrix = R * R.transpose() + Eigen::MatrixXd::Identity(kDof, kDof);
   view.q = randn(kDof, 1);
@@ -38,6 +40,9 @@ TEST(NoAllocation, ControlStepOfSevenDofArmWithEveryMetric) {
   view.bias = randn(kDof, 1);
   for (auto& frame : view.frames) frame.jacobian = randn(3, kDof);
   view.frames[1].jacobian.row(2) = view.frames[1].jacobian.row(0);  // rank 2, like the elbow
+  view.orientations[0].jacobian = randn(3, kDof);
+  view.orientations[0].rotation = Eigen::Matrix3d(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()));
+  view.center_of_mass.jacobian = randn(3, kDof);
 
   ViewInverseDynamics id;
   id.view = &view;
@@ -52,11 +57,15 @@ TEST(NoAllocation, ControlStepOfSevenDofArmWithEveryMetric) {
                                                                 Eigen::Vector3d::Constant(40), Eigen::Vector3d::Constant(90)));
         tasks.push_back(std::make_unique<PostureTask>("posture", Eigen::VectorXd::Zero(kDof),
                                                       Eigen::VectorXd::Constant(kDof, 40), Eigen::VectorXd::Constant(kDof, 90)));
+        tasks.push_back(std::make_unique<CartesianOrientationTask>("hand", 0, Eigen::Matrix3d::Identity(),
+                                                                    Eigen::Vector3d::Constant(40), Eigen::Vector3d::Constant(13)));
+        tasks.push_back(std::make_unique<CenterOfMassTask>("com", Eigen::Vector3d(0, 0, 0.5), Eigen::Vector3d::Constant(40),
+                                                           Eigen::Vector3d::Constant(13)));
         const TaskTorqueSettings s{metric, lambda, 1e-10};
-        MultiTaskController controller(kDof, std::move(tasks), {s, s, s});
-        PriorityProfile profile(3, 5, 20.0);
-        profile.set_parameters(Eigen::VectorXd::LinSpaced(15, -14, 14));
-        Eigen::VectorXd alpha(3), u(kDof);
+        MultiTaskController controller(kDof, std::move(tasks), {s, s, s, s, s});
+        PriorityProfile profile(5, 5, 20.0);
+        profile.set_parameters(Eigen::VectorXd::LinSpaced(25, -14, 14));
+        Eigen::VectorXd alpha(5), u(kDof);
 
         g_allocations = 0;
         g_counting = true;

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <stdexcept>
 
 namespace safeprio::control {
@@ -86,6 +88,62 @@ TEST(Tasks, RejectBadGainsAndSizes) {
                std::invalid_argument);
   EXPECT_THROW(PostureTask("p", Eigen::Vector2d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector2d::Zero()),
                std::invalid_argument);
+}
+
+
+TEST(RotationLog, IsTheRotationVectorOfAnAxisAngle) {
+  EXPECT_EQ(rotation_log(Eigen::Matrix3d::Identity()), Eigen::Vector3d::Zero());
+  const Eigen::Vector3d axis = Eigen::Vector3d(1, -2, 0.5).normalized();
+  for (double angle : {1e-7, 0.3, 2.0, 3.1}) {
+    const Eigen::Matrix3d r = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
+    EXPECT_LT((rotation_log(r) - angle * axis).norm(), 1e-12) << angle;
+    EXPECT_LT((rotation_log(r.transpose()) + angle * axis).norm(), 1e-12) << angle;
+  }
+}
+
+TEST(CartesianOrientationTask, AIsAngularJacobianAndBIsPdOnTheRotationVector) {
+  DynamicsView view(4, 0, 1);
+  OrientationState& o = view.orientations[0];
+  o.rotation = Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  o.jacobian << 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12;
+  view.qd << 0.1, -0.2, 0.3, 0.05;
+  o.angular_velocity_radps = o.jacobian * view.qd;
+  o.jdot_qdot_radps2 << 0.5, -0.25, 0.125;
+  // Target: 0.4 rad about z further on, so e = (0, 0, 0.4) (world axes).
+  const Eigen::Matrix3d target = Eigen::AngleAxisd(0.8, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const CartesianOrientationTask task("hand", 0, target, Eigen::Vector3d(10, 20, 30), Eigen::Vector3d(1, 2, 3));
+  Eigen::MatrixXd a(3, 4);
+  Eigen::VectorXd b(3), e(3);
+  task.compute(view, a, b);
+  task.error(view, e);
+  EXPECT_EQ(a, Eigen::MatrixXd(o.jacobian));
+  EXPECT_LT((e - Eigen::Vector3d(0, 0, 0.4)).norm(), 1e-15);
+  const Eigen::Vector3d expected = Eigen::Vector3d(10, 20, 30).cwiseProduct(Eigen::Vector3d(0, 0, 0.4)) -
+                                   Eigen::Vector3d(1, 2, 3).cwiseProduct(o.angular_velocity_radps) - o.jdot_qdot_radps2;
+  EXPECT_LT((b - expected).norm(), 1e-14);
+  EXPECT_THROW(CartesianOrientationTask("bad", 0, 2.0 * target, Eigen::Vector3d::Ones(), Eigen::Vector3d::Ones()),
+               std::invalid_argument);
+  EXPECT_THROW(CartesianOrientationTask("bad", 0, -target, Eigen::Vector3d::Ones(), Eigen::Vector3d::Ones()),
+               std::invalid_argument);
+}
+
+TEST(CenterOfMassTask, AIsComJacobianAndBIsPdMinusJdotQdot) {
+  DynamicsView view(3, 0, 0, true);
+  FrameState& c = view.center_of_mass;
+  c.position_m << 0.1, 0.2, 0.9;
+  c.jacobian << 1, 0, 2, 0, 3, 0, 4, 0, 5;
+  view.qd << 0.2, -0.1, 0.4;
+  c.velocity_mps = c.jacobian * view.qd;
+  c.jdot_qdot_mps2 << 0.01, 0.02, -0.03;
+  const CenterOfMassTask task("com", Eigen::Vector3d(0, 0.25, 1.0), Eigen::Vector3d::Constant(40),
+                              Eigen::Vector3d::Constant(90));
+  Eigen::MatrixXd a(3, 3);
+  Eigen::VectorXd b(3), e(3);
+  task.compute(view, a, b);
+  task.error(view, e);
+  EXPECT_EQ(a, Eigen::MatrixXd(c.jacobian));
+  EXPECT_LT((e - Eigen::Vector3d(-0.1, 0.05, 0.1)).norm(), 1e-15);
+  EXPECT_LT((b - (40 * Eigen::Vector3d(-0.1, 0.05, 0.1) - 90 * c.velocity_mps - c.jdot_qdot_mps2)).norm(), 1e-13);
 }
 
 }  // namespace

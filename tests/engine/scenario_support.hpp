@@ -28,6 +28,17 @@ inline std::string edited(const std::string& name, const std::string& from, cons
   return text.replace(at, from.size(), to);
 }
 
+/// The message of the ScenarioError thrown by `f` ("(no error)" when none is).
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const ScenarioError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
 inline Scenario parse_text(const std::string& text, const std::string& label = "test.yaml") {
   return parse_scenario(text, label, scenario_dir());
 }

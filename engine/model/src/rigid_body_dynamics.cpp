@@ -24,7 +24,7 @@ void newton_euler(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::V
       const Body& body = model.body(i);
       const double qddi = (*qdd)[i];
       Eigen::Vector3d alpha_p = Eigen::Vector3d::Zero(), accel_p = Eigen::Vector3d::Zero();
-      Eigen::Vector3d omega_p = Eigen::Vector3d::Zero(), origin_p = Eigen::Vector3d::Zero();
+      Eigen::Vector3d omega_p = Eigen::Vector3d::Zero(), origin_p = model.base_pose().translation_m;
       if (body.parent >= 0) {
         const BodyState& p = bodies[static_cast<std::size_t>(body.parent)];
         alpha_p = p.alpha;
@@ -75,12 +75,13 @@ void forward_kinematics(const RobotModel& model, DynamicsWorkspace& ws, const Ei
                         const Eigen::VectorXd& qd) {
   ws.q = q;
   ws.qd = qd;
+  ws.base_pose = model.base_pose();
   const int n = model.dof();
   for (int i = 0; i < n; ++i) {
     const Body& body = model.body(i);
     BodyState& s = ws.bodies[static_cast<std::size_t>(i)];
-    Eigen::Matrix3d rotation_p = Eigen::Matrix3d::Identity();
-    Eigen::Vector3d origin_p = Eigen::Vector3d::Zero(), omega_p = Eigen::Vector3d::Zero(),
+    Eigen::Matrix3d rotation_p = model.base_pose().rotation;
+    Eigen::Vector3d origin_p = model.base_pose().translation_m, omega_p = Eigen::Vector3d::Zero(),
                     velocity_p = Eigen::Vector3d::Zero(), alpha_p = Eigen::Vector3d::Zero(),
                     accel_p = Eigen::Vector3d::Zero();
     if (body.parent >= 0) {
@@ -178,7 +179,7 @@ void inverse_dynamics(const RobotModel& model, DynamicsWorkspace& ws, const Eige
 }
 
 Eigen::Vector3d point_position(const DynamicsWorkspace& ws, const BodyPoint& point) {
-  if (point.body < 0) return point.offset_m;
+  if (point.body < 0) return ws.base_pose.apply(point.offset_m);
   const BodyState& s = ws.bodies[static_cast<std::size_t>(point.body)];
   return s.origin_m + s.rotation * point.offset_m;
 }
@@ -188,7 +189,7 @@ void point_kinematics(const RobotModel& model, const DynamicsWorkspace& ws, cons
                       Eigen::Matrix<double, 3, Eigen::Dynamic>& jacobian, Eigen::Vector3d& jdot_qdot_mps2) {
   jacobian.setZero();
   if (point.body < 0) {
-    position_m = point.offset_m;
+    position_m = model.base_pose().apply(point.offset_m);
     velocity_mps.setZero();
     jdot_qdot_mps2.setZero();
     return;
@@ -207,6 +208,58 @@ void point_kinematics(const RobotModel& model, const DynamicsWorkspace& ws, cons
       jacobian.col(j) = sj.axis;
     }
   }
+}
+
+void frame_orientation_kinematics(const RobotModel& model, const DynamicsWorkspace& ws, int body,
+                                  const Eigen::Matrix3d& in_body, Eigen::Matrix3d& rotation,
+                                  Eigen::Vector3d& angular_velocity_radps,
+                                  Eigen::Matrix<double, 3, Eigen::Dynamic>& jacobian,
+                                  Eigen::Vector3d& jdot_qdot_radps2) {
+  jacobian.setZero();
+  if (body < 0) {
+    rotation.noalias() = model.base_pose().rotation * in_body;
+    angular_velocity_radps.setZero();
+    jdot_qdot_radps2.setZero();
+    return;
+  }
+  const BodyState& s = ws.bodies[static_cast<std::size_t>(body)];
+  rotation.noalias() = s.rotation * in_body;
+  angular_velocity_radps = s.omega_radps;
+  jdot_qdot_radps2 = s.alpha_bias;  // ω̇ at q̈ = 0
+  for (int j = body; j >= 0; j = model.body(j).parent)
+    if (model.body(j).type == JointType::kRevolute) jacobian.col(j) = ws.bodies[static_cast<std::size_t>(j)].axis;
+}
+
+void center_of_mass_kinematics(const RobotModel& model, const DynamicsWorkspace& ws, Eigen::Vector3d& position_m,
+                               Eigen::Vector3d& velocity_mps, Eigen::Matrix<double, 3, Eigen::Dynamic>& jacobian,
+                               Eigen::Vector3d& jdot_qdot_mps2) {
+  const double base_mass = model.base_mass().mass_kg;
+  double total = base_mass;
+  position_m = base_mass * model.base_pose().apply(model.base_mass().com_m);
+  velocity_mps.setZero();
+  jacobian.setZero();
+  jdot_qdot_mps2.setZero();
+  for (int i = 0; i < model.dof(); ++i) {
+    const BodyState& s = ws.bodies[static_cast<std::size_t>(i)];
+    const double m = model.body(i).mass.mass_kg;
+    if (m == 0.0) continue;
+    total += m;
+    const Eigen::Vector3d r = s.com_m - s.origin_m;
+    const Eigen::Vector3d omega_r = s.omega_radps.cross(r);
+    position_m += m * s.com_m;
+    velocity_mps += m * (s.velocity_mps + omega_r);
+    jdot_qdot_mps2 += m * (s.accel_bias + s.alpha_bias.cross(r) + s.omega_radps.cross(omega_r));
+    for (int j = i; j >= 0; j = model.body(j).parent) {
+      const BodyState& sj = ws.bodies[static_cast<std::size_t>(j)];
+      if (model.body(j).type == JointType::kRevolute) jacobian.col(j) += m * sj.axis.cross(s.com_m - sj.origin_m);
+      else jacobian.col(j) += m * sj.axis;
+    }
+  }
+  if (!(total > 0.0)) return;  // a massless model: c = 0, J = 0
+  position_m /= total;
+  velocity_mps /= total;
+  jacobian /= total;
+  jdot_qdot_mps2 /= total;
 }
 
 double total_energy(const RobotModel& model, const DynamicsWorkspace& ws, const Eigen::Vector3d& gravity_mps2) {

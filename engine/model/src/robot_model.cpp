@@ -1,5 +1,7 @@
 #include "safeprio/engine/model/robot_model.hpp"
 
+#include "safeprio/engine/model/rigid_body_dynamics.hpp"
+
 #include <limits>
 #include <stdexcept>
 
@@ -30,9 +32,14 @@ int RobotModel::link_index(const std::string& name) const {
 }
 
 void RobotModel::add_point(const std::string& name, const std::string& link, const Eigen::Vector3d& offset_m) {
-  if (link_by_name_.count(name) != 0 || points_.count(name) != 0) {
-    throw std::invalid_argument(source_file_ + ": point name '" + name + "' is already a link or point of model '" +
-                                name_ + "'");
+  if (points_.count(name) != 0) {
+    throw std::invalid_argument(source_file_ + ": point name '" + name + "' is already a point of model '" + name_ +
+                                "'");
+  }
+  if (link_by_name_.count(name) != 0 && name != link) {
+    throw std::invalid_argument(source_file_ + ": point name '" + name + "' is the name of another link of model '" +
+                                name_ + "' than the one it is fixed on ('" + link +
+                                "'), so the name would be ambiguous; a point may share only its own link's name");
   }
   if (!offset_m.allFinite()) {
     throw std::invalid_argument(source_file_ + ": point '" + name + "' has a non-finite offset");
@@ -50,6 +57,18 @@ BodyPoint RobotModel::point(const std::string& name) const {
   }
   const LinkFrame& frame = links_[static_cast<std::size_t>(it->second)];
   return BodyPoint{frame.body, frame.in_body.translation_m};
+}
+
+Pose RobotModel::link_pose(int index, const Eigen::VectorXd& q) const {
+  if (index < 0 || index >= static_cast<int>(links_.size()))
+    throw std::invalid_argument("link_pose: link index out of range");
+  if (q.size() != dof()) throw std::invalid_argument("link_pose: q must have dim dof");
+  const LinkFrame& link = links_[static_cast<std::size_t>(index)];
+  if (link.body < 0) return base_pose_ * link.in_body;
+  DynamicsWorkspace ws(*this);
+  forward_kinematics(*this, ws, q, Eigen::VectorXd::Zero(dof()));
+  const BodyState& s = ws.bodies[static_cast<std::size_t>(link.body)];
+  return Pose{s.rotation, s.origin_m} * link.in_body;
 }
 
 double RobotModel::total_mass_kg() const {

@@ -129,7 +129,9 @@ class Loader {
     std::vector<CollisionShape> shapes;
   };
 
-  [[noreturn]] void fail(const std::string& what) const { throw ModelError(label_ + ": " + what); }
+  [[noreturn]] void fail(const std::string& what, const std::string& option = {}) const {
+    throw ModelError(label_ + ": " + what, option);
+  }
 
   urdf::ModelInterfaceSharedPtr parse(const std::string& xml) {
     std::lock_guard lock(parser_mutex());
@@ -155,20 +157,24 @@ class Loader {
 
   void validate_selection(const urdf::ModelInterface& urdf) {
     std::set<std::string> seen;
-    for (const auto& name : options_.actuated_joints) {
+    for (std::size_t i = 0; i < options_.actuated_joints.size(); ++i) {
+      const std::string& name = options_.actuated_joints[i];
+      const std::string option = "actuated_joints[" + std::to_string(i) + "]";
       const auto joint = urdf.getJoint(name);
-      if (!joint) fail("joint '" + name + "' (selected as actuated) is not in the file");
+      if (!joint) fail("joint '" + name + "' (selected as actuated) is not in the file", option);
       if (!is_movable(*joint)) {
         fail("joint '" + name + "' (selected as actuated) is of type '" + joint_type_name(joint->type) +
-             "'; expected revolute, continuous or prismatic");
+             "'; expected revolute, continuous or prismatic", option);
       }
-      if (!seen.insert(name).second) fail("joint '" + name + "' is selected twice");
+      if (!seen.insert(name).second) fail("joint '" + name + "' is selected twice", option);
     }
     for (const auto& [name, value] : options_.locked_positions) {
+      const std::string option = "locked_joints." + name;
       const auto joint = urdf.getJoint(name);
-      if (!joint || !is_movable(*joint)) fail("locked joint '" + name + "' is not a movable joint of the file");
-      if (seen.count(name) != 0) fail("joint '" + name + "' is both actuated and locked");
-      if (!std::isfinite(value)) fail("locked position of joint '" + name + "' is not finite");
+      if (!joint || !is_movable(*joint))
+        fail("locked joint '" + name + "' is not a movable joint of the file", option);
+      if (seen.count(name) != 0) fail("joint '" + name + "' is both actuated and locked", option);
+      if (!std::isfinite(value)) fail("locked position of joint '" + name + "' is not finite", option);
     }
   }
 

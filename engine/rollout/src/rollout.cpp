@@ -53,6 +53,13 @@ Rollout::Rollout(const ScenarioModel& model) : model_(model) {
     if (t.type == TaskType::kCartesianPosition) {
       const int frame = world_->request_frame(t.frame);
       tasks.push_back(std::make_unique<control::CartesianPositionTask>(t.name, frame, t.target, t.kp, t.kd));
+    } else if (t.type == TaskType::kCartesianOrientation) {
+      const int index = world_->request_orientation(model.link_of(t.frame));
+      tasks.push_back(std::make_unique<control::CartesianOrientationTask>(
+          t.name, index, rotation_from_rpy(t.target.head<3>()), t.kp, t.kd));
+    } else if (t.type == TaskType::kCenterOfMass) {
+      world_->request_center_of_mass();
+      tasks.push_back(std::make_unique<control::CenterOfMassTask>(t.name, t.target, t.kp, t.kd));
     } else {
       tasks.push_back(std::make_unique<control::PostureTask>(t.name, t.target, t.kp, t.kd));
     }

@@ -200,6 +200,25 @@ RobotSpec parse_robot(const Reader& r, const YAML::Node& node) {
       robot.locked_positions[name] = r.number(item.second, "robot.locked_joints." + name);
     }
   }
+  robot.world_frame = r.text(node, path, "world_frame", "");
+  if (const auto base = node["base"]; base.IsDefined()) {
+    const std::string b = "robot.base";
+    r.check_section(base, b, "robot.base");
+    if (base["xyz"].IsDefined()) robot.base.xyz_m = r.vector(base["xyz"], b + ".xyz", 3);
+    const YAML::Node rpy = base["rpy_deg"], quaternion = base["quaternion_xyzw"];
+    if (rpy.IsDefined() && quaternion.IsDefined())
+      r.fail(quaternion, b + ".quaternion_xyzw", "give either rpy_deg or quaternion_xyzw, not both");
+    if (rpy.IsDefined()) {
+      const Pose pose{rotation_from_rpy(kDegToRad * r.vector(rpy, b + ".rpy_deg", 3)), robot.base.xyz_m};
+      robot.base = PoseSpec::from(pose);
+    }
+    if (quaternion.IsDefined()) {
+      robot.base.quaternion_xyzw = r.vector(quaternion, b + ".quaternion_xyzw", 4);
+      if (std::abs(robot.base.quaternion_xyzw.norm() - 1.0) > 1e-6)
+        r.fail(quaternion, b + ".quaternion_xyzw",
+               "expected a unit quaternion [x, y, z, w], got norm " + std::to_string(robot.base.quaternion_xyzw.norm()));
+    }
+  }
   if (const auto points = node["points"]; points.IsDefined()) {
     if (!points.IsSequence()) r.fail(points, "robot.points", "expected a list of {name, link, offset}");
     for (std::size_t i = 0; i < points.size(); ++i) {
@@ -225,6 +244,14 @@ TaskSpec parse_task(const Reader& r, const YAML::Node& node, std::size_t index, 
   task.type = r.choice(node, p, "type", schema::kTaskTypes, TaskType::kCartesianPosition);
   if (task.type == TaskType::kCartesianPosition) {
     task.frame = r.text(r.require(node, p, "frame"), p + ".frame");
+    task.target = r.vector(r.require(node, p, "target"), p + ".target", 3);
+  } else if (task.type == TaskType::kCartesianOrientation) {
+    task.frame = r.text(r.require(node, p, "frame"), p + ".frame");
+    task.target = r.angles(node, p, "target", 3);
+    if (task.target.size() == 0)
+      r.fail(node, p + ".target", "missing required key (target: roll, pitch, yaw in rad, or target_deg)");
+  } else if (task.type == TaskType::kCenterOfMass) {
+    if (node["frame"].IsDefined()) r.fail(node["frame"], p + ".frame", "a center_of_mass task has no frame");
     task.target = r.vector(r.require(node, p, "target"), p + ".target", 3);
   } else {
     if (node["frame"].IsDefined()) r.fail(node["frame"], p + ".frame", "a posture task has no frame");
@@ -260,9 +287,7 @@ Obstacle parse_obstacle(const Reader& r, const YAML::Node& node, std::size_t ind
     pose.translation_m = r.vector(r.require(node, p, "center"), p + ".center", 3);
     if (node["rpy_deg"].IsDefined()) {
       const Eigen::Vector3d rpy = kDegToRad * r.vector(node["rpy_deg"], p + ".rpy_deg", 3);
-      pose.rotation = (Eigen::AngleAxisd(rpy(2), Eigen::Vector3d::UnitZ()) *
-                       Eigen::AngleAxisd(rpy(1), Eigen::Vector3d::UnitY()) *
-                       Eigen::AngleAxisd(rpy(0), Eigen::Vector3d::UnitX())).toRotationMatrix();
+      pose.rotation = rotation_from_rpy(rpy);
     }
     const Eigen::Vector3d half = r.vector(r.require(node, p, "half_extents"), p + ".half_extents", 3);
     if ((half.array() <= 0).any()) r.fail(node["half_extents"], p + ".half_extents", "half extents must be > 0 m");
@@ -394,6 +419,24 @@ OptimizerSpec parse_optimizer(const Reader& r, const YAML::Node& node, int n_par
   return o;
 }
 
+// The line of every key and list item below `node`, by key path.
+void record_lines(const YAML::Node& node, const std::string& path, std::map<std::string, int>& lines) {
+  if (node.IsMap()) {
+    for (const auto& item : node) {
+      if (!item.first.IsScalar()) continue;
+      const std::string key = path.empty() ? item.first.Scalar() : path + "." + item.first.Scalar();
+      lines.emplace(key, item.first.Mark().line + 1);
+      record_lines(item.second, key, lines);
+    }
+  } else if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      const std::string key = path + "[" + std::to_string(i) + "]";
+      lines.emplace(key, node[i].Mark().line + 1);
+      record_lines(node[i], key, lines);
+    }
+  }
+}
+
 std::string read_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw ScenarioError(path + ": cannot open the scenario file");
@@ -412,7 +455,40 @@ optimize::Bounds Scenario::bounds() const {
 }
 
 std::string Scenario::error_prefix(const std::string& key) const {
-  return (source_file.empty() ? name : source_file) + ": " + key + ": ";
+  std::string where = source_file.empty() ? name : source_file;
+  // The key itself, its `_deg` twin (q[6] given as q_deg), else the enclosing keys.
+  for (std::string k = key; !k.empty();) {
+    const std::size_t bracket = k.find('[', k.rfind('.') == std::string::npos ? 0 : k.rfind('.'));
+    std::string twin = k;
+    twin.insert(bracket == std::string::npos ? twin.size() : bracket, "_deg");
+    const auto it = key_lines.count(k) ? key_lines.find(k) : key_lines.find(twin);
+    if (it != key_lines.end()) {
+      where += ":" + std::to_string(it->second);
+      break;
+    }
+    const std::size_t cut = k.find_last_of(".[");
+    k = cut == std::string::npos ? std::string() : k.substr(0, cut);
+  }
+  return where + ": " + key + ": ";
+}
+
+Eigen::Matrix3d rotation_from_rpy(const Eigen::Vector3d& rpy) {
+  return (Eigen::AngleAxisd(rpy(2), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy(1), Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(rpy(0), Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+Pose PoseSpec::pose() const {
+  const Eigen::Quaterniond q(quaternion_xyzw(3), quaternion_xyzw(0), quaternion_xyzw(1), quaternion_xyzw(2));
+  return Pose{q.normalized().toRotationMatrix(), xyz_m};
+}
+
+PoseSpec PoseSpec::from(const Pose& pose) {
+  const Eigen::Quaterniond q(pose.rotation);
+  PoseSpec out;
+  out.xyz_m = pose.translation_m;
+  out.quaternion_xyzw = q.w() < 0.0 ? Eigen::Vector4d(-q.x(), -q.y(), -q.z(), -q.w()) : q.coeffs();
+  return out;
 }
 
 const char* aggregation_name(Aggregation aggregation) { return schema::spell(schema::kAggregations, aggregation); }
@@ -444,6 +520,7 @@ Scenario parse_scenario(const std::string& yaml, const std::string& label, const
   r.check_section(root, "", "");
   Scenario s;
   s.source_file = label;
+  record_lines(root, "", s.key_lines);
   s.name = r.text(root, "", "name", fs::path(label).stem().string());
   s.robot = parse_robot(r, r.require(root, "", "robot"));
 

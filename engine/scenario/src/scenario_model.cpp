@@ -3,6 +3,7 @@
 #include "safeprio/engine/model/urdf_loader.hpp"
 
 #include <map>
+#include <optional>
 
 namespace safeprio::engine {
 namespace {
@@ -14,21 +15,43 @@ std::string known_names(const RobotModel& model) {
   return names;
 }
 
+bool is_frame(const RobotModel& robot, const std::string& name) {
+  return robot.has_link(name) || robot.named_points().count(name) != 0;
+}
+
 }  // namespace
 
-ScenarioModel::ScenarioModel(Scenario scenario) : scenario_(std::move(scenario)) {
-  const Scenario& s = scenario_;
+Pose resolve_base(const Scenario& s, const RobotModel& robot) {
+  const Pose base = s.robot.base.pose();
+  if (s.robot.world_frame.empty()) return base;
+  if (!robot.has_link(s.robot.world_frame))
+    throw ScenarioError(s.error_prefix("robot.world_frame") + "unknown link '" + s.robot.world_frame + "' of model '" +
+                        robot.name() + "'");
+  if (s.q0.size() != robot.dof())
+    throw ScenarioError(s.error_prefix("initial_state.q") + "expected " + std::to_string(robot.dof()) +
+                        " values (the actuated joints of " + robot.name() + "), got " + std::to_string(s.q0.size()));
+  // The link's pose at q0 with the root at the origin (the base not yet set).
+  const Pose link_in_root = robot.base_pose().inverse() * robot.link_pose(robot.link_index(s.robot.world_frame), s.q0);
+  return base * link_in_root.inverse();
+}
+
+RobotModel load_scenario_robot(const Scenario& s, const RobotFiles& files) {
   LoadOptions options;
   options.actuated_joints = s.robot.actuated_joints;
   options.locked_positions = s.robot.locked_positions;
   options.packages = s.robot.packages;
-  options.load_collision = false;  // distances are measured from check points, not link shapes
+  options.packages.insert(files.packages.begin(), files.packages.end());  // the scenario's come first
+  options.load_collision = files.load_collision;
+  std::optional<RobotModel> loaded;
   try {
-    robot_ = std::make_shared<RobotModel>(load_urdf(s.robot.urdf, options));
+    loaded.emplace(load_urdf(s.robot.urdf, options));
+  } catch (const ModelError& e) {
+    const std::string key = e.option().empty() ? "robot" : "robot." + e.option();
+    throw ScenarioError(s.error_prefix(key) + e.what());
   } catch (const std::invalid_argument& e) {
     throw ScenarioError(s.error_prefix("robot") + e.what());
   }
-  RobotModel& robot = *robot_;
+  RobotModel& robot = *loaded;
   for (std::size_t i = 0; i < s.robot.points.size(); ++i) {
     const PointSpec& p = s.robot.points[i];
     const std::string key = "robot.points[" + std::to_string(i) + "]";
@@ -40,19 +63,34 @@ ScenarioModel::ScenarioModel(Scenario scenario) : scenario_(std::move(scenario))
       throw ScenarioError(s.error_prefix(key + ".name") + e.what());
     }
   }
+  robot.set_base_pose(resolve_base(s, robot));
+  return std::move(*loaded);
+}
+
+ScenarioModel::ScenarioModel(Scenario scenario) : scenario_(std::move(scenario)) {
+  robot_ = std::make_shared<RobotModel>(load_scenario_robot(scenario_));
+  if (!scenario_.robot.world_frame.empty()) {
+    // From here on the scenario states the root's pose itself (config.yaml),
+    // and the model uses exactly the pose that text parses back to.
+    scenario_.robot.base = PoseSpec::from(robot_->base_pose());
+    scenario_.robot.world_frame.clear();
+    robot_->set_base_pose(scenario_.robot.base.pose());
+  }
+  const Scenario& s = scenario_;
+  RobotModel& robot = *robot_;
   const int dof = robot.dof();
   if (s.q0.size() != dof)
     throw ScenarioError(s.error_prefix("initial_state.q") + "expected " + std::to_string(dof) +
                         " values (the actuated joints of " + robot.name() + "), got " + std::to_string(s.q0.size()));
   for (const auto& task : s.tasks) {
-    if (task.type != TaskType::kCartesianPosition) continue;
-    if (!robot.has_link(task.frame) && robot.named_points().count(task.frame) == 0)
+    if (task.frame.empty()) continue;
+    if (!is_frame(robot, task.frame))
       throw ScenarioError(s.error_prefix(task.key + ".frame") + "unknown frame '" + task.frame +
                           "' (expected a link or point name: " + known_names(robot) + ")");
   }
   for (std::size_t i = 0; i < s.constraints.check_points.size(); ++i) {
     const std::string& name = s.constraints.check_points[i];
-    if (!robot.has_link(name) && robot.named_points().count(name) == 0)
+    if (!is_frame(robot, name))
       throw ScenarioError(s.error_prefix("constraints.obstacle_distance.check_points[" + std::to_string(i) + "]") +
                           "unknown check point '" + name + "' (expected a link or point name: " + known_names(robot) + ")");
   }
@@ -88,6 +126,12 @@ ScenarioModel::ScenarioModel(Scenario scenario) : scenario_(std::move(scenario))
   for (const auto& obstacle : s.obstacles) obstacle_names.push_back(obstacle.name);
   constraints_.emplace(c, names, joint_lower_, joint_upper_, velocity_limits_, torque_limits_, check_point_labels_,
                        obstacle_names);
+}
+
+std::string ScenarioModel::link_of(const std::string& frame) const {
+  for (const auto& p : scenario_.robot.points)
+    if (p.name == frame) return p.link;
+  return frame;
 }
 
 }  // namespace safeprio::engine

@@ -52,6 +52,14 @@ std::string to_yaml(const Scenario& s) {
     }
     out << YAML::EndSeq;
   }
+  if (!s.robot.world_frame.empty()) out << YAML::Key << "world_frame" << YAML::Value << s.robot.world_frame;
+  if (!s.robot.base.is_identity()) {
+    out << YAML::Key << "base" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "xyz" << YAML::Value;
+    put(out, s.robot.base.xyz_m);
+    out << YAML::Key << "quaternion_xyzw" << YAML::Value;
+    put(out, s.robot.base.quaternion_xyzw);
+    out << YAML::EndMap;
+  }
   out << YAML::EndMap;
 
   out << YAML::Key << "initial_state" << YAML::Value << YAML::BeginMap << YAML::Key << "q" << YAML::Value;
@@ -65,7 +73,7 @@ std::string to_yaml(const Scenario& s) {
     out << YAML::BeginMap << YAML::Key << "name" << YAML::Value << t.name;
     out << YAML::Key << "type" << YAML::Value
         << schema::spell(schema::kTaskTypes, t.type);
-    if (t.type == TaskType::kCartesianPosition) out << YAML::Key << "frame" << YAML::Value << t.frame;
+    if (!t.frame.empty()) out << YAML::Key << "frame" << YAML::Value << t.frame;
     out << YAML::Key << "target" << YAML::Value;
     put(out, t.target);
     out << YAML::Key << "kp" << YAML::Value;

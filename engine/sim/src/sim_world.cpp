@@ -88,7 +88,7 @@ SimWorld::SimWorld(const RobotModel& model, const WorldOptions& options)
   const MassProperties& base = model.base_mass();
   // A fixed base's mass never enters the dynamics; Bullet only needs it positive.
   b.body = std::make_unique<btMultiBody>(n, base.mass_kg > 0.0 ? base.mass_kg : 1.0, btVector3(1, 1, 1), true, false);
-  b.body->setBaseWorldTransform(btTransform::getIdentity());
+  b.body->setBaseWorldTransform(to_bt(model.base_pose()));  // gravity stays along the world's axes
   b.link_frames.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
     const Body& body = model.body(i);
@@ -225,6 +225,12 @@ int SimWorld::request_frame(const BodyPoint& point) {
   return n_frames() - 1;
 }
 
+int SimWorld::request_orientation(const std::string& link) {
+  const LinkFrame& frame = model_.links()[static_cast<std::size_t>(model_.link_index(link))];
+  orientations_.push_back(OrientationFrame{frame.body, frame.in_body.rotation});
+  return n_orientations() - 1;
+}
+
 int SimWorld::add_check_point(const std::string& link_or_point, double radius_m) {
   return add_check_point(model_.point(link_or_point), radius_m);
 }
@@ -295,10 +301,13 @@ const DynamicsWorkspace& SimWorld::kinematics() {
 
 btMultiBody& SimWorld::bullet_body() { return *bullet_->body; }
 
-control::DynamicsView SimWorld::make_view() const { return control::DynamicsView(dof(), n_frames()); }
+control::DynamicsView SimWorld::make_view() const {
+  return control::DynamicsView(dof(), n_frames(), n_orientations(), center_of_mass_);
+}
 
 void SimWorld::update_view(control::DynamicsView& view, const control::ViewRequest& request) {
-  if (view.dof() != dof() || view.frames.size() != frames_.size() || view.mass_matrix.rows() != dof()) {
+  if (view.dof() != dof() || view.frames.size() != frames_.size() || view.mass_matrix.rows() != dof() ||
+      view.orientations.size() != orientations_.size() || view.has_center_of_mass != center_of_mass_) {
     throw std::invalid_argument("update_view: the view was not made by make_view() after the last request_frame()");
   }
   ensure_kinematics();
@@ -312,6 +321,15 @@ void SimWorld::update_view(control::DynamicsView& view, const control::ViewReque
     control::FrameState& frame = view.frames[k];
     point_kinematics(model_, workspace_, frames_[k], frame.position_m, frame.velocity_mps, frame.jacobian,
                      frame.jdot_qdot_mps2);
+  }
+  for (std::size_t k = 0; k < orientations_.size(); ++k) {
+    control::OrientationState& o = view.orientations[k];
+    frame_orientation_kinematics(model_, workspace_, orientations_[k].body, orientations_[k].in_body, o.rotation,
+                                 o.angular_velocity_radps, o.jacobian, o.jdot_qdot_radps2);
+  }
+  if (center_of_mass_) {
+    control::FrameState& c = view.center_of_mass;
+    center_of_mass_kinematics(model_, workspace_, c.position_m, c.velocity_mps, c.jacobian, c.jdot_qdot_mps2);
   }
 }
 
@@ -346,7 +364,7 @@ DistanceResult SimWorld::body_distance(int body, int obstacle) {
   ensure_kinematics();
   const Obstacle& o = obstacles_.at(static_cast<std::size_t>(obstacle));
   const btConvexShape* obstacle_shape = bullet_->obstacle_shapes[static_cast<std::size_t>(obstacle)].get();
-  Pose body_pose;
+  Pose body_pose = model_.base_pose();
   if (body >= 0) {
     const BodyState& s = workspace_.bodies[static_cast<std::size_t>(body)];
     body_pose = Pose{s.rotation, s.origin_m};

@@ -5,6 +5,7 @@
 #ifdef SAFEPRIO_REPORTS_HAVE_ENGINE
 #include "safeprio/engine/model/rigid_body_dynamics.hpp"
 #include "safeprio/engine/model/urdf_loader.hpp"
+#include "safeprio/engine/scenario/scenario_model.hpp"
 #endif
 
 namespace safeprio::reports {
@@ -50,7 +51,7 @@ std::vector<PlacedMesh> ModelGeometry::meshes(const Eigen::VectorXd& q) const {
   std::vector<PlacedMesh> out;
   out.reserve(parts_.size());
   for (const auto& part : parts_) {
-    Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
+    Eigen::Isometry3d body = isometry(model_.base_pose());
     if (part.body >= 0) {
       const auto& b = ws.bodies[static_cast<std::size_t>(part.body)];
       body.linear() = b.rotation;
@@ -64,7 +65,8 @@ std::vector<PlacedMesh> ModelGeometry::meshes(const Eigen::VectorXd& q) const {
 }
 #endif
 
-std::unique_ptr<RobotGeometry> robot_geometry_for(const RunData& run, std::string& why_not) {
+std::unique_ptr<RobotGeometry> robot_geometry_for(const RunData& run, std::string& why_not,
+                                                  const std::map<std::string, std::string>& packages) {
 #ifdef SAFEPRIO_REPORTS_HAVE_ENGINE
   if (!run.scenario) {
     why_not = "robot meshes unavailable (" + (run.scenario_error.empty() ? "no config.yaml" : run.scenario_error) + ")";
@@ -74,16 +76,21 @@ std::unique_ptr<RobotGeometry> robot_geometry_for(const RunData& run, std::strin
     why_not = "robot meshes unavailable: config.yaml has no robot.urdf";
     return nullptr;
   }
-  engine::LoadOptions options;
-  if (run.rollout) options.actuated_joints = series::names_between(*run.rollout, "q_");
+  // The robot exactly as the rollouts had it: config.yaml's joints, packages
+  // (relative to config.yaml) and base pose, then `packages`, then the environment.
+  engine::RobotFiles files;
+  files.load_collision = true;
+  files.packages = packages;
   try {
-    return std::make_unique<ModelGeometry>(engine::load_urdf(run.scenario->urdf.string(), options));
+    const engine::Scenario scenario = engine::load_scenario((run.dir / "config.yaml").string());
+    return std::make_unique<ModelGeometry>(engine::load_scenario_robot(scenario, files));
   } catch (const std::exception& e) {
     why_not = std::string("robot meshes unavailable: ") + e.what();
     return nullptr;
   }
 #else
   (void)run;
+  (void)packages;
   why_not = "robot meshes unavailable: this build of safeprio has no engine";
   return nullptr;
 #endif

@@ -152,8 +152,10 @@ ScenarioInfo parse_scenario_info(const std::string& yaml_text, const std::string
       for (std::size_t i = 0; i < tasks.size(); ++i) {
         const auto task = tasks[i];
         const auto target = task["target"];
-        // Only Cartesian targets are points in space; posture targets are joint vectors.
+        // Only Cartesian position targets are points of a frame; posture targets are
+        // joint vectors, orientation targets angles.
         if (!target || !target.IsSequence() || target.size() != 3 || !task["frame"]) continue;
+        if (task["type"] && task["type"].as<std::string>() != "cartesian_position") continue;
         TaskTarget t;
         t.task = task["name"] ? task["name"].as<std::string>() : "task" + std::to_string(i);
         t.frame = task["frame"].as<std::string>();

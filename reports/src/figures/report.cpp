@@ -128,7 +128,7 @@ std::vector<std::filesystem::path> write_report(const std::filesystem::path& dir
     std::string why_not;
     const RobotGeometry* robot = options.robot;
     if (robot == nullptr && options.load_robot) {
-      loaded = robot_geometry_for(run, why_not);
+      loaded = robot_geometry_for(run, why_not, options.packages);
       robot = loaded.get();
     }
     auto figures = run_figures(run, robot, why_not);

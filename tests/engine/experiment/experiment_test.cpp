@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <atomic>
 #include <filesystem>
 #include <fstream>
@@ -109,7 +111,11 @@ TEST(Experiment, InfeasibleStartForCmaes11IsAScenarioError) {
     FAIL() << "expected a ScenarioError";
   } catch (const ScenarioError& e) {
     const std::string message = e.what();
-    EXPECT_NE(message.find("bad.yaml: optimizer.start: infeasible start for cmaes11-constrained"), std::string::npos)
+    // The line is that of optimizer.start in rb1.yaml (errors found after parsing keep it).
+    const std::string text = testing::read_text(testing::scenario_path("rb1"));
+    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(text.find("  start:")), '\n'));
+    EXPECT_NE(message.find("bad.yaml:" + std::to_string(line) + ": optimizer.start: infeasible start for cmaes11-constrained"),
+              std::string::npos)
         << message;
   }
 }

@@ -16,16 +16,7 @@ using ::testing::HasSubstr;
 using testing::edited;
 using testing::parse_text;
 
-// The message of the ScenarioError thrown by `f`.
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const ScenarioError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+using testing::error_of;
 
 TEST(Scenario, Rb1ParsesToThePapersSetting) {
   const Scenario s = load_scenario(testing::scenario_path("rb1"));
@@ -90,7 +81,7 @@ TEST(ScenarioErrors, WrongTypesSayWhatWasExpected) {
   EXPECT_THAT(error_of([&] { parse_text(edited("rb1", "aggregation: integral", "aggregation: mean")); }),
               AllOf(HasSubstr("constraints.aggregation"), HasSubstr("expected max or integral")));
   EXPECT_THAT(error_of([&] { parse_text(edited("rb1", "type: posture", "type: pose")); }),
-              AllOf(HasSubstr("tasks[2].type"), HasSubstr("expected cartesian_position or posture")));
+              AllOf(HasSubstr("tasks[2].type"), HasSubstr("expected cartesian_position, posture, cartesian_orientation or center_of_mass")));
 }
 
 TEST(ScenarioErrors, StartOutsideTheBox) {
@@ -111,7 +102,7 @@ TEST(ScenarioErrors, UnknownFrameJointAndCheckPointAreFoundAgainstTheModel) {
                 ScenarioModel(parse_text(edited("rb1", "robot:\n", "robot:\n  actuated_joints: [joint_1, joint_9]\n"),
                                          "bad.yaml"));
               }),
-              AllOf(HasSubstr("bad.yaml: robot: "), HasSubstr("joint_9")));
+              AllOf(HasSubstr("bad.yaml:22: robot.actuated_joints[1]: "), HasSubstr("joint_9")));
   EXPECT_THAT(error_of([&] {
                 ScenarioModel(parse_text(edited("rb1", "robot:\n",
                                                 "robot:\n  actuated_joints: [joint_1, joint_2, joint_3, joint_4, "

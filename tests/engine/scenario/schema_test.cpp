@@ -29,6 +29,8 @@ robot:
   locked_joints: {joint_7: 0.25}
   points:
     - {name: tip, link: link_6, offset: [0, 0, 0.1]}
+  world_frame: link_1
+  base: {xyz: [0.5, -0.25, 0.125], quaternion_xyzw: [0, 0, 0.6, 0.8]}
 initial_state:
   q: [0, 1.5, 0, -1.5, 0, 1.5]
   qd: [0, 0, 0, 0, 0, 0.125]
@@ -47,6 +49,17 @@ tasks:
     target: [-1.5, 1.5, 0, -1.5, 0, 0]
     kp: 40
     kd: 90
+  - name: hand
+    type: cartesian_orientation
+    frame: tip
+    target: [0.1, -0.2, 0.3]
+    kp: 30
+    kd: 11
+  - name: com
+    type: center_of_mass
+    target: [0, 0.125, 0.5]
+    kp: 20
+    kd: [9, 9, 8]
 priorities:
   rbf_per_task: 4
   width: 1.5
@@ -77,7 +90,7 @@ optimizer:
   algorithm: cmaes-vanilla
   budget: 123
   exploration: 0.2
-  start: [0, 0, 0, 0, 1, 1, 1, 1]
+  start: [0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3]
   options: {lambda: 8, restart: true, mode: fast}
 repetitions: 3
 seed: 42
@@ -85,16 +98,17 @@ seed: 42
 
 // The keys in degrees that the SI text cannot hold beside their SI twins.
 const std::string kEveryDegreeKey = R"(
-robot: {urdf: ../robots/kuka_lwr4/kuka_lwr4.urdf}
+robot: {urdf: ../robots/kuka_lwr4/kuka_lwr4.urdf, base: {xyz: [0, 0, 1], rpy_deg: [0, 0, 90]}}
 initial_state: {q_deg: [0, 90, 0, -90, 0, 90, 0], qd_deg: [0, 0, 0, 0, 0, 0, 30]}
 tasks:
   - {name: posture, type: posture, target_deg: [-90, 90, 0, -90, 0, 0, 0], kp: 40, kd: 90}
+  - {name: hand, type: cartesian_orientation, frame: ee, target_deg: [180, 0, 90], kp: 40, kd: 13}
 constraints:
   joint_position: {lower_deg: -170, upper_deg: 170}
   joint_velocity: {limits_deg: 100}
 fitness:
   terms: [{type: effort}]
-optimizer: {start: [0, 0, 0, 0, 0]}
+optimizer: {start: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0]}
 )";
 
 // Key paths of `node` per schema section ("tasks[]" for list items);
@@ -154,7 +168,15 @@ TEST(ScenarioSchema, WriterEmitsEveryKeyAndIsAFixedPointOfTheParser) {
   // The values themselves survive (17 significant digits: exact).
   EXPECT_EQ(second.q0, first.q0);
   EXPECT_EQ(second.qd0, first.qd0);
-  ASSERT_EQ(second.tasks.size(), 2u);
+  ASSERT_EQ(second.tasks.size(), 4u);
+  EXPECT_EQ(second.tasks[2].type, TaskType::kCartesianOrientation);
+  EXPECT_EQ(second.tasks[2].frame, "tip");
+  EXPECT_EQ(second.tasks[2].target, first.tasks[2].target);
+  EXPECT_EQ(second.tasks[3].type, TaskType::kCenterOfMass);
+  EXPECT_EQ(second.tasks[3].kd, first.tasks[3].kd);
+  EXPECT_EQ(second.robot.world_frame, "link_1");
+  EXPECT_EQ(second.robot.base.xyz_m, first.robot.base.xyz_m);
+  EXPECT_EQ(second.robot.base.quaternion_xyzw, first.robot.base.quaternion_xyzw);
   EXPECT_EQ(second.tasks[0].kd, first.tasks[0].kd);
   EXPECT_EQ(second.tasks[0].torque.metric, first.tasks[0].torque.metric);
   EXPECT_EQ(second.tasks[0].torque.lambda, 0.001);
@@ -181,6 +203,9 @@ TEST(ScenarioSchema, DegreeKeysAreWrittenInRadians) {
   EXPECT_NEAR(back.q0(1), std::numbers::pi / 2, 1e-15);
   EXPECT_NEAR(back.qd0(6), std::numbers::pi / 6, 1e-15);
   EXPECT_EQ(back.tasks[0].target, s.tasks[0].target);
+  EXPECT_NEAR(back.tasks[1].target(0), std::numbers::pi, 1e-15);
+  // rpy_deg [0, 0, 90] is written as the quaternion of a quarter turn about z.
+  EXPECT_LT((back.robot.base.quaternion_xyzw - Eigen::Vector4d(0, 0, std::sqrt(0.5), std::sqrt(0.5))).norm(), 1e-15);
   EXPECT_EQ(back.constraints.joint_lower, s.constraints.joint_lower);
   EXPECT_NEAR(back.constraints.velocity_limits(0), 100.0 * std::numbers::pi / 180.0, 1e-15);
 }

@@ -27,6 +27,8 @@ TEST(SimWorldAllocations, StepViewAndDistancesDoNotAllocate) {
   const int box = world.add_box("wall", wall, {0.175, 0.005, 0.275});
   world.add_plane("floor", {0, 0, 1}, 0.0);
   for (const char* frame : {"ee", "dh_frame_4", "dh_frame_6"}) world.request_frame(frame);
+  world.request_orientation("ee");
+  world.request_center_of_mass();
   for (const char* point : {"ee", "dh_frame_6", "dh_frame_5", "dh_frame_4"}) world.add_check_point(point, 0.01);
   auto view = world.make_view();
   Eigen::MatrixXd distances(4, 2);

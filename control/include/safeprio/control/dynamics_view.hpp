@@ -19,6 +19,14 @@ struct FrameState {
   Eigen::Vector3d jdot_qdot_mps2 = Eigen::Vector3d::Zero();  ///< J̇ q̇
 };
 
+/// Angular kinematics of one task frame, in the world frame.
+struct OrientationState {
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();          ///< R: frame axes → world
+  Eigen::Vector3d angular_velocity_radps = Eigen::Vector3d::Zero(); ///< ω = J_ω q̇
+  Eigen::Matrix<double, 3, Eigen::Dynamic> jacobian;                ///< J_ω, 3 × dof (angular rows)
+  Eigen::Vector3d jdot_qdot_radps2 = Eigen::Vector3d::Zero();       ///< J̇_ω q̇
+};
+
 /// τ = M(q) q̈ + f(q, q̇) at the state of the last filled view, one
 /// recursive Newton–Euler pass, offered by the simulator. For the authors'
 /// UF form every task torque is M y_i, so the controller's whole torque is
@@ -45,15 +53,24 @@ struct DynamicsView {
   Eigen::MatrixXd mass_matrix;  ///< M(q), dof × dof, symmetric positive definite
   Eigen::VectorXd bias;         ///< f(q, q̇) = Coriolis + centrifugal + gravity, dim dof [N m]
   std::vector<FrameState> frames;  ///< in the order the frames were requested
+  std::vector<OrientationState> orientations;  ///< in the order the orientations were requested
+  /// The robot's centre of mass c = Σ m_k c_k / Σ m_k (fixed base included),
+  /// its velocity, J_c = Σ m_k J_k / Σ m_k over the moving bodies and J̇_c q̇;
+  /// filled only when has_center_of_mass.
+  FrameState center_of_mass;
+  bool has_center_of_mass = false;
   /// Optional: inverse dynamics at this state (not owned; null when the
   /// filler offers none). Valid until the state changes.
   InverseDynamics* dynamics = nullptr;
 
   DynamicsView() = default;
-  DynamicsView(int dof, int n_frames) { resize(dof, n_frames); }
+  DynamicsView(int dof, int n_frames, int n_orientations = 0, bool center_of_mass = false) {
+    resize(dof, n_frames, n_orientations, center_of_mass);
+  }
 
-  /// Allocates every member for `dof` joints and `n_frames` frames, zeroed.
-  void resize(int dof, int n_frames);
+  /// Allocates every member for `dof` joints, `n_frames` position frames,
+  /// `n_orientations` orientation frames and, when asked, the centre of mass, zeroed.
+  void resize(int dof, int n_frames, int n_orientations = 0, bool center_of_mass = false);
   int dof() const { return static_cast<int>(q.size()); }
 };
 

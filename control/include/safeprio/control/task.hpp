@@ -70,6 +70,55 @@ class CartesianPositionTask final : public Task {
   Eigen::Vector3d kd_;
 };
 
+/// The rotation vector θ n of a rotation matrix (the matrix logarithm,
+/// log(R) = [θ n]×), θ in [0, π]. No allocation.
+Eigen::Vector3d rotation_log(const Eigen::Matrix3d& rotation);
+
+/// Regulation of one frame's orientation to a target rotation R_d (world):
+/// e = log(R_d Rᵀ) (the rotation vector taking R to R_d, world axes),
+/// A = J_ω, b = K_p e − K_d ω − J̇_ω q̇ (ω_d = 0, ω̇_d = 0).
+/// The frame is `view.orientations[orientation_index]`.
+class CartesianOrientationTask final : public Task {
+ public:
+  /// Throws std::invalid_argument for a negative gain, a negative index or a
+  /// target that is not a rotation (|RᵀR − I| > 1e-9 or det R < 0).
+  CartesianOrientationTask(std::string name, int orientation_index, const Eigen::Matrix3d& target_rotation,
+                           const Eigen::Vector3d& kp_per_s2, const Eigen::Vector3d& kd_per_s);
+
+  int dimension() const override { return 3; }
+  void compute(const DynamicsView& view, Eigen::Ref<Eigen::MatrixXd> A,
+               Eigen::Ref<Eigen::VectorXd> b) const override;
+  void error(const DynamicsView& view, Eigen::Ref<Eigen::VectorXd> e) const override;
+  int orientation_index() const { return index_; }
+  const Eigen::Matrix3d& target_rotation() const { return target_; }
+
+ private:
+  int index_;
+  Eigen::Matrix3d target_;
+  Eigen::Vector3d kp_;
+  Eigen::Vector3d kd_;
+};
+
+/// Regulation of the robot's centre of mass (`view.center_of_mass`, which the
+/// filler must provide): A = J_c, b = K_p (c_d − c) − K_d ċ − J̇_c q̇.
+class CenterOfMassTask final : public Task {
+ public:
+  /// Throws std::invalid_argument for a negative gain.
+  CenterOfMassTask(std::string name, const Eigen::Vector3d& target_m, const Eigen::Vector3d& kp_per_s2,
+                   const Eigen::Vector3d& kd_per_s);
+
+  int dimension() const override { return 3; }
+  void compute(const DynamicsView& view, Eigen::Ref<Eigen::MatrixXd> A,
+               Eigen::Ref<Eigen::VectorXd> b) const override;
+  void error(const DynamicsView& view, Eigen::Ref<Eigen::VectorXd> e) const override;
+  const Eigen::Vector3d& target_m() const { return target_m_; }
+
+ private:
+  Eigen::Vector3d target_m_;
+  Eigen::Vector3d kp_;
+  Eigen::Vector3d kd_;
+};
+
 /// Joint posture: A = I, b = K_p (q_d − q) − K_d q̇.
 class PostureTask final : public Task {
  public:

@@ -6,6 +6,7 @@
 #include "safeprio/reports/robot_geometry.hpp"
 #include "safeprio/reports/run_data.hpp"
 
+#include <map>
 #include <memory>
 #include <string>
 
@@ -35,9 +36,12 @@ class ModelGeometry final : public RobotGeometry {
 };
 #endif
 
-/// The robot of a run directory (config.yaml's robot.urdf, actuated joints
-/// from best_rollout.csv's q_<joint> columns), or null with the reason in
-/// `why_not` (no engine in this build, no config.yaml, URDF unreadable, ...).
-std::unique_ptr<RobotGeometry> robot_geometry_for(const RunData& run, std::string& why_not);
+/// The robot of a run directory as its rollouts had it (config.yaml's robot:
+/// joints, named points, base pose; meshes found through robot.packages, then
+/// `packages` (the command line), then the environment), or null with the
+/// reason in `why_not` (no engine in this build, no config.yaml, URDF or mesh
+/// unreadable, ...).
+std::unique_ptr<RobotGeometry> robot_geometry_for(const RunData& run, std::string& why_not,
+                                                  const std::map<std::string, std::string>& packages = {});
 
 }  // namespace safeprio::reports

@@ -7,6 +7,7 @@
 #include "safeprio/reports/run_data.hpp"
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -40,6 +41,9 @@ struct ReportOptions {
   const RobotGeometry* robot = nullptr;  ///< robot meshes for the filmstrip (optional)
   /// Without `robot`: load it from config.yaml's URDF (needs the engine).
   bool load_robot = true;
+  /// package NAME → DIR for the robot's meshes, searched after config.yaml's
+  /// robot.packages and before the environment (`safeprio report --package`).
+  std::map<std::string, std::string> packages;
 };
 
 /// Writes every figure of DIR plus DIR/report.md; returns the files written

@@ -8,6 +8,8 @@
 //   bias:          recursive Newton–Euler with q̈ = 0 (gravity + Coriolis + centrifugal)
 //   inverse_dynamics: recursive Newton–Euler, τ = M q̈ + f
 //   point kinematics: x, ẋ, 3 × n position Jacobian, J̇ q̇ of points fixed on bodies
+//   frame orientation and centre-of-mass kinematics: the same for R / ω and c
+// The root link sits at model.base_pose() in the world.
 #pragma once
 
 #include "safeprio/engine/model/robot_model.hpp"
@@ -43,6 +45,7 @@ struct DynamicsWorkspace {
   explicit DynamicsWorkspace(const RobotModel& model);
   std::vector<BodyState> bodies;
   Eigen::VectorXd q, qd;  ///< the state forward_kinematics last saw
+  Pose base_pose;         ///< the model's base pose forward_kinematics last saw
 };
 
 /// Poses, velocities and velocity-product accelerations of every body.
@@ -67,6 +70,21 @@ Eigen::Vector3d point_position(const DynamicsWorkspace& ws, const BodyPoint& poi
 void point_kinematics(const RobotModel& model, const DynamicsWorkspace& ws, const BodyPoint& point,
                       Eigen::Vector3d& position_m, Eigen::Vector3d& velocity_mps,
                       Eigen::Matrix<double, 3, Eigen::Dynamic>& jacobian, Eigen::Vector3d& jdot_qdot_mps2);
+
+/// Orientation (R = R_body · in_body), angular velocity, 3 × dof angular
+/// Jacobian (already sized) and J̇_ω q̇ of a frame fixed on `body` (−1: the base).
+void frame_orientation_kinematics(const RobotModel& model, const DynamicsWorkspace& ws, int body,
+                                  const Eigen::Matrix3d& in_body, Eigen::Matrix3d& rotation,
+                                  Eigen::Vector3d& angular_velocity_radps,
+                                  Eigen::Matrix<double, 3, Eigen::Dynamic>& jacobian,
+                                  Eigen::Vector3d& jdot_qdot_radps2);
+
+/// The robot's centre of mass c = Σ m_k c_k / M over the base and every body
+/// (M = total_mass_kg()), ċ, J_c = Σ_i m_i J_{c_i} / M over the moving bodies
+/// (3 × dof, already sized) and J̇_c q̇. No allocation.
+void center_of_mass_kinematics(const RobotModel& model, const DynamicsWorkspace& ws, Eigen::Vector3d& position_m,
+                               Eigen::Vector3d& velocity_mps, Eigen::Matrix<double, 3, Eigen::Dynamic>& jacobian,
+                               Eigen::Vector3d& jdot_qdot_mps2);
 
 /// Kinetic plus gravitational potential energy (J), potential zero at the world origin.
 double total_energy(const RobotModel& model, const DynamicsWorkspace& ws, const Eigen::Vector3d& gravity_mps2);

@@ -9,7 +9,8 @@
 // body's parent always precedes it.
 //
 // Conventions (docs/ENGINE.md): SI units (m, kg, s, rad); the fixed base is
-// the URDF root link and coincides with the world frame; body frame i is the
+// the URDF root link, placed in the world at base_pose() (identity unless a
+// scenario sets it); body frame i is the
 // URDF frame of the child link of joint i, so at q_i = 0 it sits at
 // `origin_in_parent_m` with orientation `rotation_in_parent`.
 #pragma once
@@ -125,8 +126,11 @@ class RobotModel {
   int link_index(const std::string& name) const;
   bool has_link(const std::string& name) const { return link_by_name_.count(name) != 0; }
 
-  /// Adds a named point fixed on a link (e.g. a check point); the name must not
-  /// clash with a link or another point. Call before sharing the model.
+  /// Adds a named point fixed on a link (e.g. a check point). The name must
+  /// not clash with another point, nor with a link other than `link` itself:
+  /// a point named after its own link shadows the link's origin (the name
+  /// then means the point, the link's axes are unchanged). Call before
+  /// sharing the model.
   void add_point(const std::string& name, const std::string& link, const Eigen::Vector3d& offset_m);
   /// Resolves a link name or a point name to a point on a body (the link
   /// origin for links); throws std::invalid_argument when unknown.
@@ -134,6 +138,13 @@ class RobotModel {
   const std::unordered_map<std::string, BodyPoint>& named_points() const { return points_; }
 
   double total_mass_kg() const;
+  /// Pose of the fixed base (the URDF root link) in the world; identity
+  /// unless set (a scenario's robot.base). Call before sharing the model.
+  const Pose& base_pose() const { return base_pose_; }
+  void set_base_pose(const Pose& pose) { base_pose_ = pose; }
+  /// Pose of link `index` (into links()) in the world at q, by forward
+  /// kinematics; throws std::invalid_argument for a bad index or size.
+  Pose link_pose(int index, const Eigen::VectorXd& q) const;
   const std::string& name() const { return name_; }
   const std::string& source_file() const { return source_file_; }
   double load_time_s() const { return load_time_s_; }
@@ -151,6 +162,7 @@ class RobotModel {
   double load_time_s_ = 0.0;
   std::vector<Body> bodies_;
   MassProperties base_mass_;
+  Pose base_pose_;
   std::vector<CollisionShape> base_shapes_;
   std::vector<LinkFrame> links_;
   std::vector<LockedJoint> locked_;

@@ -18,7 +18,14 @@ namespace safeprio::engine {
 /// Bad robot description (file, element, expectation in the message).
 class ModelError : public std::invalid_argument {
  public:
-  using std::invalid_argument::invalid_argument;
+  explicit ModelError(const std::string& what, std::string option = {})
+      : std::invalid_argument(what), option_(std::move(option)) {}
+  /// The LoadOptions entry at fault ("actuated_joints[2]",
+  /// "locked_joints.NAME"), empty when the fault is in the file.
+  const std::string& option() const { return option_; }
+
+ private:
+  std::string option_;
 };
 
 struct LoadOptions {

@@ -6,7 +6,8 @@
 // refer to the robot (frames, joints, check points) are checked when the
 // rollout is built against the loaded model (rollout.hpp). Every error is a
 // ScenarioError whose message starts "FILE:LINE: KEY.PATH: " and says what
-// was expected.
+// was expected; errors found against the model keep the line through
+// Scenario::key_lines.
 #pragma once
 
 #include "safeprio/control/unified_framework.hpp"
@@ -36,22 +37,42 @@ struct PointSpec {
   Eigen::Vector3d offset_m = Eigen::Vector3d::Zero();
 };
 
+/// R = R_z(yaw) R_y(pitch) R_x(roll) for rpy = (roll, pitch, yaw) in rad (the URDF convention).
+Eigen::Matrix3d rotation_from_rpy(const Eigen::Vector3d& rpy_rad);
+
+/// A pose as the file gives it: position and a unit quaternion (x, y, z, w).
+struct PoseSpec {
+  Eigen::Vector3d xyz_m = Eigen::Vector3d::Zero();
+  Eigen::Vector4d quaternion_xyzw = Eigen::Vector4d(0, 0, 0, 1);
+  bool is_identity() const { return xyz_m.isZero(0.0) && quaternion_xyzw == Eigen::Vector4d(0, 0, 0, 1); }
+  /// The rigid transform (the quaternion normalized).
+  Pose pose() const;
+  static PoseSpec from(const Pose& pose);
+};
+
 struct RobotSpec {
   std::string urdf;                                ///< absolute path
   std::map<std::string, std::string> packages;     ///< package name → absolute dir
   std::vector<std::string> actuated_joints;        ///< empty: every movable joint
   std::map<std::string, double> locked_positions;  ///< rad or m
   std::vector<PointSpec> points;
+  /// The link whose frame at q0 `base` places in the world (docs/SCENARIOS.md
+  /// "Where the robot stands"); empty: the root link. ScenarioModel resolves
+  /// it: its scenario() holds the root's pose in `base` and no world_frame.
+  std::string world_frame;
+  PoseSpec base;  ///< pose of world_frame (default: the root link) in the world
 };
 
-enum class TaskType { kCartesianPosition, kPosture };
+enum class TaskType { kCartesianPosition, kPosture, kCartesianOrientation, kCenterOfMass };
 
 struct TaskSpec {
   std::string key;      ///< "tasks[i]", for messages
   std::string name;
   TaskType type = TaskType::kCartesianPosition;
-  std::string frame;    ///< link or point name (Cartesian tasks)
-  Eigen::VectorXd target;  ///< m (Cartesian, dim 3) or rad (posture, dim dof)
+  std::string frame;    ///< link or point name (Cartesian position and orientation tasks)
+  /// m (Cartesian position, centre of mass: dim 3), rad (posture: dim dof),
+  /// or the target rotation as roll, pitch, yaw in rad (orientation: dim 3).
+  Eigen::VectorXd target;
   Eigen::VectorXd kp;      ///< 1/s², one value per task row (a scalar is broadcast)
   Eigen::VectorXd kd;      ///< 1/s
   control::TaskTorqueSettings torque;
@@ -137,7 +158,13 @@ struct Scenario {
 
   int parameter_count() const { return priorities.rbf_per_task * static_cast<int>(tasks.size()); }
   optimize::Bounds bounds() const;
-  /// "FILE: KEY: message", for errors found after parsing.
+  /// Line (1-based) of every key path and list item of the file as the
+  /// parser saw it ("robot.locked_joints.j", "initial_state.q[6]"), so that
+  /// errors found after parsing still name the line.
+  std::map<std::string, int> key_lines;
+
+  /// "FILE:LINE: KEY: ", for errors found after parsing. The line is that of
+  /// `key`, of its `_deg` twin, or of the nearest enclosing key the file has.
   std::string error_prefix(const std::string& key) const;
 };
 

@@ -7,6 +7,7 @@
 #include "safeprio/engine/scenario/constraint_layout.hpp"
 #include "safeprio/engine/scenario/scenario.hpp"
 
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -14,10 +15,33 @@
 
 namespace safeprio::engine {
 
+/// How load_scenario_robot finds the robot's files beyond the scenario.
+struct RobotFiles {
+  /// Collision geometry (meshes): the reports draw it, the rollouts do not need it.
+  bool load_collision = false;
+  /// package NAME → DIR from the command line, searched after the
+  /// scenario's robot.packages and before the environment.
+  std::map<std::string, std::string> packages;
+};
+
+/// The scenario's robot exactly as the rollouts use it: the URDF with the
+/// scenario's joints and packages, its named points and its base pose
+/// (robot.world_frame resolved at q0, see resolve_base). Throws ScenarioError
+/// ("FILE:LINE: KEY.PATH: reason").
+RobotModel load_scenario_robot(const Scenario& scenario, const RobotFiles& files = {});
+
+/// The pose of the root link in the world: robot.base · (pose of
+/// robot.world_frame at q0 relative to the root)⁻¹; robot.base alone without
+/// a world_frame. `robot` is the scenario's model with its base not yet set.
+Pose resolve_base(const Scenario& scenario, const RobotModel& robot);
+
 class ScenarioModel {
  public:
   /// Loads the URDF and checks joints, frames, check points, sizes and limits
-  /// against it; throws ScenarioError ("FILE: KEY.PATH: reason").
+  /// against it; throws ScenarioError ("FILE:LINE: KEY.PATH: reason"). The
+  /// scenario() it keeps is resolved: robot.base is the root's pose in the
+  /// world and robot.world_frame is empty, so that its to_yaml (config.yaml)
+  /// parses back to the same robot placement.
   explicit ScenarioModel(Scenario scenario);
 
   const Scenario& scenario() const { return scenario_; }
@@ -37,6 +61,9 @@ class ScenarioModel {
   int constraint_count() const { return constraints_->size(); }
   /// Unique check-point labels (a repeated name gets a _2, _3 suffix).
   const std::vector<std::string>& check_point_labels() const { return check_point_labels_; }
+  /// The link whose axes a task frame has: the frame itself for a link, a
+  /// named point's link for a point of robot.points.
+  std::string link_of(const std::string& frame) const;
 
  private:
   Scenario scenario_;

@@ -24,7 +24,9 @@ struct Spelling {
 };
 
 inline constexpr Spelling<TaskType> kTaskTypes[] = {{TaskType::kCartesianPosition, "cartesian_position"},
-                                                    {TaskType::kPosture, "posture"}};
+                                                    {TaskType::kPosture, "posture"},
+                                                    {TaskType::kCartesianOrientation, "cartesian_orientation"},
+                                                    {TaskType::kCenterOfMass, "center_of_mass"}};
 inline constexpr Spelling<ObstacleType> kObstacleTypes[] = {
     {ObstacleType::kBox, "box"}, {ObstacleType::kSphere, "sphere"}, {ObstacleType::kPlane, "plane"}};
 inline constexpr Spelling<Aggregation> kAggregations[] = {{Aggregation::kMax, "max"},

@@ -77,6 +77,13 @@ class SimWorld final : public control::InverseDynamics {
   int request_frame(const std::string& link_or_point);
   int request_frame(const BodyPoint& point);
   int n_frames() const { return static_cast<int>(frames_.size()); }
+  /// Orientation frames: view.orientations[i] is the i-th request, the axes
+  /// of a link (a named point's own link for points).
+  int request_orientation(const std::string& link);
+  int n_orientations() const { return static_cast<int>(orientations_.size()); }
+  /// Asks every view for the robot's centre of mass (view.center_of_mass).
+  void request_center_of_mass() { center_of_mass_ = true; }
+  bool center_of_mass_requested() const { return center_of_mass_; }
 
   // --- Check points: spheres on the robot measured against every obstacle.
   int add_check_point(const std::string& link_or_point, double radius_m = 0.0);
@@ -100,9 +107,10 @@ class SimWorld final : public control::InverseDynamics {
   void step(const Eigen::VectorXd& tau);
 
   // --- Dynamics and kinematics of the current state.
-  /// A view sized for this world (dof, n_frames()).
+  /// A view sized for this world (dof, n_frames(), n_orientations(), centre of mass).
   control::DynamicsView make_view() const;
-  /// Fills q, q̇, every requested frame and, as `request` asks, M and f;
+  /// Fills q, q̇, every requested frame, orientation and the centre of mass
+  /// and, as `request` asks, M and f;
   /// sets view.dynamics to this world. `view` must come from make_view().
   void update_view(control::DynamicsView& view, const control::ViewRequest& request = {});
   /// τ = M(q) q̈ + f(q, q̇) at the current state (one Newton–Euler pass).
@@ -142,6 +150,12 @@ class SimWorld final : public control::InverseDynamics {
   double time_s_ = 0.0;
   std::vector<Obstacle> obstacles_;
   std::vector<BodyPoint> frames_;
+  struct OrientationFrame {
+    int body = -1;
+    Eigen::Matrix3d in_body = Eigen::Matrix3d::Identity();
+  };
+  std::vector<OrientationFrame> orientations_;
+  bool center_of_mass_ = false;
   std::vector<CheckPoint> check_points_;
 };
 
