@@ -74,7 +74,8 @@ TEST(IcubWorldFrame, E1InTheSoleFrameGivesTheRolloutOfTheHandConvertedE1) {
   // The resolved base is the inverse of the rule: l_sole at q0 sits at
   // (0.007282, -0.070175, -0.619438) in the root frame, turned 180° about z.
   const Pose sole_in_root = sole.robot().base_pose().inverse();
-  EXPECT_LT((sole_in_root.translation_m - Eigen::Vector3d(0.007282, -0.070175, -0.619438)).norm(), 1e-6);
+  // The rule's offsets are the exact ones rounded to 1e-6 m: each within half a unit.
+  EXPECT_LT((sole_in_root.translation_m - Eigen::Vector3d(0.007282, -0.070175, -0.619438)).cwiseAbs().maxCoeff(), 5e-7);
   EXPECT_LT((sole_in_root.rotation - Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ()).toRotationMatrix())
                 .norm(), 1e-9);
 
@@ -91,11 +92,14 @@ TEST(IcubWorldFrame, E1InTheSoleFrameGivesTheRolloutOfTheHandConvertedE1) {
   for (std::size_t r = 0; r < x.series.rows(); ++r)
     for (std::size_t j = 0; j < 17; ++j)
       worst_q = std::max(worst_q, std::abs(x.series.at(r, q0 + j) - y.series.at(r, q0 + j)));
+  // Targets and wall differ by at most 0.5e-6 m per axis between the two
+  // files; over 20 s that moves the joints by a few 1e-6 rad (measured
+  // 2.6e-6), and φ and the summed violations by a few parts in 1e6.
   EXPECT_LT(worst_q, 1e-5) << "rad";
-  EXPECT_NEAR(x.fitness, y.fitness, 1e-6 * std::abs(y.fitness));
+  EXPECT_NEAR(x.fitness, y.fitness, 1e-5 * std::abs(y.fitness));
   ASSERT_EQ(x.constraints.size(), y.constraints.size());
   for (std::size_t i = 0; i < x.constraints.size(); ++i)
-    EXPECT_NEAR(x.constraints[i], y.constraints[i], 1e-5 * (1 + std::abs(y.constraints[i]))) << sole.constraint_names()[i];
+    EXPECT_NEAR(x.constraints[i], y.constraints[i], 1e-4 * (1 + std::abs(y.constraints[i]))) << sole.constraint_names()[i];
   std::cout << "E1 sole-frame vs hand-converted: max |dq| = " << worst_q << " rad, phi = " << x.fitness << " vs "
             << y.fitness << "\n";
 }

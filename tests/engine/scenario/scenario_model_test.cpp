@@ -166,5 +166,23 @@ TEST(ScenarioModelBase, BaseKeysAreValidated) {
   EXPECT_LT((pose.apply(Eigen::Vector3d(1, 0, 0)) - Eigen::Vector3d(1, 3, 3)).norm(), 1e-15);
 }
 
+// The bundled example: its orientation target is the tool's start rotation
+// turned a quarter turn about the vertical, so the error starts at π/2, and
+// with the orientation task off its start is RB1's start rollout.
+TEST(ScenarioModelExample, Rb1OrientationStartsAQuarterTurnAwayAndItsStartIsRb1s) {
+  const ScenarioModel example(parse_text(testing::short_rb("rb1_orientation", "2")));
+  ASSERT_EQ(example.scenario().tasks[1].type, TaskType::kCartesianOrientation);
+  Rollout rollout(example);
+  RolloutOptions options;
+  options.record_stride = 1000;
+  const RolloutResult r = rollout.run(example.scenario().optimizer.start, options);
+  EXPECT_NEAR(r.series.at(0, r.series.column("err_tool_orientation")), std::numbers::pi / 2, 1e-12);
+  const ScenarioModel rb1(parse_text(testing::short_rb("rb1", "2")));
+  Rollout base(rb1);
+  const RolloutResult b = base.run(rb1.scenario().optimizer.start, options);
+  EXPECT_EQ(r.fitness, b.fitness);
+  EXPECT_EQ(r.constraints, b.constraints);
+}
+
 }  // namespace
 }  // namespace safeprio::engine

@@ -56,23 +56,26 @@ TEST(SimWorldAllocations, StepViewAndDistancesDoNotAllocate) {
 // per-rollout result, never per step.
 TEST(RolloutAllocations, CountDoesNotGrowWithTheEpisodeLength) {
   if (!SAFEPRIO_COUNT_ALLOCATIONS) GTEST_SKIP() << "sanitizer build: malloc is the sanitizer's";
-  auto allocations_of = [](const std::string& duration_s) {
-    const ScenarioModel model(testing::parse_text(testing::short_rb("rb2", duration_s)));
-    Rollout rollout(model);
-    const Eigen::VectorXd alpha = Eigen::Vector3d::Constant(0.5);
-    const RolloutResult warm = rollout.run_fixed_alpha(alpha);
-    EXPECT_FALSE(warm.diverged) << warm.status;
-    g_allocations = 0;
-    g_counting = true;
-    const RolloutResult r = rollout.run_fixed_alpha(alpha);
-    g_counting = false;
-    EXPECT_EQ(r.steps, warm.steps);
-    return g_allocations.load();
-  };
-  const long short_run = allocations_of("1");
-  const long long_run = allocations_of("3");
-  EXPECT_EQ(long_run, short_run) << "2000 more steps allocated " << long_run - short_run << " more times";
-  EXPECT_LT(short_run, 20);
+  // rb1_orientation: also the orientation task's view filling and error.
+  for (const char* name : {"rb2", "rb1_orientation"}) {
+    auto allocations_of = [name](const std::string& duration_s) {
+      const ScenarioModel model(testing::parse_text(testing::short_rb(name, duration_s)));
+      Rollout rollout(model);
+      const Eigen::VectorXd alpha = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(model.scenario().tasks.size()), 0.5);
+      const RolloutResult warm = rollout.run_fixed_alpha(alpha);
+      EXPECT_FALSE(warm.diverged) << warm.status;
+      g_allocations = 0;
+      g_counting = true;
+      const RolloutResult r = rollout.run_fixed_alpha(alpha);
+      g_counting = false;
+      EXPECT_EQ(r.steps, warm.steps);
+      return g_allocations.load();
+    };
+    const long short_run = allocations_of("1");
+    const long long_run = allocations_of("3");
+    EXPECT_EQ(long_run, short_run) << name << ": 2000 more steps allocated " << long_run - short_run << " more times";
+    EXPECT_LT(short_run, 20) << name;
+  }
 }
 
 }  // namespace
