@@ -1,5 +1,6 @@
 // `safeprio report` on directories written by the real `bench analytic` and
 // `optimize` subcommands.
+#include "common/icub_e1.hpp"
 #include "reports/test_images.hpp"
 
 #include <gmock/gmock.h>
@@ -42,6 +43,18 @@ void expect_pngs(const fs::path& dir, const std::vector<std::string>& names) {
   }
 }
 
+int orange_pixels(const fs::path& png) {
+  const cv::Mat film = testing::load(png);
+  int orange = 0;
+  for (int y = 0; y < film.rows; ++y) {
+    for (int x = 0; x < film.cols; ++x) {
+      const Color c = testing::pixel(film, x, y);
+      orange += (c.r > 120 && c.g > 0.35 * c.r && c.g < 0.8 * c.r && c.b < 0.35 * c.r) ? 1 : 0;
+    }
+  }
+  return orange;
+}
+
 TEST(ReportCli, BenchAnalyticDirectory) {
   const fs::path dir = fresh_dir("bench");
   ASSERT_EQ(run("bench analytic --problems TR2,g06 --reps 3 --budget 300 --threads 1 --no-report --out \"" +
@@ -71,16 +84,47 @@ TEST(ReportCli, OptimizeRunDirectory) {
   EXPECT_THAT(md, HasSubstr("# Run report: rb1"));
   // The robot itself is in the filmstrip (orange collision shapes), not only markers.
   if (md.find("robot meshes unavailable") == std::string::npos) {
-    const cv::Mat film = testing::load(dir / "filmstrip.png");
-    int orange = 0;
-    for (int y = 0; y < film.rows; ++y) {
-      for (int x = 0; x < film.cols; ++x) {
-        const Color c = testing::pixel(film, x, y);
-        orange += (c.r > 120 && c.g > 0.35 * c.r && c.g < 0.8 * c.r && c.b < 0.35 * c.r) ? 1 : 0;
-      }
-    }
-    EXPECT_GT(orange, 5000);
+    EXPECT_GT(orange_pixels(dir / "filmstrip.png"), 5000);
   }
+}
+
+
+// The paper's E1 on the real iCub, coordinates in the sole frame: the report
+// finds the meshes through the scenario's robot.packages (relative to the
+// scenario file) or, without them, through `report --package`.
+TEST(ReportCli, IcubRunShowsTheRobotThroughTheScenariosPackages) {
+  const fs::path icub = fs::path(SAFEPRIO_SOURCE_DIR) / ".." / "shared" / "real-models" / "icub";
+  if (!fs::exists(icub / "model.urdf")) GTEST_SKIP() << "no iCub model at " << icub << " (../shared/real-models/icub is absent)";
+  ::unsetenv("SAFEPRIO_PACKAGE_PATH");
+  ::unsetenv("ROS_PACKAGE_PATH");
+  const fs::path dir = fresh_dir("icub_e1");
+  fs::create_directories(dir);
+  const std::string feasible_start = "start: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 14, 14, 14, 14, 14]";
+  auto scenario = [&](const std::string& name, const std::string& packages) {
+    std::string text = test::icub_e1_text(fs::absolute(icub).lexically_normal().string(), true, packages);
+    text.replace(text.find("start: ["), text.find("]", text.find("start: [")) + 1 - text.find("start: ["), feasible_start);
+    std::ofstream(dir / name) << text;
+    return (dir / name).string();
+  };
+  const std::string relative = fs::relative(icub, dir).string();
+  for (const auto& [name, packages] : {std::pair<std::string, std::string>{"with_packages", relative}, {"bare", "none"}}) {
+    const fs::path run_dir = dir / name;
+    ASSERT_EQ(run("optimize \"" + scenario(name + ".yaml", packages) + "\" --budget 2 --threads 1 --quiet --no-report --out \"" +
+                      run_dir.string() + "\"",
+                  run_dir.string() + ".optimize.log"),
+              0)
+        << slurp(run_dir.string() + ".optimize.log");
+  }
+  ASSERT_EQ(run("report \"" + (dir / "with_packages").string() + "\"", dir / "with.report.log"), 0);
+  EXPECT_THAT(slurp(dir / "with_packages" / "report.md"), ::testing::Not(HasSubstr("robot meshes unavailable")));
+  EXPECT_GT(orange_pixels(dir / "with_packages" / "filmstrip.png"), 5000);
+
+  ASSERT_EQ(run("report \"" + (dir / "bare").string() + "\"", dir / "bare.report.log"), 0);
+  EXPECT_THAT(slurp(dir / "bare" / "report.md"), HasSubstr("package 'iCub' is not known"));
+  ASSERT_EQ(run("report \"" + (dir / "bare").string() + "\" --package iCub=\"" + icub.string() + "\"", dir / "bare.report.log"), 0)
+      << slurp(dir / "bare.report.log");
+  EXPECT_THAT(slurp(dir / "bare" / "report.md"), ::testing::Not(HasSubstr("robot meshes unavailable")));
+  EXPECT_GT(orange_pixels(dir / "bare" / "filmstrip.png"), 5000);
 }
 
 }  // namespace
