@@ -1,5 +1,6 @@
 // `safeprio bench robot`: the paper's comparison of the optimizers on robot
 // scenarios (Sec. IV, Fig. 7 bottom row), see engine/experiment/robot_bench.hpp.
+#include "assets.hpp"
 #include "bench_robot.hpp"
 
 #include "safeprio/engine/batch/mpi_run.hpp"
@@ -34,8 +35,8 @@ struct BenchRobotOptions {
 };
 
 /// A scenario argument: a path (it has a '/' or ends in .yaml/.yml), or the
-/// stem of a file in assets/scenarios (of the current directory, else of
-/// the source tree this binary was built from).
+/// stem of a file in assets/scenarios of the current directory, else of the
+/// bundled scenarios (assets.hpp: $SAFEPRIO_DATA_DIR or share/safeprio).
 std::string resolve_scenario(const std::string& arg) {
   const fs::path p(arg);
   std::error_code ec;
@@ -44,7 +45,8 @@ std::string resolve_scenario(const std::string& arg) {
       throw std::invalid_argument("bench robot: --scenarios: no scenario file '" + arg + "'");
     return arg;
   }
-  std::vector<fs::path> dirs{fs::path("assets/scenarios"), fs::path(SAFEPRIO_SOURCE_DIR) / "assets/scenarios"};
+  std::vector<fs::path> dirs{fs::path("assets/scenarios")};
+  if (const fs::path data = data_dir(); !data.empty()) dirs.push_back(data / "scenarios");
   for (const auto& d : dirs)
     if (fs::is_regular_file(d / (arg + ".yaml"), ec)) return (d / (arg + ".yaml")).string();
   std::string known;

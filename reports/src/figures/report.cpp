@@ -2,6 +2,7 @@
 #include "safeprio/reports/report.hpp"
 
 #include "safeprio/reports/model_geometry.hpp"
+#include "safeprio/optimize/file_output.hpp"
 #include "safeprio/optimize/text.hpp"
 
 #include <algorithm>
@@ -29,10 +30,8 @@ void write_animation(std::ostringstream& md, const ReportAnimation& a, const std
   md << "## " << a.file << "\n\n";
   if (!a.webp.empty()) {
     const auto path = dir / a.file;
-    std::ofstream out(path, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(a.webp.data()), static_cast<std::streamsize>(a.webp.size()));
-    out.close();
-    if (!out) throw std::runtime_error(path.string() + ": cannot write");
+    optimize::write_file_atomic(
+        path, std::string_view(reinterpret_cast<const char*>(a.webp.data()), a.webp.size()));
     written.push_back(path);
     md << "![" << a.file << "](" << a.file << ")\n\n" << a.caption << "\n\n| quantity | value |\n|---|---|\n";
     for (const auto& [what, value] : a.numbers) md << "| " << md_escape(what) << " | " << md_escape(value) << " |\n";
@@ -146,7 +145,7 @@ std::vector<std::filesystem::path> write_report(const std::filesystem::path& dir
     std::string why_not;
     const RobotGeometry* robot = options.robot;
     if (robot == nullptr && options.load_robot) {
-      loaded = robot_geometry_for(run, why_not);
+      loaded = robot_geometry_for(run, why_not, options.packages);
       robot = loaded.get();
     }
     auto figures = run_figures(run, robot, why_not);
@@ -173,7 +172,7 @@ std::vector<std::filesystem::path> write_report(const std::filesystem::path& dir
   optimize::write_text(md_path, md.str());
   written.push_back(md_path);
   const auto html_path = dir / "report.html";
-  write_text(html_path, report_html(md.str(), dir));
+  optimize::write_text(html_path, report_html(md.str(), dir));
   written.push_back(html_path);
   return written;
 }

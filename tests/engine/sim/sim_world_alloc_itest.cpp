@@ -27,6 +27,8 @@ TEST(SimWorldAllocations, StepViewAndDistancesDoNotAllocate) {
   const int box = world.add_box("wall", wall, {0.175, 0.005, 0.275});
   world.add_plane("floor", {0, 0, 1}, 0.0);
   for (const char* frame : {"ee", "dh_frame_4", "dh_frame_6"}) world.request_frame(frame);
+  world.request_orientation("ee");
+  world.request_center_of_mass();
   for (const char* point : {"ee", "dh_frame_6", "dh_frame_5", "dh_frame_4"}) world.add_check_point(point, 0.01);
   auto view = world.make_view();
   Eigen::MatrixXd distances(4, 2);
@@ -54,23 +56,26 @@ TEST(SimWorldAllocations, StepViewAndDistancesDoNotAllocate) {
 // per-rollout result, never per step.
 TEST(RolloutAllocations, CountDoesNotGrowWithTheEpisodeLength) {
   if (!SAFEPRIO_COUNT_ALLOCATIONS) GTEST_SKIP() << "sanitizer build: malloc is the sanitizer's";
-  auto allocations_of = [](const std::string& duration_s) {
-    const ScenarioModel model(testing::parse_text(testing::short_rb("rb2", duration_s)));
-    Rollout rollout(model);
-    const Eigen::VectorXd alpha = Eigen::Vector3d::Constant(0.5);
-    const RolloutResult warm = rollout.run_fixed_alpha(alpha);
-    EXPECT_FALSE(warm.diverged) << warm.status;
-    g_allocations = 0;
-    g_counting = true;
-    const RolloutResult r = rollout.run_fixed_alpha(alpha);
-    g_counting = false;
-    EXPECT_EQ(r.steps, warm.steps);
-    return g_allocations.load();
-  };
-  const long short_run = allocations_of("1");
-  const long long_run = allocations_of("3");
-  EXPECT_EQ(long_run, short_run) << "2000 more steps allocated " << long_run - short_run << " more times";
-  EXPECT_LT(short_run, 20);
+  // rb1_orientation: also the orientation task's view filling and error.
+  for (const char* name : {"rb2", "rb1_orientation"}) {
+    auto allocations_of = [name](const std::string& duration_s) {
+      const ScenarioModel model(testing::parse_text(testing::short_rb(name, duration_s)));
+      Rollout rollout(model);
+      const Eigen::VectorXd alpha = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(model.scenario().tasks.size()), 0.5);
+      const RolloutResult warm = rollout.run_fixed_alpha(alpha);
+      EXPECT_FALSE(warm.diverged) << warm.status;
+      g_allocations = 0;
+      g_counting = true;
+      const RolloutResult r = rollout.run_fixed_alpha(alpha);
+      g_counting = false;
+      EXPECT_EQ(r.steps, warm.steps);
+      return g_allocations.load();
+    };
+    const long short_run = allocations_of("1");
+    const long long_run = allocations_of("3");
+    EXPECT_EQ(long_run, short_run) << name << ": 2000 more steps allocated " << long_run - short_run << " more times";
+    EXPECT_LT(short_run, 20) << name;
+  }
 }
 
 }  // namespace
