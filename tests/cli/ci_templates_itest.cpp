@@ -91,7 +91,7 @@ std::vector<Invocation> invocations(const std::string& text) {
     std::string w;
     bool first = true;
     while (words >> w) {
-      if (first && inv.sub == "bench" && w == "analytic") inv.sub = "bench analytic";
+      if (first && inv.sub == "bench" && (w == "analytic" || w == "robot")) inv.sub = "bench " + w;
       first = false;
       if (w.rfind("--", 0) == 0) inv.options.push_back(w.substr(0, w.find('=')));
     }

@@ -27,7 +27,11 @@ using safeprio::test::CommandRun;
 
 constexpr int kWriteFailed = 74;
 
-fs::path output_root() { return fs::path(SAFEPRIO_BINARY_DIR) / "test-output" / "full_disk"; }
+// One folder per test: ctest runs the tests of this file in parallel processes.
+fs::path output_root() {
+  return fs::path(SAFEPRIO_BINARY_DIR) / "test-output" / "full_disk" /
+         ::testing::UnitTest::GetInstance()->current_test_info()->name();
+}
 
 fs::path write_scenario(const fs::path& path) {
   fs::create_directories(path.parent_path());

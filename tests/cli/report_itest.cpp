@@ -129,7 +129,7 @@ TEST(ReportCli, IcubRunShowsTheRobotThroughTheScenariosPackages) {
   EXPECT_GT(orange_pixels(dir / "with_packages" / "filmstrip.png"), 5000);
 
   ASSERT_EQ(run("report \"" + (dir / "bare").string() + "\"", dir / "bare.report.log"), 0);
-  EXPECT_THAT(slurp(dir / "bare" / "report.md"), HasSubstr("package 'iCub' is not known"));
+  EXPECT_THAT(slurp(dir / "bare" / "report.md"), ::testing::AllOf(HasSubstr("package 'iCub' of URI"), HasSubstr("is not known")));
   ASSERT_EQ(run("report \"" + (dir / "bare").string() + "\" --package iCub=\"" + icub.string() + "\"", dir / "bare.report.log"), 0)
       << slurp(dir / "bare.report.log");
   EXPECT_THAT(slurp(dir / "bare" / "report.md"), ::testing::Not(HasSubstr("robot meshes unavailable")));

@@ -60,7 +60,7 @@ TEST(RobotGeometryFor, UsesTheScenariosPackagesRelativeToConfigYaml) {
   const fs::path bare = run_dir("geometry_bare", "");
   std::string why_not;
   EXPECT_EQ(robot_geometry_for(load_run(bare), why_not), nullptr);
-  EXPECT_THAT(why_not, HasSubstr("package 'lwr_meshes' is not known"));
+  EXPECT_THAT(why_not, ::testing::AllOf(HasSubstr("package 'lwr_meshes' of URI"), HasSubstr("is not known")));
 
   const fs::path dir = run_dir("geometry_packages", "  packages: {lwr_meshes: " + relative_lwr(dir_of("geometry_packages")) + "}");
   why_not.clear();

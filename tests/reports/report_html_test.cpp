@@ -50,8 +50,16 @@ TEST(ReportHtml, EmbedsEveryImageOfTheRunReportAndItsTables) {
     ++embedded;
   }
   EXPECT_EQ(embedded, 9);
+  // The animation is embedded too, with its own media type.
+  int animations = 0;
+  for (const auto& f : files) {
+    if (f.extension() != ".webp") continue;
+    EXPECT_THAT(html, HasSubstr("data:image/webp;base64," + base64_encode(testing::read_all(f)) + "\"")) << f;
+    ++animations;
+  }
   const std::regex img("<img ");
-  EXPECT_EQ(std::distance(std::sregex_iterator(html.begin(), html.end(), img), std::sregex_iterator()), embedded);
+  EXPECT_EQ(std::distance(std::sregex_iterator(html.begin(), html.end(), img), std::sregex_iterator()),
+            embedded + animations);
 }
 
 TEST(ReportHtml, EscapesTextAndSaysWhenAnImageIsMissing) {

@@ -136,7 +136,9 @@ std::string report_html(const std::string& markdown, const std::filesystem::path
       if (bytes.empty()) {
         body << "<blockquote><strong>Missing image:</strong> " << html_escape(file) << "</blockquote>\n";
       } else {
-        body << "<figure><img alt=\"" << html_escape(alt) << "\" src=\"data:image/png;base64,"
+        const std::string extension = std::filesystem::path(file).extension().string();
+        const char* mime = extension == ".webp" ? "image/webp" : extension == ".gif" ? "image/gif" : "image/png";
+        body << "<figure><img alt=\"" << html_escape(alt) << "\" src=\"data:" << mime << ";base64,"
              << base64_encode(bytes) << "\"></figure>\n";
       }
     } else if (line.front() == '|') {

@@ -209,7 +209,8 @@ TEST(ScenarioSchema, DegreeKeysAreWrittenInRadians) {
   EXPECT_NEAR(back.q0(1), std::numbers::pi / 2, 1e-15);
   EXPECT_NEAR(back.qd0(6), std::numbers::pi / 6, 1e-15);
   EXPECT_EQ(back.tasks[0].target, s.tasks[0].target);
-  EXPECT_NEAR(back.tasks[1].target(0), std::numbers::pi, 1e-15);
+  EXPECT_EQ(back.tasks[1].target, s.tasks[1].target);
+  EXPECT_NEAR(back.tasks[2].target(0), std::numbers::pi, 1e-15);
   // rpy_deg [0, 0, 90] is written as the quaternion of a quarter turn about z.
   EXPECT_LT((back.robot.base.quaternion_xyzw - Eigen::Vector4d(0, 0, std::sqrt(0.5), std::sqrt(0.5))).norm(), 1e-15);
   EXPECT_EQ(back.constraints.joint_lower, s.constraints.joint_lower);
