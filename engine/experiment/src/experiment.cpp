@@ -19,18 +19,6 @@
 namespace safeprio::engine {
 namespace {
 
-optimize::OptimizerSettings optimizer_settings(const ScenarioModel& model) {
-  const Scenario& s = model.scenario();
-  optimize::OptimizerSettings settings;
-  settings.bounds = s.bounds();
-  settings.x0 = s.optimizer.start;
-  settings.initial_step = s.optimizer.exploration * settings.bounds.width();
-  settings.constraint_count = model.constraint_count();
-  settings.max_evaluations = s.optimizer.budget;
-  settings.options = s.optimizer.options;
-  return settings;
-}
-
 // One fresh optimizer per repetition, seeded optimize::repetition_seed(seed, rep).
 std::vector<Repetition> new_repetitions(const Scenario& s, const optimize::OptimizerSettings& settings) {
   std::vector<Repetition> reps;
@@ -119,7 +107,7 @@ ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOpti
   ExperimentResult out;
   out.start_params = s.optimizer.start;
   out.start = problem.rollout(out.start_params, {});
-  const optimize::OptimizerSettings settings = optimizer_settings(model);
+  const optimize::OptimizerSettings settings = optimizer_settings(model.scenario(), model.constraint_count());
   std::vector<Repetition> reps = new_repetitions(s, settings);
   if (!reps.empty() && reps.front().optimizer->needs_feasible_start()) require_feasible_start(model, out.start);
 
@@ -208,6 +196,17 @@ ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOpti
                          {batch.threads(), batch.concurrency() - batch.threads(), totals.resumes});
   if (directory) directory->write_result(out.json, out.best.series);
   return out;
+}
+
+optimize::OptimizerSettings optimizer_settings(const Scenario& s, int constraint_count) {
+  optimize::OptimizerSettings settings;
+  settings.bounds = s.bounds();
+  settings.x0 = s.optimizer.start;
+  settings.initial_step = s.optimizer.exploration * settings.bounds.width();
+  settings.constraint_count = constraint_count;
+  settings.max_evaluations = s.optimizer.budget;
+  settings.options = s.optimizer.options;
+  return settings;
 }
 
 }  // namespace safeprio::engine

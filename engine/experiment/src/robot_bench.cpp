@@ -268,13 +268,7 @@ std::vector<Scenario> robot_bench_cells(const RobotBenchConfig& config) {
     std::optional<bool> start_feasible;
     for (const auto& algo : config.algos) {
       Scenario s = cell_scenario(base, algo, config);
-      optimize::OptimizerSettings settings;
-      settings.bounds = s.bounds();
-      settings.x0 = s.optimizer.start;
-      settings.initial_step = s.optimizer.exploration * settings.bounds.width();
-      settings.constraint_count = model.constraint_count();
-      settings.max_evaluations = s.optimizer.budget;
-      settings.options = s.optimizer.options;
+      const optimize::OptimizerSettings settings = optimizer_settings(s, model.constraint_count());
       std::unique_ptr<optimize::Optimizer> optimizer;
       try {
         optimizer = optimize::make_optimizer(algo, settings);

@@ -20,6 +20,11 @@
 
 namespace safeprio::engine {
 
+/// The optimizer settings a scenario asks for: its box, start, step
+/// (exploration × box width), budget and options, for `constraint_count`
+/// constraints (the seed is set per repetition).
+optimize::OptimizerSettings optimizer_settings(const Scenario& scenario, int constraint_count);
+
 struct ExperimentOptions {
   int threads = 1;            ///< shared by the repetitions and each one's candidates; < 1: all cores
   std::string out_dir;        ///< empty: write nothing
