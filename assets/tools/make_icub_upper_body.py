@@ -30,7 +30,7 @@ import struct
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from make_kuka_lwr4 import fmt  # noqa: E402  (shortest round-trip number text)
+from make_kuka_lwr4 import binary_stl, fmt  # noqa: E402  (STL writer, shortest round-trip number text)
 
 OUT = pathlib.Path(__file__).resolve().parent.parent / "robots" / "icub_upper_body"
 
@@ -191,17 +191,7 @@ def sphere(c, radius, rings=8, sectors=12):
 
 
 def stl(triangles):
-    """Binary STL; normals from the vertex order (outward, counter-clockwise)."""
-    out = bytearray(b"safeprio generated primitive".ljust(80, b" "))
-    out += struct.pack("<I", len(triangles))
-    for a, b, c in triangles:
-        n = cross(sub(b, a), sub(c, a))
-        norm = math.sqrt(sum(x * x for x in n)) or 1.0
-        out += struct.pack("<3f", *(x / norm for x in n))
-        for p in (a, b, c):
-            out += struct.pack("<3f", *p)
-        out += struct.pack("<H", 0)
-    return bytes(out)
+    return binary_stl(triangles, b"safeprio generated primitive")
 
 
 def shape_triangles(link, shape):

@@ -53,7 +53,13 @@ def cylinder_stl(radius, length, sides=SIDES):
         triangles.append(((0, 0, length), (x0, y0, length), (x1, y1, length)))  # top cap
         triangles.append(((x0, y0, 0), (x1, y1, 0), (x1, y1, length)))     # side
         triangles.append(((x0, y0, 0), (x1, y1, length), (x0, y0, length)))
-    out = bytearray(b"safeprio generated cylinder".ljust(80, b" "))
+    return binary_stl(triangles, b"safeprio generated cylinder")
+
+
+def binary_stl(triangles, header):
+    """Binary STL of (a, b, c) vertex triples; facet normals from the vertex order
+    (outward for counter-clockwise faces). Shared by the asset generators."""
+    out = bytearray(header.ljust(80, b" "))
     out += struct.pack("<I", len(triangles))
     for a, b, c in triangles:
         u = [b[i] - a[i] for i in range(3)]
