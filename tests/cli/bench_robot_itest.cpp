@@ -1,6 +1,8 @@
 // `safeprio bench robot` end to end (tiny budgets): bad input exits 2 naming
 // the problem; the record fields; bitwise-identical results for one and two
 // threads; kill -9 then --resume ends with the same files.
+#include "common/command_run.hpp"
+
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -20,30 +22,17 @@ namespace fs = std::filesystem;
 const fs::path kOutRoot = fs::path(SAFEPRIO_BINARY_DIR) / "test-output" / "bench_robot_itest";
 const std::string kSmall = "--scenarios rb1 --algos cmaes-vanilla,cmaes11-constrained --reps 2 --budget 16 --quiet";
 
-std::string read(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using safeprio::test::read_bytes;
+using Outcome = safeprio::test::SplitRun;
 
-struct Outcome {
-  int code = -1;
-  std::string err;
-};
-
+/// `safeprio bench robot ARGS`, its output kept under kOutRoot/TAG.
 Outcome bench_robot(const std::string& args, const std::string& tag) {
-  fs::create_directories(kOutRoot);
-  const fs::path err = kOutRoot / (tag + ".stderr");
-  const std::string command = std::string("\"") + SAFEPRIO_EXE + "\" bench robot " + args + " > /dev/null 2> \"" +
-                              err.string() + "\"";
-  const int status = std::system(command.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read(err)};
+  return safeprio::test::run_split(std::string("\"") + SAFEPRIO_EXE + "\" bench robot " + args, kOutRoot / tag);
 }
 
 /// results.json without the execution fields (wall times, simulated steps).
 nlohmann::json deterministic(const fs::path& dir) {
-  nlohmann::json j = nlohmann::json::parse(read(dir / "results.json"));
+  nlohmann::json j = nlohmann::json::parse(read_bytes(dir / "results.json"));
   j.erase("wall_s");
   for (auto& r : j["runs"]) r.erase("wall_s");
   for (auto& c : j["cells"]) {
@@ -51,13 +40,6 @@ nlohmann::json deterministic(const fs::path& dir) {
     c.erase("simulated_steps");
   }
   return j;
-}
-
-std::string without_wall_column(const std::string& csv) {
-  std::stringstream in(csv);
-  std::string line, out;
-  while (std::getline(in, line)) out += line.substr(0, line.rfind(',')) + "\n";
-  return out;
 }
 
 TEST(BenchRobot, BadInputExitsTwoNamingTheProblem) {
@@ -74,14 +56,14 @@ TEST(BenchRobot, BadInputExitsTwoNamingTheProblem) {
   };
   for (const auto& c : cases) {
     const Outcome o = bench_robot(c.args + out, "bad");
-    EXPECT_EQ(o.code, 2) << c.args;
+    EXPECT_EQ(o.exit_code, 2) << c.args;
     EXPECT_NE(o.err.find(c.expected), std::string::npos) << c.args << ": " << o.err;
   }
 }
 
 TEST(BenchRobot, InfeasibleStartIsRefusedForTheFeasibleStartMethod) {
   // rb1 with every priority at the box's upper end: the start violates a constraint.
-  std::string text = read(fs::path(SAFEPRIO_SOURCE_DIR) / "assets/scenarios/rb1.yaml");
+  std::string text = read_bytes(fs::path(SAFEPRIO_SOURCE_DIR) / "assets/scenarios/rb1.yaml");
   const auto at = text.find("  start: [");
   ASSERT_NE(at, std::string::npos);
   text.replace(at, text.find('\n', at) - at, "  start: [14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14]");
@@ -95,7 +77,7 @@ TEST(BenchRobot, InfeasibleStartIsRefusedForTheFeasibleStartMethod) {
                                     " --algos cmaes11-constrained --reps 1 --budget 1 --out " +
                                     (kOutRoot / "bad").string(),
                                 "infeasible");
-  EXPECT_EQ(o.code, 2);
+  EXPECT_EQ(o.exit_code, 2);
   EXPECT_NE(o.err.find("needs a feasible start"), std::string::npos) << o.err;
   EXPECT_NE(o.err.find(file.string()), std::string::npos) << o.err;
 }
@@ -104,11 +86,11 @@ TEST(BenchRobot, RecordsAndThreadIndependence) {
   const fs::path one = kOutRoot / "threads1", two = kOutRoot / "threads2";
   fs::remove_all(one);
   fs::remove_all(two);
-  ASSERT_EQ(bench_robot(kSmall + " --threads 1 --out " + one.string(), "t1").code, 0);
-  ASSERT_EQ(bench_robot(kSmall + " --threads 2 --no-report --out " + two.string(), "t2").code, 0);
+  ASSERT_EQ(bench_robot(kSmall + " --threads 1 --out " + one.string(), "t1").exit_code, 0);
+  ASSERT_EQ(bench_robot(kSmall + " --threads 2 --no-report --out " + two.string(), "t2").exit_code, 0);
   const nlohmann::json a = deterministic(one);
   EXPECT_EQ(a, deterministic(two));
-  EXPECT_EQ(without_wall_column(read(one / "summary.csv")), without_wall_column(read(two / "summary.csv")));
+  EXPECT_EQ(safeprio::test::without_last_column(read_bytes(one / "summary.csv")), safeprio::test::without_last_column(read_bytes(two / "summary.csv")));
   EXPECT_EQ(a["kind"], "robot");
   EXPECT_EQ(a["feasibility_tolerance"], 0.0);
   ASSERT_EQ(a["runs"].size(), 4u);
@@ -130,7 +112,7 @@ TEST(BenchRobot, RecordsAndThreadIndependence) {
     }
   EXPECT_TRUE(fs::exists(one / "bench_rb1_metrics.png"));
   EXPECT_TRUE(fs::exists(one / "bench_rb1_convergence.png"));
-  EXPECT_NE(read(one / "report.md").find("| rb1 | cmaes11-constrained | 2 |"), std::string::npos);
+  EXPECT_NE(read_bytes(one / "report.md").find("| rb1 | cmaes11-constrained | 2 |"), std::string::npos);
 }
 
 TEST(BenchRobot, KillThenResumeEndsWithTheSameFiles) {
@@ -138,7 +120,7 @@ TEST(BenchRobot, KillThenResumeEndsWithTheSameFiles) {
   fs::remove_all(whole);
   fs::remove_all(killed);
   const std::string args = kSmall + " --threads 1 --no-report --checkpoint-every 4";
-  ASSERT_EQ(bench_robot(args + " --out " + whole.string(), "whole").code, 0);
+  ASSERT_EQ(bench_robot(args + " --out " + whole.string(), "whole").exit_code, 0);
   // Killed once the first cell is done and the second has a checkpoint.
   const fs::path second = killed / "cells" / "rb1__cmaes11-constrained" / "checkpoint.json";
   const std::string command = "sh -c '\"" + std::string(SAFEPRIO_EXE) + "\" bench robot " + args + " --out \"" +
@@ -147,18 +129,18 @@ TEST(BenchRobot, KillThenResumeEndsWithTheSameFiles) {
   ASSERT_NE(std::system(command.c_str()), -1);
   ASSERT_TRUE(fs::exists(killed / "cells")) << "nothing was written before the kill";
   EXPECT_FALSE(fs::exists(killed / "results.json"));
-  ASSERT_EQ(bench_robot(args + " --resume --out " + killed.string(), "resume").code, 0);
+  ASSERT_EQ(bench_robot(args + " --resume --out " + killed.string(), "resume").exit_code, 0);
   EXPECT_EQ(deterministic(whole), deterministic(killed));
-  EXPECT_EQ(without_wall_column(read(whole / "summary.csv")), without_wall_column(read(killed / "summary.csv")));
+  EXPECT_EQ(safeprio::test::without_last_column(read_bytes(whole / "summary.csv")), safeprio::test::without_last_column(read_bytes(killed / "summary.csv")));
   for (const char* cell : {"rb1__cmaes-vanilla", "rb1__cmaes11-constrained"})
-    EXPECT_EQ(read(whole / "cells" / cell / "log.csv"), read(killed / "cells" / cell / "log.csv")) << cell;
+    EXPECT_EQ(read_bytes(whole / "cells" / cell / "log.csv"), read_bytes(killed / "cells" / cell / "log.csv")) << cell;
 }
 
 TEST(BenchRobot, ResumeWithoutABenchmarkIsBadInput) {
   const fs::path none = kOutRoot / "none";
   fs::remove_all(none);
   const Outcome o = bench_robot(kSmall + " --resume --out " + none.string(), "none");
-  EXPECT_EQ(o.code, 2);
+  EXPECT_EQ(o.exit_code, 2);
   EXPECT_NE(o.err.find("no benchmark to resume"), std::string::npos) << o.err;
 }
 

@@ -1,5 +1,7 @@
 // `safeprio bench analytic` end to end: exit codes, messages, files, and
 // bitwise-identical results for one and two threads.
+#include "common/command_run.hpp"
+
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -18,30 +20,12 @@ namespace fs = std::filesystem;
 
 const fs::path kOutRoot = fs::path(SAFEPRIO_BINARY_DIR) / "test-output" / "cmd_bench_itest";
 
-std::string read(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using safeprio::test::read_bytes;
+using Outcome = safeprio::test::SplitRun;
 
-struct Outcome {
-  int code = -1;
-  std::string out, err;
-};
-
-/// Runs `safeprio bench analytic ARGS`, capturing stdout and stderr.
+/// `safeprio bench analytic ARGS`, its output kept under kOutRoot/TAG.
 Outcome bench(const std::string& args, const std::string& tag) {
-  fs::create_directories(kOutRoot);
-  const fs::path out = kOutRoot / (tag + ".stdout"), err = kOutRoot / (tag + ".stderr");
-  const std::string command = std::string("\"") + SAFEPRIO_EXE + "\" bench analytic " + args + " > \"" +
-                              out.string() + "\" 2> \"" + err.string() + "\"";
-  const int status = std::system(command.c_str());
-  Outcome o;
-  o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  o.out = read(out);
-  o.err = read(err);
-  return o;
+  return safeprio::test::run_split(std::string("\"") + SAFEPRIO_EXE + "\" bench analytic " + args, kOutRoot / tag);
 }
 
 void strip_wall_time(nlohmann::json& j) {
@@ -51,14 +35,6 @@ void strip_wall_time(nlohmann::json& j) {
   } else if (j.is_array()) {
     for (auto& value : j) strip_wall_time(value);
   }
-}
-
-/// summary.csv without its last column (wall_s_median).
-std::string without_wall_column(const std::string& csv) {
-  std::stringstream in(csv);
-  std::string line, out;
-  while (std::getline(in, line)) out += line.substr(0, line.rfind(',')) + "\n";
-  return out;
 }
 
 const std::string kSmall =
@@ -71,16 +47,16 @@ TEST(CmdBench, ThreadCountDoesNotChangeTheResults) {
   fs::remove_all(two);
   const Outcome a = bench(kSmall + " --threads 1 --no-report --out \"" + one.string() + "\"", "threads1");
   const Outcome b = bench(kSmall + " --threads 2 --no-report --out \"" + two.string() + "\"", "threads2");
-  ASSERT_EQ(a.code, 0) << a.err;
-  ASSERT_EQ(b.code, 0) << b.err;
-  nlohmann::json ja = nlohmann::json::parse(read(one / "results.json"));
-  nlohmann::json jb = nlohmann::json::parse(read(two / "results.json"));
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  nlohmann::json ja = nlohmann::json::parse(read_bytes(one / "results.json"));
+  nlohmann::json jb = nlohmann::json::parse(read_bytes(two / "results.json"));
   ASSERT_EQ(ja["runs"].size(), 2u * 2u * 4u);
   EXPECT_TRUE(ja["runs"][0]["wall_s"].is_number());
   strip_wall_time(ja);
   strip_wall_time(jb);
   EXPECT_EQ(ja.dump(), jb.dump());
-  EXPECT_EQ(without_wall_column(read(one / "summary.csv")), without_wall_column(read(two / "summary.csv")));
+  EXPECT_EQ(safeprio::test::without_last_column(read_bytes(one / "summary.csv")), safeprio::test::without_last_column(read_bytes(two / "summary.csv")));
   // The printed table names every problem × algorithm.
   for (const char* needle : {"TR2", "g09", "cmaes11-constrained", "slsqp", "success"})
     EXPECT_NE(a.out.find(needle), std::string::npos) << needle << " in\n" << a.out;
@@ -109,11 +85,11 @@ TEST(CmdBench, BadInputExitsWithTwoAndSaysWhy) {
   };
   for (const auto& c : cases) {
     const Outcome o = bench(c.args + out, "bad");
-    EXPECT_EQ(o.code, 2) << c.args;
+    EXPECT_EQ(o.exit_code, 2) << c.args;
     EXPECT_NE(o.err.find(c.needle), std::string::npos) << c.args << ": " << o.err;
   }
-  EXPECT_EQ(bench("--problems TR2", "noout").code, 2);  // --out is required
-  EXPECT_EQ(bench("--reps two" + out, "bad").code, 2);  // CLI11's own parse errors map to 2 too
+  EXPECT_EQ(bench("--problems TR2", "noout").exit_code, 2);  // --out is required
+  EXPECT_EQ(bench("--reps two" + out, "bad").exit_code, 2);  // CLI11's own parse errors map to 2 too
   EXPECT_FALSE(fs::exists(kOutRoot / "bad" / "results.json"));
 }
 

@@ -3,6 +3,10 @@
 #pragma once
 
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <sys/wait.h>
 
@@ -22,6 +26,37 @@ inline CommandRun run_command(const std::string& command) {
   const int status = ::pclose(pipe);
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+/// The file's bytes ("" when it cannot be read).
+inline std::string read_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+/// CSV text with the last column of every line removed (e.g. a wall time,
+/// before comparing two runs bitwise).
+inline std::string without_last_column(const std::string& csv) {
+  std::stringstream in(csv);
+  std::string line, out;
+  while (std::getline(in, line)) out += line.substr(0, line.rfind(',')) + "\n";
+  return out;
+}
+
+/// A run with stdout and stderr captured apart.
+struct SplitRun {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+/// Runs `command`, its stdout and stderr kept in `stem`.stdout / .stderr.
+inline SplitRun run_split(const std::string& command, const std::filesystem::path& stem) {
+  std::filesystem::create_directories(stem.parent_path());
+  const std::string out = stem.string() + ".stdout", err = stem.string() + ".stderr";
+  const int status = std::system((command + " > \"" + out + "\" 2> \"" + err + "\"").c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_bytes(out), read_bytes(err)};
 }
 
 #ifdef SAFEPRIO_EXE

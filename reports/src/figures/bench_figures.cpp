@@ -113,6 +113,32 @@ ReportFigure metrics_figure(const BenchData& b, const std::string& problem) {
   return f;
 }
 
+/// One curve per repetition of `algo` that has a trace: value(row, run) at
+/// each grid point where the trace row is feasible by the benchmark's rule
+/// (summed violation ≤ tau), +∞ before (no feasible point known yet).
+template <class Value>
+std::vector<std::vector<double>> feasible_curves(const std::vector<const BenchRun*>& runs,
+                                                 const std::vector<double>& grid, double tau, Value value) {
+  std::vector<std::vector<double>> curves;
+  for (const BenchRun* r : runs) {
+    if (r->trace.empty()) continue;
+    std::vector<double> xs, ys;
+    for (const auto& row : r->trace) {
+      xs.push_back(row[0]);
+      const bool feasible = std::isfinite(row[1]) && row[2] <= tau;
+      ys.push_back(feasible ? value(row, *r) : std::numeric_limits<double>::infinity());
+    }
+    curves.push_back(series::step_at(xs, ys, grid));
+  }
+  return curves;
+}
+
+/// The feasibility tolerance of a trace row: the benchmark's τ, or g ≤ 0
+/// exactly for a results.json that does not state it.
+double trace_tolerance(const BenchData& b) {
+  return std::isfinite(b.feasibility_tolerance) ? b.feasibility_tolerance : 0.0;
+}
+
 /// Without an optimum (robot scenarios): the best feasible f = −φ itself,
 /// median and interquartile band per algorithm, linear scale.
 ReportFigure robot_convergence(const BenchData& b, const std::string& problem, ReportFigure f, double max_evals) {
@@ -126,17 +152,8 @@ ReportFigure robot_convergence(const BenchData& b, const std::string& problem, R
   for (const auto& algo : b.algos) {
     const auto runs = runs_of(b, problem, algo);
     if (runs.empty()) continue;
-    std::vector<std::vector<double>> curves;
-    for (const BenchRun* r : runs) {
-      if (r->trace.empty()) continue;
-      std::vector<double> xs, best;
-      for (const auto& row : r->trace) {
-        xs.push_back(row[0]);
-        best.push_back(std::isfinite(row[1]) && row[2] <= b.feasibility_tolerance ? row[1]
-                                                                                   : std::numeric_limits<double>::infinity());
-      }
-      curves.push_back(series::step_at(xs, best, grid));
-    }
+    const auto curves = feasible_curves(runs, grid, trace_tolerance(b),
+                                        [](const auto& row, const BenchRun&) { return row[1]; });
     const Color c = series_color(i++);
     if (curves.empty()) continue;
     const auto q = series::quartiles_across(curves, std::numeric_limits<double>::infinity());
@@ -177,26 +194,16 @@ ReportFigure convergence_figure(const BenchData& b, const std::string& problem) 
   ax.title("Median and interquartile band over repetitions")
       .ylabel("best feasible f − f* (floor " + format_number(floor) + ")");
   const auto grid = series::linspace(0.0, max_evals > 0 ? max_evals : 1.0, 240);
-  // A row is feasible by the benchmark's own rule, violation <= τ (g <= 0
-  // exactly for a results.json that does not state τ).
-  const double tau = std::isfinite(b.feasibility_tolerance) ? b.feasibility_tolerance : 0.0;
+  const double tau = trace_tolerance(b);
   std::size_t i = 0;
   for (const auto& algo : b.algos) {
     const auto runs = runs_of(b, problem, algo);
     if (runs.empty()) continue;
-    std::vector<std::vector<double>> curves;
-    for (const BenchRun* r : runs) {
-      if (r->trace.empty()) continue;
-      std::vector<double> xs, gap;
-      for (const auto& row : r->trace) {
-        xs.push_back(row[0]);
-        // f_best is the best overall while nothing feasible is known (violation > τ):
-        // such rows have no feasible f − f* and count as +inf in the quartiles.
-        const bool feasible = std::isfinite(row[1]) && row[2] <= tau;
-        gap.push_back(feasible ? std::max(row[1] - r->f_star, floor) : std::numeric_limits<double>::infinity());
-      }
-      curves.push_back(series::step_at(xs, gap, grid));
-    }
+    // f_best is the best overall while nothing feasible is known: such rows
+    // have no feasible f − f* and count as +inf in the quartiles.
+    const auto curves = feasible_curves(runs, grid, tau, [floor](const auto& row, const BenchRun& r) {
+      return std::max(row[1] - r.f_star, floor);
+    });
     const Color c = series_color(i++);
     if (curves.empty()) {
       ax.message(algo + ": no traces in results.json");
