@@ -46,7 +46,11 @@ std::vector<optimize::Evaluation> BatchEvaluator::evaluate(const std::vector<Eig
   if (remote_ && remote_->concurrency() > 0) return evaluate_shared(candidates, mode);
   std::vector<optimize::Evaluation> out(candidates.size());
   if (threads_ == 1 || candidates.size() == 1) {
-    for (std::size_t i = 0; i < candidates.size(); ++i) out[i] = problem_.evaluate(candidates[i], mode);
+    // Inside the arena all the same: a robust problem's rollouts run in
+    // parallel in it, on this evaluator's threads and no more.
+    arena_->arena.execute([&] {
+      for (std::size_t i = 0; i < candidates.size(); ++i) out[i] = problem_.evaluate(candidates[i], mode);
+    });
     return out;
   }
   arena_->arena.execute([&] {

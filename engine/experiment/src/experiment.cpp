@@ -49,6 +49,21 @@ void require_feasible_start(const ScenarioModel& model, const RolloutResult& sta
                       " constraints violated: " + violated + (start.status.empty() ? "" : "; " + start.status));
 }
 
+// A robust optimization needs the start feasible on every one of its K rollouts.
+void require_robust_feasible_start(const ScenarioModel& model, const RolloutProblem& problem, const BatchEvaluator& batch) {
+  const Scenario& s = model.scenario();
+  const optimize::Evaluation e = batch.evaluate({s.optimizer.start}, optimize::EvaluationMode::kFull).front();
+  if (e.feasible()) return;
+  std::string violated;
+  int count = 0;
+  for (std::size_t i = 0; i < e.g.size(); ++i)
+    if (!(e.g[i] <= 0.0)) violated += (count++ ? ", " : "") + model.constraint_names()[i];
+  throw ScenarioError(s.error_prefix("optimizer.start") + "infeasible start for " + s.optimizer.algorithm +
+                      " (it needs a feasible start): on the " + std::to_string(problem.rollouts()) +
+                      " rollouts of robustness, " + std::to_string(count) + " constraints violated: " + violated +
+                      (e.status.empty() ? "" : "; " + e.status));
+}
+
 // Continues each started repetition of `checkpoint` where it stopped.
 void restore(std::vector<Repetition>& reps, const Checkpoint& checkpoint, const std::string& file,
              const std::string& algorithm) {
@@ -109,7 +124,10 @@ ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOpti
   out.start = problem.rollout(out.start_params, {});
   const optimize::OptimizerSettings settings = optimizer_settings(model.scenario(), model.constraint_count());
   std::vector<Repetition> reps = new_repetitions(s, settings);
-  if (!reps.empty() && reps.front().optimizer->needs_feasible_start()) require_feasible_start(model, out.start);
+  if (!reps.empty() && reps.front().optimizer->needs_feasible_start()) {
+    require_feasible_start(model, out.start);
+    if (s.robustness.present) require_robust_feasible_start(model, problem, batch);
+  }
 
   // The run directory, afresh or as the checkpoint left it.
   const bool writing = !options.out_dir.empty();

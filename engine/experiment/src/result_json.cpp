@@ -1,5 +1,6 @@
 #include "result_json.hpp"
 
+#include "safeprio/engine/batch/rollout_problem.hpp"
 #include "safeprio/optimize/json_number.hpp"
 
 #include <vector>
@@ -71,7 +72,7 @@ nlohmann::json result_json(const ScenarioModel& model, const ExperimentResult& o
                         {"best_params", numbers_or_null(r.optimizer.x_best)}});
   std::vector<double> constraints;
   for (double g : out.best.constraints) constraints.push_back(g);
-  return {{"scenario", s.name},
+  nlohmann::json out_json = {{"scenario", s.name},
           {"scenario_file", s.source_file},
           {"algo", s.optimizer.algorithm},
           {"seed", s.seed},
@@ -99,6 +100,16 @@ nlohmann::json result_json(const ScenarioModel& model, const ExperimentResult& o
            {{"threads", execution.threads},
             {"remote_slots", execution.remote_slots},
             {"resumes", execution.resumes}}}};
+  if (s.robustness.present) {
+    // best_fitness above is the nominal rollout's; the optimizer ranked by the aggregate.
+    const auto& best = out.repetitions[static_cast<std::size_t>(out.best_rep)].optimizer;
+    out_json["robustness"] = {{"rollouts", s.robustness.rollouts},
+                              {"seed", s.robustness.seed},
+                              {"fitness", fitness_aggregation_name(s.robustness.fitness)},
+                              {"level", s.robustness.level},
+                              {"best_aggregate_fitness", number_or_null(fitness_from_objective(best.f_best))}};
+  }
+  return out_json;
 }
 
 }  // namespace safeprio::engine

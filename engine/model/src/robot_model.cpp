@@ -2,6 +2,7 @@
 
 #include "safeprio/engine/model/rigid_body_dynamics.hpp"
 
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 
@@ -29,6 +30,14 @@ int RobotModel::link_index(const std::string& name) const {
     throw std::invalid_argument(source_file_ + ": link '" + name + "' is not in model '" + name_ + "'");
   }
   return it->second;
+}
+
+void RobotModel::set_body_mass(int body, const MassProperties& mass) {
+  if (body < 0 || body >= dof()) throw std::invalid_argument("set_body_mass: body index out of range");
+  if (!(mass.mass_kg >= 0.0) || !std::isfinite(mass.mass_kg) || !mass.com_m.allFinite() || !mass.inertia_kgm2.allFinite())
+    throw std::invalid_argument("set_body_mass: body " + bodies_[static_cast<std::size_t>(body)].link_name +
+                                ": expected a finite mass >= 0 and finite centre of mass and inertia");
+  bodies_[static_cast<std::size_t>(body)].mass = mass;
 }
 
 void RobotModel::add_point(const std::string& name, const std::string& link, const Eigen::Vector3d& offset_m) {

@@ -1,6 +1,7 @@
 #include "safeprio/engine/rollout/rollout.hpp"
 
 #include "safeprio/optimize/file_output.hpp"
+#include "safeprio/optimize/random.hpp"
 
 #include <cmath>
 #include <iomanip>
@@ -43,19 +44,46 @@ int RolloutResult::violated_count() const {
   return count;
 }
 
-Rollout::Rollout(const ScenarioModel& model) : model_(model) {
+Rollout::Rollout(const ScenarioModel& model) : Rollout(model, Perturbation{}) {}
+
+Rollout::Rollout(const ScenarioModel& model, const Perturbation& perturbation) : model_(model) {
   const Scenario& s = model.scenario();
-  world_ = std::make_unique<SimWorld>(model.robot(), WorldOptions{s.episode.dt_s});
-  for (const auto& obstacle : s.obstacles) world_->add_obstacle(obstacle);
+  WorldOptions world_options{s.episode.dt_s};
+  world_options.joint_damping_Nms = perturbation.joint_damping_Nms;
+  world_options.joint_friction_Nm = perturbation.joint_friction_Nm;
+  world_options.friction_velocity_radps = perturbation.friction_velocity_radps;
+  if (perturbation.changes_plant()) {
+    plant_ = std::make_unique<RobotModel>(perturbed_plant(model.robot(), perturbation));
+    world_ = std::make_unique<SimWorld>(model.robot(), *plant_, world_options);
+  } else {
+    world_ = std::make_unique<SimWorld>(model.robot(), world_options);
+  }
+  for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
+    Obstacle obstacle = s.obstacles[i];
+    if (!perturbation.obstacle_offset_m.empty()) {
+      const Eigen::Vector3d& offset = perturbation.obstacle_offset_m[i];
+      if (obstacle.type == ObstacleType::kPlane) obstacle.offset_m += offset(0);
+      else obstacle.pose.translation_m += offset;
+    }
+    world_->add_obstacle(obstacle);
+  }
+  q0_ = s.q0;
+  if (perturbation.q0_offset_rad.size() != 0) q0_ += perturbation.q0_offset_rad;
+  torque_noise_Nm_ = perturbation.torque_noise_Nm;
+  noise_seed_ = perturbation.noise_seed;
+  delay_ = perturbation.delay;
   for (const auto& name : s.constraints.check_points) world_->add_check_point(name);
 
   const int dof = model.dof();
   std::vector<std::unique_ptr<control::Task>> tasks;
   std::vector<control::TaskTorqueSettings> settings;
-  for (const auto& t : s.tasks) {
+  for (std::size_t i = 0; i < s.tasks.size(); ++i) {
+    const TaskSpec& t = s.tasks[i];
     if (t.type == TaskType::kCartesianPosition) {
       const int frame = world_->request_frame(t.frame);
-      tasks.push_back(std::make_unique<control::CartesianPositionTask>(t.name, frame, t.target, t.kp, t.kd));
+      Eigen::VectorXd target = t.target;
+      if (!perturbation.target_offset_m.empty()) target += perturbation.target_offset_m[i];
+      tasks.push_back(std::make_unique<control::CartesianPositionTask>(t.name, frame, target, t.kp, t.kd));
     } else if (t.type == TaskType::kCartesianOrientation) {
       const int index = world_->request_orientation(model.link_of(t.frame));
       tasks.push_back(std::make_unique<control::CartesianOrientationTask>(
@@ -75,6 +103,8 @@ Rollout::Rollout(const ScenarioModel& model) : model_(model) {
   view_request_ = controller_->view_request(/*view_has_inverse_dynamics=*/true);
   alpha_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(s.tasks.size()));
   u_ = Eigen::VectorXd::Zero(dof);
+  applied_ = Eigen::VectorXd::Zero(dof);
+  previous_u_ = Eigen::VectorXd::Zero(dof);
   error_ = Eigen::VectorXd::Zero(dof > 3 ? dof : 3);
   distances_ = Eigen::MatrixXd::Zero(world_->n_check_points(), static_cast<Eigen::Index>(s.obstacles.size()));
   for (const auto& term : s.fitness.terms) {
@@ -132,7 +162,9 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
   std::fill(term_sums_.begin(), term_sums_.end(), 0.0);
   if (options.record_stride > 0) start_series(result.series);
 
-  world_->reset(s.q0, s.qd0);
+  world_->reset(q0_, s.qd0);
+  optimize::Rng noise(noise_seed_);  // the same noise in every run of this worker
+  const bool actuation = torque_noise_Nm_ > 0.0 || delay_;
   const int steps = s.episode.steps();
   const double dt = s.episode.dt_s;
   const int c_stride = s.constraints.sample_stride;
@@ -175,7 +207,16 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
       }
     }
     if (options.record_stride > 0 && k % options.record_stride == 0) record(result.series, u_);
-    world_->step(u_);
+    if (actuation) {
+      // One step late: u_{k−1} reaches the plant at step k (u_0 at steps 0 and 1).
+      applied_ = delay_ && k > 0 ? previous_u_ : u_;
+      previous_u_ = u_;
+      if (torque_noise_Nm_ > 0.0)
+        for (Eigen::Index i = 0; i < applied_.size(); ++i) applied_(i) += torque_noise_Nm_ * noise.normal();
+      world_->step(applied_);
+    } else {
+      world_->step(u_);
+    }
     if (!world_->state_finite()) {
       failure = "non-finite state";
       ++k;

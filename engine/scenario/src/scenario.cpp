@@ -442,6 +442,48 @@ OptimizerSpec parse_optimizer(const Reader& r, const YAML::Node& node, int n_par
   return o;
 }
 
+RobustnessSpec parse_robustness(const Reader& r, const YAML::Node& node) {
+  const std::string p = "robustness";
+  r.check_section(node, p, "robustness");
+  RobustnessSpec b;
+  b.present = true;
+  b.rollouts = static_cast<int>(r.integer(node, p, "rollouts", b.rollouts, 1));
+  if (b.rollouts > 100000) r.fail(node["rollouts"], p + ".rollouts", "expected at most 100000 rollouts");
+  b.seed = static_cast<std::uint64_t>(r.integer(node, p, "seed", 1, 0));
+  b.fitness = r.choice(node, p, "fitness", schema::kFitnessAggregations, b.fitness);
+  b.level = r.number(node, p, "level", b.level);
+  if (!(b.level > 0.0 && b.level <= 1.0)) r.fail(node["level"], p + ".level", "expected a level in (0, 1]");
+  b.chunk = static_cast<int>(r.integer(node, p, "chunk", b.chunk, 1));
+  auto non_negative = [&](const std::string& key, double fallback) {
+    const double value = r.number(node, p, key, fallback);
+    if (!(value >= 0.0)) r.fail(node[key], p + "." + key, "expected a number >= 0");
+    return value;
+  };
+  auto range = [&](const std::string& key) -> Eigen::Vector2d {
+    if (!node[key].IsDefined()) return Eigen::Vector2d::Zero();
+    const Eigen::VectorXd v = r.vector(node[key], p + "." + key, 2);
+    if (!(v(0) >= 0.0 && v(0) <= v(1))) r.fail(node[key], p + "." + key, "expected [lo, hi] with 0 <= lo <= hi");
+    return v;
+  };
+  b.mass = non_negative("mass", 0.0);
+  if (!(b.mass < 1.0)) r.fail(node["mass"], p + ".mass", "expected a relative mass range in [0, 1)");
+  b.com_m = non_negative("com", 0.0);
+  b.damping_Nms = range("damping");
+  b.friction_Nm = range("friction");
+  b.friction_velocity_radps = r.positive(node, p, "friction_velocity", b.friction_velocity_radps);
+  const Eigen::VectorXd q0 = r.angles(node, p, "q0", 1, true);
+  if (q0.size() == 1) {
+    b.q0_rad = q0(0);
+    if (!(b.q0_rad >= 0.0)) r.fail(node[node["q0"].IsDefined() ? "q0" : "q0_deg"], p + ".q0", "expected a number >= 0");
+  }
+  b.target_m = non_negative("target", 0.0);
+  b.torque_noise_Nm = non_negative("torque_noise", 0.0);
+  b.delay = non_negative("delay", 0.0);
+  if (!(b.delay <= 1.0)) r.fail(node["delay"], p + ".delay", "expected a probability in [0, 1]");
+  b.obstacle_m = non_negative("obstacles", 0.0);
+  return b;
+}
+
 // The line of every key and list item below `node`, by key path.
 void record_lines(const YAML::Node& node, const std::string& path, std::map<std::string, int>& lines) {
   if (node.IsMap()) {
@@ -515,6 +557,10 @@ PoseSpec PoseSpec::from(const Pose& pose) {
 }
 
 const char* aggregation_name(Aggregation aggregation) { return schema::spell(schema::kAggregations, aggregation); }
+
+const char* fitness_aggregation_name(FitnessAggregation aggregation) {
+  return schema::spell(schema::kFitnessAggregations, aggregation);
+}
 
 int edit_distance(const std::string& a, const std::string& b) {
   std::vector<int> row(b.size() + 1);
@@ -601,6 +647,8 @@ Scenario parse_scenario(const std::string& yaml, const std::string& label, const
     r.fail(root["optimizer"]["start"], "optimizer.start",
            "start point outside the search box [" + std::to_string(s.priorities.lower) + ", " +
                std::to_string(s.priorities.upper) + "]");
+  if (const YAML::Node robustness = root["robustness"]; robustness.IsDefined())
+    s.robustness = parse_robustness(r, robustness);
   s.repetitions = static_cast<int>(r.integer(root, "", "repetitions", 1, 1));
   s.seed = static_cast<std::uint64_t>(r.integer(root, "", "seed", 1, 0));
   return s;

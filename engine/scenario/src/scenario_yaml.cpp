@@ -199,6 +199,28 @@ std::string to_yaml(const Scenario& s) {
     out << YAML::EndMap;
   }
   out << YAML::EndMap;
+  if (s.robustness.present) {
+    const RobustnessSpec& b = s.robustness;
+    out << YAML::Key << "robustness" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "rollouts" << YAML::Value << b.rollouts;
+    out << YAML::Key << "seed" << YAML::Value << b.seed;
+    out << YAML::Key << "fitness" << YAML::Value << fitness_aggregation_name(b.fitness);
+    out << YAML::Key << "level" << YAML::Value << b.level;
+    out << YAML::Key << "chunk" << YAML::Value << b.chunk;
+    out << YAML::Key << "mass" << YAML::Value << b.mass;
+    out << YAML::Key << "com" << YAML::Value << b.com_m;
+    out << YAML::Key << "damping" << YAML::Value;
+    put(out, b.damping_Nms);
+    out << YAML::Key << "friction" << YAML::Value;
+    put(out, b.friction_Nm);
+    out << YAML::Key << "friction_velocity" << YAML::Value << b.friction_velocity_radps;
+    out << YAML::Key << "q0" << YAML::Value << b.q0_rad;
+    out << YAML::Key << "target" << YAML::Value << b.target_m;
+    out << YAML::Key << "torque_noise" << YAML::Value << b.torque_noise_Nm;
+    out << YAML::Key << "delay" << YAML::Value << b.delay;
+    out << YAML::Key << "obstacles" << YAML::Value << b.obstacle_m;
+    out << YAML::EndMap;
+  }
   out << YAML::Key << "repetitions" << YAML::Value << s.repetitions;
   out << YAML::Key << "seed" << YAML::Value << s.seed;
   out << YAML::EndMap;

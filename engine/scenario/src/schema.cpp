@@ -8,7 +8,7 @@ namespace safeprio::engine::schema {
 const std::vector<Section>& sections() {
   static const std::vector<Section> table = {
       {"", {"name", "robot", "initial_state", "tasks", "priorities", "obstacles", "constraints", "fitness", "episode",
-            "optimizer", "repetitions", "seed"}, {}},
+            "optimizer", "robustness", "repetitions", "seed"}, {}},
       {"robot", {"urdf", "packages", "actuated_joints", "locked_joints", "points", "inertia", "world_frame", "base"}, {}},
       {"robot.base", {"xyz", "quaternion_xyzw", "rpy_deg"}, {"rpy_deg"}},
       {"robot.points[]", {"name", "link", "offset"}, {}},
@@ -26,6 +26,8 @@ const std::vector<Section>& sections() {
       {"fitness.terms[]", {"type", "task", "tasks", "norm", "stride", "weight", "clip", "scale"}, {"task"}},
       {"episode", {"duration", "dt", "divergence_velocity", "stop_at_first_violation"}, {}},
       {"optimizer", {"algorithm", "budget", "exploration", "start", "options"}, {}},
+      {"robustness", {"rollouts", "seed", "fitness", "level", "chunk", "mass", "com", "damping", "friction",
+                      "friction_velocity", "q0", "q0_deg", "target", "torque_noise", "delay", "obstacles"}, {"q0_deg"}},
   };
   return table;
 }

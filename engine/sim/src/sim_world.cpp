@@ -11,6 +11,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 
@@ -75,7 +76,9 @@ struct SimWorld::BulletWorld {
   }
 };
 
-SimWorld::SimWorld(const RobotModel& model, const WorldOptions& options)
+SimWorld::SimWorld(const RobotModel& model, const WorldOptions& options) : SimWorld(model, model, options) {}
+
+SimWorld::SimWorld(const RobotModel& model, const RobotModel& plant, const WorldOptions& options)
     : model_(model),
       options_(options),
       bullet_(std::make_unique<BulletWorld>()),
@@ -84,14 +87,27 @@ SimWorld::SimWorld(const RobotModel& model, const WorldOptions& options)
       qd_(Eigen::VectorXd::Zero(model.dof())) {
   if (!(options.dt_s > 0.0)) throw std::invalid_argument("world options: dt_s must be positive");
   const int n = model.dof();
+  if (plant.dof() != n) throw std::invalid_argument("SimWorld: the plant and the model have different joint counts");
+  for (int i = 0; i < n; ++i)
+    if (plant.body(i).parent != model.body(i).parent || plant.body(i).type != model.body(i).type)
+      throw std::invalid_argument("SimWorld: the plant's tree differs from the model's at joint " +
+                                  model.body(i).joint_name);
+  for (const Eigen::VectorXd* v : {&options.joint_damping_Nms, &options.joint_friction_Nm}) {
+    if (v->size() != 0 && v->size() != n)
+      throw std::invalid_argument("world options: plant friction vectors must be empty or have dim dof");
+    if (v->size() != 0 && !((v->array() >= 0.0).all())) throw std::invalid_argument("world options: plant friction must be >= 0");
+  }
+  if (options.joint_friction_Nm.size() != 0 && !(options.friction_velocity_radps > 0.0))
+    throw std::invalid_argument("world options: friction_velocity_radps must be positive");
+  plant_friction_ = options.joint_damping_Nms.size() != 0 || options.joint_friction_Nm.size() != 0;
   BulletWorld& b = *bullet_;
-  const MassProperties& base = model.base_mass();
+  const MassProperties& base = plant.base_mass();
   // A fixed base's mass never enters the dynamics; Bullet only needs it positive.
   b.body = std::make_unique<btMultiBody>(n, base.mass_kg > 0.0 ? base.mass_kg : 1.0, btVector3(1, 1, 1), true, false);
   b.body->setBaseWorldTransform(to_bt(model.base_pose()));  // gravity stays along the world's axes
   b.link_frames.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
-    const Body& body = model.body(i);
+    const Body& body = plant.body(i);
     const PrincipalFrame frame = principal_frame(body.mass);
     b.link_frames.push_back(frame);
     // Parent frame in Bullet: the base frame (= world) or the parent's COM frame.
@@ -269,7 +285,18 @@ bool SimWorld::state_finite() const { return q_.allFinite() && qd_.allFinite(); 
 void SimWorld::step(const Eigen::VectorXd& tau) {
   btMultiBody& body = *bullet_->body;
   // Bullet clears applied torques after every step.
-  for (int i = 0; i < dof(); ++i) body.addJointTorque(i, tau[i]);
+  if (plant_friction_) {
+    const Eigen::VectorXd& d = options_.joint_damping_Nms;
+    const Eigen::VectorXd& c = options_.joint_friction_Nm;
+    for (int i = 0; i < dof(); ++i) {
+      double applied = tau[i];
+      if (d.size() != 0) applied -= d[i] * qd_[i];
+      if (c.size() != 0) applied -= c[i] * std::tanh(qd_[i] / options_.friction_velocity_radps);
+      body.addJointTorque(i, applied);
+    }
+  } else {
+    for (int i = 0; i < dof(); ++i) body.addJointTorque(i, tau[i]);
+  }
   if (options_.use_world_pipeline) {
     bullet_->world.stepSimulation(options_.dt_s, 0, options_.dt_s);
   } else {

@@ -93,6 +93,22 @@ optimizer:
   exploration: 0.2
   start: [0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3]
   options: {lambda: 8, restart: true, mode: fast}
+robustness:
+  rollouts: 6
+  seed: 9
+  fitness: cvar
+  level: 0.5
+  chunk: 3
+  mass: 0.1
+  com: 0.005
+  damping: [0, 0.25]
+  friction: [0.125, 0.5]
+  friction_velocity: 0.2
+  q0: 0.03125
+  target: 0.02
+  torque_noise: 0.5
+  delay: 0.25
+  obstacles: 0.01
 repetitions: 3
 seed: 42
 )";
@@ -111,6 +127,7 @@ constraints:
 fitness:
   terms: [{type: effort}, {type: tracking, task: hand}]
 optimizer: {start: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]}
+robustness: {rollouts: 4, fitness: quantile, q0_deg: 2}
 )";
 
 // Key paths of `node` per schema section ("tasks[]" for list items);
@@ -201,6 +218,23 @@ TEST(ScenarioSchema, WriterEmitsEveryKeyAndIsAFixedPointOfTheParser) {
   EXPECT_EQ(second.optimizer.start, first.optimizer.start);
   EXPECT_EQ(second.seed, 42u);
   EXPECT_EQ(second.repetitions, 3);
+  const RobustnessSpec& b = second.robustness;
+  EXPECT_TRUE(b.present);
+  EXPECT_EQ(b.rollouts, 6);
+  EXPECT_EQ(b.seed, 9u);
+  EXPECT_EQ(b.fitness, FitnessAggregation::kCvar);
+  EXPECT_EQ(b.level, 0.5);
+  EXPECT_EQ(b.chunk, 3);
+  EXPECT_EQ(b.mass, 0.1);
+  EXPECT_EQ(b.com_m, 0.005);
+  EXPECT_EQ(b.damping_Nms, Eigen::Vector2d(0, 0.25));
+  EXPECT_EQ(b.friction_Nm, Eigen::Vector2d(0.125, 0.5));
+  EXPECT_EQ(b.friction_velocity_radps, 0.2);
+  EXPECT_EQ(b.q0_rad, 0.03125);
+  EXPECT_EQ(b.target_m, 0.02);
+  EXPECT_EQ(b.torque_noise_Nm, 0.5);
+  EXPECT_EQ(b.delay, 0.25);
+  EXPECT_EQ(b.obstacle_m, 0.01);
 }
 
 TEST(ScenarioSchema, DegreeKeysAreWrittenInRadians) {
@@ -215,6 +249,8 @@ TEST(ScenarioSchema, DegreeKeysAreWrittenInRadians) {
   EXPECT_LT((back.robot.base.quaternion_xyzw - Eigen::Vector4d(0, 0, std::sqrt(0.5), std::sqrt(0.5))).norm(), 1e-15);
   EXPECT_EQ(back.constraints.joint_lower, s.constraints.joint_lower);
   EXPECT_NEAR(back.constraints.velocity_limits(0), 100.0 * std::numbers::pi / 180.0, 1e-15);
+  EXPECT_NEAR(back.robustness.q0_rad, 2.0 * std::numbers::pi / 180.0, 1e-17);
+  EXPECT_EQ(back.robustness.fitness, FitnessAggregation::kQuantile);
 }
 
 TEST(ScenarioSchema, EverySpellingParsesBackToItsValue) {
@@ -223,6 +259,8 @@ TEST(ScenarioSchema, EverySpellingParsesBackToItsValue) {
   for (const auto& s : schema::kAggregations) EXPECT_EQ(schema::parse(schema::kAggregations, s.text), s.value);
   for (const auto& s : schema::kFitnessTermTypes) EXPECT_EQ(schema::parse(schema::kFitnessTermTypes, s.text), s.value);
   for (const auto& s : schema::kErrorNorms) EXPECT_EQ(schema::parse(schema::kErrorNorms, s.text), s.value);
+  for (const auto& s : schema::kFitnessAggregations)
+    EXPECT_EQ(schema::parse(schema::kFitnessAggregations, s.text), s.value);
   EXPECT_FALSE(schema::parse(schema::kErrorNorms, "l3").has_value());
   EXPECT_EQ(schema::choices(schema::kObstacleTypes), "box, sphere or plane");
   EXPECT_EQ(schema::choices(schema::kAggregations), "max or integral");

@@ -78,5 +78,32 @@ TEST(RolloutAllocations, CountDoesNotGrowWithTheEpisodeLength) {
   }
 }
 
+// A perturbed worker (plant masses, friction, torque noise, delay, offsets)
+// allocates nothing per step either.
+TEST(RolloutAllocations, APerturbedRolloutDoesNotAllocatePerStep) {
+  if (!SAFEPRIO_COUNT_ALLOCATIONS) GTEST_SKIP() << "sanitizer build: malloc is the sanitizer's";
+  auto allocations_of = [](const std::string& duration_s) {
+    std::string text = testing::short_rb("rb1", duration_s);
+    text += "robustness: {rollouts: 2, mass: 0.1, com: 0.01, damping: [0, 0.2], friction: [0, 0.1], q0: 0.03, "
+            "target: 0.01, torque_noise: 0.5, delay: 1, obstacles: 0.01}\n";
+    const ScenarioModel model(testing::parse_text(text));
+    const Perturbation p = sample_perturbation(model.scenario(), model.dof(), 99);
+    EXPECT_TRUE(p.delay && p.changes_plant());
+    Rollout rollout(model, p);
+    const Eigen::VectorXd alpha = Eigen::VectorXd::Constant(3, 0.5);
+    const RolloutResult warm = rollout.run_fixed_alpha(alpha);
+    g_allocations = 0;
+    g_counting = true;
+    const RolloutResult r = rollout.run_fixed_alpha(alpha);
+    g_counting = false;
+    EXPECT_EQ(r.steps, warm.steps);
+    return g_allocations.load();
+  };
+  const long short_run = allocations_of("1");
+  const long long_run = allocations_of("3");
+  EXPECT_EQ(long_run, short_run) << "2000 more steps allocated " << long_run - short_run << " more times";
+  EXPECT_LT(short_run, 20);
+}
+
 }  // namespace
 }  // namespace safeprio::engine

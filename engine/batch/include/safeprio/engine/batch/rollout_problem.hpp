@@ -24,6 +24,12 @@ inline double fitness_from_objective(double objective) { return -objective; }
 /// borrows a Rollout worker from a pool (created on demand, one per
 /// concurrent caller, reused afterwards). A rollout is fully reset, so the
 /// result does not depend on which worker ran it.
+///
+/// With a robustness section (docs/ROBUSTNESS.md) evaluate() runs the K
+/// rollouts of the candidate — rollout 0 nominal, rollout k ≥ 1 on the
+/// perturbation of perturbation_seed(robustness.seed, kTraining, k), each
+/// with its own worker pool — in parallel on the calling thread's oneTBB
+/// arena, and aggregates them (robust_aggregation.hpp).
 class RolloutProblem final : public optimize::Problem {
  public:
   /// Borrows `model`, which must outlive the problem (as for Rollout).
@@ -41,8 +47,15 @@ class RolloutProblem final : public optimize::Problem {
   /// at the first violated sample. A diverged rollout is an infeasible
   /// evaluation with its status set.
   optimize::Evaluation evaluate(const Eigen::VectorXd& x, optimize::EvaluationMode mode) const override;
-  /// Full rollout (optionally recorded), for reports and replays.
+  /// Full rollout (optionally recorded), for reports and replays: the
+  /// nominal one (rollout 0) when the scenario is robust.
   RolloutResult rollout(const Eigen::VectorXd& x, const RolloutOptions& options) const;
+  /// Rollout k of the robust evaluation (0: nominal); k < rollouts().
+  RolloutResult rollout(int k, const Eigen::VectorXd& x, const RolloutOptions& options) const;
+  /// K: robustness.rollouts, 1 without a robustness section.
+  int rollouts() const { return static_cast<int>(perturbations_.size()); }
+  /// The perturbation of rollout k (rollout 0's is empty: nominal).
+  const Perturbation& perturbation(int k) const { return perturbations_[static_cast<std::size_t>(k)]; }
 
   const ScenarioModel& model() const { return model_; }
   /// Control steps simulated by all evaluate() calls so far, including those
@@ -53,12 +66,14 @@ class RolloutProblem final : public optimize::Problem {
   void add_simulated_steps(long steps) const;
 
  private:
-  std::unique_ptr<Rollout> acquire() const;
-  void release(std::unique_ptr<Rollout> worker) const;
+  std::unique_ptr<Rollout> acquire(int k) const;
+  void release(int k, std::unique_ptr<Rollout> worker) const;
+  optimize::Evaluation evaluate_robust(const Eigen::VectorXd& x, optimize::EvaluationMode mode) const;
 
   const ScenarioModel& model_;
+  std::vector<Perturbation> perturbations_;  ///< one per rollout k
   mutable std::mutex mutex_;
-  mutable std::vector<std::unique_ptr<Rollout>> idle_;
+  mutable std::vector<std::vector<std::unique_ptr<Rollout>>> idle_;  ///< per rollout k
   mutable long simulated_steps_ = 0;
 };
 

@@ -164,6 +164,10 @@ class RobotModel {
   /// unless set (a scenario's robot.base). Call before sharing the model.
   const Pose& base_pose() const { return base_pose_; }
   void set_base_pose(const Pose& pose) { base_pose_ = pose; }
+  /// Replaces body `body`'s mass properties (a perturbed copy of a model,
+  /// engine/rollout perturbation.hpp); throws std::invalid_argument for a bad index, a
+  /// negative mass or a non-finite value. Call before sharing the model.
+  void set_body_mass(int body, const MassProperties& mass);
   /// Pose of link `index` (into links()) in the world at q, by forward
   /// kinematics; throws std::invalid_argument for a bad index or size.
   Pose link_pose(int index, const Eigen::VectorXd& q) const;

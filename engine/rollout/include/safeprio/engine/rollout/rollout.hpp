@@ -15,6 +15,7 @@
 
 #include "safeprio/control/multi_task_controller.hpp"
 #include "safeprio/control/priority_profile.hpp"
+#include "safeprio/engine/rollout/perturbation.hpp"
 #include "safeprio/engine/scenario/scenario_model.hpp"
 #include "safeprio/engine/sim/sim_world.hpp"
 
@@ -68,6 +69,12 @@ struct RolloutResult {
 class Rollout {
  public:
   explicit Rollout(const ScenarioModel& model);
+  /// A worker for one perturbed robot and task (perturbation.hpp): Bullet
+  /// simulates the perturbed plant while the controller keeps the nominal
+  /// model; start, targets and obstacles are offset; applied torques get
+  /// the noise and delay. Fitness and constraints are those of this world
+  /// (the perturbed targets, the commanded torques, the moved obstacles).
+  Rollout(const ScenarioModel& model, const Perturbation& perturbation);
   ~Rollout();
   Rollout(const Rollout&) = delete;
   Rollout& operator=(const Rollout&) = delete;
@@ -92,7 +99,13 @@ class Rollout {
   void record(TimeSeries& series, const Eigen::VectorXd& u) const;
 
   const ScenarioModel& model_;
+  std::unique_ptr<RobotModel> plant_;  ///< the perturbed robot Bullet simulates (null: the nominal one)
   std::unique_ptr<SimWorld> world_;
+  Eigen::VectorXd q0_;                 ///< start state of this worker's rollouts
+  double torque_noise_Nm_ = 0.0;
+  std::uint64_t noise_seed_ = 0;
+  bool delay_ = false;
+  Eigen::VectorXd applied_, previous_u_;  ///< torques to the plant (noise, delay)
   std::unique_ptr<control::MultiTaskController> controller_;
   std::unique_ptr<control::PriorityProfile> profile_;
   control::DynamicsView view_;

@@ -147,6 +147,44 @@ struct OptimizerSpec {
   nlohmann::json options = nlohmann::json::object();
 };
 
+/// How the fitness values of the K rollouts of a candidate become one
+/// (docs/ROBUSTNESS.md). φ is maximized, so the low values are the bad tail.
+enum class FitnessAggregation {
+  kMean,      ///< the mean of the K values
+  kQuantile,  ///< the lower `level`-quantile: φ_(⌈level·K⌉) of the sorted values
+  kCvar,      ///< conditional value at risk: the mean of the ⌈level·K⌉ lowest values
+};
+
+/// Domain randomization (docs/ROBUSTNESS.md): every candidate is evaluated
+/// on K rollouts, rollout 0 the nominal one and rollout k ≥ 1 a perturbed
+/// robot and task drawn from (seed, k) only. Each family is off at 0.
+struct RobustnessSpec {
+  bool present = false;  ///< the file has a robustness section
+  int rollouts = 1;      ///< K, including the nominal rollout 0
+  std::uint64_t seed = 1;
+  FitnessAggregation fitness = FitnessAggregation::kMean;
+  double level = 0.25;   ///< quantile / CVaR level in (0, 1]
+  /// Constraints-first early stop: rollouts run in fixed chunks of this many,
+  /// and a chunk with a violated rollout ends the candidate's evaluation.
+  int chunk = 4;
+  double mass = 0.0;              ///< relative: every body's mass and inertia × (1 + U(−mass, mass))
+  double com_m = 0.0;             ///< every body's centre of mass + U(−com, com) per axis (m)
+  Eigen::Vector2d damping_Nms = Eigen::Vector2d::Zero();  ///< per joint d ~ U(lo, hi) (N m s/rad)
+  Eigen::Vector2d friction_Nm = Eigen::Vector2d::Zero();  ///< per joint Coulomb c ~ U(lo, hi) (N m)
+  double friction_velocity_radps = 0.05;                  ///< tanh smoothing of the Coulomb friction
+  double q0_rad = 0.0;            ///< start q0 + U(−q0, q0) per joint (rad)
+  double target_m = 0.0;          ///< every cartesian_position target + U(−target, target) per axis (m)
+  double torque_noise_Nm = 0.0;   ///< σ of N(0, σ²) added to every applied torque at every step
+  double delay = 0.0;             ///< probability that a rollout applies each torque one step late
+  double obstacle_m = 0.0;        ///< obstacle centres + U(−a, a) per axis; planes: offset + U(−a, a) (m)
+
+  bool has_plant_change() const {
+    return mass > 0.0 || com_m > 0.0 || damping_Nms(1) > 0.0 || friction_Nm(1) > 0.0;
+  }
+};
+
+const char* fitness_aggregation_name(FitnessAggregation aggregation);
+
 struct Scenario {
   std::string name;
   std::string source_file;  ///< for messages; empty for in-memory text
@@ -159,6 +197,7 @@ struct Scenario {
   FitnessSpec fitness;
   EpisodeSpec episode;
   OptimizerSpec optimizer;
+  RobustnessSpec robustness;
   int repetitions = 1;
   std::uint64_t seed = 1;
 

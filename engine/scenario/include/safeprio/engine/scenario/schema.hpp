@@ -37,6 +37,8 @@ inline constexpr Spelling<FitnessTermType> kFitnessTermTypes[] = {{FitnessTermTy
                                                                   {FitnessTermType::kEffort, "effort"}};
 inline constexpr Spelling<ErrorNorm> kErrorNorms[] = {
     {ErrorNorm::kL1, "l1"}, {ErrorNorm::kL2, "l2"}, {ErrorNorm::kL2Squared, "l2_squared"}};
+inline constexpr Spelling<FitnessAggregation> kFitnessAggregations[] = {
+    {FitnessAggregation::kMean, "mean"}, {FitnessAggregation::kQuantile, "quantile"}, {FitnessAggregation::kCvar, "cvar"}};
 
 /// The spelling of `value` ("?" for a value missing from the table).
 template <class E>

@@ -10,7 +10,9 @@
 // the paper, not physical walls). `update_view` fills the controller's
 // DynamicsView from the current Bullet state with the recursive algorithms of
 // rigid_body_dynamics.hpp on the same model Bullet simulates (tests check
-// they agree: Bullet's q̈ for a torque τ equals M⁻¹(τ − f)). The world is
+// they agree: Bullet's q̈ for a torque τ equals M⁻¹(τ − f)), or, for a
+// perturbed plant (domain randomization, docs/ROBUSTNESS.md), on the
+// controller's nominal model while Bullet simulates the perturbed one. The world is
 // also the view's InverseDynamics, so a controller can get M q̈ + f in one
 // Newton–Euler pass and ask update_view to skip M and f. No member function
 // called per step allocates.
@@ -52,12 +54,26 @@ struct WorldOptions {
   /// without the collision and constraint pipeline, which has nothing to do
   /// here; docs/ENGINE.md). true: `step` calls world.stepSimulation(dt, 0, dt).
   bool use_world_pipeline = false;
+  /// Joint friction of the simulated plant, which the controller's model
+  /// does not know: `step` applies τ_i − d_i q̇_i − c_i tanh(q̇_i / v) with
+  /// d = joint_damping_Nms (N m s/rad or N s/m), c = joint_friction_Nm
+  /// (Coulomb level, N m or N) and v = friction_velocity_radps (the
+  /// smoothing that keeps the explicit integrator stable: the friction's
+  /// slope c/v acts as a damping). Each vector is empty (none) or dim dof.
+  Eigen::VectorXd joint_damping_Nms;
+  Eigen::VectorXd joint_friction_Nm;
+  double friction_velocity_radps = 0.05;
 };
 
 class SimWorld final : public control::InverseDynamics {
  public:
   /// `model` must outlive the world (workers share one model read-only).
   explicit SimWorld(const RobotModel& model, const WorldOptions& options = {});
+  /// A model error: Bullet simulates `plant` (the same tree as `model`, with
+  /// other mass properties) while update_view, inverse_dynamics, kinematics
+  /// and the distance queries use `model`, the controller's. Both must
+  /// outlive the world; throws std::invalid_argument when the trees differ.
+  SimWorld(const RobotModel& model, const RobotModel& plant, const WorldOptions& options = {});
   ~SimWorld() override;
   SimWorld(const SimWorld&) = delete;
   SimWorld& operator=(const SimWorld&) = delete;
@@ -103,7 +119,8 @@ class SimWorld final : public control::InverseDynamics {
   /// False once q or q̇ holds a NaN or an infinity (a diverged rollout).
   bool state_finite() const;
 
-  /// Applies τ (dim dof, N m or N) during one step of dt_s and advances Bullet.
+  /// Applies τ (dim dof, N m or N; minus the plant's friction, WorldOptions)
+  /// during one step of dt_s and advances Bullet.
   void step(const Eigen::VectorXd& tau);
 
   // --- Dynamics and kinematics of the current state.
@@ -143,6 +160,7 @@ class SimWorld final : public control::InverseDynamics {
 
   const RobotModel& model_;
   WorldOptions options_;
+  bool plant_friction_ = false;
   std::unique_ptr<BulletWorld> bullet_;
   DynamicsWorkspace workspace_;
   bool kinematics_valid_ = false;
