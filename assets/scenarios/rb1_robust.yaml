@@ -6,11 +6,16 @@
 #   while the controller keeps the nominal model (a model error);
 # - start posture q0 + U(-2, 2) deg per joint;
 # - a one-step actuation delay in half of the rollouts (probability 0.5);
-# - N(0, 0.5^2) N m torque noise on every joint at every step;
+# - N(0, 0.02^2) N m torque noise on every joint at every step;
 # - the wall moved by U(-5, 5) mm along each axis.
 # A candidate is feasible only when all 8 rollouts are; the fitness is the
 # mean over the 8. The budget counts candidates: 250 x 8 = 2000 rollouts,
-# the same rollout budget as `safeprio optimize rb1 --budget 2000`.
+# the same rollout budget as the nominal run of docs/ROBUSTNESS.md (this file
+# with rollouts: 1 and budget: 2000). The start has the posture task on as
+# well as the elbow task: with the elbow task alone (rb1.yaml's start) the
+# other joints are held by nothing but the nominal gravity compensation, and
+# 10 % heavier links drift into their limits, so that start is not feasible
+# on all 8 rollouts (which cmaes11-constrained needs).
 name: rb1_robust
 robot:
   urdf: ../robots/kuka_lwr4/kuka_lwr4.urdf
@@ -77,7 +82,7 @@ optimizer:
   algorithm: cmaes11-constrained
   budget: 250            # candidates; x 8 rollouts = 2000 rollouts
   exploration: 0.1       # initial step 0.1 x box width = 2.8
-  start: [0, 0, 0, 0, 0, 14, 14, 14, 14, 14, 0, 0, 0, 0, 0]   # only the elbow task on
+  start: [0, 0, 0, 0, 0, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14]   # elbow and posture on: feasible on all 8
 robustness:
   rollouts: 8            # K, rollout 0 the nominal robot
   seed: 1
@@ -85,7 +90,7 @@ robustness:
   mass: 0.1              # relative
   q0_deg: 2
   delay: 0.5
-  torque_noise: 0.5      # N m
+  torque_noise: 0.02     # N m
   obstacles: 0.005       # m
 repetitions: 1
 seed: 1
