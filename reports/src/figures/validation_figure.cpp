@@ -3,6 +3,7 @@
 #include "safeprio/reports/figure.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <numeric>
 
@@ -50,7 +51,7 @@ void fitness_histogram(Axes& axes, const ValidationFigureData& d) {
   if (std::isfinite(d.nominal_fitness)) axes.vline(d.nominal_fitness, {colors::kBlack, 2.0, true, "nominal robot"});
 }
 
-void worst_constraints(Axes& axes, const ValidationFigureData& d) {
+void worst_constraints(Axes& axes, const ValidationFigureData& d, std::vector<std::string>& legend) {
   axes.title("worst value of each constraint (g <= 0 holds)").ylabel("max over the rollouts of g");
   std::vector<std::size_t> order(d.worst.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
@@ -72,23 +73,29 @@ void worst_constraints(Axes& axes, const ValidationFigureData& d) {
     const double w = std::isfinite(d.worst[c]) ? d.worst[c] : 0.0;
     bar(axes, x - 0.35, x + 0.35, 0.0, w, w > 0.0 ? colors::kVermillion : colors::kBluishGreen);
     positions.push_back(x);
-    labels.push_back(d.constraint_names[c] + " (" + std::to_string(d.violated_samples[c]) + ")");
+    labels.push_back(std::to_string(i + 1));
+    char value[32];
+    std::snprintf(value, sizeof value, "%.4g", d.worst[c]);
+    legend.push_back(std::to_string(i + 1) + "  " + d.constraint_names[c] + ": " + value + ", violated in " +
+                     std::to_string(d.violated_samples[c]));
   }
   axes.xticks(positions, labels).xlim(0.4, static_cast<double>(order.size()) + 0.6).include_y(0.0);
+  axes.xlabel("constraint (numbered as listed on the right)");
   axes.hline(0.0, {colors::kGrey, 1.0, true, {}});
 }
 
 }  // namespace
 
 std::vector<std::uint8_t> validation_figure_png(const ValidationFigureData& d) {
-  Figure figure(FigureOptions::grid(1400, 600, 1, 2));
+  Figure figure(FigureOptions::grid(1800, 600, 1, 3));
   figure.title(d.title);
   int safe = 0;
   for (bool s : d.safe) safe += s ? 1 : 0;
-  figure.note("safe rollouts: " + std::to_string(safe) + " of " + std::to_string(d.safe.size()) +
-              "; in brackets: rollouts that violated the constraint");
+  figure.note("safe rollouts: " + std::to_string(safe) + " of " + std::to_string(d.safe.size()));
   fitness_histogram(figure.at(0, 0), d);
-  worst_constraints(figure.at(0, 1), d);
+  std::vector<std::string> legend = {"the constraints with the highest worst value:"};
+  worst_constraints(figure.at(0, 1), d, legend);
+  figure.at(0, 2).text_panel(legend);
   return figure.png();
 }
 

@@ -19,9 +19,9 @@ struct ValidationFigureData {
   std::vector<int> violated_samples;       ///< per constraint
 };
 
-/// The PNG bytes (1400 × 600): left, the fitness histogram (20 bins); right,
-/// the 12 constraints with the highest worst value, as bars, labelled with
-/// how many samples violated them.
+/// The PNG bytes (1800 × 600): left, the fitness histogram (20 bins);
+/// middle, the 12 constraints with the highest worst value, as numbered
+/// bars; right, their names, worst values and how many samples violated them.
 std::vector<std::uint8_t> validation_figure_png(const ValidationFigureData& data);
 
 }  // namespace safeprio::reports
