@@ -97,6 +97,21 @@ TEST_F(MpiOptimize, RunDirectoryIsByteForByteTheSameWithTwoAndThreeRanksAndWitho
   }
 }
 
+// A robust scenario (K = 8 perturbed rollouts per candidate): each rank runs
+// the rollouts of the candidates it gets; the files are those of a plain run.
+TEST_F(MpiOptimize, RobustRunIsTheSameWithTwoRanksAndWithout) {
+  const fs::path scenario = write_scenario("short_rb1_robust.yaml", testing::short_rb("rb1_robust", "1"));
+  const std::string args = " optimize " + scenario.string() + " --budget 8 --reps 2 --threads 1 --quiet --no-report --out ";
+  const fs::path plain = out_dir("robust_plain");
+  const CommandRun reference = run(std::string(SAFEPRIO_EXE) + args + plain.string());
+  ASSERT_EQ(reference.exit_code, 0) << reference.output;
+  const fs::path dir = out_dir("robust_ranks_2");
+  const CommandRun r = run(mpirun(2) + SAFEPRIO_EXE + args + dir.string() + " --mpi");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(result_without_timing(dir), result_without_timing(plain));
+  EXPECT_EQ(read(dir / "log.csv"), read(plain / "log.csv"));
+}
+
 TEST_F(MpiOptimize, BadScenarioEndsEveryRankWithOneMessageAndExitTwo) {
   const fs::path scenario =
       write_scenario("bad_rb1.yaml", testing::edited("rb1", "clearance: 0.01", "clearence: 0.01"));
