@@ -48,7 +48,8 @@ Rollout::Rollout(const ScenarioModel& model) : Rollout(model, Perturbation{}) {}
 
 Rollout::Rollout(const ScenarioModel& model, const Perturbation& perturbation) : model_(model) {
   const Scenario& s = model.scenario();
-  WorldOptions world_options{s.episode.dt_s};
+  WorldOptions world_options;
+  world_options.dt_s = s.episode.dt_s;
   world_options.joint_damping_Nms = perturbation.joint_damping_Nms;
   world_options.joint_friction_Nm = perturbation.joint_friction_Nm;
   world_options.friction_velocity_radps = perturbation.friction_velocity_radps;

@@ -90,7 +90,9 @@ TEST(RobustEvaluation, NothingPerturbedEqualsTheNominalProblemBitwise) {
       const optimize::Evaluation ea = a.evaluate(x, mode), eb = b.evaluate(x, mode);
       EXPECT_EQ(ea.g, eb.g);
       EXPECT_EQ(ea.objective_evaluated, eb.objective_evaluated);
-      if (ea.objective_evaluated) EXPECT_EQ(ea.f, eb.f);
+      if (ea.objective_evaluated) {
+        EXPECT_EQ(ea.f, eb.f);
+      }
     }
   }
 }
@@ -109,7 +111,9 @@ TEST(RobustEvaluation, PerturbedEvaluationsAreIdenticalForOneAndTwoThreads) {
     for (std::size_t i = 0; i < candidates.size(); ++i) {
       EXPECT_EQ(a[i].g, b[i].g) << i;
       EXPECT_EQ(a[i].objective_evaluated, b[i].objective_evaluated) << i;
-      if (a[i].objective_evaluated) EXPECT_EQ(a[i].f, b[i].f) << i;
+      if (a[i].objective_evaluated) {
+        EXPECT_EQ(a[i].f, b[i].f) << i;
+      }
       EXPECT_EQ(a[i].status, b[i].status) << i;
     }
     // One candidate alone (the (1+1) case): its rollouts run in parallel.
