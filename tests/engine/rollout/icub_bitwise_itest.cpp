@@ -1,0 +1,89 @@
+// Speed work on the control step must not change a single bit of a rollout.
+// Two E2 rollouts (the baseline's optimized priorities, and every task at
+// α = 0.5 as in tests/bench/icub_bench.cpp) are compared with values this
+// build produced before the step was made faster: the fitness exactly, and
+// a 64-bit FNV-1a digest of the bytes of every constraint value and of the
+// recorded time series (q, q̇, u, α, errors, distances, positions every 50th
+// step). They hold for GCC 12 on x86-64 without FMA contraction, the
+// project's Release flags; elsewhere the arithmetic may round differently
+// and the test is skipped. A change that alters results on purpose must
+// re-record them (the printed lines) and say so in its commit.
+#include "safeprio/engine/rollout/rollout.hpp"
+
+#include "engine/scenario_support.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cinttypes>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+
+namespace safeprio::engine {
+namespace {
+
+std::uint64_t fnv1a(const std::vector<double>& values) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (double v : values) {
+    unsigned char bytes[sizeof v];
+    std::memcpy(bytes, &v, sizeof v);
+    for (unsigned char b : bytes) h = (h ^ b) * 1099511628211ULL;
+  }
+  return h;
+}
+
+struct Digest {
+  double fitness;
+  int steps;
+  std::uint64_t constraints, series;
+};
+
+Digest digest(const RolloutResult& r, const char* what) {
+  const Digest d{r.fitness, r.steps, fnv1a(r.constraints), fnv1a(r.series.values)};
+  std::printf("%s: fitness %a, steps %d, constraints %016" PRIx64 ", series %016" PRIx64 "\n", what, d.fitness,
+              d.steps, d.constraints, d.series);
+  return d;
+}
+
+bool reference_platform() {
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ == 12 && defined(__x86_64__) && !defined(__FMA__) && \
+    defined(NDEBUG)
+  return true;
+#else
+  return false;
+#endif
+}
+
+TEST(IcubBitwise, E2RolloutsAreTheRecordedOnes) {
+  const ScenarioModel model(load_scenario(testing::scenario_path("icub_e2")));
+  std::ifstream in(SAFEPRIO_SOURCE_DIR "/assets/baselines/icub_e2.json");
+  ASSERT_TRUE(in) << "assets/baselines/icub_e2.json";
+  const auto baseline = nlohmann::json::parse(in);
+  Eigen::VectorXd params(25);
+  for (int i = 0; i < 25; ++i) params[i] = baseline.at("solution").at("params").at(static_cast<std::size_t>(i));
+
+  Rollout rollout(model);
+  RolloutOptions record;
+  record.record_stride = 50;
+  const Digest optimized = digest(rollout.run(params, record), "baseline params");
+  const Digest fixed = digest(rollout.run_fixed_alpha(Eigen::VectorXd::Constant(5, 0.5), record), "alpha 0.5");
+  // The same worker again: nothing carries over between rollouts.
+  const Digest again = digest(rollout.run(params, record), "baseline params again");
+  EXPECT_EQ(std::memcmp(&again, &optimized, sizeof again), 0);
+  EXPECT_EQ(optimized.steps, 20000);
+  EXPECT_EQ(fixed.steps, 20000);
+  if (!reference_platform()) GTEST_SKIP() << "recorded with GCC 12, x86-64, no FMA, Release";
+  // Both feasible: every integral constraint is exactly 0 (the same digest);
+  // the distances and joint values are in the series.
+  EXPECT_EQ(optimized.fitness, -0x1.9026875bcfce3p-3);
+  EXPECT_EQ(optimized.constraints, 0x4080ad07535cbe63ULL);
+  EXPECT_EQ(optimized.series, 0x0b6b5755175f74d7ULL);
+  EXPECT_EQ(fixed.fitness, -0x1.a70476bb0d0f4p-3);
+  EXPECT_EQ(fixed.constraints, 0x4080ad07535cbe63ULL);
+  EXPECT_EQ(fixed.series, 0x0992838d722d2edfULL);
+}
+
+}  // namespace
+}  // namespace safeprio::engine
