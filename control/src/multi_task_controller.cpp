@@ -23,7 +23,9 @@ MultiTaskController::MultiTaskController(int dof, std::vector<std::unique_ptr<Ta
     solvers_.emplace_back(m, dof, settings[i]);
     any_needs_factor_ = any_needs_factor_ || solvers_.back().needs_factor();
     all_act_through_mass_matrix_ = all_act_through_mass_matrix_ && solvers_.back().acts_through_mass_matrix();
+    // Identity tasks keep A = I from here on (compute() writes the same).
     a_.emplace_back(Eigen::MatrixXd::Zero(m, dof));
+    if (tasks_[i]->jacobian_is_identity()) a_.back().setIdentity();
     b_.emplace_back(Eigen::VectorXd::Zero(m));
     task_torques_.emplace_back(Eigen::VectorXd::Zero(dof));
     task_accelerations_.emplace_back(Eigen::VectorXd::Zero(dof));
@@ -46,8 +48,17 @@ bool MultiTaskController::compute(const DynamicsView& view, const Eigen::VectorX
         task_accelerations_[i].setZero();
         continue;
       }
-      tasks_[i]->compute(view, a_[i], b_[i]);
-      solvers_[i].solve_acceleration(a_[i], b_[i], tasks_[i]->jacobian_is_identity(), task_accelerations_[i]);
+      // A = I (set once) or the view's Jacobian: only b needs computing.
+      const Task& task = *tasks_[i];
+      const bool identity = task.jacobian_is_identity();
+      const Eigen::Matrix<double, 3, Eigen::Dynamic>* jacobian = identity ? nullptr : task.view_jacobian(view);
+      if ((identity || jacobian) && task.compute_rhs(view, b_[i])) {
+        if (jacobian) solvers_[i].solve_acceleration(*jacobian, b_[i], false, task_accelerations_[i]);
+        else solvers_[i].solve_acceleration(a_[i], b_[i], true, task_accelerations_[i]);
+      } else {
+        task.compute(view, a_[i], b_[i]);
+        solvers_[i].solve_acceleration(a_[i], b_[i], identity, task_accelerations_[i]);
+      }
       qdd_ += a * task_accelerations_[i];
     }
     view.dynamics->inverse_dynamics(qdd_, tau_);

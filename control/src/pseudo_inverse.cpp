@@ -11,7 +11,6 @@ namespace safeprio::control {
 PseudoInverseSolver::PseudoInverseSolver(int rows, int cols, double relative_tolerance)
     : rows_(rows),
       cols_(cols),
-      xt_(cols > 0 ? cols : 1, rows > 0 ? rows : 1),
       qr_(cols > 0 ? cols : 1, rows > 0 ? rows : 1),
       c_(rows > 0 ? rows : 1),
       w_(rows > 0 ? rows : 1, std::max(1, std::min(rows, cols))),
@@ -25,10 +24,10 @@ PseudoInverseSolver::PseudoInverseSolver(int rows, int cols, double relative_tol
   qr_.setThreshold(relative_tolerance);
 }
 
-int PseudoInverseSolver::solve(const Eigen::MatrixXd& X, const Eigen::VectorXd& b, Eigen::Ref<Eigen::VectorXd> y) {
+int PseudoInverseSolver::solve(const Eigen::Ref<const Eigen::MatrixXd>& X, const Eigen::VectorXd& b,
+                               Eigen::Ref<Eigen::VectorXd> y) {
   eigen_assert(X.rows() == rows_ && X.cols() == cols_ && b.size() == rows_ && y.size() == cols_);
-  xt_ = X.transpose();
-  qr_.compute(xt_);
+  qr_.compute(X.transpose());  // copies Xᵀ into the decomposition's own storage
   const int r = static_cast<int>(qr_.rank());
   if (r == 0) {
     y.setZero();

@@ -33,10 +33,19 @@ void CartesianPositionTask::set_reference(const Eigen::Vector3d& target_m, const
 
 void CartesianPositionTask::compute(const DynamicsView& view, Eigen::Ref<Eigen::MatrixXd> A,
                                     Eigen::Ref<Eigen::VectorXd> b) const {
+  A = view.frames[static_cast<std::size_t>(frame_index_)].jacobian;
+  compute_rhs(view, b);
+}
+
+bool CartesianPositionTask::compute_rhs(const DynamicsView& view, Eigen::Ref<Eigen::VectorXd> b) const {
   const FrameState& frame = view.frames[static_cast<std::size_t>(frame_index_)];
-  A = frame.jacobian;
   b = target_acceleration_mps2_ + kd_.cwiseProduct(target_velocity_mps_ - frame.velocity_mps) +
       kp_.cwiseProduct(target_m_ - frame.position_m) - frame.jdot_qdot_mps2;
+  return true;
+}
+
+const Eigen::Matrix<double, 3, Eigen::Dynamic>* CartesianPositionTask::view_jacobian(const DynamicsView& view) const {
+  return &view.frames[static_cast<std::size_t>(frame_index_)].jacobian;
 }
 
 void CartesianPositionTask::error(const DynamicsView& view, Eigen::Ref<Eigen::VectorXd> e) const {
@@ -104,7 +113,12 @@ PostureTask::PostureTask(std::string name, const Eigen::VectorXd& target_rad, co
 void PostureTask::compute(const DynamicsView& view, Eigen::Ref<Eigen::MatrixXd> A,
                           Eigen::Ref<Eigen::VectorXd> b) const {
   A.setIdentity();
+  compute_rhs(view, b);
+}
+
+bool PostureTask::compute_rhs(const DynamicsView& view, Eigen::Ref<Eigen::VectorXd> b) const {
   b = kp_.cwiseProduct(target_ - view.q) - kd_.cwiseProduct(view.qd);
+  return true;
 }
 
 void PostureTask::error(const DynamicsView& view, Eigen::Ref<Eigen::VectorXd> e) const { e = target_ - view.q; }

@@ -70,13 +70,17 @@ void UnifiedFrameworkSolver::solve(const Eigen::MatrixXd& mass_matrix, const Ine
   }
 }
 
-void UnifiedFrameworkSolver::solve_acceleration(const Eigen::MatrixXd& A, const Eigen::VectorXd& b,
+void UnifiedFrameworkSolver::solve_acceleration(const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::VectorXd& b,
                                                 bool a_is_identity, Eigen::Ref<Eigen::VectorXd> y) {
   eigen_assert(settings_.metric == Metric::kAuthors);
   // X = A. For A = I and λ = 0, y = b exactly.
   if (a_is_identity && settings_.lambda == 0.0) {
     y = b;
     last_rank_ = static_cast<int>(b.size());
+    return;
+  }
+  if (settings_.lambda == 0.0) {  // y = A⁺ b straight into y (no copies of A)
+    last_rank_ = pinv_.solve(A, b, y);
     return;
   }
   x_ = A;

@@ -69,6 +69,7 @@ void BM_IcubE2StepParts(benchmark::State& state) {
   const control::ViewRequest lean = rollout.controller().view_request(true);
   world.update_view(view, lean);
   rollout.controller().compute(view, alpha, u);
+  engine::DynamicsWorkspace workspace(model.robot());
   const int part = static_cast<int>(state.range(0));
   for (auto _ : state) {
     switch (part) {
@@ -76,12 +77,16 @@ void BM_IcubE2StepParts(benchmark::State& state) {
       case 1: rollout.controller().compute(view, alpha, u); break;
       case 2: world.check_point_distances(d); break;
       case 3: world.step(u); world.set_state(model.scenario().q0, model.scenario().qd0); break;
+      case 4: engine::forward_kinematics(model.robot(), workspace, view.q, view.qd); break;
     }
     benchmark::ClobberMemory();
   }
-  static const char* names[] = {"update_view", "controller", "distances", "bullet_step+set_state"};
+  // update_view reuses the kinematics of the unchanged state: part 4 is the
+  // forward-kinematics pass every step adds to it.
+  static const char* names[] = {"update_view (kinematics cached)", "controller", "distances", "bullet_step+set_state",
+                                "forward_kinematics"};
   state.SetLabel(names[part]);
 }
-BENCHMARK(BM_IcubE2StepParts)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_IcubE2StepParts)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

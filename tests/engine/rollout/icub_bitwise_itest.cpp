@@ -71,7 +71,9 @@ TEST(IcubBitwise, E2RolloutsAreTheRecordedOnes) {
   const Digest fixed = digest(rollout.run_fixed_alpha(Eigen::VectorXd::Constant(5, 0.5), record), "alpha 0.5");
   // The same worker again: nothing carries over between rollouts.
   const Digest again = digest(rollout.run(params, record), "baseline params again");
-  EXPECT_EQ(std::memcmp(&again, &optimized, sizeof again), 0);
+  EXPECT_EQ(again.fitness, optimized.fitness);
+  EXPECT_EQ(again.constraints, optimized.constraints);
+  EXPECT_EQ(again.series, optimized.series);
   EXPECT_EQ(optimized.steps, 20000);
   EXPECT_EQ(fixed.steps, 20000);
   if (!reference_platform()) GTEST_SKIP() << "recorded with GCC 12, x86-64, no FMA, Release";

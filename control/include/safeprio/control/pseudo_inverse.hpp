@@ -28,14 +28,13 @@ class PseudoInverseSolver {
   PseudoInverseSolver(int rows, int cols, double relative_tolerance);
 
   /// y = X⁺ b (X: rows × cols, b: rows, y: cols). Returns the numerical rank.
-  int solve(const Eigen::MatrixXd& X, const Eigen::VectorXd& b, Eigen::Ref<Eigen::VectorXd> y);
+  int solve(const Eigen::Ref<const Eigen::MatrixXd>& X, const Eigen::VectorXd& b, Eigen::Ref<Eigen::VectorXd> y);
 
   int rows() const { return rows_; }
   int cols() const { return cols_; }
 
  private:
   int rows_, cols_;
-  Eigen::MatrixXd xt_;                       ///< Xᵀ, cols × rows
   Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr_;
   Eigen::VectorXd c_;                        ///< Pᵀ b, rows
   Eigen::MatrixXd w_;                        ///< W, rows × rank (left columns used)

@@ -34,6 +34,20 @@ class Task {
   /// True when A is the identity for every state (lets the controller skip a
   /// pseudo-inverse: A⁺ = I).
   virtual bool jacobian_is_identity() const { return false; }
+  /// For a task whose A is the identity or a Jacobian the view already holds
+  /// (view_jacobian()): b alone, the same values compute() writes, so a
+  /// controller can skip copying A. Returns false when the task does not
+  /// offer it (then call compute()).
+  virtual bool compute_rhs(const DynamicsView& view, Eigen::Ref<Eigen::VectorXd> b) const {
+    (void)view;
+    (void)b;
+    return false;
+  }
+  /// The view's own matrix that compute() copies into A, or nullptr.
+  virtual const Eigen::Matrix<double, 3, Eigen::Dynamic>* view_jacobian(const DynamicsView& view) const {
+    (void)view;
+    return nullptr;
+  }
 
  private:
   std::string name_;
@@ -54,6 +68,8 @@ class CartesianPositionTask final : public Task {
   void compute(const DynamicsView& view, Eigen::Ref<Eigen::MatrixXd> A,
                Eigen::Ref<Eigen::VectorXd> b) const override;
   void error(const DynamicsView& view, Eigen::Ref<Eigen::VectorXd> e) const override;
+  bool compute_rhs(const DynamicsView& view, Eigen::Ref<Eigen::VectorXd> b) const override;
+  const Eigen::Matrix<double, 3, Eigen::Dynamic>* view_jacobian(const DynamicsView& view) const override;
 
   /// Reference velocity and acceleration (zero for regulation to a fixed goal).
   void set_reference(const Eigen::Vector3d& target_m, const Eigen::Vector3d& velocity_mps,
@@ -132,6 +148,7 @@ class PostureTask final : public Task {
                Eigen::Ref<Eigen::VectorXd> b) const override;
   void error(const DynamicsView& view, Eigen::Ref<Eigen::VectorXd> e) const override;
   bool jacobian_is_identity() const override { return true; }
+  bool compute_rhs(const DynamicsView& view, Eigen::Ref<Eigen::VectorXd> b) const override;
   const Eigen::VectorXd& target_rad() const { return target_; }
 
  private:

@@ -82,7 +82,7 @@ class UnifiedFrameworkSolver {
 
   /// kAuthors only: the joint acceleration y with u = M y (y = A⁺ b for
   /// λ = 0, Aᵀ(λ I + A Aᵀ)⁻¹ b otherwise). No allocation.
-  void solve_acceleration(const Eigen::MatrixXd& A, const Eigen::VectorXd& b, bool a_is_identity,
+  void solve_acceleration(const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::VectorXd& b, bool a_is_identity,
                           Eigen::Ref<Eigen::VectorXd> y);
 
   /// Numerical rank of X found by the last λ = 0 solve.
