@@ -7,7 +7,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(TBB REQUIRED)
 find_package(assimp REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs OPTIONAL_COMPONENTS freetype)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio OPTIONAL_COMPONENTS freetype)
 find_package(CLI11 REQUIRED)
 # Bullet in double precision (BT_USE_DOUBLE_PRECISION comes with the flags).
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)

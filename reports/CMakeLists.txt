@@ -4,7 +4,7 @@
 # and report.md, built from the two.
 file(GLOB SAFEPRIO_REPORTS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/plot/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/src/data/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/figures/*.cpp)
-set(SAFEPRIO_OPENCV_LIBS opencv_core opencv_imgproc opencv_imgcodecs)
+set(SAFEPRIO_OPENCV_LIBS opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
 if(TARGET opencv_freetype)
   list(APPEND SAFEPRIO_OPENCV_LIBS opencv_freetype)
   set(SAFEPRIO_HAVE_FREETYPE 1)

@@ -91,6 +91,12 @@ TEST(ReportCli, OptimizeRunDirectory) {
   EXPECT_NE(webp.find("ANIM"), std::string::npos);
   EXPECT_THAT(md, HasSubstr("![animation.webp](animation.webp)"));
   EXPECT_THAT(md, HasSubstr("| frames | 81 of 480 × 400 px, 100 ms each |"));  // 0, 0.25, ..., 20 s
+  // The same frames as an MP4 where OpenCV's video backend has an encoder
+  // (tests/reports/animation_test.cpp decodes one); otherwise report.md says why.
+  if (md.find("**No MP4:**") == std::string::npos) {
+    EXPECT_THAT(md, HasSubstr("[animation.mp4](animation.mp4)"));
+    EXPECT_GT(slurp(dir / "animation.mp4").size(), 1000u);
+  }
   // The robot itself is in the filmstrip (orange collision shapes), not only markers.
   if (md.find("robot meshes unavailable") == std::string::npos) {
     EXPECT_GT(orange_pixels(dir / "filmstrip.png"), 5000);

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
 #include <webp/demux.h>
 
 #include <cmath>
@@ -95,6 +97,49 @@ TEST(Animation, DecodesToOneFramePerQuarterSecondOfDifferentImages) {
   EXPECT_EQ(file, a.webp);
 }
 
+// The MP4 decoded with OpenCV's VideoCapture (the backend's decoder, not the
+// encoder's code path): the same frame count and size, and frames that move.
+TEST(Animation, Mp4DecodesToTheSameFramesWhereTheBackendHasAnEncoder) {
+  const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test_output" / "reports" / "animation_mp4";
+  fs::remove_all(dir);
+  testing::SyntheticRun cfg;
+  testing::write_run_dir(dir, cfg);
+  const ReportAnimation a = run_animation(load_run(dir));
+  ASSERT_FALSE(a.webp.empty());
+  write_report(dir);
+  std::ifstream md_in(dir / "report.md");
+  const std::string md{std::istreambuf_iterator<char>(md_in), std::istreambuf_iterator<char>()};
+  if (a.mp4.empty()) {
+    EXPECT_FALSE(a.mp4_note.empty());
+    EXPECT_NE(md.find("No MP4"), std::string::npos);
+    EXPECT_FALSE(fs::exists(dir / "animation.mp4"));
+    GTEST_SKIP() << "no MP4 encoder in OpenCV's video backend: " << a.mp4_note;
+  }
+  EXPECT_TRUE(a.mp4_codec == "avc1" || a.mp4_codec == "mp4v") << a.mp4_codec;
+  EXPECT_NE(md.find("[animation.mp4](animation.mp4)"), std::string::npos);
+  ASSERT_TRUE(fs::exists(dir / "animation.mp4"));
+  EXPECT_EQ(fs::file_size(dir / "animation.mp4"), a.mp4.size());
+  cv::VideoCapture capture((dir / "animation.mp4").string());
+  ASSERT_TRUE(capture.isOpened());
+  std::vector<cv::Mat> frames;
+  for (cv::Mat frame; capture.read(frame);) frames.push_back(frame.clone());
+  ASSERT_EQ(static_cast<int>(frames.size()), a.frames);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    EXPECT_EQ(frames[i].cols, 480) << "frame " << i;
+    EXPECT_EQ(frames[i].rows, 400) << "frame " << i;
+  }
+  // Lossy codec: count pixels that change clearly (> 40 of 255 in some channel).
+  for (std::size_t i = 1; i < frames.size(); ++i) {
+    cv::Mat diff;
+    cv::absdiff(frames[i], frames[i - 1], diff);
+    std::vector<cv::Mat> channels;
+    cv::split(diff, channels);
+    const cv::Mat largest = cv::max(cv::max(channels[0], channels[1]), channels[2]);
+    EXPECT_GT(cv::countNonZero(largest > 40), 100) << "frame " << i;
+  }
+  EXPECT_NEAR(capture.get(cv::CAP_PROP_FPS), 10.0, 1e-6);
+}
+
 TEST(Animation, WithoutARolloutThereIsNoAnimationAndTheReportSaysWhy) {
   const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test_output" / "reports" / "animation_none";
   fs::remove_all(dir);
@@ -105,6 +150,7 @@ TEST(Animation, WithoutARolloutThereIsNoAnimationAndTheReportSaysWhy) {
   ASSERT_FALSE(a.problems.empty());
   write_report(dir);
   EXPECT_FALSE(fs::exists(dir / "animation.webp"));
+  EXPECT_FALSE(fs::exists(dir / "animation.mp4"));
 }
 
 }  // namespace

@@ -53,6 +53,8 @@ TEST(Report, EveryRunFigureIsProducedForASyntheticRunDirectory) {
   const auto files = write_report(dir);
   std::vector<std::string> expected = kRunFigures;
   expected.push_back("animation.webp");
+  // The MP4 exists where OpenCV's video backend has an encoder (animation_test decodes it).
+  if (fs::exists(dir / "animation.mp4")) expected.push_back("animation.mp4");
   expected.push_back("report.md");
   expected.push_back("report.html");
   EXPECT_EQ(names(files), expected);

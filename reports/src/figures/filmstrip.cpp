@@ -4,6 +4,7 @@
 // animated WebP (the paper's video).
 #include "figures/run_panels.hpp"
 #include "data/series.hpp"
+#include "plot/mp4_video.hpp"
 #include "plot/webp_animation.hpp"
 
 #include <opencv2/imgcodecs.hpp>
@@ -247,6 +248,10 @@ ReportAnimation run_animation(const RunData& run, const RobotGeometry* robot, co
     frames.push_back(cv::imdecode(png, cv::IMREAD_COLOR));
   }
   a.webp = encode_webp_animation(frames, static_cast<int>(std::lround(1000.0 * kAnimationStepS / kAnimationSpeedup)));
+  Mp4Video mp4 = encode_mp4(frames, kAnimationSpeedup / kAnimationStepS);
+  a.mp4 = std::move(mp4.bytes);
+  a.mp4_codec = mp4.codec;
+  a.mp4_note = mp4.why_not;
   a.frames = static_cast<int>(frames.size());
   a.width = kAnimationWidth;
   a.height = kAnimationHeight;
@@ -255,6 +260,10 @@ ReportAnimation run_animation(const RunData& run, const RobotGeometry* robot, co
                                        std::to_string(kAnimationHeight) + " px, " +
                                        format_number(1000.0 * kAnimationStepS / kAnimationSpeedup) + " ms each");
   a.numbers.emplace_back("file size", format_number(static_cast<double>(a.webp.size()) / 1024.0) + " KiB");
+  if (!a.mp4.empty())
+    a.numbers.emplace_back("animation.mp4", format_number(static_cast<double>(a.mp4.size()) / 1024.0) + " KiB, fourcc " +
+                                                a.mp4_codec + ", " + format_number(kAnimationSpeedup / kAnimationStepS) +
+                                                " frames/s");
   return a;
 }
 

@@ -36,6 +36,14 @@ void write_animation(std::ostringstream& md, const ReportAnimation& a, const std
     md << "![" << a.file << "](" << a.file << ")\n\n" << a.caption << "\n\n| quantity | value |\n|---|---|\n";
     for (const auto& [what, value] : a.numbers) md << "| " << md_escape(what) << " | " << md_escape(value) << " |\n";
     md << "\n";
+    if (!a.mp4.empty()) {
+      const auto mp4 = dir / "animation.mp4";
+      optimize::write_file_atomic(mp4, std::string_view(reinterpret_cast<const char*>(a.mp4.data()), a.mp4.size()));
+      written.push_back(mp4);
+      md << "The same frames as a video: [animation.mp4](animation.mp4) (MP4, fourcc " << a.mp4_codec << ").\n\n";
+    } else {
+      md << "> **No MP4:** " << md_escape(a.mp4_note) << "\n\n";
+    }
   }
   for (const auto& p : a.problems) md << "> **Missing input:** " << md_escape(p) << "\n>\n";
   md << "\n";

@@ -37,6 +37,11 @@ struct ReportAnimation {
   std::string file;
   std::string caption;
   std::vector<std::uint8_t> webp;
+  /// The same frames as an MP4 (`animation.mp4`, OpenCV's VideoWriter) when
+  /// its backend has an encoder; otherwise empty and `mp4_note` says why.
+  std::vector<std::uint8_t> mp4;
+  std::string mp4_codec;  ///< the fourcc that encoded `mp4`
+  std::string mp4_note;
   int frames = 0, width = 0, height = 0;
   std::vector<std::pair<std::string, std::string>> numbers;
   std::vector<std::string> problems;
