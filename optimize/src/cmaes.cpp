@@ -128,6 +128,14 @@ Cmaes::Cmaes(const OptimizerSettings& settings, std::string name, std::unique_pt
       box_(settings.bounds),
       policy_(std::move(policy)) {
   if (!policy_) throw std::invalid_argument(name_ + ": no constraint policy");
+  // A generation is evaluated whole or not at all (stop() reports the budget
+  // before a generation that would exceed it): below λ evaluations the method
+  // would evaluate nothing and have no best point to return.
+  if (settings_.max_evaluations < lambda())
+    throw std::invalid_argument(name_ + ": a budget of " + std::to_string(settings_.max_evaluations) +
+                                " evaluations is below one generation (lambda = " + std::to_string(lambda()) +
+                                "): nothing would be evaluated; give a budget of at least " +
+                                std::to_string(lambda()) + " (or a smaller option 'lambda', >= 2)");
   const int nn = n();
   mean_ = box_.from_box(settings_.x0);
   sigma_ = p_.sigma0;

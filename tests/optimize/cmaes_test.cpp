@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 
@@ -164,6 +165,36 @@ TEST(Cmaes, RejectsUnknownOptions) {
   EXPECT_NO_THROW(make_optimizer("cmaes-adaptive", s));
   s.options = {{"lambda", 1}};
   EXPECT_THROW(make_optimizer("cmaes", s), std::invalid_argument);
+}
+
+// Below one generation the method would evaluate nothing and return no best
+// point (the bug: `optimize rb1 --algo cmaes --budget 6` then failed in the
+// priority profile with "expected 15 parameters, got 0"). The budget is
+// refused at construction naming the minimum; exactly λ evaluates one
+// generation and returns a best point of the problem's dimension.
+TEST(Cmaes, RefusesABudgetBelowOneGenerationAndRunsOneAtLambda) {
+  const SmoothFunction f(SmoothFunction::Kind::kSphere, 15);  // λ = 12, as on RB1/RB2
+  for (const char* algo : {"cmaes", "cmaes-vanilla", "cmaes-adaptive"}) {
+    for (long budget : {1L, 6L, 11L}) {
+      try {
+        make_optimizer(algo, smooth_settings(f, 1.0, 0.5, 1, budget));
+        ADD_FAILURE() << algo << " accepted a budget of " << budget;
+      } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::strstr(e.what(), "at least 12"), nullptr) << e.what();
+        EXPECT_NE(std::strstr(e.what(), algo), nullptr) << e.what();
+      }
+    }
+    auto opt = make_optimizer(algo, smooth_settings(f, 1.0, 0.5, 1, 12));
+    const OptimizerResult r = run(*opt, f);
+    EXPECT_EQ(r.evaluations, 12) << algo;
+    ASSERT_EQ(r.x_best.size(), 15) << algo;
+    EXPECT_TRUE(std::isfinite(r.f_best)) << algo;
+    EXPECT_DOUBLE_EQ(r.f_best, f.evaluate(r.x_best, EvaluationMode::kFull).f) << algo;
+    // A smaller λ lowers the minimum accordingly.
+    OptimizerSettings s = smooth_settings(f, 1.0, 0.5, 1, 6);
+    s.options = {{"lambda", 6}};
+    EXPECT_NO_THROW(make_optimizer(algo, s)) << algo;
+  }
 }
 
 }  // namespace
