@@ -18,6 +18,7 @@ std::unique_ptr<Optimizer> make_cmaes_vanilla_optimizer(const OptimizerSettings&
 std::unique_ptr<Optimizer> make_cmaes_adaptive_optimizer(const OptimizerSettings& settings);
 std::unique_ptr<Optimizer> make_cmaes11_constrained_optimizer(const OptimizerSettings& settings);
 std::unique_ptr<Optimizer> make_cmaes11_restarts_optimizer(const OptimizerSettings& settings);  // cmaes11_restarts.cpp
+std::unique_ptr<Optimizer> make_cmaes11_calibrated_optimizer(const OptimizerSettings& settings);  // cmaes11_calibrated.cpp
 std::unique_ptr<Optimizer> make_slsqp_optimizer(const OptimizerSettings& settings);  // slsqp.cpp
 
 }  // namespace safeprio::optimize::detail

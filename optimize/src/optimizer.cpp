@@ -22,6 +22,7 @@ constexpr BuiltinOptimizer kBuiltinOptimizers[] = {
     {"cmaes-adaptive", &detail::make_cmaes_adaptive_optimizer},
     {"cmaes11-constrained", &detail::make_cmaes11_constrained_optimizer},
     {"cmaes11-restarts", &detail::make_cmaes11_restarts_optimizer},
+    {"cmaes11-calibrated", &detail::make_cmaes11_calibrated_optimizer},
     {"slsqp", &detail::make_slsqp_optimizer},
 };
 

@@ -47,7 +47,8 @@ OptimizerSettings counting_settings(long budget) {
 
 TEST(OptimizerRegistry, BuiltinMethodsAreRegisteredWithoutStaticInitializers) {
   const auto names = optimizer_names();
-  for (const char* expected : {"cmaes", "cmaes-vanilla", "cmaes-adaptive", "cmaes11-constrained", "cmaes11-restarts"})
+  for (const char* expected : {"cmaes", "cmaes-vanilla", "cmaes-adaptive", "cmaes11-constrained", "cmaes11-restarts",
+                              "cmaes11-calibrated"})
     EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected;
   for (const auto& name : names) EXPECT_EQ(make_optimizer(name, counting_settings(100))->name(), name);
 }
