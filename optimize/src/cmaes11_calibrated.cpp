@@ -24,10 +24,10 @@
 // crosses (coordinate by coordinate, folding as often as needed), so every
 // calibration sample is a point of the box at the spread σ. Mirroring rather
 // than rejection: when the start lies on box faces the box says nothing about
-// the feasible region's scale (RB1's start has 10 of its 15 coordinates on
-// their lower bound, so only 2^-10 of the unmirrored samples lie in the box;
-// counting those as infeasible drove σ down to the cap of 2^-10 after three
-// evaluations). Each block is at most `block` samples, so the calibration
+// the feasible region's scale (RB1's start has 5 of its 15 coordinates on
+// the upper bound 14, so only 1/32 of the unmirrored samples lie in the box;
+// counting the others as infeasible drove σ down to the cap of 2^-10 within
+// three evaluations). Each block is at most `block` samples, so the calibration
 // costs at most (max_halvings + 1) · block evaluations, usually a few tens.
 //
 // The main run is then the plain (1+1) with σ0 = the accepted σ, A =
@@ -287,8 +287,6 @@ std::vector<std::pair<std::string, double>> Cmaes11Calibrated::diagnostics() con
 json Cmaes11Calibrated::state() const {
   using detail::double_to_json;
   using detail::vector_to_json;
-  json best_g = json::array();
-  for (double g : best_evaluation_.g) best_g.push_back(double_to_json(g));
   return {{"method", kName},
           {"n", settings_.x0.size()},
           {"m", m()},
@@ -305,11 +303,7 @@ json Cmaes11Calibrated::state() const {
           {"candidate", vector_to_json(candidate_[0])},
           {"counts", counts_.to_json()},
           {"best", best_.to_json()},
-          {"best_evaluation",
-           {{"f", double_to_json(best_evaluation_.f)},
-            {"g", best_g},
-            {"objective_evaluated", best_evaluation_.objective_evaluated},
-            {"status", best_evaluation_.status}}},
+          {"best_evaluation", detail::evaluation_to_json(best_evaluation_)},
           {"inner", phase_ == Phase::kMain ? inner_->state() : json(nullptr)}};
 }
 
@@ -320,12 +314,7 @@ void Cmaes11Calibrated::set_state(const json& state) {
   auto field = [&](const json& from, const char* key) -> const json& {
     return detail::state_field(from, key, method);
   };
-  if (field(state, "method") != kName)
-    throw std::invalid_argument(method + " set_state: state of method " + field(state, "method").dump());
-  if (field(state, "n").get<long>() != settings_.x0.size() || field(state, "m").get<int>() != m())
-    throw std::invalid_argument(method + " set_state: state has n=" + field(state, "n").dump() + ", m=" +
-                                field(state, "m").dump() + "; this optimizer has n=" +
-                                std::to_string(settings_.x0.size()) + ", m=" + std::to_string(m()));
+  detail::check_state_header(state, method, settings_.x0.size(), m());
   const int phase = field(state, "phase").get<int>();
   if (phase < 0 || phase > 2) throw std::invalid_argument(method + " set_state: 'phase' must be 0, 1 or 2");
   const Eigen::VectorXd candidate = vector_from_json(field(state, "candidate"));
@@ -343,12 +332,7 @@ void Cmaes11Calibrated::set_state(const json& state) {
   candidate_[0] = candidate;
   counts_ = detail::EvaluationCounts::from_json(field(state, "counts"));
   best_.from_json(field(state, "best"));
-  const json& be = field(state, "best_evaluation");
-  best_evaluation_.f = double_from_json(field(be, "f"));
-  best_evaluation_.g.clear();
-  for (const auto& g : field(be, "g")) best_evaluation_.g.push_back(double_from_json(g));
-  best_evaluation_.objective_evaluated = field(be, "objective_evaluated").get<bool>();
-  best_evaluation_.status = field(be, "status").get<std::string>();
+  best_evaluation_ = detail::evaluation_from_json(field(state, "best_evaluation"), method);
   if (main_start_ < 0 || main_start_ > settings_.max_evaluations)
     throw std::invalid_argument(method + " set_state: 'main_start' out of range");
   inner_.reset();

@@ -236,8 +236,6 @@ std::vector<std::string> Cmaes11Restarts::stop() const {
 json Cmaes11Restarts::state() const {
   using detail::double_to_json;
   using detail::vector_to_json;
-  json best_g = json::array();
-  for (double g : best_evaluation_.g) best_g.push_back(double_to_json(g));
   return {{"method", kName},
           {"n", settings_.x0.size()},
           {"m", m()},
@@ -251,11 +249,7 @@ json Cmaes11Restarts::state() const {
           {"iterations", iterations_},
           {"counts", counts_.to_json()},
           {"best", best_.to_json()},
-          {"best_evaluation",
-           {{"f", double_to_json(best_evaluation_.f)},
-            {"g", best_g},
-            {"objective_evaluated", best_evaluation_.objective_evaluated},
-            {"status", best_evaluation_.status}}}};
+          {"best_evaluation", detail::evaluation_to_json(best_evaluation_)}};
 }
 
 void Cmaes11Restarts::set_state(const json& state) {
@@ -265,12 +259,7 @@ void Cmaes11Restarts::set_state(const json& state) {
   auto field = [&](const json& from, const char* key) -> const json& {
     return detail::state_field(from, key, method);
   };
-  if (field(state, "method") != kName)
-    throw std::invalid_argument(method + " set_state: state of method " + field(state, "method").dump());
-  if (field(state, "n").get<long>() != settings_.x0.size() || field(state, "m").get<int>() != m())
-    throw std::invalid_argument(method + " set_state: state has n=" + field(state, "n").dump() + ", m=" +
-                                field(state, "m").dump() + "; this optimizer has n=" +
-                                std::to_string(settings_.x0.size()) + ", m=" + std::to_string(m()));
+  detail::check_state_header(state, method, settings_.x0.size(), m());
   const Eigen::VectorXd local_x0 = vector_from_json(field(state, "local_x0"));
   if (local_x0.size() != settings_.x0.size())
     throw std::invalid_argument(method + " set_state: 'local_x0' does not match the dimension");
@@ -287,12 +276,7 @@ void Cmaes11Restarts::set_state(const json& state) {
   iterations_ = field(state, "iterations").get<long>();
   counts_ = detail::EvaluationCounts::from_json(field(state, "counts"));
   best_.from_json(field(state, "best"));
-  const json& be = field(state, "best_evaluation");
-  best_evaluation_.f = double_from_json(field(be, "f"));
-  best_evaluation_.g.clear();
-  for (const auto& g : field(be, "g")) best_evaluation_.g.push_back(double_from_json(g));
-  best_evaluation_.objective_evaluated = field(be, "objective_evaluated").get<bool>();
-  best_evaluation_.status = field(be, "status").get<std::string>();
+  best_evaluation_ = detail::evaluation_from_json(field(state, "best_evaluation"), method);
 }
 
 }  // namespace

@@ -52,6 +52,30 @@ const json& state_field(const json& state, const char* key, const std::string& m
   return state.at(key);
 }
 
+void check_state_header(const json& state, const std::string& method, long n, int m) {
+  if (state_field(state, "method", method) != method)
+    throw std::invalid_argument(method + " set_state: state of method " + state.at("method").dump());
+  if (state_field(state, "n", method).get<long>() != n || state_field(state, "m", method).get<int>() != m)
+    throw std::invalid_argument(method + " set_state: state has n=" + state.at("n").dump() + ", m=" +
+                                state.at("m").dump() + "; this optimizer has n=" + std::to_string(n) +
+                                ", m=" + std::to_string(m));
+}
+
+json evaluation_to_json(const Evaluation& e) {
+  json g = json::array();
+  for (double v : e.g) g.push_back(double_to_json(v));
+  return {{"f", double_to_json(e.f)}, {"g", g}, {"objective_evaluated", e.objective_evaluated}, {"status", e.status}};
+}
+
+Evaluation evaluation_from_json(const json& j, const std::string& method) {
+  Evaluation e;
+  e.f = double_from_json(state_field(j, "f", method));
+  for (const auto& g : state_field(j, "g", method)) e.g.push_back(double_from_json(g));
+  e.objective_evaluated = state_field(j, "objective_evaluated", method).get<bool>();
+  e.status = state_field(j, "status", method).get<std::string>();
+  return e;
+}
+
 void validate_settings(const OptimizerSettings& s, const std::string& method) {
   const auto n = s.bounds.lower.size();
   auto fail = [&](const std::string& what) { throw std::invalid_argument(method + " settings: " + what); };

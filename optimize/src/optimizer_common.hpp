@@ -22,6 +22,11 @@ nlohmann::json matrix_to_json(const Eigen::MatrixXd& m);
 Eigen::MatrixXd matrix_from_json(const nlohmann::json& value);
 /// state[key], or std::invalid_argument naming the method and the key.
 const nlohmann::json& state_field(const nlohmann::json& state, const char* key, const std::string& method);
+/// Throws std::invalid_argument unless state's "method", "n" and "m" are this optimizer's.
+void check_state_header(const nlohmann::json& state, const std::string& method, long n, int m);
+/// An Evaluation (f, g, objective_evaluated, status), lossless.
+nlohmann::json evaluation_to_json(const Evaluation& e);
+Evaluation evaluation_from_json(const nlohmann::json& j, const std::string& method);
 
 // ---- settings ------------------------------------------------------------
 /// Checks sizes, box, start inside the box, positive finite steps, budget > 0.

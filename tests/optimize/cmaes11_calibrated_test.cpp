@@ -90,20 +90,6 @@ Trace trace(const std::string& algo, const Problem& problem, const OptimizerSett
   return t;
 }
 
-std::string bits(const OptimizerResult& r) {
-  std::string out;
-  auto add = [&](double v) {
-    std::uint64_t u;
-    std::memcpy(&u, &v, sizeof u);
-    out += std::to_string(u) + ' ';
-  };
-  for (Eigen::Index i = 0; i < r.x_best.size(); ++i) add(r.x_best[i]);
-  add(r.f_best);
-  out += std::to_string(r.evaluations) + ' ' + std::to_string(r.objective_evaluations) + ' ' +
-         std::to_string(r.iterations) + (r.feasible ? " feasible" : " infeasible");
-  return out;
-}
-
 TEST(Cmaes11Calibrated, IsRegisteredAndNeedsAFeasibleStartEvaluatedConstraintsFirst) {
   const auto names = optimizer_names();
   EXPECT_NE(std::find(names.begin(), names.end(), kAlgo), names.end());
@@ -241,8 +227,8 @@ TEST(Cmaes11Calibrated, MirrorsIntoTheBox) {
   EXPECT_DOUBLE_EQ(mirrored_into_box(Eigen::Vector3d(-1.0 - 4.0 - 0.25, 0, 2), box)[0], -0.75);  // two widths + 0.25
 }
 
-// From a corner of the box (as RB1's start lies on the lower bound of 10 of
-// its coordinates) an unconstrained problem keeps σ0: the samples leaving the
+// From a corner of the box (RB1's start lies on the upper bound in 5 of its
+// 15 coordinates) an unconstrained problem keeps σ0: the samples leaving the
 // box are mirrored into it, not counted as infeasible; every evaluated point
 // lies in the box and the budget is exact.
 TEST(Cmaes11Calibrated, SamplesLeavingTheBoxAreMirroredNotCountedInfeasible) {
@@ -273,7 +259,7 @@ TEST(Cmaes11Calibrated, SameSeedSameRunBitwiseAndSeedsMatter) {
   const Trace a = trace(kAlgo, *g07, testing::settings_for(*g07, 21, 1500));
   const Trace b = trace(kAlgo, *g07, testing::settings_for(*g07, 21, 1500));
   const Trace c = trace(kAlgo, *g07, testing::settings_for(*g07, 22, 1500));
-  EXPECT_EQ(bits(a.result), bits(b.result));
+  EXPECT_EQ(testing::result_bits(a.result), testing::result_bits(b.result));
   EXPECT_EQ(a.asked, b.asked);
   EXPECT_NE(a.result.x_best, c.result.x_best);
   EXPECT_TRUE(a.best_always_feasible);
@@ -299,7 +285,7 @@ TEST(Cmaes11Calibrated, CheckpointedRunEqualsUninterruptedRunBitwise) {
       auto resumed = make_optimizer(kAlgo, s);
       resumed->set_state(nlohmann::json::parse(checkpoint));
       EXPECT_EQ(resumed->state().dump(), checkpoint);
-      EXPECT_EQ(bits(run(*resumed, ball)), bits(r_whole));
+      EXPECT_EQ(testing::result_bits(run(*resumed, ball)), testing::result_bits(r_whole));
       EXPECT_EQ(resumed->state().dump(), whole->state().dump());
     }
   }
@@ -325,15 +311,7 @@ TEST(Cmaes11Calibrated, SetStateRejectsAForeignState) {
 // parent feasible at every iteration, never outside the box (8 seeds; the
 // criterion of the (1+1)'s acceptance study).
 TEST(Cmaes11Calibrated, SolvesTheAnalyticSuiteFromTheFeasibleStart) {
-  std::string shortfalls;
-  for (const std::string name : {"g06", "g07", "g09", "g10", "HB"}) {
-    const testing::Study st = testing::study(kAlgo, name, 8, 40000, 1e-6, 20000, true);
-    std::printf("  %-5s reached %d of %d, median objective evaluations %.0f\n", name.c_str(), st.successes, st.runs,
-                st.median_objective_evaluations);
-    if (st.successes < 7) shortfalls += name + ": reached in " + std::to_string(st.successes) + " of 8 runs; ";
-    if (st.parent_infeasible_runs + st.outside_box_runs > 0) shortfalls += name + ": left the feasible box; ";
-  }
-  EXPECT_EQ(shortfalls, "");
+  EXPECT_EQ(testing::analytic_suite_shortfalls(kAlgo), "");
 }
 
 }  // namespace

@@ -40,21 +40,6 @@ Trace trace(const std::string& algo, const Problem& problem, const OptimizerSett
   return t;
 }
 
-/// The result's numbers, bit for bit, as text (for exact comparisons).
-std::string bits(const OptimizerResult& r) {
-  std::string out;
-  auto add = [&](double v) {
-    std::uint64_t u;
-    std::memcpy(&u, &v, sizeof u);
-    out += std::to_string(u) + ' ';
-  };
-  for (Eigen::Index i = 0; i < r.x_best.size(); ++i) add(r.x_best[i]);
-  add(r.f_best);
-  out += std::to_string(r.evaluations) + ' ' + std::to_string(r.objective_evaluations) + ' ' +
-         std::to_string(r.iterations) + (r.feasible ? " feasible" : " infeasible");
-  return out;
-}
-
 TEST(Cmaes11Restarts, IsRegisteredAndNeedsConstraintsFirst) {
   const auto g09 = make_analytic_problem("g09");
   auto opt = make_optimizer(kAlgo, testing::settings_for(*g09, 1, 100));
@@ -152,7 +137,7 @@ TEST(Cmaes11Restarts, SameSeedSameRunBitwiseAndSeedsMatter) {
   const Trace b = trace(kAlgo, *g07, testing::settings_for(*g07, 21, 2000, options));
   const Trace c = trace(kAlgo, *g07, testing::settings_for(*g07, 22, 2000, options));
   EXPECT_GE(a.max_restarts, 1);
-  EXPECT_EQ(bits(a.result), bits(b.result));
+  EXPECT_EQ(testing::result_bits(a.result), testing::result_bits(b.result));
   EXPECT_EQ(a.asked, b.asked);
   EXPECT_NE(a.result.x_best, c.result.x_best);
 }
@@ -179,7 +164,7 @@ TEST(Cmaes11Restarts, CheckpointedRunEqualsUninterruptedRunBitwise) {
     auto resumed = make_optimizer(kAlgo, s);
     resumed->set_state(nlohmann::json::parse(checkpoint));
     EXPECT_EQ(resumed->state().dump(), checkpoint);
-    EXPECT_EQ(bits(run(*resumed, *g10)), bits(r_whole));
+    EXPECT_EQ(testing::result_bits(run(*resumed, *g10)), testing::result_bits(r_whole));
     EXPECT_EQ(resumed->state().dump(), whole->state().dump());
   }
 }
@@ -201,15 +186,7 @@ TEST(Cmaes11Restarts, SetStateRejectsAForeignState) {
 // parent feasible at every iteration, never outside the box (8 seeds; the
 // same criterion as the (1+1)'s acceptance study).
 TEST(Cmaes11Restarts, SolvesTheAnalyticSuiteFromTheFeasibleStart) {
-  std::string shortfalls;
-  for (const std::string name : {"g06", "g07", "g09", "g10", "HB"}) {
-    const testing::Study st = testing::study(kAlgo, name, 8, 40000, 1e-6, 20000, true);
-    std::printf("  %-5s reached %d of %d, median objective evaluations %.0f\n", name.c_str(), st.successes, st.runs,
-                st.median_objective_evaluations);
-    if (st.successes < 7) shortfalls += name + ": reached in " + std::to_string(st.successes) + " of 8 runs; ";
-    if (st.parent_infeasible_runs + st.outside_box_runs > 0) shortfalls += name + ": left the feasible box; ";
-  }
-  EXPECT_EQ(shortfalls, "");
+  EXPECT_EQ(testing::analytic_suite_shortfalls(kAlgo), "");
 }
 
 }  // namespace

@@ -9,6 +9,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
 #include <functional>
 #include <memory>
 #include <string>
@@ -168,6 +171,38 @@ inline Study study(const std::string& algo, const std::string& problem_name, int
   }
   st.median_objective_evaluations = median(st.objective_evaluations);
   return st;
+}
+
+/// A result's numbers, bit for bit, as text (for exact comparisons).
+inline std::string result_bits(const OptimizerResult& r) {
+  std::string out;
+  auto add = [&](double v) {
+    std::uint64_t u;
+    std::memcpy(&u, &v, sizeof u);
+    out += std::to_string(u) + ' ';
+  };
+  for (Eigen::Index i = 0; i < r.x_best.size(); ++i) add(r.x_best[i]);
+  add(r.f_best);
+  out += std::to_string(r.evaluations) + ' ' + std::to_string(r.objective_evaluations) + ' ' +
+         std::to_string(r.iterations) + (r.feasible ? " feasible" : " infeasible");
+  return out;
+}
+
+/// The acceptance criterion of the (1+1) and of its variants on the analytic
+/// suite: g06, g07, g09, g10 and HB from the feasible start, 8 seeds × 40000
+/// evaluations, each reached (1e-6 relative, 20000 objective evaluations) in
+/// at least 7 of 8 runs with the parent feasible after every iteration and no
+/// point outside the box. Prints each problem's figures; returns what fell short ("" = none).
+inline std::string analytic_suite_shortfalls(const std::string& algo) {
+  std::string shortfalls;
+  for (const std::string name : {"g06", "g07", "g09", "g10", "HB"}) {
+    const Study st = study(algo, name, 8, 40000, 1e-6, 20000, true);
+    std::printf("  %-5s reached %d of %d, median objective evaluations %.0f\n", name.c_str(), st.successes, st.runs,
+                st.median_objective_evaluations);
+    if (st.successes < 7) shortfalls += name + ": reached in " + std::to_string(st.successes) + " of 8 runs; ";
+    if (st.parent_infeasible_runs + st.outside_box_runs > 0) shortfalls += name + ": left the feasible box; ";
+  }
+  return shortfalls;
 }
 
 }  // namespace safeprio::optimize::testing
