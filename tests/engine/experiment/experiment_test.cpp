@@ -162,6 +162,25 @@ TEST(Experiment, TheOptimizerSaysWhetherItNeedsAFeasibleStart) {
   EXPECT_EQ(r.evaluations, 24);
 }
 
+// `safeprio optimize rb1 --algo cmaes --budget 6` used to evaluate nothing (a
+// budget below one generation) and fail in the priority profile ("expected
+// 15 parameters, got 0"); now the scenario is refused naming the minimum.
+TEST(Experiment, CmaesBudgetBelowOneGenerationIsAScenarioError) {
+  try {
+    run_experiment(short_rb1(6, 1, "cmaes"), {});
+    FAIL() << "expected a ScenarioError";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("a budget of 6 evaluations is below one generation (lambda = 12)"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("at least 12"), std::string::npos) << e.what();
+  }
+  const ExperimentResult r = run_experiment(short_rb1(12, 1, "cmaes"), {});
+  ASSERT_EQ(r.repetitions.size(), 1u);
+  EXPECT_EQ(r.repetitions[0].optimizer.evaluations, 12);
+  EXPECT_EQ(r.repetitions[0].optimizer.x_best.size(), 15);
+}
+
 TEST(Experiment, UnknownAlgorithmIsAScenarioError) {
   Scenario s = testing::parse_text(testing::short_rb("rb1", "2"), "bad.yaml");
   s.optimizer.algorithm = "cmaes12";
@@ -294,7 +313,8 @@ TEST(Experiment, ResumeRefusesAnotherExperimentOrADamagedDirectory) {
 
   expect_checkpoint_error(short_rb1(12), dir, {file, "cannot resume a different experiment", "budget was 10, now 12"});
   expect_checkpoint_error(short_rb1(10, 2), dir, {"repetitions was 1, now 2"});
-  expect_checkpoint_error(short_rb1(10, 1, "cmaes"), dir, {"algorithm was cmaes11-constrained, now cmaes"});
+  // (Budget 12: one generation of cmaes at n = 15; below it cmaes refuses the budget.)
+  expect_checkpoint_error(short_rb1(12, 1, "cmaes"), dir, {"algorithm was cmaes11-constrained, now cmaes"});
   {
     Scenario s = testing::parse_text(testing::short_rb("rb1", "2"));
     s.optimizer.budget = 10;
