@@ -12,7 +12,9 @@ endif()
 
 option(SAFEPRIO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SAFEPRIO_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
-option(SAFEPRIO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+set(SAFEPRIO_SANITIZE "OFF" CACHE STRING
+    "Sanitizers for every target: address,undefined (or ON), thread, OFF (docs/RELIABILITY.md)")
+option(SAFEPRIO_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)

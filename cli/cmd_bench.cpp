@@ -2,12 +2,14 @@
 // on analytic problems (Sec. IV), see optimize/benchmark_suite.hpp.
 #include "bench_robot.hpp"
 #include "command.hpp"
+#include "options.hpp"
 
 #include "safeprio/optimize/benchmark_suite.hpp"
 #include "safeprio/reports/junit.hpp"
 #include "safeprio/reports/report.hpp"
 
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -84,16 +86,25 @@ RunFunction setup_bench(CLI::App& bench) {
   analytic->add_option("--algos", opts->config.algos, "Optimizers by registry name")
       ->delimiter(',')
       ->capture_default_str();
-  analytic->add_option("--reps", opts->config.reps, "Repetitions per problem and optimizer")->capture_default_str();
-  analytic->add_option("--budget", opts->config.budget, "Evaluations per run")->capture_default_str();
+  analytic->add_option("--reps", opts->config.reps, "Repetitions per problem and optimizer")
+      ->check(positive_integer(std::numeric_limits<int>::max()))
+      ->capture_default_str();
+  analytic->add_option("--budget", opts->config.budget, "Evaluations per run")
+      ->check(positive_integer())
+      ->capture_default_str();
   analytic->add_option("--exploration", opts->config.exploration, "Initial step as a fraction of the box width")
+      ->check(finite_number(0.0, 1.0, true))
       ->capture_default_str();
   analytic->add_option("--threads", opts->config.threads, "Worker threads (0 = all); results do not depend on it")
+      ->check(non_negative_integer(std::numeric_limits<int>::max()))
       ->capture_default_str();
-  analytic->add_option("--seed", opts->config.seed, "Seed of the whole benchmark")->capture_default_str();
+  analytic->add_option("--seed", opts->config.seed, "Seed of the whole benchmark")
+      ->check(seed_value())
+      ->capture_default_str();
   analytic->add_option("--feasibility-tolerance", opts->config.feasibility_tolerance,
                        "A point counts as feasible when its summed violation sum_j max(0, g_j) is at most this "
                        "(absolute), for every method alike; see docs/BENCHMARKS.md")
+      ->check(finite_number(0.0))
       ->capture_default_str();
   analytic->add_option("--start", opts->start,
                        "Start point x1,...,xn for every optimizer (one problem only; default: the problem's "
@@ -104,7 +115,7 @@ RunFunction setup_bench(CLI::App& bench) {
                                      "Write a JUnit XML file: one test case per problem x algorithm, failing when a "
                                      "run ends infeasible or the success rate is below --junit-min-success");
   analytic->add_option("--junit-min-success", opts->min_success, "Success rate a JUnit test case requires")
-      ->check(CLI::Range(0.0, 1.0))
+      ->check(finite_number(0.0, 1.0))
       ->capture_default_str()
       ->needs(junit);
 

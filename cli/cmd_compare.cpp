@@ -4,6 +4,7 @@
 // lower by more than --tolerance or B violates a constraint A does not,
 // 2 for bad input.
 #include "command.hpp"
+#include "options.hpp"
 
 #include "safeprio/reports/compare.hpp"
 
@@ -29,7 +30,7 @@ RunFunction setup_compare(CLI::App& app) {
   app.add_option("--out", o->out, "Write DIR/compare.md, DIR/compare.html and the overlay figures");
   app.add_option("--tolerance", o->options.fitness_tolerance,
                  "B is worse when its best fitness is below A's minus this (φ is maximized)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(finite_number(0.0))
       ->capture_default_str();
   return [o] {
     const reports::Comparison cmp = reports::compare_directories(o->a, o->b, o->options);

@@ -2,6 +2,7 @@
 // (engine/experiment/experiment.hpp) and write the run directory (docs/FORMATS.md).
 #include "assets.hpp"
 #include "command.hpp"
+#include "options.hpp"
 #include "safeprio/engine/batch/mpi_run.hpp"
 #include "safeprio/engine/experiment/checkpoint.hpp"
 #include "safeprio/engine/experiment/experiment.hpp"
@@ -15,6 +16,7 @@
 #include <cctype>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
 
@@ -41,6 +43,9 @@ struct OptimizeOptions {
 // A stopped run is not a failure nor bad input: the job is unfinished and
 // --resume continues it (sysexits.h EX_TEMPFAIL: "try again later").
 constexpr int kStoppedExitCode = 75;
+
+// As the scenario's `repetitions` (engine/scenario/src/scenario.cpp).
+constexpr long long kMostRepetitions = 100000;
 
 engine::Scenario load_with_overrides(const OptimizeOptions& o) {
   engine::Scenario scenario = engine::load_scenario(o.scenario);
@@ -159,23 +164,24 @@ RunFunction setup_optimize(CLI::App& app) {
       ->transform(file_or_bundled("scenarios", ".yaml"));
   app.add_option("--algo", o->algo, "Optimizer by registry name (default: the scenario's)");
   app.add_option("--budget", o->budget, "Evaluations per repetition (default: the scenario's)")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--reps", o->reps, "Independent repetitions (default: the scenario's)")->check(CLI::PositiveNumber);
+      ->check(positive_integer());
+  app.add_option("--reps", o->reps, "Independent repetitions (default: the scenario's)")
+      ->check(positive_integer(kMostRepetitions));
   app.add_option("--threads", o->threads, "Worker threads (0 = all cores); results do not depend on it")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_integer(std::numeric_limits<int>::max()))
       ->capture_default_str();
-  app.add_option("--seed", o->seed, "Run seed (default: the scenario's)");
+  app.add_option("--seed", o->seed, "Run seed (default: the scenario's)")->check(seed_value());
   app.add_option("--out", o->out, "Output directory (default: runs/<scenario name>)");
   app.add_flag("--quiet", o->quiet, "No progress line on stderr");
   app.add_flag("--no-report", o->no_report, "Do not render the PNG report");
   app.add_option("--checkpoint-every", o->checkpoint_every,
                  "Write DIR/checkpoint.json every N evaluations of a repetition (0 = only when stopped)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_integer())
       ->capture_default_str();
   app.add_option("--stop-after", o->stop_after,
                  "Stop after N evaluations in this session (summed over repetitions), checkpoint and exit with "
                  "status 75; --resume continues")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_integer());
   app.add_option("--resume", o->resume,
                  "Continue the run in DIR (default: the --out directory) from its checkpoint.json; the result "
                  "equals an uninterrupted run's")

@@ -3,6 +3,7 @@
 // Exit 0 when every check passes, 1 when one fails, 2 for bad input.
 #include "assets.hpp"
 #include "command.hpp"
+#include "options.hpp"
 #include "safeprio/engine/experiment/regression.hpp"
 #include "safeprio/optimize/text.hpp"
 #include "safeprio/reports/junit.hpp"
@@ -12,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <memory>
 
@@ -156,7 +158,7 @@ RunFunction setup_regress(CLI::App& app) {
       ->required();
   auto* replay_only = app.add_flag("--replay-only", o->replay_only, "Only re-simulate the stored solutions");
   app.add_option("--threads", o->threads, "Worker threads for the optimizations (0 = all cores); results do not depend on it")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_integer(std::numeric_limits<int>::max()))
       ->capture_default_str();
   auto* out = app.add_option("--out", o->out, "Write DIR/regression.json and each optimization's run directory DIR/<baseline name>");
   auto* junit = app.add_option("--junit", o->junit, "Write a JUnit XML file: one test case per check, the FAIL line as failure message");
@@ -168,12 +170,12 @@ RunFunction setup_regress(CLI::App& app) {
                                 "scenario file (its start: a replay baseline), then exit")
                      ->check(CLI::ExistingPath);
   app.add_option("--replay-rel-tol", o->tolerances.replay_rel_tol, "With --create: allowed relative change of the replayed fitness")
-      ->check(CLI::NonNegativeNumber)
+      ->check(finite_number(0.0))
       ->capture_default_str()
       ->needs(create);
   app.add_option("--fitness-drop-tol", o->tolerances.fitness_drop_tol,
                  "With --create: allowed drop of the re-optimized best fitness")
-      ->check(CLI::NonNegativeNumber)
+      ->check(finite_number(0.0))
       ->capture_default_str()
       ->needs(create);
   app.add_flag("--force", o->force, "With --create: replace an existing BASELINE file")->needs(create);

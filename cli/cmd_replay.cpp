@@ -3,12 +3,12 @@
 // equal to the stored ones (exit 1 if not).
 #include "assets.hpp"
 #include "command.hpp"
+#include "params.hpp"
 #include "safeprio/engine/batch/rollout_problem.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <cmath>
-#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -21,16 +21,6 @@ struct ReplayOptions {
   std::string result;
 };
 
-nlohmann::json read_json(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument(path + ": cannot open");
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw std::invalid_argument(path + ": not valid JSON: " + e.what());
-  }
-}
-
 // JSON null stands for a non-finite value (see result.json).
 bool same(const nlohmann::json& stored, double value) {
   if (stored.is_null()) return !std::isfinite(value);
@@ -38,16 +28,16 @@ bool same(const nlohmann::json& stored, double value) {
 }
 
 int run_replay(const ReplayOptions& o) {
-  const nlohmann::json stored = read_json(o.result);
-  for (const char* key : {"best_params", "best_fitness", "constraints"})
-    if (!stored.contains(key)) throw std::invalid_argument(o.result + ": " + key + ": missing key");
+  const nlohmann::json stored = read_json_file(o.result);
   const engine::ScenarioModel model(engine::load_scenario(o.scenario));
-  const auto params_list = stored["best_params"].get<std::vector<double>>();
-  const Eigen::VectorXd params = Eigen::Map<const Eigen::VectorXd>(params_list.data(), static_cast<Eigen::Index>(params_list.size()));
-  if (params.size() != model.scenario().parameter_count())
-    throw std::invalid_argument(o.result + ": best_params: expected " +
-                                std::to_string(model.scenario().parameter_count()) + " values for " + o.scenario +
-                                ", got " + std::to_string(params.size()));
+  // Parameters a run cannot have produced are bad input (exit 2, as for
+  // `simulate`), not a replay that differs.
+  const Eigen::VectorXd params =
+      checked_params(model.scenario(), best_params_of(stored, o.result), o.result + ": best_params");
+  for (const char* key : {"best_fitness", "constraints"})
+    if (!stored.contains(key)) throw std::invalid_argument(o.result + ": " + key + ": missing key");
+  if (!stored["constraints"].is_array())
+    throw std::invalid_argument(o.result + ": constraints: expected a list of numbers, got " + stored["constraints"].dump());
   const engine::RolloutProblem problem(model);
   const engine::RolloutResult r = problem.rollout(params, {});
 

@@ -2,13 +2,13 @@
 // one recorded rollout of given priority parameters.
 #include "assets.hpp"
 #include "command.hpp"
+#include "options.hpp"
+#include "params.hpp"
 #include "safeprio/engine/batch/rollout_problem.hpp"
 
-#include <nlohmann/json.hpp>
-
-#include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <memory>
 
 namespace safeprio::cli {
@@ -22,29 +22,12 @@ struct SimulateOptions {
   int record_stride = 10;
 };
 
-std::vector<double> params_from_result(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument(path + ": cannot open");
-  try {
-    return nlohmann::json::parse(in).at("best_params").get<std::vector<double>>();
-  } catch (const nlohmann::json::exception& e) {
-    throw std::invalid_argument(path + ": best_params: " + e.what());
-  }
-}
-
 int run_simulate(const SimulateOptions& o) {
   const engine::ScenarioModel model(engine::load_scenario(o.scenario));
   const auto& s = model.scenario();
-  const std::vector<double> values = o.result.empty() ? o.params : params_from_result(o.result);
-  const Eigen::VectorXd params = Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
-  const std::string source = o.result.empty() ? "--params" : o.result;
-  if (params.size() != s.parameter_count())
-    throw std::invalid_argument(source + ": expected " + std::to_string(s.parameter_count()) + " parameters (" +
-                                std::to_string(s.tasks.size()) + " tasks x " + std::to_string(s.priorities.rbf_per_task) +
-                                " RBFs), got " + std::to_string(params.size()));
-  if (!s.bounds().contains(params))
-    throw std::invalid_argument(source + ": parameters outside the box [" + std::to_string(s.priorities.lower) + ", " +
-                                std::to_string(s.priorities.upper) + "]");
+  const Eigen::VectorXd params =
+      o.result.empty() ? checked_params(s, o.params, "--params")
+                       : checked_params(s, best_params_of(read_json_file(o.result), o.result), o.result + ": best_params");
   const engine::RolloutProblem problem(model);
   const engine::RolloutResult r = problem.rollout(params, {false, o.record_stride});
   std::cout << std::setprecision(10) << "fitness " << r.fitness << ", " << r.violated_count() << " of "
@@ -68,7 +51,7 @@ RunFunction setup_simulate(CLI::App& app) {
   params->excludes(result);
   app.add_option("--out", o->out, "Time-series CSV to write");
   app.add_option("--record-stride", o->record_stride, "Record every n-th control step")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_integer(std::numeric_limits<int>::max()))
       ->capture_default_str();
   return [o, params, result] {
     if (params->count() == 0 && result->count() == 0)

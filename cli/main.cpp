@@ -1,6 +1,7 @@
 // Thin entry point: builds the CLI11 app from the subcommand table, parses,
 // runs the chosen subcommand and maps failures to exit codes.
 #include "command.hpp"
+#include "options.hpp"
 #include "safeprio/engine/batch/batch_evaluator.hpp"
 #include "safeprio/optimize/file_output.hpp"
 #include "safeprio/version.hpp"
@@ -29,10 +30,18 @@ int main(int argc, char** argv) {
   CLI::App app{"safeprio - learn safe soft task priorities for multi-task torque controllers"};
   app.set_version_flag("--version", std::string("safeprio ") + safeprio::kVersion);
   app.require_subcommand(1);
+  // Set before the subcommands are added: they copy it.
+  app.failure_message(plain_failure_message);
 
   auto& table = command_table();
   std::sort(table.begin(), table.end(),
             [](const Command& a, const Command& b) { return a.name < b.name; });
+  std::vector<std::string> names;
+  for (const auto& command : table) names.push_back(command.name);
+  if (const std::string unknown = unknown_subcommand_message(argc, argv, names); !unknown.empty()) {
+    std::cerr << "safeprio: error: " << unknown << "\nRun 'safeprio --help' for the usage.\n";
+    return kBadInput;
+  }
   RunFunction chosen;
   for (auto& command : table) {
     CLI::App* sub = app.add_subcommand(command.name, command.description);

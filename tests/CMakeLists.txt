@@ -5,6 +5,9 @@ foreach(dir optimize control engine reports cli bench)
     add_subdirectory(${dir})
   endif()
 endforeach()
+if(SAFEPRIO_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 # Source-tree checks: include directions and self-contained product files.
 add_test(NAME layering.include_directions

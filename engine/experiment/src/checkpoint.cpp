@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 namespace safeprio::engine {
@@ -35,6 +36,10 @@ class Reader {
     const json& v = field(object, key, path);
     if (!v.is_number_integer() || (!v.is_number_unsigned() && v.get<long long>() < 0))
       fail(join(path, key), "expected a non-negative integer, got " + v.dump());
+    // No silent wrap into a narrower field (a repetition count of 2^32 + 1 is not 1).
+    if (v.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<Integer>::max()))
+      fail(join(path, key), "expected an integer <= " + std::to_string(std::numeric_limits<Integer>::max()) + ", got " +
+                                v.dump());
     return v.get<Integer>();
   }
   double real(const json& object, const std::string& key, const std::string& path) const {

@@ -42,6 +42,13 @@ MeshVertices load_mesh(const std::string& path, const Eigen::Vector3d& scale) {
   if (!std::filesystem::is_regular_file(path)) {
     throw std::invalid_argument("mesh file '" + path + "' does not exist");
   }
+  // Far above any robot link's mesh (the bundled ones are below 1 MB): a
+  // wrong file is refused before the importer spends memory on it.
+  constexpr std::uintmax_t kMostBytes = 256u << 20;
+  std::error_code error;
+  if (const std::uintmax_t size = std::filesystem::file_size(path, error); !error && size > kMostBytes)
+    throw std::invalid_argument("mesh file '" + path + "' has " + std::to_string(size) + " bytes; at most " +
+                                std::to_string(kMostBytes) + " are read");
   Assimp::Importer importer;
   // Only vertex positions matter for convex hulls: no normals, no UVs.
   importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TEXCOORDS |

@@ -17,6 +17,7 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <regex>
 #include <set>
 #include <sstream>
 
@@ -795,8 +796,45 @@ std::string resolve_mesh_uri(const std::string& uri, const std::string& base_dir
   return (fs::path(root) / relative).string();
 }
 
+namespace {
+
+// urdfdom reads some numbers leniently (ixx="abc" or "nan" became a finite
+// value): every number of the elements that carry physics is checked first,
+// as text, with its line.
+void check_numeric_attributes(const std::string& text, const std::string& label) {
+  // Comments blanked (newlines kept, for the line numbers).
+  std::string xml = text;
+  for (std::size_t open = xml.find("<!--"); open != std::string::npos; open = xml.find("<!--", open)) {
+    const std::size_t close = xml.find("-->", open + 4);
+    const std::size_t stop = close == std::string::npos ? xml.size() : close + 3;
+    for (std::size_t i = open; i < stop; ++i)
+      if (xml[i] != '\n') xml[i] = ' ';
+    open = stop;
+  }
+  static const std::regex tag(R"re(<(inertia|mass|limit|origin|axis|box|sphere|cylinder)\b([^>]*)>)re");
+  static const std::regex attribute(R"re(([A-Za-z_]+)\s*=\s*("([^"]*)"|'([^']*)'))re");
+  for (auto t = std::sregex_iterator(xml.begin(), xml.end(), tag); t != std::sregex_iterator(); ++t) {
+    const std::string attributes = (*t)[2].str();
+    for (auto a = std::sregex_iterator(attributes.begin(), attributes.end(), attribute); a != std::sregex_iterator(); ++a) {
+      const std::string value = (*a)[3].matched ? (*a)[3].str() : (*a)[4].str();
+      std::istringstream words(value);
+      for (std::string word; words >> word;) {
+        char* end = nullptr;
+        const double x = std::strtod(word.c_str(), &end);
+        if (end == word.c_str() + word.size() && std::isfinite(x)) continue;
+        const auto line = 1 + std::count(xml.begin(), xml.begin() + t->position(), '\n');
+        throw ModelError(label + ":" + std::to_string(line) + ": <" + (*t)[1].str() + " " + (*a)[1].str() + "=\"" +
+                         value + "\">: expected finite numbers, got '" + word + "'");
+      }
+    }
+  }
+}
+
+}  // namespace
+
 RobotModel load_urdf_string(const std::string& xml, const std::string& label, const std::string& base_dir,
                             const LoadOptions& options) {
+  check_numeric_attributes(xml, label);
   return Loader(label, base_dir, options).load(xml);
 }
 

@@ -6,7 +6,9 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -20,6 +22,23 @@ namespace {
 
 namespace fs = std::filesystem;
 constexpr double kDegToRad = std::numbers::pi / 180.0;
+constexpr long kMostInteger = std::numeric_limits<int>::max();
+
+// Size limits: far above any real scenario (the bundled ones are < 10 kB with
+// up to 5 tasks), low enough that a wrong file is refused at once instead of
+// costing minutes and gigabytes in the YAML parser.
+constexpr std::uintmax_t kMostScenarioBytes = 4u << 20;
+constexpr std::size_t kMostTasks = 1000;
+constexpr std::size_t kMostObstacles = 10000;
+constexpr std::size_t kMostPoints = 10000;
+constexpr std::size_t kMostFitnessTerms = 1000;
+constexpr long kMostRbfPerTask = 1000;
+constexpr int kMostParameters = 100000;
+constexpr long kMostRepetitions = 100000;
+constexpr long kMostDegreesOfFreedom = 1000;  // as the URDF loader's actuated joints
+// One rollout simulates duration / dt control steps: 10^8 steps are about
+// 28 simulated hours at 1 ms, hours of wall time per rollout.
+constexpr double kMostSteps = 1e8;
 
 // Reads one YAML document with messages "LABEL:LINE: KEY.PATH: what".
 class Reader {
@@ -36,13 +55,19 @@ class Reader {
     return path.empty() ? key : path + "." + key;
   }
 
+  // A mapping's key as text (a list or mapping used as a key is refused).
+  std::string key_text(const YAML::Node& key, const std::string& path) const {
+    if (!key.IsScalar()) fail(key, path, "expected a plain key (a name), got a list or mapping as a key");
+    return key.Scalar();
+  }
+
   // Rejects keys outside `allowed`, suggesting the nearest one.
   // and duplicate keys (yaml-cpp would keep the first silently).
   void check_keys(const YAML::Node& map, const std::string& path, const std::vector<std::string>& allowed) const {
     if (!map.IsMap()) fail(map, path, "expected a mapping");
     std::map<std::string, int> lines;
     for (const auto& item : map) {
-      const auto key = item.first.as<std::string>();
+      const auto key = key_text(item.first, path);
       const auto [first, fresh] = lines.emplace(key, item.first.Mark().line + 1);
       if (!fresh)
         fail(item.first, join(path, key), "duplicate key (first given at line " + std::to_string(first->second) + ")");
@@ -104,19 +129,46 @@ class Reader {
     return value;
   }
 
-  long integer(const YAML::Node& node, const std::string& path, long min_value) const {
+  // An integer in [min_value, max_value]; the limit is named when exceeded.
+  long integer(const YAML::Node& node, const std::string& path, long min_value, long max_value = kMostInteger) const {
     const double value = number(node, path);
     if (value != std::floor(value) || std::abs(value) > 9e15)
       fail(node, path, "expected an integer, got '" + node.Scalar() + "'");
     if (value < static_cast<double>(min_value))
       fail(node, path, "expected an integer >= " + std::to_string(min_value) + ", got " + node.Scalar());
+    if (value > static_cast<double>(max_value))
+      fail(node, path, "expected an integer <= " + std::to_string(max_value) + ", got " + node.Scalar());
     return static_cast<long>(value);
   }
 
   long integer(const YAML::Node& map, const std::string& path, const std::string& key, long fallback,
-               long min_value) const {
+               long min_value, long max_value = kMostInteger) const {
     const YAML::Node node = map[key];
-    return node.IsDefined() ? integer(node, join(path, key), min_value) : fallback;
+    return node.IsDefined() ? integer(node, join(path, key), min_value, max_value) : fallback;
+  }
+
+  // An unsigned 64-bit integer in decimal digits, exactly (a seed: no
+  // rounding through double, no wrap of -1).
+  std::uint64_t unsigned_integer(const YAML::Node& map, const std::string& path, const std::string& key,
+                                 std::uint64_t fallback) const {
+    const YAML::Node node = map[key];
+    if (!node.IsDefined()) return fallback;
+    const std::string p = join(path, key);
+    if (!node.IsScalar()) fail(node, p, "expected an integer from 0 to 18446744073709551615");
+    const std::string digits = node.Scalar();
+    const bool ok = !digits.empty() && digits.size() <= 20 &&
+                    std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; });
+    errno = 0;
+    const unsigned long long value = ok ? std::strtoull(digits.c_str(), nullptr, 10) : 0;
+    if (!ok || errno == ERANGE)
+      fail(node, p, "expected an integer from 0 to 18446744073709551615, got '" + digits + "'");
+    return value;
+  }
+
+  // Lists longer than `most` are refused before anything is built from them.
+  void check_count(const YAML::Node& node, const std::string& path, std::size_t most, const std::string& what) const {
+    if (node.IsDefined() && node.IsSequence() && node.size() > most)
+      fail(node, path, std::to_string(node.size()) + " " + what + "; at most " + std::to_string(most));
   }
 
   bool boolean(const YAML::Node& map, const std::string& path, const std::string& key, bool fallback) const {
@@ -205,15 +257,17 @@ RobotSpec parse_robot(const Reader& r, const YAML::Node& node) {
   if (!fs::exists(robot.urdf)) r.fail(node["urdf"], "robot.urdf", "file not found: " + robot.urdf);
   if (const auto packages = node["packages"]; packages.IsDefined()) {
     if (!packages.IsMap()) r.fail(packages, "robot.packages", "expected a mapping NAME: DIR");
-    for (const auto& item : packages)
-      robot.packages[item.first.as<std::string>()] = r.path_of(item.second, "robot.packages." + item.first.as<std::string>());
+    for (const auto& item : packages) {
+      const std::string name = r.key_text(item.first, "robot.packages");
+      robot.packages[name] = r.path_of(item.second, "robot.packages." + name);
+    }
   }
   if (const auto joints = node["actuated_joints"]; joints.IsDefined())
     robot.actuated_joints = r.strings(joints, "robot.actuated_joints");
   if (const auto locked = node["locked_joints"]; locked.IsDefined()) {
     if (!locked.IsMap()) r.fail(locked, "robot.locked_joints", "expected a mapping JOINT: POSITION_RAD");
     for (const auto& item : locked) {
-      const auto name = item.first.as<std::string>();
+      const auto name = r.key_text(item.first, "robot.locked_joints");
       robot.locked_positions[name] = r.number(item.second, "robot.locked_joints." + name);
     }
   }
@@ -239,6 +293,7 @@ RobotSpec parse_robot(const Reader& r, const YAML::Node& node) {
   }
   if (const auto points = node["points"]; points.IsDefined()) {
     if (!points.IsSequence()) r.fail(points, "robot.points", "expected a list of {name, link, offset}");
+    r.check_count(points, "robot.points", kMostPoints, "points");
     for (std::size_t i = 0; i < points.size(); ++i) {
       const std::string p = "robot.points[" + std::to_string(i) + "]";
       r.check_section(points[i], p, "robot.points[]");
@@ -325,7 +380,7 @@ ConstraintSpec parse_constraints(const Reader& r, const YAML::Node& node, int do
   r.check_section(node, p, "constraints");
   ConstraintSpec c;
   c.aggregation = r.choice(node, p, "aggregation", schema::kAggregations, c.aggregation);
-  c.sample_stride = static_cast<int>(r.integer(node, p, "sample_stride", 10, 1));
+  c.sample_stride = static_cast<int>(r.integer(node, p, "sample_stride", 10, 1, kMostInteger));
 
   // Each limit block: `false` (off), `true` (URDF limits) or a mapping with
   // overrides; an absent block takes `fallback`. Empty optional = off.
@@ -345,6 +400,11 @@ ConstraintSpec parse_constraints(const Reader& r, const YAML::Node& node, int do
   if (position) {
     c.joint_lower = r.angles(*position, p + ".joint_position", "lower", dof, true);
     c.joint_upper = r.angles(*position, p + ".joint_position", "upper", dof, true);
+    if (c.joint_lower.size() == dof && c.joint_upper.size() == dof)
+      for (int i = 0; i < dof; ++i)
+        if (c.joint_lower(i) > c.joint_upper(i))
+          r.fail(*position, p + ".joint_position",
+                 "lower[" + std::to_string(i) + "] is above upper[" + std::to_string(i) + "]");
   }
   const auto velocity = block("joint_velocity", false);
   c.joint_velocity = velocity.has_value();
@@ -361,7 +421,11 @@ ConstraintSpec parse_constraints(const Reader& r, const YAML::Node& node, int do
   if (const YAML::Node b = node["obstacle_distance"]; b.IsDefined()) {
     r.check_section(b, p + ".obstacle_distance", "constraints.obstacle_distance");
     c.check_points = r.strings(r.require(b, p + ".obstacle_distance", "check_points"), p + ".obstacle_distance.check_points");
+    r.check_count(b["check_points"], p + ".obstacle_distance.check_points", kMostPoints, "check points");
     c.clearance_m = r.number(b, p + ".obstacle_distance", "clearance", 0.01);
+    if (!(c.clearance_m >= 0.0))
+      r.fail(b["clearance"], p + ".obstacle_distance.clearance",
+             "expected a distance >= 0 m, got " + b["clearance"].Scalar());
   }
   return c;
 }
@@ -373,6 +437,7 @@ FitnessSpec parse_fitness(const Reader& r, const YAML::Node& node) {
   f.stride = static_cast<int>(r.integer(node, p, "stride", 10, 1));
   const YAML::Node terms = r.require(node, p, "terms");
   if (!terms.IsSequence() || terms.size() == 0) r.fail(terms, p + ".terms", "expected a non-empty list of terms");
+  r.check_count(terms, p + ".terms", kMostFitnessTerms, "terms");
   for (std::size_t i = 0; i < terms.size(); ++i) {
     const std::string tp = p + ".terms[" + std::to_string(i) + "]";
     r.check_section(terms[i], tp, "fitness.terms[]");
@@ -406,6 +471,14 @@ EpisodeSpec parse_episode(const Reader& r, const YAML::Node& node) {
   e.duration_s = r.positive(node, p, "duration", e.duration_s);
   e.dt_s = r.positive(node, p, "dt", e.dt_s);
   if (e.dt_s > e.duration_s) r.fail(node["dt"], p + ".dt", "dt must not exceed the duration");
+  if (e.duration_s / e.dt_s > kMostSteps) {
+    std::ostringstream what;
+    what << "duration " << e.duration_s << " s at dt " << e.dt_s << " s is " << e.duration_s / e.dt_s
+         << " control steps per rollout; at most " << kMostSteps << " (duration <= " << kMostSteps * e.dt_s
+         << " s at this dt)";
+    r.fail(node["duration"].IsDefined() ? node["duration"] : node["dt"],
+           p + (node["duration"].IsDefined() ? ".duration" : ".dt"), what.str());
+  }
   e.divergence_velocity = r.positive(node, p, "divergence_velocity", e.divergence_velocity);
   e.stop_at_first_violation = r.boolean(node, p, "stop_at_first_violation", e.stop_at_first_violation);
   return e;
@@ -423,7 +496,7 @@ OptimizerSpec parse_optimizer(const Reader& r, const YAML::Node& node, int n_par
   if (const YAML::Node options = node["options"]; options.IsDefined()) {
     if (!options.IsMap()) r.fail(options, p + ".options", "expected a mapping");
     for (const auto& item : options) {
-      const auto key = item.first.as<std::string>();
+      const auto key = r.key_text(item.first, p + ".options");
       if (!item.second.IsScalar()) r.fail(item.second, p + ".options." + key, "expected a scalar");
       const std::string value = item.second.Scalar();
       if (value == "true" || value == "false") o.options[key] = value == "true";
@@ -463,6 +536,10 @@ void record_lines(const YAML::Node& node, const std::string& path, std::map<std:
 std::string read_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw ScenarioError(path + ": cannot open the scenario file");
+  std::error_code error;
+  if (const std::uintmax_t size = fs::file_size(path, error); !error && size > kMostScenarioBytes)
+    throw ScenarioError(path + ": " + std::to_string(size) + " bytes; a scenario file may have at most " +
+                        std::to_string(kMostScenarioBytes) + " bytes");
   std::stringstream buffer;
   buffer << in.rdbuf();
   return buffer.str();
@@ -533,6 +610,9 @@ int edit_distance(const std::string& a, const std::string& b) {
 
 Scenario parse_scenario(const std::string& yaml, const std::string& label, const std::string& base_dir) {
   const Reader r(label, base_dir);
+  if (yaml.size() > kMostScenarioBytes)
+    throw ScenarioError(label + ": " + std::to_string(yaml.size()) + " bytes; a scenario may have at most " +
+                        std::to_string(kMostScenarioBytes) + " bytes");
   YAML::Node root;
   try {
     root = YAML::Load(yaml);
@@ -549,14 +629,26 @@ Scenario parse_scenario(const std::string& yaml, const std::string& label, const
 
   const YAML::Node initial = r.require(root, "", "initial_state");
   r.check_section(initial, "initial_state", "initial_state");
+  for (const char* key : {"q", "q_deg"})
+    r.check_count(initial[key], std::string("initial_state.") + key, kMostDegreesOfFreedom, "joint positions");
   s.q0 = r.angles(initial, "initial_state", "q", -1);
   if (s.q0.size() == 0) r.fail(initial, "initial_state.q", "missing required key (q in rad or q_deg)");
   const int dof = static_cast<int>(s.q0.size());
+  // The velocities follow the positions' length: a wrong count names both.
+  for (const char* key : {"qd", "qd_deg"}) {
+    const YAML::Node qd = initial[key];
+    const std::string q_key = initial["q"].IsDefined() ? "initial_state.q" : "initial_state.q_deg";
+    if (qd.IsDefined() && qd.IsSequence() && static_cast<int>(qd.size()) != dof)
+      r.fail(qd, std::string("initial_state.") + key,
+             "expected " + std::to_string(dof) + " values (as many as " + q_key + " has), got " +
+                 std::to_string(qd.size()));
+  }
   s.qd0 = r.angles(initial, "initial_state", "qd", dof);
   if (s.qd0.size() == 0) s.qd0 = Eigen::VectorXd::Zero(dof);
 
   const YAML::Node tasks = r.require(root, "", "tasks");
   if (!tasks.IsSequence() || tasks.size() == 0) r.fail(tasks, "tasks", "expected a non-empty list of tasks");
+  r.check_count(tasks, "tasks", kMostTasks, "tasks");
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     s.tasks.push_back(parse_task(r, tasks[i], i, dof));
     for (std::size_t j = 0; j < i; ++j)
@@ -565,7 +657,12 @@ Scenario parse_scenario(const std::string& yaml, const std::string& label, const
 
   if (const YAML::Node pr = root["priorities"]; pr.IsDefined()) {
     r.check_section(pr, "priorities", "priorities");
-    s.priorities.rbf_per_task = static_cast<int>(r.integer(pr, "priorities", "rbf_per_task", 5, 1));
+    s.priorities.rbf_per_task = static_cast<int>(r.integer(pr, "priorities", "rbf_per_task", 5, 1, kMostRbfPerTask));
+    if (static_cast<long>(s.priorities.rbf_per_task) * static_cast<long>(s.tasks.size()) > kMostParameters)
+      r.fail(pr["rbf_per_task"], "priorities.rbf_per_task",
+             std::to_string(s.priorities.rbf_per_task) + " RBFs x " + std::to_string(s.tasks.size()) + " tasks = " +
+                 std::to_string(static_cast<long>(s.priorities.rbf_per_task) * static_cast<long>(s.tasks.size())) +
+                 " parameters; at most " + std::to_string(kMostParameters));
     if (pr["width"].IsDefined() && !(pr["width"].IsScalar() && pr["width"].Scalar() == "default"))
       s.priorities.width_s = r.positive(pr, "priorities", "width", 1.0);
     s.priorities.lower = r.number(pr, "priorities", "lower", s.priorities.lower);
@@ -575,6 +672,7 @@ Scenario parse_scenario(const std::string& yaml, const std::string& label, const
 
   if (const YAML::Node obstacles = root["obstacles"]; obstacles.IsDefined()) {
     if (!obstacles.IsSequence()) r.fail(obstacles, "obstacles", "expected a list of obstacles");
+    r.check_count(obstacles, "obstacles", kMostObstacles, "obstacles");
     for (std::size_t i = 0; i < obstacles.size(); ++i) s.obstacles.push_back(parse_obstacle(r, obstacles[i], i));
   }
   s.constraints = parse_constraints(r, root["constraints"].IsDefined() ? root["constraints"] : YAML::Node(YAML::NodeType::Map), dof);
@@ -601,8 +699,8 @@ Scenario parse_scenario(const std::string& yaml, const std::string& label, const
     r.fail(root["optimizer"]["start"], "optimizer.start",
            "start point outside the search box [" + std::to_string(s.priorities.lower) + ", " +
                std::to_string(s.priorities.upper) + "]");
-  s.repetitions = static_cast<int>(r.integer(root, "", "repetitions", 1, 1));
-  s.seed = static_cast<std::uint64_t>(r.integer(root, "", "seed", 1, 0));
+  s.repetitions = static_cast<int>(r.integer(root, "", "repetitions", 1, 1, kMostRepetitions));
+  s.seed = r.unsigned_integer(root, "", "seed", 1);
   return s;
 }
 

@@ -1,0 +1,32 @@
+// Priority parameters given to `simulate` and `replay`: read from a
+// result.json's best_params or from --params, and checked against the
+// scenario (count, finite, inside the search box) with one message and exit
+// status 2 for both commands.
+#pragma once
+
+#include "safeprio/engine/scenario/scenario.hpp"
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+namespace safeprio::cli {
+
+/// A JSON file; std::invalid_argument "FILE: cannot open" / "FILE: not valid JSON: ...".
+nlohmann::json read_json_file(const std::string& path);
+
+/// `best_params` of a parsed result.json as numbers; a missing key, a
+/// non-array or a non-number element (null stands for NaN in result.json)
+/// throws std::invalid_argument "FILE: best_params[i]: ...".
+std::vector<double> best_params_of(const nlohmann::json& result, const std::string& file);
+
+/// `values` as parameters of `scenario`: exactly parameter_count() finite
+/// values inside the box [lower, upper], else std::invalid_argument naming
+/// `source` (a file's "FILE: best_params" or "--params") and the first bad
+/// element.
+Eigen::VectorXd checked_params(const engine::Scenario& scenario, const std::vector<double>& values,
+                               const std::string& source);
+
+}  // namespace safeprio::cli

@@ -1,0 +1,25 @@
+// libFuzzer target: the regression-baseline reader (JSON, then every field
+// checked). Bad input must end in a JSON parse error or BaselineError.
+#include "safeprio/engine/experiment/regression.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  nlohmann::json json;
+  try {
+    json = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error&) {
+    return 0;
+  }
+  try {
+    (void)safeprio::engine::baseline_from_json(json, "fuzz/baseline.json");
+  } catch (const std::invalid_argument&) {
+  }
+  return 0;
+}
