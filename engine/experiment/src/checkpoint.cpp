@@ -174,7 +174,7 @@ Checkpoint read_checkpoint(const std::string& file) {
   json j;
   try {
     j = json::parse(text.str());
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // also a number beyond the double range (out_of_range)
     throw CheckpointError(file + ": corrupt checkpoint (not valid JSON: " + e.what() + ")");
   }
   return checkpoint_from_json(j, file);
