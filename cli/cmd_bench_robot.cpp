@@ -2,6 +2,7 @@
 // scenarios (Sec. IV, Fig. 7 bottom row), see engine/experiment/robot_bench.hpp.
 #include "assets.hpp"
 #include "bench_robot.hpp"
+#include "options.hpp"
 
 #include "safeprio/engine/batch/mpi_run.hpp"
 #include "safeprio/engine/experiment/checkpoint.hpp"
@@ -13,6 +14,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <limits>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -176,13 +178,13 @@ RunFunction setup_bench_robot(CLI::App& bench) {
   robot->add_option("--exploration", o->config.exploration, "Initial step as a fraction of the box width")
       ->capture_default_str();
   robot->add_option("--threads", o->threads, "Worker threads (0 = all); results do not depend on it")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_integer(std::numeric_limits<int>::max()))
       ->capture_default_str();
   robot->add_flag("--mpi", o->mpi, "Share the rollouts with the other ranks of an mpirun job (docs/MPI.md)");
-  robot->add_option("--seed", o->config.seed, "Seed of the whole benchmark")->capture_default_str();
+  robot->add_option("--seed", o->config.seed, "Seed of the whole benchmark")->check(seed_value())->capture_default_str();
   robot->add_option("--checkpoint-every", o->checkpoint_every,
                     "Checkpoint a running repetition every N evaluations (0 = only when interrupted)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_integer(std::numeric_limits<int>::max()))
       ->capture_default_str();
   robot->add_flag("--resume", o->resume,
                   "Continue the benchmark in --out: keep its finished cells, continue the running one");

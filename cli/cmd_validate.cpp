@@ -5,6 +5,7 @@
 // is below --threshold, 2 on bad input, 74 when a file cannot be written.
 #include "assets.hpp"
 #include "command.hpp"
+#include "options.hpp"
 #include "safeprio/engine/experiment/validation.hpp"
 #include "safeprio/optimize/file_output.hpp"
 #include "safeprio/reports/validation_figure.hpp"
@@ -12,6 +13,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <system_error>
@@ -86,12 +88,13 @@ RunFunction setup_validate(CLI::App& app) {
   app.add_option("--result", o->result, "result.json of a run (its best_params are validated)")
       ->required()
       ->check(CLI::ExistingFile);
-  app.add_option("--samples", o->samples, "Fresh perturbations to roll out")->check(CLI::Range(1, 1000000));
+  app.add_option("--samples", o->samples, "Fresh perturbations to roll out")->check(positive_integer(1000000));
   app.add_option("--seed", o->seed, "Validation seed (default: the scenario's robustness.seed; the stream is "
-                                    "disjoint from the training rollouts)");
-  app.add_option("--threshold", o->threshold, "Exit 1 when the safe fraction is below this")->check(CLI::Range(0.0, 1.0));
+                                    "disjoint from the training rollouts)")
+      ->check(seed_value());
+  app.add_option("--threshold", o->threshold, "Exit 1 when the safe fraction is below this")->check(finite_number(0.0, 1.0));
   app.add_option("--threads", o->threads, "Worker threads (0 = all cores); results do not depend on it")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_integer(std::numeric_limits<int>::max()));
   app.add_option("--out", o->out, "Output directory for validation.json and validation.png")->required();
   return [o] { return run_validate(*o); };
 }

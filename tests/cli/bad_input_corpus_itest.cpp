@@ -12,6 +12,8 @@
 #include "common/command_run.hpp"
 
 #include <gtest/gtest.h>
+
+#include <unistd.h>
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -42,6 +44,9 @@ struct Case {
   }
   bool patch() const { return file.size() > 11 && file.compare(file.size() - 11, 11, ".patch.json") == 0; }
 };
+
+// Test names and failure messages show the case's file, not its bytes.
+void PrintTo(const Case& c, std::ostream* out) { *out << c.file; }
 
 std::vector<std::string> split(const std::string& line, char separator) {
   std::vector<std::string> parts;
@@ -96,9 +101,11 @@ std::map<std::string, std::string> snapshot(const fs::path& dir) {
 fs::path valid_scenario() { return kCorpus / "valid" / "short_rb1.yaml"; }
 
 // A run stopped after its first evaluations: what the checkpoint cases resume.
+// One per process: ctest runs the cases in parallel processes, which must not
+// remove each other's run.
 const fs::path& stopped_run() {
   static const fs::path dir = [] {
-    const fs::path run = root() / "stopped" / "run";
+    const fs::path run = root() / ("stopped-" + std::to_string(::getpid())) / "run";
     fs::remove_all(run.parent_path());
     const auto r = test::run_safeprio("optimize " + valid_scenario().string() +
                                       " --quiet --no-report --budget 8 --stop-after 4 --out " + run.string());
