@@ -154,6 +154,14 @@ int run_optimize_mpi(const OptimizeOptions& o) {
   // dispatcher's destructor).
   const int code = run_optimize(o, *model, out, &dispatcher);
   dispatcher.finish(code);
+  // What went to the workers: a run's statistics, not part of its result.
+  const engine::MpiTraffic traffic = dispatcher.traffic();
+  std::cout << "mpi: " << traffic.messages << " messages to " << session.size() - 1 << " worker ranks: "
+            << traffic.candidates << " candidates, " << traffic.rollouts << " single rollouts";
+  for (std::size_t r = 1; r < traffic.rollouts_by_rank.size(); ++r)
+    std::cout << (r == 1 ? " (" : ", ") << "rank " << r << ": " << traffic.rollouts_by_rank[r]
+              << (r + 1 == traffic.rollouts_by_rank.size() ? ")" : "");
+  std::cout << "\n";
   return code;
 }
 

@@ -97,8 +97,9 @@ TEST_F(MpiOptimize, RunDirectoryIsByteForByteTheSameWithTwoAndThreeRanksAndWitho
   }
 }
 
-// A robust scenario (K = 8 perturbed rollouts per candidate): each rank runs
-// the rollouts of the candidates it gets; the files are those of a plain run.
+// A robust scenario (K = 8 perturbed rollouts per candidate): the ranks share
+// the single rollouts (candidate, k) of the candidates of both repetitions;
+// the files are those of a plain run.
 TEST_F(MpiOptimize, RobustRunIsTheSameWithTwoRanksAndWithout) {
   const fs::path scenario = write_scenario("short_rb1_robust.yaml", testing::short_rb("rb1_robust", "1"));
   const std::string args = " optimize " + scenario.string() + " --budget 8 --reps 2 --threads 1 --quiet --no-report --out ";
@@ -110,6 +111,35 @@ TEST_F(MpiOptimize, RobustRunIsTheSameWithTwoRanksAndWithout) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(result_without_timing(dir), result_without_timing(plain));
   EXPECT_EQ(read(dir / "log.csv"), read(plain / "log.csv"));
+  EXPECT_EQ(read(dir / "robust_rollouts.csv"), read(plain / "robust_rollouts.csv"));
+}
+
+// One repetition of the (1+1) method asks for one candidate at a time: with
+// the work units (candidate, rollout k), rank 1 runs some of that candidate's
+// K = 8 rollouts (rank 0 says how many in its "mpi:" line), and the run is
+// still byte for byte the plain one, chunked early stop included.
+TEST_F(MpiOptimize, OnePlusOneRobustRunSpreadsOneCandidatesRolloutsOverTheRanks) {
+  const fs::path scenario = write_scenario("short_rb1_robust_11.yaml", testing::short_rb("rb1_robust", "1"));
+  const std::string args = " optimize " + scenario.string() + " --budget 6 --reps 1 --threads 1 --quiet --no-report --out ";
+  const fs::path plain = out_dir("robust11_plain");
+  const CommandRun reference = run(std::string(SAFEPRIO_EXE) + args + plain.string());
+  ASSERT_EQ(reference.exit_code, 0) << reference.output;
+  const fs::path dir = out_dir("robust11_ranks_2");
+  const CommandRun r = run(mpirun(2) + SAFEPRIO_EXE + args + dir.string() + " --mpi");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(result_without_timing(dir), result_without_timing(plain));
+  EXPECT_EQ(read(dir / "log.csv"), read(plain / "log.csv"));
+  EXPECT_EQ(read(dir / "best_rollout.csv"), read(plain / "best_rollout.csv"));
+  EXPECT_EQ(read(dir / "robust_rollouts.csv"), read(plain / "robust_rollouts.csv"));
+  const auto at = r.output.find("mpi: ");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  const auto rank1 = r.output.find("(rank 1: ", at);
+  ASSERT_NE(rank1, std::string::npos) << r.output;
+  const long rollouts = std::stol(r.output.substr(rank1 + 9));
+  // The start check and 6 evaluations of 8 rollouts each (fewer after an early stop).
+  EXPECT_GT(rollouts, 0) << r.output;
+  EXPECT_LT(rollouts, 7 * 8) << r.output;
+  EXPECT_NE(r.output.find(" 0 candidates, "), std::string::npos) << "robust work goes as single rollouts:\n" << r.output;
 }
 
 TEST_F(MpiOptimize, BadScenarioEndsEveryRankWithOneMessageAndExitTwo) {

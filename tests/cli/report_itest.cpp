@@ -1,7 +1,9 @@
 // `safeprio report` on directories written by the real `bench analytic` and
 // `optimize` subcommands.
 #include "common/icub_e1.hpp"
+#include "engine/scenario_support.hpp"
 #include "reports/test_images.hpp"
+#include "safeprio/reports/csv.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -103,6 +105,100 @@ TEST(ReportCli, OptimizeRunDirectory) {
   }
 }
 
+// A robust run (K = 8 rollouts per candidate): optimize re-simulates the best
+// on its 8 training perturbations into robust_rollouts.csv, and the report
+// draws them as bands (robustness.png) and as paths; a K = 1 run of the same
+// scenario writes neither.
+TEST(ReportCli, RobustRunShowsTheBestOverItsKRollouts) {
+  const fs::path dir = fresh_dir("rb1_robust");
+  fs::create_directories(dir);
+  auto scenario = [&](const std::string& name, const std::string& rollouts) {
+    std::string text = engine::testing::short_rb("rb1_robust", "1");
+    const std::string from = "urdf: ../robots/", to = "urdf: " + engine::testing::scenario_dir() + "/../robots/";
+    text.replace(text.find(from), from.size(), to);
+    const std::string k = "rollouts: 8";
+    text.replace(text.find(k), k.size(), "rollouts: " + rollouts);
+    std::ofstream(dir / (name + ".yaml")) << text;
+    return (dir / (name + ".yaml")).string();
+  };
+  const fs::path robust = dir / "k8", nominal = dir / "k1";
+  for (const auto& [run_dir, k] : {std::pair{robust, "8"}, std::pair{nominal, "1"}}) {
+    ASSERT_EQ(run("optimize \"" + scenario(run_dir.filename().string(), k) +
+                      "\" --budget 4 --threads 2 --quiet --no-report --out \"" + run_dir.string() + "\"",
+                  run_dir.string() + ".optimize.log"),
+              0)
+        << slurp(run_dir.string() + ".optimize.log");
+    ASSERT_EQ(run("report \"" + run_dir.string() + "\"", run_dir.string() + ".report.log"), 0)
+        << slurp(run_dir.string() + ".report.log");
+  }
+
+  // The band data: K series, the nominal one (rollout 0) best_rollout.csv's
+  // rows exactly (17 significant digits: the same doubles).
+  const std::string best = slurp(robust / "best_rollout.csv");
+  const std::string stacked = slurp(robust / "robust_rollouts.csv");
+  std::istringstream best_lines(best), stacked_lines(stacked);
+  std::string best_header, stacked_header, line;
+  std::getline(best_lines, best_header);
+  std::getline(stacked_lines, stacked_header);
+  EXPECT_EQ(stacked_header, "rollout," + best_header);
+  std::vector<std::string> nominal_rows;
+  std::vector<int> rows_per_rollout(8, 0);
+  while (std::getline(stacked_lines, line)) {
+    const int k = std::stoi(line.substr(0, line.find(',')));
+    ASSERT_GE(k, 0);
+    ASSERT_LT(k, 8);
+    ++rows_per_rollout[static_cast<std::size_t>(k)];
+    if (k == 0) nominal_rows.push_back(line.substr(line.find(',') + 1));
+  }
+  std::vector<std::string> best_rows;
+  while (std::getline(best_lines, line)) best_rows.push_back(line);
+  ASSERT_FALSE(best_rows.empty());
+  EXPECT_EQ(nominal_rows, best_rows);
+  for (int k = 0; k < 8; ++k) EXPECT_GT(rows_per_rollout[static_cast<std::size_t>(k)], 0) << "rollout " << k;
+  const CsvTable table = CsvTable::read(robust / "robust_rollouts.csv");
+  // Perturbed rollouts differ from the nominal one.
+  const std::vector<std::string> q_cols = table.names_with_prefix("q_");
+  ASSERT_FALSE(q_cols.empty());
+  const auto& q = table.column(q_cols.front());
+  const auto& k_col = table.column("rollout");
+  const std::size_t n0 = static_cast<std::size_t>(rows_per_rollout[0]);
+  const std::size_t n1 = static_cast<std::size_t>(rows_per_rollout[1]);
+  ASSERT_LE(n0 + n1, q.size());
+  EXPECT_EQ(k_col[n0], 1.0);
+  EXPECT_NE(q[n0 + n1 - 1], q[n0 - 1]) << "rollout 1 ends where the nominal one does";
+
+  // robustness.png: the fitness panel, one band panel per task error and four
+  // margins, two columns of 300 px rows.
+  int tasks = 0;
+  for (std::size_t at = best_header.find(",err_"); at != std::string::npos; at = best_header.find(",err_", at + 1)) ++tasks;
+  ASSERT_GT(tasks, 0);
+  const int rows = (1 + tasks + 4 + 1) / 2;
+  expect_pngs(robust, {"robustness.png", "paths.png", "summary.png"});
+  const cv::Mat bands = testing::load(robust / "robustness.png");
+  ASSERT_FALSE(bands.empty());
+  EXPECT_EQ(bands.cols, 1300);
+  EXPECT_EQ(bands.rows, 90 + 300 * rows);
+  const std::string md = slurp(robust / "report.md");
+  EXPECT_THAT(md, HasSubstr("| rollouts per candidate K | 8 "));
+  EXPECT_THAT(md, HasSubstr("perturbed training rollouts"));  // the paths figure's caption
+  EXPECT_THAT(md, HasSubstr("worst torque margin over the 8 rollouts"));
+  EXPECT_THAT(md, HasSubstr("rollouts with a violated constraint"));
+  // The K paths make paths.png differ from one drawn without them.
+  const fs::path copy = dir / "k8_without";
+  fs::create_directories(copy);
+  for (const char* f : {"result.json", "log.csv", "best_rollout.csv", "config.yaml"}) fs::copy_file(robust / f, copy / f);
+  ASSERT_EQ(run("report \"" + copy.string() + "\"", copy.string() + ".report.log"), 0) << slurp(copy.string() + ".report.log");
+  const cv::Mat with = testing::load(robust / "paths.png"), without = testing::load(copy / "paths.png");
+  ASSERT_EQ(with.size(), without.size());
+  EXPECT_GT(cv::norm(with, without, cv::NORM_L1), 0.0);
+  EXPECT_FALSE(fs::exists(copy / "robustness.png"));
+
+  // K = 1: no band data, no band figure, report.md as for any run.
+  EXPECT_FALSE(fs::exists(nominal / "robust_rollouts.csv"));
+  EXPECT_FALSE(fs::exists(nominal / "robustness.png"));
+  EXPECT_THAT(slurp(nominal / "report.md"), ::testing::Not(HasSubstr("robustness.png")));
+  expect_pngs(nominal, {"paths.png", "summary.png"});
+}
 
 // The paper's E1 on the real iCub, coordinates in the sole frame: the report
 // finds the meshes through the scenario's robot.packages (relative to the

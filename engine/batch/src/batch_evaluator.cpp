@@ -61,15 +61,65 @@ std::vector<optimize::Evaluation> BatchEvaluator::evaluate(const std::vector<Eig
 
 std::vector<optimize::Evaluation> BatchEvaluator::evaluate_shared(const std::vector<Eigen::VectorXd>& candidates,
                                                                   optimize::EvaluationMode mode) const {
+  if (problem_.robust()) return evaluate_rollouts_shared(candidates, mode);
   std::vector<optimize::Evaluation> out(candidates.size());
   int pending = static_cast<int>(candidates.size());
   std::vector<CandidateQueue::Item> items(candidates.size());
   for (std::size_t i = 0; i < candidates.size(); ++i) items[i] = {&candidates[i], mode, &out[i], 0, nullptr, &pending};
+  run_shared(items, pending);
+  return out;
+}
+
+// The chunked early stop of RolloutProblem::evaluate, in rounds over the
+// batch: round r runs chunk r of every candidate whose earlier chunks did not
+// end its evaluation. Which rollouts run depends on each candidate alone, and
+// the aggregation sees them in rollout order, so the evaluations equal
+// problem.evaluate()'s bit for bit, whoever ran each rollout.
+std::vector<optimize::Evaluation> BatchEvaluator::evaluate_rollouts_shared(
+    const std::vector<Eigen::VectorXd>& candidates, optimize::EvaluationMode mode) const {
+  const std::size_t n = candidates.size();
+  const int k_count = problem_.rollouts();
+  const int chunk = problem_.rollout_chunk(mode);
+  std::vector<std::vector<RolloutResult>> results(n);
+  std::vector<int> done(n, 0);
+  std::vector<bool> ended(n, false);
+  std::vector<CandidateQueue::Item> items;
+  for (;;) {
+    items.clear();
+    int pending = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (ended[i] || done[i] >= k_count) continue;
+      const int end = std::min(k_count, done[i] + chunk);
+      results[i].resize(static_cast<std::size_t>(end));
+      for (int k = done[i]; k < end; ++k)
+        items.push_back({&candidates[i], mode, nullptr, 0, nullptr, &pending, k, &results[i][static_cast<std::size_t>(k)]});
+    }
+    if (items.empty()) break;
+    pending = static_cast<int>(items.size());
+    run_shared(items, pending);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (ended[i] || done[i] >= k_count) continue;
+      const int end = static_cast<int>(results[i].size());
+      ended[i] = problem_.chunk_ends(results[i], done[i], end, mode);
+      done[i] = end;
+    }
+  }
+  std::vector<optimize::Evaluation> out(n);
+  for (std::size_t i = 0; i < n; ++i) out[i] = problem_.aggregate(results[i], mode);
+  return out;
+}
+
+void BatchEvaluator::run_shared(std::vector<CandidateQueue::Item>& items, int& pending) const {
   CandidateQueue& queue = remote_->queue();
   queue.push(items);
-  const auto run = [this](CandidateQueue::Item& item) { *item.out = problem_.evaluate(*item.x, item.mode); };
+  const auto run = [this](CandidateQueue::Item& item) {
+    if (item.rollout < 0)
+      *item.out = problem_.evaluate(*item.x, item.mode);
+    else
+      *item.result = problem_.rollout(item.rollout, *item.x, problem_.rollout_options(item.mode));
+  };
   // Extra local lanes for a wide batch; the calling thread is the last lane
-  // and also waits for the candidates that went to remote slots.
+  // and also waits for the items that went to remote slots.
   const int lanes = std::min(threads_, pending) - 1;
   arena_->arena.execute([&] {
     if (lanes > 0) tbb::parallel_for(0, lanes, [&](int) { queue.work(pending, threads_, run, false); });
@@ -81,7 +131,6 @@ std::vector<optimize::Evaluation> BatchEvaluator::evaluate_shared(const std::vec
     remote_steps += item.remote_steps;
   }
   problem_.add_simulated_steps(remote_steps);
-  return out;
 }
 
 void BatchEvaluator::execute(const std::function<void()>& work) const { arena_->arena.execute(work); }

@@ -153,6 +153,33 @@ void put_evaluation(Writer& w, const optimize::Evaluation& e, bool failed) {
   w.bytes(e.status.data(), e.status.size());
 }
 
+// One rollout's outcome, what the aggregation needs (robust_aggregation.hpp).
+constexpr std::uint8_t kFitnessComputed = 4, kDiverged = 8;
+
+void put_rollout(Writer& w, const RolloutResult& r, bool failed) {
+  w.put<std::uint8_t>(static_cast<std::uint8_t>((r.fitness_computed ? kFitnessComputed : 0) |
+                                                (r.diverged ? kDiverged : 0) | (failed ? kFailed : 0)));
+  w.put(r.fitness);
+  w.put(static_cast<std::int32_t>(r.steps));
+  w.put(static_cast<std::uint32_t>(r.constraints.size()));
+  w.bytes(r.constraints.data(), r.constraints.size() * sizeof(double));
+  w.put(static_cast<std::uint32_t>(r.status.size()));
+  w.bytes(r.status.data(), r.status.size());
+}
+
+bool get_rollout(Reader& in, RolloutResult& r) {
+  const auto flags = in.get<std::uint8_t>();
+  r.fitness_computed = (flags & kFitnessComputed) != 0;
+  r.diverged = (flags & kDiverged) != 0;
+  r.fitness = in.get<double>();
+  r.steps = in.get<std::int32_t>();
+  r.constraints.resize(in.get<std::uint32_t>());
+  in.bytes(r.constraints.data(), r.constraints.size() * sizeof(double));
+  r.status.resize(in.get<std::uint32_t>());
+  in.bytes(r.status.data(), r.status.size());
+  return (flags & kFailed) == 0;
+}
+
 // Returns false when the sender marked the evaluation failed (its status is the message).
 bool get_evaluation(Reader& r, optimize::Evaluation& e) {
   const auto flags = r.get<std::uint8_t>();
@@ -210,6 +237,7 @@ struct MpiDispatcher::Channel {
     int rank = 0;
     std::size_t slots = 1;
     std::vector<CandidateQueue::Item*> items;  ///< in flight, in message order
+    long rollouts = 0;                          ///< single rollouts sent to it so far
   };
   std::vector<Worker> workers;
   int dimension = 0;
@@ -231,12 +259,20 @@ void MpiDispatcher::Channel::send_work(Worker& w, std::vector<char>& buffer) {
       throw std::invalid_argument("MpiDispatcher: a candidate of size " + std::to_string(item->x->size()) +
                                   ", expected " + std::to_string(dimension));
     out.put(static_cast<std::uint8_t>(item->mode));
+    out.put(static_cast<std::int32_t>(item->rollout));
     out.bytes(item->x->data(), static_cast<std::size_t>(dimension) * sizeof(double));
   }
   send(buffer, w.rank, kWork);
   std::lock_guard lock(traffic_mutex);
   ++traffic.messages;
-  traffic.candidates += static_cast<long>(w.items.size());
+  for (const auto* item : w.items) {
+    if (item->rollout < 0) {
+      ++traffic.candidates;
+    } else {
+      ++traffic.rollouts;
+      ++traffic.rollouts_by_rank[static_cast<std::size_t>(w.rank)];
+    }
+  }
 }
 
 void MpiDispatcher::Channel::take_result(CandidateQueue& queue, const MPI_Status& status, std::vector<char>& buffer) {
@@ -253,9 +289,10 @@ void MpiDispatcher::Channel::take_result(CandidateQueue& queue, const MPI_Status
     throw std::runtime_error("MPI: rank " + std::to_string(w->rank) + " returned " + std::to_string(count) +
                              " evaluations for " + std::to_string(w->items.size()) + " candidates");
   for (auto* item : w->items) {
-    if (!get_evaluation(in, *item->out))
-      item->error = std::make_exception_ptr(
-          std::runtime_error("rank " + std::to_string(w->rank) + ": " + item->out->status));
+    const bool ok = item->rollout < 0 ? get_evaluation(in, *item->out) : get_rollout(in, *item->result);
+    if (!ok)
+      item->error = std::make_exception_ptr(std::runtime_error(
+          "rank " + std::to_string(w->rank) + ": " + (item->rollout < 0 ? item->out->status : item->result->status)));
     item->remote_steps = 0;
   }
   if (!in.done()) throw std::runtime_error("MPI: rank " + std::to_string(w->rank) + ": trailing bytes in a result");
@@ -305,6 +342,7 @@ MpiDispatcher::MpiDispatcher(const MpiSession& session, std::vector<int> slots, 
   if (static_cast<int>(slots.size()) != session.size())
     throw std::invalid_argument("MpiDispatcher: one slot count per rank expected");
   channel_->dimension = dimension;
+  channel_->traffic.rollouts_by_rank.assign(static_cast<std::size_t>(session.size()), 0);
   for (int r = 1; r < session.size(); ++r) {
     const int n = std::max(1, slots[static_cast<std::size_t>(r)]);
     channel_->workers.push_back({r, static_cast<std::size_t>(n), {}});
@@ -341,7 +379,9 @@ int serve_batches(const MpiSession& session, const RolloutProblem& problem, int 
   std::vector<char> buffer, reply;
   std::vector<Eigen::VectorXd> candidates;
   std::vector<optimize::EvaluationMode> modes;
+  std::vector<int> rollout_of;
   std::vector<optimize::Evaluation> results;
+  std::vector<RolloutResult> rollouts;
   std::vector<std::string> errors;
   const int dimension = problem.dimension();
   Backoff backoff;
@@ -367,18 +407,30 @@ int serve_batches(const MpiSession& session, const RolloutProblem& problem, int 
                                ": rank 0 sent candidates of another dimension (different scenarios?)");
     candidates.resize(count);
     modes.resize(count);
+    rollout_of.resize(count);
     for (std::uint32_t i = 0; i < count; ++i) {
       modes[i] = static_cast<optimize::EvaluationMode>(in.get<std::uint8_t>());
+      rollout_of[i] = in.get<std::int32_t>();
+      if (rollout_of[i] < -1 || rollout_of[i] >= problem.rollouts())
+        throw std::runtime_error("rank " + std::to_string(session.rank()) + ": rank 0 sent rollout " +
+                                 std::to_string(rollout_of[i]) + " of " + std::to_string(problem.rollouts()) +
+                                 " (different scenarios?)");
       candidates[i].resize(dimension);
       in.bytes(candidates[i].data(), static_cast<std::size_t>(dimension) * sizeof(double));
     }
     results.assign(count, {});
+    rollouts.assign(count, {});
     errors.assign(count, {});
     const long steps_before = problem.simulated_steps();
     local.execute([&] {
       tbb::parallel_for(std::uint32_t{0}, count, [&](std::uint32_t i) {
         try {
-          results[i] = problem.evaluate(candidates[i], modes[i]);
+          // A single rollout adds no steps to the problem's count: rank 0
+          // counts them when it aggregates the candidate's rollouts.
+          if (rollout_of[i] < 0)
+            results[i] = problem.evaluate(candidates[i], modes[i]);
+          else
+            rollouts[i] = problem.rollout(rollout_of[i], candidates[i], problem.rollout_options(modes[i]));
         } catch (const std::exception& e) {
           errors[i] = std::string("evaluation failed: ") + e.what();
         }
@@ -389,6 +441,11 @@ int serve_batches(const MpiSession& session, const RolloutProblem& problem, int 
     out.put(count);
     for (std::uint32_t i = 0; i < count; ++i) {
       const bool failed = !errors[i].empty();
+      if (rollout_of[i] >= 0) {
+        if (failed) rollouts[i].status = errors[i];
+        put_rollout(out, rollouts[i], failed);
+        continue;
+      }
       if (failed) results[i].status = errors[i];
       put_evaluation(out, results[i], failed);
     }

@@ -64,10 +64,7 @@ RolloutResult RolloutProblem::rollout(int k, const Eigen::VectorXd& x, const Rol
 
 optimize::Evaluation RolloutProblem::evaluate(const Eigen::VectorXd& x, optimize::EvaluationMode mode) const {
   if (model_.scenario().robustness.present) return evaluate_robust(x, mode);
-  RolloutOptions options;
-  options.stop_at_first_violation =
-      mode == optimize::EvaluationMode::kConstraintsFirst && model_.scenario().episode.stop_at_first_violation;
-  const RolloutResult r = rollout(x, options);
+  const RolloutResult r = rollout(x, rollout_options(mode));
   {
     std::lock_guard lock(mutex_);
     simulated_steps_ += r.steps;
@@ -80,32 +77,53 @@ optimize::Evaluation RolloutProblem::evaluate(const Eigen::VectorXd& x, optimize
   return e;
 }
 
+RolloutOptions RolloutProblem::rollout_options(optimize::EvaluationMode mode) const {
+  RolloutOptions options;
+  options.stop_at_first_violation =
+      mode == optimize::EvaluationMode::kConstraintsFirst && model_.scenario().episode.stop_at_first_violation;
+  return options;
+}
+
+int RolloutProblem::rollout_chunk(optimize::EvaluationMode mode) const {
+  return rollout_options(mode).stop_at_first_violation ? model_.scenario().robustness.chunk : rollouts();
+}
+
+bool RolloutProblem::chunk_ends(const std::vector<RolloutResult>& results, int begin, int end,
+                                optimize::EvaluationMode mode) const {
+  if (!rollout_options(mode).stop_at_first_violation) return false;
+  for (int k = begin; k < end; ++k)
+    if (!results[static_cast<std::size_t>(k)].feasible()) return true;
+  return false;
+}
+
+optimize::Evaluation RolloutProblem::aggregate(const std::vector<RolloutResult>& results,
+                                               optimize::EvaluationMode mode) const {
+  long steps = 0;
+  for (const auto& r : results) steps += r.steps;
+  add_simulated_steps(steps);
+  const RobustnessSpec& b = model_.scenario().robustness;
+  return aggregate_rollouts(results, rollouts(), b.fitness, b.level, mode);
+}
+
 // Early stop without a schedule dependence: the rollouts run in fixed chunks
 // (in parallel inside a chunk), and only a whole chunk's outcome decides
 // whether the next one runs; so which rollouts ran depends on the candidate
 // alone, never on the thread count.
 optimize::Evaluation RolloutProblem::evaluate_robust(const Eigen::VectorXd& x, optimize::EvaluationMode mode) const {
-  const Scenario& s = model_.scenario();
-  const RobustnessSpec& b = s.robustness;
-  RolloutOptions options;
-  options.stop_at_first_violation = mode == optimize::EvaluationMode::kConstraintsFirst && s.episode.stop_at_first_violation;
+  const RolloutOptions options = rollout_options(mode);
   const int k_count = rollouts();
-  const int chunk = options.stop_at_first_violation ? b.chunk : k_count;
+  const int chunk = rollout_chunk(mode);
   std::vector<RolloutResult> results(static_cast<std::size_t>(k_count));
   int done = 0;
   while (done < k_count) {
     const int end = std::min(k_count, done + chunk);
     tbb::parallel_for(done, end, [&](int k) { results[static_cast<std::size_t>(k)] = rollout(k, x, options); });
-    bool violated = false;
-    for (int k = done; k < end; ++k) violated = violated || !results[static_cast<std::size_t>(k)].feasible();
+    const bool stop = chunk_ends(results, done, end, mode);
     done = end;
-    if (violated && options.stop_at_first_violation) break;
+    if (stop) break;
   }
   results.resize(static_cast<std::size_t>(done));
-  long steps = 0;
-  for (const auto& r : results) steps += r.steps;
-  add_simulated_steps(steps);
-  return aggregate_rollouts(results, k_count, b.fitness, b.level, mode);
+  return aggregate(results, mode);
 }
 
 }  // namespace safeprio::engine

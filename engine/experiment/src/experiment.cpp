@@ -111,6 +111,25 @@ int best_repetition(const std::vector<RepetitionResult>& repetitions) {
   return best;
 }
 
+// robust_rollouts.csv: the rollouts one after the other, each row led by its
+// rollout index k, then best_rollout.csv's columns.
+TimeSeries stacked_rollouts(const std::vector<RolloutResult>& rollouts) {
+  TimeSeries out;
+  out.columns.push_back("rollout");
+  const auto& columns = rollouts.front().series.columns;
+  out.columns.insert(out.columns.end(), columns.begin(), columns.end());
+  for (std::size_t k = 0; k < rollouts.size(); ++k) {
+    const TimeSeries& s = rollouts[k].series;
+    if (s.columns != columns) throw std::logic_error("stacked_rollouts: rollouts recorded different columns");
+    for (std::size_t row = 0; row < s.rows(); ++row) {
+      out.values.push_back(static_cast<double>(k));
+      out.values.insert(out.values.end(), s.values.begin() + static_cast<std::ptrdiff_t>(row * columns.size()),
+                        s.values.begin() + static_cast<std::ptrdiff_t>((row + 1) * columns.size()));
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOptions& options) {
@@ -195,14 +214,23 @@ ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOpti
   out.best_params = out.repetitions[static_cast<std::size_t>(out.best_rep)].optimizer.x_best;
   // The violations of each repetition's best come from a full rollout (the
   // optimizer may only have seen the constraints up to the first violation);
-  // the last rollout is the recorded one of the reported best.
+  // the next rollout is the recorded one of the reported best; with K > 1
+  // the best's K rollouts follow, recorded for the report's bands (rollout 0
+  // again, so that robust_rollouts.csv is K rollouts simulated alike).
   const std::size_t count = out.repetitions.size();
-  std::vector<RolloutResult> full(count + 1);
+  const std::size_t k_count = problem.rollouts() > 1 ? static_cast<std::size_t>(problem.rollouts()) : 0;
+  std::vector<RolloutResult> full(count + 1 + k_count);
   auto rollout = [&](std::size_t i) {
-    full[i] = i < count ? problem.rollout(out.repetitions[i].optimizer.x_best, {})
-                        : problem.rollout(out.best_params, {false, options.record_stride});
+    if (i < count)
+      full[i] = problem.rollout(out.repetitions[i].optimizer.x_best, {});
+    else if (i == count)
+      full[i] = problem.rollout(out.best_params, {false, options.record_stride});
+    else
+      full[i] = problem.rollout(static_cast<int>(i - count - 1), out.best_params, {false, options.record_stride});
   };
-  batch.execute([&] { tbb::parallel_for(std::size_t{0}, count + 1, rollout); });
+  batch.execute([&] { tbb::parallel_for(std::size_t{0}, full.size(), rollout); });
+  out.best_rollouts.assign(std::make_move_iterator(full.begin() + static_cast<std::ptrdiff_t>(count + 1)),
+                           std::make_move_iterator(full.end()));
   for (std::size_t i = 0; i < count; ++i) {
     out.repetitions[i].violations = full[i].violated_count();
     out.repetitions[i].best_fitness = full[i].fitness;
@@ -212,7 +240,10 @@ ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOpti
   out.wall_s = totals.wall_s();
   out.json = result_json(model, out, options.version,
                          {batch.threads(), batch.concurrency() - batch.threads(), totals.resumes});
-  if (directory) directory->write_result(out.json, out.best.series);
+  if (directory) {
+    const TimeSeries robust = k_count > 0 ? stacked_rollouts(out.best_rollouts) : TimeSeries{};
+    directory->write_result(out.json, out.best.series, k_count > 0 ? &robust : nullptr);
+  }
   return out;
 }
 

@@ -108,6 +108,16 @@ nlohmann::json result_json(const ScenarioModel& model, const ExperimentResult& o
                               {"fitness", fitness_aggregation_name(s.robustness.fitness)},
                               {"level", s.robustness.level},
                               {"best_aggregate_fitness", number_or_null(fitness_from_objective(best.f_best))}};
+    // The best's K rollouts as robust_rollouts.csv records them (K > 1).
+    nlohmann::json per_rollout = nlohmann::json::array();
+    for (std::size_t k = 0; k < out.best_rollouts.size(); ++k) {
+      const RolloutResult& r = out.best_rollouts[k];
+      per_rollout.push_back({{"rollout", k},
+                             {"fitness", number_or_null(r.fitness)},
+                             {"violations", r.violated_count()},
+                             {"status", r.status}});
+    }
+    if (!per_rollout.empty()) out_json["robustness"]["best_rollouts"] = per_rollout;
   }
   return out_json;
 }

@@ -51,7 +51,8 @@ void truncate_log(const fs::path& log, const std::string& header, const Checkpoi
 }
 
 // The files a run writes; a directory holding any of them holds a run.
-constexpr const char* kRunFiles[] = {"config.yaml", "log.csv", "checkpoint.json", "result.json", "best_rollout.csv"};
+constexpr const char* kRunFiles[] = {"config.yaml", "log.csv",          "checkpoint.json",
+                                     "result.json", "best_rollout.csv", "robust_rollouts.csv"};
 
 bool present(const fs::path& path) {
   std::error_code error;
@@ -143,7 +144,7 @@ RunDirectory RunDirectory::start(Lock lock, const std::string& dir, const std::s
   }
   // Files of an earlier run here would not belong to this one; the
   // checkpoint goes first, so that a crash in between leaves no resumable run.
-  for (const char* stale : {"checkpoint.json", "result.json", "best_rollout.csv"}) {
+  for (const char* stale : {"checkpoint.json", "result.json", "best_rollout.csv", "robust_rollouts.csv"}) {
     std::error_code error;
     fs::remove(path / stale, error);
     if (error) throw optimize::WriteError((path / stale).string() + ": cannot remove: " + error.message());
@@ -188,8 +189,12 @@ void RunDirectory::write_checkpoint(Checkpoint checkpoint) const {
   engine::write_checkpoint(checkpoint_file_, checkpoint);
 }
 
-void RunDirectory::write_result(const nlohmann::json& result, const TimeSeries& best_rollout) const {
+void RunDirectory::write_result(const nlohmann::json& result, const TimeSeries& best_rollout,
+                                const TimeSeries* robust_rollouts) const {
   log_.sync();
+  // robust_rollouts.csv first: a directory holding result.json and best_rollout.csv counts as complete.
+  if (robust_rollouts)
+    optimize::write_file_atomic(dir_ / "robust_rollouts.csv", robust_rollouts->csv(), optimize::Durability::kSync);
   optimize::write_file_atomic(dir_ / "result.json", result.dump(2) + "\n", optimize::Durability::kSync);
   optimize::write_file_atomic(dir_ / "best_rollout.csv", best_rollout.csv(), optimize::Durability::kSync);
   // The run is complete: nothing to resume.

@@ -1,6 +1,6 @@
 // The run directory's files (docs/FORMATS.md): config.yaml, log.csv with
 // the byte accounting a resume relies on, checkpoint.json, and at the end
-// result.json and best_rollout.csv. Not thread-safe: the caller serializes.
+// result.json, best_rollout.csv (and robust_rollouts.csv). Not thread-safe: the caller serializes.
 //
 // Crash safety (docs/RELIABILITY.md): every file but log.csv is replaced
 // atomically (optimize/file_output.hpp); log.csv is appended to and fsync'ed
@@ -39,7 +39,8 @@ class RunDirectory {
   };
   /// A new run in `dir` (locked by `lock`): refuses (RunDirectoryError) a
   /// directory holding run files unless `force`, removes the files an earlier
-  /// run left (checkpoint.json, result.json, best_rollout.csv), writes
+  /// run left (checkpoint.json, result.json, best_rollout.csv,
+  /// robust_rollouts.csv), writes
   /// config.yaml, log.csv's header for `dimension` parameters and
   /// `checkpoint` (unstarted repetitions).
   static RunDirectory start(Lock lock, const std::string& dir, const std::string& config, RunFingerprint fingerprint,
@@ -62,9 +63,11 @@ class RunDirectory {
   /// Writes checkpoint.json (atomically and durably, after syncing log.csv)
   /// with this directory's fingerprint and log.csv accounting filled in.
   void write_checkpoint(Checkpoint checkpoint) const;
-  /// The run is complete: writes result.json and best_rollout.csv (durably)
-  /// and then removes checkpoint.json (nothing to resume).
-  void write_result(const nlohmann::json& result, const TimeSeries& best_rollout) const;
+  /// The run is complete: writes result.json, best_rollout.csv and, when
+  /// given (K > 1), robust_rollouts.csv (durably), and then removes
+  /// checkpoint.json (nothing to resume).
+  void write_result(const nlohmann::json& result, const TimeSeries& best_rollout,
+                    const TimeSeries* robust_rollouts = nullptr) const;
 
  private:
   RunDirectory(Lock lock, std::filesystem::path dir, RunFingerprint fingerprint, optimize::AppendFile log,

@@ -93,6 +93,26 @@ RunResult parse_run_result(const std::string& json_text, const std::string& sour
       r.repetitions.push_back(rep);
     }
   }
+  if (const auto it = j.find("robustness"); it != j.end() && it->is_object()) {
+    const std::string w = source + ": robustness";
+    r.robust_rollouts = static_cast<int>(jf::integer(*it, "rollouts", w, 1));
+    r.robust_fitness = jf::string(*it, "fitness", w);
+    r.robust_aggregate_fitness = jf::number(*it, "best_aggregate_fitness", w);
+    if (const auto bt = it->find("best_rollouts"); bt != it->end()) {
+      if (!bt->is_array()) throw InputError(w + ": 'best_rollouts': expected an array");
+      for (std::size_t i = 0; i < bt->size(); ++i) {
+        const auto& e = (*bt)[i];
+        const std::string wb = w + ".best_rollouts[" + std::to_string(i) + "]";
+        if (!e.is_object()) throw InputError(wb + ": expected an object");
+        RobustRollout b;
+        b.rollout = static_cast<int>(jf::integer(e, "rollout", wb, static_cast<long>(i)));
+        b.fitness = jf::number(e, "fitness", wb);
+        b.violations = jf::integer(e, "violations", wb);
+        b.status = jf::string(e, "status", wb);
+        r.best_rollouts.push_back(b);
+      }
+    }
+  }
   if (const auto it = j.find("model"); it != j.end() && it->is_object()) {
     const auto& model = *it;
     const std::string w = source + ": model";
@@ -198,6 +218,14 @@ RunData load_run(const std::filesystem::path& dir) {
   }
   table("log.csv", d.log, d.log_error);
   table("best_rollout.csv", d.rollout, d.rollout_error);
+  std::error_code ec;
+  if (std::filesystem::exists(dir / "robust_rollouts.csv", ec)) {
+    table("robust_rollouts.csv", d.robust, d.robust_error);
+    if (d.robust && !d.robust->has("rollout")) {
+      d.robust_error = d.robust->source() + ": no 'rollout' column";
+      d.robust.reset();
+    }
+  }
   return d;
 }
 

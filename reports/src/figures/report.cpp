@@ -1,6 +1,7 @@
 // `safeprio report DIR`: every figure of a directory plus DIR/report.md.
 #include "safeprio/reports/report.hpp"
 
+#include "figures/run_panels.hpp"
 #include "safeprio/reports/model_geometry.hpp"
 #include "safeprio/optimize/file_output.hpp"
 #include "safeprio/optimize/text.hpp"
@@ -167,7 +168,14 @@ std::vector<std::filesystem::path> write_report(const std::filesystem::path& dir
          << "| start fitness φ | " << format_number(r.start_fitness) << " |\n"
          << "| violated constraints | " << r.violations << " |\n"
          << "| evaluations | " << r.evaluations << " |\n"
-         << "| repetitions | " << r.repetitions.size() << " |\n"
+         << "| repetitions | " << r.repetitions.size() << " |\n";
+      if (r.robust_rollouts > 1)
+        md << "| rollouts per candidate K | " << r.robust_rollouts << " (fitness: " << md_escape(r.robust_fitness)
+           << ", aggregate of the best " << format_number(r.robust_aggregate_fitness)
+           << (robust_figures_apply(run) ? "; robustness.png and paths.png show the best's K rollouts"
+                                         : "; robust_rollouts.csv missing: no bands")
+           << ") |\n";
+      md
          << "| wall time | " << format_number(r.wall_s) << " s |\n\n";
       if (r.repetitions.empty()) md << "> This run has no repetitions listed: spreads are not shown.\n\n";
     } else {

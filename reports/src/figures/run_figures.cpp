@@ -1,4 +1,4 @@
-// The nine figures of one optimization run (docs/FORMATS.md, report files), built from panels.
+// The nine figures of one optimization run (ten with robustness.png) (docs/FORMATS.md, report files), built from panels.
 #include "figures/run_panels.hpp"
 #include "data/series.hpp"
 
@@ -90,7 +90,12 @@ ReportFigure errors_distances(const RunData& run) {
 }
 
 ReportFigure paths(const RunData& run) {
-  ReportFigure f{"paths.png", "End effector and check point paths with the obstacles, top and side views.",
+  const std::string robust =
+      robust_figures_apply(run)
+          ? " Thin orange lines: the end effector paths of the best's perturbed training rollouts "
+            "(robust_rollouts.csv; the obstacles drawn are the nominal ones)."
+          : "";
+  ReportFigure f{"paths.png", "End effector and check point paths with the obstacles, top and side views." + robust,
                  Figure(FigureOptions::grid(1400, 700, 1, 2)), {}, {}};
   f.figure.title(run_title(run, "Paths"));
   panels::paths(f.figure.at(0, 0), run, View::top(), "top", f.numbers);
@@ -219,6 +224,7 @@ std::vector<ReportFigure> run_figures(const RunData& run, const RobotGeometry* r
   out.push_back(joints(run));
   out.push_back(errors_distances(run));
   out.push_back(paths(run));
+  if (robust_figures_apply(run)) out.push_back(robustness_figure(run));
   out.push_back(filmstrip_figure(run, robot, no_robot_reason));
   out.push_back(cmaes(run));
   out.push_back(summary(run));

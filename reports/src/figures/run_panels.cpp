@@ -468,6 +468,7 @@ void paths(Axes& ax, const RunData& run, const View& view, const std::string& vi
   if (!t) return;
   const auto frames = frame_names(run);
   if (frames.empty()) return add_no_columns_message(ax, *t, "pos_<frame>_x/_y/_z");
+  robust_paths(ax, run, view, top, numbers);  // K > 1 only; under the nominal paths
   for (std::size_t i = 0; i < frames.size(); ++i) {
     const std::string base = "pos_" + frames[i] + "_";
     if (!t->has(base + "y") || !t->has(base + "z")) {

@@ -27,6 +27,11 @@ void distances(Axes& ax, const RunData& run, Numbers& numbers);
 /// End effector and check point paths in the plane of `view` (top or side).
 void paths(Axes& ax, const RunData& run, const View& view, const std::string& view_name, Numbers& numbers);
 
+/// The end effector (first frame) paths of the best's perturbed rollouts
+/// k ≥ 1 from robust_rollouts.csv, thin and light, under the nominal path;
+/// nothing without that file. `quote`: add their spread to `numbers`.
+void robust_paths(Axes& ax, const RunData& run, const View& view, bool quote, Numbers& numbers);
+
 /// Joint names: result.json's model, else the q_<joint> columns.
 std::vector<std::string> joint_names(const RunData& run);
 /// Frame names of best_rollout.csv's pos_<frame>_x columns.
@@ -36,3 +41,13 @@ std::vector<std::string> frame_names(const RunData& run);
 int best_repetition(const RunData& run);
 
 }  // namespace safeprio::reports::panels
+
+namespace safeprio::reports {
+
+/// True for a run with K > 1 rollouts per candidate (robust_rollouts.csv
+/// present, readable or not): robustness.png is drawn.
+bool robust_figures_apply(const RunData& run);
+/// robustness.png: the best over its K rollouts (robust_figure.cpp).
+ReportFigure robustness_figure(const RunData& run);
+
+}  // namespace safeprio::reports

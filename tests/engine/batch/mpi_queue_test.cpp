@@ -36,6 +36,7 @@ class ThreadRemote final : public RemoteEvaluator {
   int concurrency() const override { return static_cast<int>(threads_.size()); }
   CandidateQueue& queue() const override { return queue_; }
   long taken() const { return taken_.load(); }
+  long rollouts() const { return rollouts_.load(); }
 
  private:
   void serve(const RolloutProblem& problem) {
@@ -51,8 +52,11 @@ class ThreadRemote final : public RemoteEvaluator {
       const long before = problem.simulated_steps();
       if (fail_)
         item.error = std::make_exception_ptr(std::runtime_error("remote slot failed"));
-      else
+      else if (item.rollout < 0)
         *item.out = problem.evaluate(*item.x, item.mode);
+      else
+        *item.result = problem.rollout(item.rollout, *item.x, problem.rollout_options(item.mode));
+      if (item.rollout >= 0) ++rollouts_;
       item.remote_steps = problem.simulated_steps() - before;
       ++taken_;
       queue_.finish(items);
@@ -64,6 +68,7 @@ class ThreadRemote final : public RemoteEvaluator {
   std::vector<std::unique_ptr<RolloutProblem>> problems_;
   std::vector<std::thread> threads_;
   std::atomic<long> taken_{0};
+  std::atomic<long> rollouts_{0};
 };
 
 std::vector<Eigen::VectorXd> random_candidates(const ScenarioModel& model, int count) {
@@ -101,6 +106,35 @@ TEST(RemoteBatch, SharedBatchesEqualLocalOnesAndCountEveryStep) {
     for (std::size_t i = 0; i < got.size(); ++i) expect_bitwise_equal(got[i], expected[i]);
     EXPECT_EQ(shared_problem.simulated_steps(), local_problem.simulated_steps());
     EXPECT_GT(local_problem.simulated_steps(), 0);
+  }
+}
+
+// A robust problem's work units are single rollouts (candidate, k): even a
+// batch of one candidate spreads over the local and the remote slots, with
+// the evaluations (chunked early stop included) and step counts of the
+// purely local evaluator bit for bit.
+TEST(RemoteBatch, OneRobustCandidatesRolloutsSpreadOverLocalAndRemoteSlots) {
+  const auto model = std::make_shared<const ScenarioModel>(testing::parse_text(testing::short_rb("rb1_robust", "0.3")));
+  ASSERT_EQ(RolloutProblem(*model).rollouts(), 8);
+  auto candidates = random_candidates(*model, 5);
+  candidates.push_back(model->scenario().optimizer.start);  // feasible: all chunks run in constraints-first mode
+  for (const auto mode : {optimize::EvaluationMode::kFull, optimize::EvaluationMode::kConstraintsFirst}) {
+    SCOPED_TRACE(mode == optimize::EvaluationMode::kFull ? "full" : "constraints first");
+    const RolloutProblem local_problem(*model), shared_problem(*model);
+    const BatchEvaluator local(local_problem, 2);
+    const ThreadRemote remote(model, 1);
+    const BatchEvaluator shared(shared_problem, 1, &remote);
+    for (const auto& x : candidates) {
+      const auto expected = local.evaluate({x}, mode).front();
+      const auto got = shared.evaluate({x}, mode).front();
+      expect_bitwise_equal(got, expected);
+    }
+    const auto expected = local.evaluate(candidates, mode);
+    const auto got = shared.evaluate(candidates, mode);
+    for (std::size_t i = 0; i < got.size(); ++i) expect_bitwise_equal(got[i], expected[i]);
+    EXPECT_EQ(shared_problem.simulated_steps(), local_problem.simulated_steps());
+    EXPECT_EQ(remote.rollouts(), remote.taken()) << "only single rollouts travel";
+    EXPECT_GT(remote.rollouts(), 0);
   }
 }
 

@@ -39,6 +39,14 @@ struct Repetition {
   long evaluations = 0;
 };
 
+/// One of the best solution's K rollouts (result.json robustness.best_rollouts).
+struct RobustRollout {
+  int rollout = 0;  ///< k, 0 the nominal robot
+  double fitness = 0;
+  long violations = 0;
+  std::string status;
+};
+
 /// result.json.
 struct RunResult {
   std::string scenario, algo, version;
@@ -53,6 +61,13 @@ struct RunResult {
   std::vector<std::string> tasks, checkpoints;
   std::vector<ObstacleInfo> obstacles;
   double clearance_m = 0;
+  /// The robustness block (docs/ROBUSTNESS.md): K (0 without the block), the
+  /// aggregation and the aggregate fitness the optimizer ranked by, and the
+  /// best's K rollouts (K > 1 runs only).
+  int robust_rollouts = 0;
+  std::string robust_fitness;
+  double robust_aggregate_fitness = 0;
+  std::vector<RobustRollout> best_rollouts;
 };
 
 /// A task target of config.yaml (the goal marked in the path figures).
@@ -73,9 +88,12 @@ struct RunData {
   std::optional<RunResult> result;
   std::optional<CsvTable> log;      ///< log.csv
   std::optional<CsvTable> rollout;  ///< best_rollout.csv
+  /// robust_rollouts.csv, the best's K rollouts (runs with K > 1 only; absent
+  /// is no error: robust_error stays empty).
+  std::optional<CsvTable> robust;
   std::optional<ScenarioInfo> scenario;  ///< config.yaml
   /// Why a part is empty, per file ("result.json: missing ...").
-  std::string result_error, log_error, rollout_error, scenario_error;
+  std::string result_error, log_error, rollout_error, scenario_error, robust_error;
 };
 
 /// Parses result.json text; throws InputError naming `source` and the key.

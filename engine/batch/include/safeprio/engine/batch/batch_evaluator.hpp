@@ -49,6 +49,13 @@ class BatchEvaluator {
  private:
   std::vector<optimize::Evaluation> evaluate_shared(const std::vector<Eigen::VectorXd>& candidates,
                                                     optimize::EvaluationMode mode) const;
+  /// A robust problem with remote slots: the work units are (candidate,
+  /// rollout k), so that even one candidate's rollouts spread over the slots.
+  std::vector<optimize::Evaluation> evaluate_rollouts_shared(const std::vector<Eigen::VectorXd>& candidates,
+                                                             optimize::EvaluationMode mode) const;
+  /// Runs `items` (one batch, `pending` of them unfinished) on this
+  /// process's threads and the remote slots; rethrows an item's error.
+  void run_shared(std::vector<CandidateQueue::Item>& items, int& pending) const;
 
   const RolloutProblem& problem_;
   const int threads_;

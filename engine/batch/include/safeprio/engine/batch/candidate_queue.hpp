@@ -1,6 +1,7 @@
 // Candidates waiting for an evaluation slot, local or remote.
 #pragma once
 
+#include "safeprio/engine/rollout/rollout.hpp"
 #include "safeprio/optimize/problem.hpp"
 
 #include <condition_variable>
@@ -13,11 +14,12 @@
 
 namespace safeprio::engine {
 
-/// Candidates waiting for an evaluation slot, shared by the threads of a
+/// Work waiting for an evaluation slot, shared by the threads of a
 /// BatchEvaluator (local slots) and a remote side (remote_evaluator.hpp).
-/// Any slot may take any candidate: an evaluation depends only on the
-/// candidate and the mode, so results do not depend on the schedule.
-/// Thread-safe.
+/// An item is a whole candidate's evaluation, or (robust problems) one
+/// rollout k of a candidate. Any slot may take any item: its result depends
+/// only on the candidate, the mode and k, so results do not depend on the
+/// schedule. Thread-safe.
 class CandidateQueue {
  public:
   struct Item {
@@ -29,6 +31,10 @@ class CandidateQueue {
     long remote_steps = 0;
     std::exception_ptr error;       ///< why it could not be evaluated
     int* pending = nullptr;         ///< its batch's count of unfinished items
+    /// −1: evaluate the candidate into `out`; k ≥ 0: run its rollout k
+    /// (RolloutProblem::rollout with the mode's options) into `result`.
+    int rollout = -1;
+    RolloutResult* result = nullptr;
   };
 
   // The remote side.

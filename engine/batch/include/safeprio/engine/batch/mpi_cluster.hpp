@@ -54,11 +54,14 @@ class MpiSession final : public RankGroup {
 /// Message counts of a dispatcher, for overhead figures.
 struct MpiTraffic {
   long messages = 0;    ///< work messages sent (one result message each)
-  long candidates = 0;  ///< candidates sent in them
+  long candidates = 0;  ///< whole candidates sent in them
+  long rollouts = 0;    ///< single rollouts of a robust problem's candidates sent in them
+  std::vector<long> rollouts_by_rank;  ///< of these, per rank (rank 0's entry stays 0)
 };
 
 /// Rank 0's remote side: worker rank r has slots[r] evaluation slots (its
-/// threads) and gets up to that many waiting candidates per message.
+/// threads) and gets up to that many waiting items per message: whole
+/// candidates, or single rollouts (candidate, k) of a robust problem.
 class MpiDispatcher final : public RemoteEvaluator {
  public:
   /// `slots` has one entry per rank (rank 0's is ignored); `dimension` is the

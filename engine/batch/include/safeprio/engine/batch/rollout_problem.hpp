@@ -52,10 +52,27 @@ class RolloutProblem final : public optimize::Problem {
   RolloutResult rollout(const Eigen::VectorXd& x, const RolloutOptions& options) const;
   /// Rollout k of the robust evaluation (0: nominal); k < rollouts().
   RolloutResult rollout(int k, const Eigen::VectorXd& x, const RolloutOptions& options) const;
+  /// True with a robustness section: evaluate() aggregates rollouts().
+  bool robust() const { return model_.scenario().robustness.present; }
   /// K: robustness.rollouts, 1 without a robustness section.
   int rollouts() const { return static_cast<int>(perturbations_.size()); }
   /// The perturbation of rollout k (rollout 0's is empty: nominal).
   const Perturbation& perturbation(int k) const { return perturbations_[static_cast<std::size_t>(k)]; }
+
+  /// The robust evaluation in steps, for a scheduler that spreads the
+  /// rollouts of candidates itself (BatchEvaluator with remote slots): run
+  /// rollouts [begin, end) of a chunk with rollout_options(mode), chunk after
+  /// chunk of rollout_chunk(mode), until chunk_ends() or K ran; then
+  /// aggregate(). evaluate() does exactly this on its own threads.
+  RolloutOptions rollout_options(optimize::EvaluationMode mode) const;
+  /// Rollouts per chunk: robustness.chunk with an early stop, K without.
+  int rollout_chunk(optimize::EvaluationMode mode) const;
+  /// True when the chunk [begin, end) of `results` stops the candidate's
+  /// evaluation (a violated rollout, with an early stop).
+  bool chunk_ends(const std::vector<RolloutResult>& results, int begin, int end, optimize::EvaluationMode mode) const;
+  /// The evaluation from the rollouts that ran (rollout order, a prefix of
+  /// whole chunks); counts their steps in simulated_steps().
+  optimize::Evaluation aggregate(const std::vector<RolloutResult>& results, optimize::EvaluationMode mode) const;
 
   const ScenarioModel& model() const { return model_; }
   /// Control steps simulated by all evaluate() calls so far, including those

@@ -93,6 +93,9 @@ struct ExperimentResult {
   int best_rep = -1;              ///< the repetition whose best is reported
   Eigen::VectorXd best_params;
   RolloutResult best;             ///< full, recorded rollout of best_params
+  /// K > 1 (robustness): full, recorded rollouts k = 0 … K−1 of best_params on
+  /// the training perturbations (rollout 0 nominal, equal to `best`); empty for K = 1.
+  std::vector<RolloutResult> best_rollouts;
   long evaluations = 0;
   long objective_evaluations = 0;
   long simulated_steps = 0;
