@@ -256,7 +256,7 @@ void robust_paths(Axes& ax, const RunData& run, const View& view, bool quote, Nu
       u.push_back(p.x());
       v.push_back(p.y());
     }
-    ax.line(u, v, {lighten(colors::kOrange, 0.35), 1.2, false,
+    ax.line(u, v, {lighten(series_color(0), 0.55), 1.2, false,
                    k == 1 ? frames.front() + ", " + std::to_string(rows.size() - 1) + " perturbed rollouts" : ""});
     if (!rows[k].empty() && !rows[0].empty()) {
       const std::size_t a = rows[k].back(), b = rows[0].back();

@@ -92,7 +92,7 @@ ReportFigure errors_distances(const RunData& run) {
 ReportFigure paths(const RunData& run) {
   const std::string robust =
       robust_figures_apply(run)
-          ? " Thin orange lines: the end effector paths of the best's perturbed training rollouts "
+          ? " Thin light lines in the end effector's colour: its paths of the best's perturbed training rollouts "
             "(robust_rollouts.csv; the obstacles drawn are the nominal ones)."
           : "";
   ReportFigure f{"paths.png", "End effector and check point paths with the obstacles, top and side views." + robust,
