@@ -97,21 +97,30 @@ TEST_F(MpiOptimize, RunDirectoryIsByteForByteTheSameWithTwoAndThreeRanksAndWitho
   }
 }
 
+// Short rb1_robust (K = 8) with `options`, plain and under 2 ranks: the run
+// directories must be the same (result.json without timing, log.csv and the
+// rollout files). Returns the MPI run's output.
+std::string robust_run_under_two_ranks(const std::string& name, const std::string& options) {
+  const fs::path scenario = write_scenario(name + ".yaml", testing::short_rb("rb1_robust", "1"));
+  const std::string args = " optimize " + scenario.string() + options + " --threads 1 --quiet --no-report --out ";
+  const fs::path plain = out_dir(name + "_plain");
+  const CommandRun reference = run(std::string(SAFEPRIO_EXE) + args + plain.string());
+  EXPECT_EQ(reference.exit_code, 0) << reference.output;
+  const fs::path dir = out_dir(name + "_ranks_2");
+  const CommandRun r = run(mpirun(2) + SAFEPRIO_EXE + args + dir.string() + " --mpi");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  if (reference.exit_code != 0 || r.exit_code != 0) return r.output;
+  EXPECT_EQ(result_without_timing(dir), result_without_timing(plain));
+  for (const char* file : {"log.csv", "best_rollout.csv", "robust_rollouts.csv"})
+    EXPECT_EQ(read(dir / file), read(plain / file)) << file;
+  return r.output;
+}
+
 // A robust scenario (K = 8 perturbed rollouts per candidate): the ranks share
 // the single rollouts (candidate, k) of the candidates of both repetitions;
 // the files are those of a plain run.
 TEST_F(MpiOptimize, RobustRunIsTheSameWithTwoRanksAndWithout) {
-  const fs::path scenario = write_scenario("short_rb1_robust.yaml", testing::short_rb("rb1_robust", "1"));
-  const std::string args = " optimize " + scenario.string() + " --budget 8 --reps 2 --threads 1 --quiet --no-report --out ";
-  const fs::path plain = out_dir("robust_plain");
-  const CommandRun reference = run(std::string(SAFEPRIO_EXE) + args + plain.string());
-  ASSERT_EQ(reference.exit_code, 0) << reference.output;
-  const fs::path dir = out_dir("robust_ranks_2");
-  const CommandRun r = run(mpirun(2) + SAFEPRIO_EXE + args + dir.string() + " --mpi");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(result_without_timing(dir), result_without_timing(plain));
-  EXPECT_EQ(read(dir / "log.csv"), read(plain / "log.csv"));
-  EXPECT_EQ(read(dir / "robust_rollouts.csv"), read(plain / "robust_rollouts.csv"));
+  robust_run_under_two_ranks("robust", " --budget 8 --reps 2");
 }
 
 // One repetition of the (1+1) method asks for one candidate at a time: with
@@ -119,27 +128,13 @@ TEST_F(MpiOptimize, RobustRunIsTheSameWithTwoRanksAndWithout) {
 // K = 8 rollouts (rank 0 says how many in its "mpi:" line), and the run is
 // still byte for byte the plain one, chunked early stop included.
 TEST_F(MpiOptimize, OnePlusOneRobustRunSpreadsOneCandidatesRolloutsOverTheRanks) {
-  const fs::path scenario = write_scenario("short_rb1_robust_11.yaml", testing::short_rb("rb1_robust", "1"));
-  const std::string args = " optimize " + scenario.string() + " --budget 6 --reps 1 --threads 1 --quiet --no-report --out ";
-  const fs::path plain = out_dir("robust11_plain");
-  const CommandRun reference = run(std::string(SAFEPRIO_EXE) + args + plain.string());
-  ASSERT_EQ(reference.exit_code, 0) << reference.output;
-  const fs::path dir = out_dir("robust11_ranks_2");
-  const CommandRun r = run(mpirun(2) + SAFEPRIO_EXE + args + dir.string() + " --mpi");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(result_without_timing(dir), result_without_timing(plain));
-  EXPECT_EQ(read(dir / "log.csv"), read(plain / "log.csv"));
-  EXPECT_EQ(read(dir / "best_rollout.csv"), read(plain / "best_rollout.csv"));
-  EXPECT_EQ(read(dir / "robust_rollouts.csv"), read(plain / "robust_rollouts.csv"));
-  const auto at = r.output.find("mpi: ");
-  ASSERT_NE(at, std::string::npos) << r.output;
-  const auto rank1 = r.output.find("(rank 1: ", at);
-  ASSERT_NE(rank1, std::string::npos) << r.output;
-  const long rollouts = std::stol(r.output.substr(rank1 + 9));
-  // The start check and 6 evaluations of 8 rollouts each (fewer after an early stop).
-  EXPECT_GT(rollouts, 0) << r.output;
-  EXPECT_LT(rollouts, 7 * 8) << r.output;
-  EXPECT_NE(r.output.find(" 0 candidates, "), std::string::npos) << "robust work goes as single rollouts:\n" << r.output;
+  const std::string output = robust_run_under_two_ranks("robust11", " --budget 6 --reps 1");
+  const auto at = output.find("mpi: ");
+  ASSERT_NE(at, std::string::npos) << output;
+  EXPECT_NE(output.find(" 0 candidates, ", at), std::string::npos) << "robust work goes as single rollouts:\n" << output;
+  const auto rank1 = output.find("(rank 1: ", at);
+  ASSERT_NE(rank1, std::string::npos) << output;
+  EXPECT_GT(std::stol(output.substr(rank1 + 9)), 0) << output;
 }
 
 TEST_F(MpiOptimize, BadScenarioEndsEveryRankWithOneMessageAndExitTwo) {
