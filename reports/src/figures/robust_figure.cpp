@@ -214,7 +214,7 @@ ReportFigure robustness_figure(const RunData& run) {
                      " training rollouts (rollout 0 the nominal robot, the others perturbed as the scenario's "
                      "robustness section says): fitness per rollout, and per time step the min–max and "
                      "interquartile bands over the rollouts of every task error and of the joint-limit, velocity, "
-                     "torque and distance margins (≥ 0 keeps the constraint), the nominal rollout as a black line "
+                     "torque and distance margins (0 = at the limit or the clearance), the nominal rollout as a black line "
                      "(data: robust_rollouts.csv).",
                  Figure(FigureOptions::grid(1300, 90 + 300 * rows_count, rows_count, 2)), {}, {}};
   f.figure.title(run.result ? "Robustness — " + run.result->scenario + ", " + k_text + " rollouts of the best"
