@@ -1,6 +1,7 @@
 // The paper's humanoid experiments E1/E2 (assets/scenarios/icub_e*.yaml) on
 // the project's iCub upper body, and E1 on the full iCub v2.5 description
 // (icub_e1_real.yaml) when ../shared/real-models/icub is present.
+#include "safeprio/engine/batch/rollout_problem.hpp"
 #include "safeprio/engine/rollout/rollout.hpp"
 
 #include "engine/engine_test_support.hpp"
@@ -88,6 +89,36 @@ TEST(IcubScenarios, E1OnTheFullIcubDescriptionAgreesWithTheProjectsModel) {
     std::printf("trial %d: phi real %.9f, ours %.9f, violated %d / %d\n", trial, a.fitness, b.fitness,
                 a.violated_count(), b.violated_count());
   }
+}
+
+// icub_e1_robust.yaml (docs/ROBUSTNESS.md) is E1 with a robustness section,
+// one repetition and a budget counted in candidates; nothing else differs,
+// and E1's start is feasible on all 8 of its rollouts (the robust (1+1)
+// needs a feasible start).
+TEST(IcubScenarios, E1RobustIsE1WithARobustnessSectionAndItsStartIsFeasibleOnEveryRollout) {
+  const ScenarioModel robust(load_scenario(testing::scenario_path("icub_e1_robust")));
+  const Scenario& r = robust.scenario();
+  ASSERT_TRUE(r.robustness.present);
+  EXPECT_EQ(r.robustness.rollouts, 8);
+  EXPECT_EQ(r.repetitions, 1);
+  EXPECT_EQ(r.optimizer.budget * r.robustness.rollouts, 1000);
+  Scenario as_e1 = r;
+  const Scenario& e1 = scenario("icub_e1").scenario();
+  as_e1.name = e1.name;
+  as_e1.optimizer.budget = e1.optimizer.budget;
+  as_e1.repetitions = e1.repetitions;
+  as_e1.robustness = e1.robustness;
+  EXPECT_EQ(to_yaml(as_e1), to_yaml(e1));
+
+  const RolloutProblem problem(robust);
+  ASSERT_EQ(problem.rollouts(), 8);
+  const Eigen::VectorXd& start = r.optimizer.start;
+  for (int k = 0; k < problem.rollouts(); ++k) {
+    const RolloutResult each = problem.rollout(k, start, {});
+    EXPECT_TRUE(each.status.empty()) << "rollout " << k << ": " << each.status;
+    EXPECT_EQ(each.violated_count(), 0) << "rollout " << k;
+  }
+  EXPECT_TRUE(problem.evaluate(start, optimize::EvaluationMode::kFull).feasible());
 }
 
 }  // namespace
