@@ -20,6 +20,7 @@ packages=(
   libtbb-dev                          # thread pool
   libopenmpi-dev openmpi-bin          # batch evaluation across machines
   libgtest-dev libgmock-dev libbenchmark-dev
+  clang-14 libclang-rt-14-dev         # libFuzzer and the sanitizer runtimes (ci/sanitize.sh)
 )
 
 missing=()

@@ -16,12 +16,14 @@
 # NIGHTLY_OUT/summary.md (one table of the stages and the key numbers), which
 # is also appended to $GITHUB_STEP_SUMMARY when that is set (GitHub Actions).
 #
-# Then the sanitizer and fuzzing stages (docs/RELIABILITY.md "Sanitizers and
-# fuzzing"), each in its own build folder beside BUILD_DIR: asan (ASan + UBSan:
-# the unit tests and the bad-input corpus), tsan (TSan: the threading, batch,
-# MPI-queue and experiment tests) and fuzz (clang + libFuzzer: every target
-# for FUZZ_SECONDS, default 60, on a copy of its seed corpus). SANITIZE=0 skips
-# the three (they rebuild the project twice, about an hour on two cores).
+# Then the sanitizer and fuzzing stages of ci/sanitize.sh (docs/RELIABILITY.md
+# "Sanitizers and fuzzing"), each in its own build folder beside BUILD_DIR:
+# asan (gcc ASan + UBSan: the unit tests and the bad-input corpus), tsan (gcc
+# TSan: the batch, MPI-queue, robust-evaluation, experiment, interrupt and
+# benchmark-suite tests) and fuzz (clang + libFuzzer: every target for
+# FUZZ_SECONDS, default 60, on a scratch copy of its seed corpus in
+# NIGHTLY_OUT/fuzz). SANITIZE=0 skips the three (three more builds of most of
+# the project, about an hour on two cores).
 #
 # Environment: BUILD_DIR (default build), NIGHTLY_OUT (default runs/nightly),
 # THREADS (worker threads per stage, default 2), JOBS (build parallelism, default 2),
@@ -86,42 +88,10 @@ stage icub_e2 "$safeprio" optimize assets/scenarios/icub_e2.yaml --budget "$icub
 stage regression env BUILD_DIR="$build" REGRESSION_OUT="$out/regression" \
   bash ci/regression.sh --threads "$threads" --report --junit "$out/regress-junit.xml"
 if [ "${SANITIZE:-1}" != 0 ]; then
-  # Sanitizer builds: only the targets the runs need.
-  sanitized_build() {
-    local dir=$1
-    shift
-    if [ ! -f "$dir/CMakeCache.txt" ]; then
-      cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSAFEPRIO_BUILD_BENCHMARKS=OFF "$@" || return 2
-    fi
-    cmake --build "$dir" --parallel "${JOBS:-2}" || return 2
-  }
-  asan_run() {
-    sanitized_build "$build-asan" -DSAFEPRIO_SANITIZE=address,undefined || return 2
-    ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-      ctest --test-dir "$build-asan" -L unit -R '^(optimize|control|engine|cli|fuzz)\.' --output-on-failure -j "${JOBS:-2}" &&
-      ASAN_OPTIONS=detect_leaks=1 ctest --test-dir "$build-asan" -R 'BadInput' --output-on-failure -j "${JOBS:-2}"
-  }
-  tsan_run() {
-    sanitized_build "$build-tsan" -DSAFEPRIO_SANITIZE=thread || return 2
-    TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
-      ctest --test-dir "$build-tsan" -R '\.(BatchEvaluator|RemoteBatch|MpiRun|RolloutProblem|Experiment|BenchmarkSuite)\.' \
-      --output-on-failure
-  }
-  fuzz_run() {
-    sanitized_build "$build-fuzz" -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_C_COMPILER=clang-14 \
-      -DSAFEPRIO_SANITIZE=address,undefined -DSAFEPRIO_FUZZ=ON -DSAFEPRIO_BUILD_TESTS=ON || return 2
-    local rc=0 target
-    for target in scenario urdf mesh checkpoint baseline; do
-      # New inputs go to a scratch copy; the seeds in the repository stay as they are.
-      rm -rf "$out/fuzz/$target" && mkdir -p "$out/fuzz/$target" && cp -r "tests/fuzz/corpus/$target/." "$out/fuzz/$target/"
-      "$build-fuzz/bin/fuzz_$target" -max_total_time="${FUZZ_SECONDS:-60}" -rss_limit_mb=4096 -print_final_stats=1 \
-        -artifact_prefix="$out/fuzz/$target-" "$out/fuzz/$target" || rc=1
-    done
-    return $rc
-  }
-  stage asan asan_run
-  stage tsan tsan_run
-  stage fuzz fuzz_run
+  # ci/sanitize.sh builds only the targets each stage runs, in BUILD_DIR-asan, -tsan, -fuzz.
+  stage asan env BUILD_DIR="$build" bash ci/sanitize.sh asan
+  stage tsan env BUILD_DIR="$build" bash ci/sanitize.sh tsan
+  stage fuzz env BUILD_DIR="$build" FUZZ_OUT="$out/fuzz" FUZZ_SECONDS="${FUZZ_SECONDS:-60}" bash ci/sanitize.sh fuzz
 fi
 key_numbers rb1 "$out/rb1/report.md"
 key_numbers rb2 "$out/rb2/report.md"

@@ -76,3 +76,24 @@ function(safeprio_add_library_tests lib)
     endif()
   endforeach()
 endfunction()
+
+# safeprio_add_sanitizer_tests(NAME SOURCES ... LIBS ... [EXE])
+#   A GoogleTest executable of a few test files of the suite, built only on
+#   request (not part of `all`, no ctest entries: its tests are ctest tests of
+#   their suite already). The sanitizer stages of .ci/run and ci/nightly.sh
+#   build and run it directly instead of the whole suite (docs/RELIABILITY.md
+#   "Sanitizers and fuzzing"). EXE: its tests run the safeprio executable.
+function(safeprio_add_sanitizer_tests name)
+  cmake_parse_arguments(ARG "EXE" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} EXCLUDE_FROM_ALL ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE safeprio::warnings ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE
+    SAFEPRIO_SOURCE_DIR="${SAFEPRIO_SOURCE_DIR}"
+    SAFEPRIO_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+  if(ARG_EXE AND TARGET safeprio)
+    target_compile_definitions(${name} PRIVATE SAFEPRIO_EXE="$<TARGET_FILE:safeprio>")
+    add_dependencies(${name} safeprio)
+  endif()
+endfunction()

@@ -17,3 +17,9 @@ if(TARGET safeprio::engine AND TARGET safeprio::reports)
     target_include_directories(cli_integration_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
   endif()
 endif()
+
+# The bad-input corpus alone, for the ASan + UBSan stages (.ci/run, ci/nightly.sh).
+if(TARGET safeprio)
+  safeprio_add_sanitizer_tests(sanitize_corpus_tests EXE SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/bad_input_corpus_itest.cpp
+                               LIBS nlohmann_json::nlohmann_json)
+endif()

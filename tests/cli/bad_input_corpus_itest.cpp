@@ -176,6 +176,9 @@ TEST_P(BadInputCorpus, ExitsWithAMessageNamingFileAndKeyAndTouchesNoEarlierOutpu
         << "the message does not name the file:\n" << r.output;
   }
   EXPECT_EQ(r.output.find("terminate called"), std::string::npos) << r.output;
+  // Under ASan/UBSan (ci/sanitize.sh) a finding is a failure of its own.
+  for (const char* report : {"ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "runtime error:"})
+    EXPECT_EQ(r.output.find(report), std::string::npos) << r.output;
   EXPECT_EQ(snapshot(work), before) << "safeprio " << command << " changed its folder's earlier outputs";
 }
 
