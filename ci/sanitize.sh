@@ -31,7 +31,7 @@ fuzz_targets=(scenario urdf mesh checkpoint baseline)
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0"
 export LSAN_OPTIONS="suppressions=$PWD/ci/lsan.supp"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
-export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/ci/tsan.supp"
+export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:history_size=7:suppressions=$PWD/ci/tsan.supp"
 
 # configure DIR CMAKE-ARGS...: the build folder, RelWithDebInfo at -O1 with
 # line tables (readable stacks, half the compile time of -O2), no benchmarks.

@@ -1,6 +1,7 @@
 #include "safeprio/optimize/benchmark_suite.hpp"
 
 #include "safeprio/optimize/analytic_problems.hpp"
+#include "safeprio/optimize/fork_join.hpp"
 #include "safeprio/optimize/feasible_start.hpp"
 #include "safeprio/optimize/json_number.hpp"
 #include "safeprio/optimize/random.hpp"
@@ -213,11 +214,14 @@ BenchmarkResults run_benchmark(const BenchmarkConfig& config) {
     }
   };
   tbb::task_arena arena(config.threads > 0 ? config.threads : tbb::task_arena::automatic);
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, total, 1), [&](const tbb::blocked_range<std::size_t>& range) {
+  ForkJoin edges;
+  arena.execute(edges.task([&] {
+    const auto chunk = [&](const tbb::blocked_range<std::size_t>& range) {
       for (std::size_t i = range.begin(); i != range.end(); ++i) body(i);
-    });
-  });
+    };
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, total, 1), edges.task(chunk));
+  }));
+  edges.join();
   for (std::size_t index = 0; index < total; ++index) {
     if (!errors[index]) continue;
     const std::size_t p = index / per_problem;

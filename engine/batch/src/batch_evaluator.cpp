@@ -1,4 +1,5 @@
 #include "safeprio/engine/batch/batch_evaluator.hpp"
+#include "safeprio/optimize/fork_join.hpp"
 
 #include <oneapi/tbb/global_control.h>
 #include <oneapi/tbb/parallel_for.h>
@@ -48,14 +49,19 @@ std::vector<optimize::Evaluation> BatchEvaluator::evaluate(const std::vector<Eig
   if (threads_ == 1 || candidates.size() == 1) {
     // Inside the arena all the same: a robust problem's rollouts run in
     // parallel in it, on this evaluator's threads and no more.
-    arena_->arena.execute([&] {
+    optimize::ForkJoin edges;
+    arena_->arena.execute(edges.task([&] {
       for (std::size_t i = 0; i < candidates.size(); ++i) out[i] = problem_.evaluate(candidates[i], mode);
-    });
+    }));
+    edges.join();
     return out;
   }
-  arena_->arena.execute([&] {
-    tbb::parallel_for(std::size_t{0}, candidates.size(), [&](std::size_t i) { out[i] = problem_.evaluate(candidates[i], mode); });
-  });
+  optimize::ForkJoin edges;
+  arena_->arena.execute(edges.task([&] {
+    tbb::parallel_for(std::size_t{0}, candidates.size(),
+                      edges.task([&](std::size_t i) { out[i] = problem_.evaluate(candidates[i], mode); }));
+  }));
+  edges.join();
   return out;
 }
 
@@ -65,16 +71,20 @@ std::vector<optimize::Evaluation> BatchEvaluator::evaluate_shared(const std::vec
   int pending = static_cast<int>(candidates.size());
   std::vector<CandidateQueue::Item> items(candidates.size());
   for (std::size_t i = 0; i < candidates.size(); ++i) items[i] = {&candidates[i], mode, &out[i], 0, nullptr, &pending};
+  // Extra local lanes for a wide batch; the calling thread is the last lane
+  // and also waits for the candidates that went to remote slots. Counted
+  // before the push: from then on `pending` belongs to the queue's lock
+  // (remote slots finish candidates at once; TSan found the unlocked read).
+  const int lanes = std::min(threads_, pending) - 1;
   CandidateQueue& queue = remote_->queue();
   queue.push(items);
   const auto run = [this](CandidateQueue::Item& item) { *item.out = problem_.evaluate(*item.x, item.mode); };
-  // Extra local lanes for a wide batch; the calling thread is the last lane
-  // and also waits for the candidates that went to remote slots.
-  const int lanes = std::min(threads_, pending) - 1;
-  arena_->arena.execute([&] {
-    if (lanes > 0) tbb::parallel_for(0, lanes, [&](int) { queue.work(pending, threads_, run, false); });
+  optimize::ForkJoin edges;
+  arena_->arena.execute(edges.task([&] {
+    if (lanes > 0) tbb::parallel_for(0, lanes, edges.task([&](int) { queue.work(pending, threads_, run, false); }));
     queue.work(pending, threads_, run, true);
-  });
+  }));
+  edges.join();
   long remote_steps = 0;
   for (const auto& item : items) {
     if (item.error) std::rethrow_exception(item.error);

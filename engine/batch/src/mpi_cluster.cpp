@@ -1,4 +1,5 @@
 #include "safeprio/engine/batch/mpi_cluster.hpp"
+#include "safeprio/optimize/fork_join.hpp"
 
 #include <cstdlib>
 #include <stdexcept>
@@ -375,15 +376,17 @@ int serve_batches(const MpiSession& session, const RolloutProblem& problem, int 
     results.assign(count, {});
     errors.assign(count, {});
     const long steps_before = problem.simulated_steps();
-    local.execute([&] {
-      tbb::parallel_for(std::uint32_t{0}, count, [&](std::uint32_t i) {
+    optimize::ForkJoin edges;
+    local.execute(edges.task([&] {
+      tbb::parallel_for(std::uint32_t{0}, count, edges.task([&](std::uint32_t i) {
         try {
           results[i] = problem.evaluate(candidates[i], modes[i]);
         } catch (const std::exception& e) {
           errors[i] = std::string("evaluation failed: ") + e.what();
         }
-      });
-    });
+      }));
+    }));
+    edges.join();
     Writer out(reply);
     out.put(static_cast<std::int64_t>(problem.simulated_steps() - steps_before));
     out.put(count);

@@ -1,4 +1,5 @@
 #include "safeprio/engine/batch/rollout_problem.hpp"
+#include "safeprio/optimize/fork_join.hpp"
 
 #include "safeprio/engine/batch/robust_aggregation.hpp"
 
@@ -95,7 +96,10 @@ optimize::Evaluation RolloutProblem::evaluate_robust(const Eigen::VectorXd& x, o
   int done = 0;
   while (done < k_count) {
     const int end = std::min(k_count, done + chunk);
-    tbb::parallel_for(done, end, [&](int k) { results[static_cast<std::size_t>(k)] = rollout(k, x, options); });
+    optimize::ForkJoin edges;
+    tbb::parallel_for(done, end,
+                      edges.task([&](int k) { results[static_cast<std::size_t>(k)] = rollout(k, x, options); }));
+    edges.join();
     bool violated = false;
     for (int k = done; k < end; ++k) violated = violated || !results[static_cast<std::size_t>(k)].feasible();
     done = end;

@@ -1,4 +1,5 @@
 #include "safeprio/engine/experiment/experiment.hpp"
+#include "safeprio/optimize/fork_join.hpp"
 
 #include "progress.hpp"
 #include "result_json.hpp"
@@ -202,7 +203,9 @@ ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOpti
     full[i] = i < count ? problem.rollout(out.repetitions[i].optimizer.x_best, {})
                         : problem.rollout(out.best_params, {false, options.record_stride});
   };
-  batch.execute([&] { tbb::parallel_for(std::size_t{0}, count + 1, rollout); });
+  optimize::ForkJoin edges;
+  batch.execute(edges.task([&] { tbb::parallel_for(std::size_t{0}, count + 1, edges.task(rollout)); }));
+  edges.join();
   for (std::size_t i = 0; i < count; ++i) {
     out.repetitions[i].violations = full[i].violated_count();
     out.repetitions[i].best_fitness = full[i].fitness;

@@ -1,6 +1,7 @@
 #include "safeprio/engine/experiment/robot_bench.hpp"
 
 #include "scheduler.hpp"
+#include "safeprio/optimize/fork_join.hpp"
 
 #include "safeprio/engine/batch/rollout_problem.hpp"
 #include "safeprio/engine/experiment/checkpoint.hpp"
@@ -163,7 +164,9 @@ std::vector<optimize::BenchmarkRun> cell_runs(const ScenarioModel& model, const 
     run.wall_s = figures.wall_s / static_cast<double>(reps.size());
   };
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-  arena.execute([&] { tbb::parallel_for(std::size_t{0}, runs.size(), judge); });
+  optimize::ForkJoin edges;
+  arena.execute(edges.task([&] { tbb::parallel_for(std::size_t{0}, runs.size(), edges.task(judge)); }));
+  edges.join();
   return runs;
 }
 

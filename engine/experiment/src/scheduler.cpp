@@ -1,6 +1,7 @@
 #include "scheduler.hpp"
 
 #include "log_csv.hpp"
+#include "safeprio/optimize/fork_join.hpp"
 
 #include <oneapi/tbb/task_arena.h>
 #include <oneapi/tbb/task_group.h>
@@ -149,11 +150,13 @@ RunStatus RepetitionScheduler::run() {
   if (runners <= 1) {
     runner();
   } else {
-    batch_.execute([&] {
+    optimize::ForkJoin edges;
+    batch_.execute(edges.task([&] {
       tbb::task_group group;
-      for (int i = 0; i < runners; ++i) group.run(runner);
+      for (int i = 0; i < runners; ++i) group.run(edges.task(runner));
       group.wait();
-    });
+    }));
+    edges.join();
   }
   if (error_) std::rethrow_exception(error_);
   progress_.finish();

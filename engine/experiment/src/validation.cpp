@@ -1,6 +1,7 @@
 #include "safeprio/engine/experiment/validation.hpp"
 
 #include "safeprio/engine/batch/batch_evaluator.hpp"
+#include "safeprio/optimize/fork_join.hpp"
 #include "safeprio/engine/rollout/rollout.hpp"
 #include "safeprio/optimize/json_number.hpp"
 
@@ -94,7 +95,9 @@ ValidationSummary validate_solution(const ScenarioModel& model, const Eigen::Vec
     results[static_cast<std::size_t>(i)] = std::move(r);
   };
   tbb::task_arena arena(resolve_thread_count(options.threads));
-  arena.execute([&] { tbb::parallel_for(0, options.samples + 1, run); });
+  optimize::ForkJoin edges;
+  arena.execute(edges.task([&] { tbb::parallel_for(0, options.samples + 1, edges.task(run)); }));
+  edges.join();
 
   out.nominal_fitness = nominal.fitness;
   out.nominal_safe = nominal.feasible() && !nominal.diverged;
