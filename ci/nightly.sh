@@ -20,7 +20,7 @@
 # "Sanitizers and fuzzing"), each in its own build folder beside BUILD_DIR:
 # asan (gcc ASan + UBSan: the unit tests and the bad-input corpus), tsan (gcc
 # TSan: the batch, MPI-queue, robust-evaluation, experiment, interrupt and
-# benchmark-suite tests; only with TSAN=1, see docs/RELIABILITY.md) and fuzz
+# benchmark-suite tests) and fuzz
 # (clang + libFuzzer: every target for FUZZ_SECONDS, default 60, on a scratch
 # copy of its seed corpus in NIGHTLY_OUT/fuzz). SANITIZE=0 skips the three (three more builds of most of
 # the project, about an hour on two cores).
@@ -28,7 +28,7 @@
 # Environment: BUILD_DIR (default build), NIGHTLY_OUT (default runs/nightly),
 # THREADS (worker threads per stage, default 2), JOBS (build parallelism, default 2),
 # ICUB_BUDGET (evaluations per repetition of the iCub experiments, default 150),
-# SANITIZE (0: no sanitizer stages), TSAN (1: the tsan stage too), FUZZ_SECONDS.
+# SANITIZE (0: no sanitizer stages), FUZZ_SECONDS (per fuzz target, default 60).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 build=${BUILD_DIR:-build}
@@ -91,9 +91,7 @@ stage regression env BUILD_DIR="$build" REGRESSION_OUT="$out/regression" \
 if [ "${SANITIZE:-1}" != 0 ]; then
   # ci/sanitize.sh builds only the targets each stage runs, in BUILD_DIR-asan, -tsan, -fuzz.
   stage asan env BUILD_DIR="$build" bash ci/sanitize.sh asan
-  # Opt-in: under the uninstrumented system TBB, TSan reports TBB's fork and
-  # join as races (docs/RELIABILITY.md "Sanitizers and fuzzing").
-  [ "${TSAN:-0}" = 1 ] && stage tsan env BUILD_DIR="$build" bash ci/sanitize.sh tsan
+  stage tsan env BUILD_DIR="$build" bash ci/sanitize.sh tsan
   stage fuzz env BUILD_DIR="$build" FUZZ_OUT="$out/fuzz" FUZZ_SECONDS="${FUZZ_SECONDS:-60}" bash ci/sanitize.sh fuzz
 fi
 key_numbers rb1 "$out/rb1/report.md"

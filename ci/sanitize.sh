@@ -13,8 +13,7 @@
 #                           (TBB batches, the MPI slot queue, parallel repetitions)
 #
 # .ci/run runs `corpus` and `fuzz` with FUZZ_SECONDS=20; ci/nightly.sh runs
-# `asan` and `fuzz` (60 s), and `tsan` with TSAN=1 (it is not clean under the
-# uninstrumented system TBB: docs/RELIABILITY.md). Any sanitizer finding fails the stage:
+# `asan`, `tsan` and `fuzz` (60 s). Any sanitizer finding fails the stage:
 # UBSan halts on the first report, ASan reports leaks, TSan halts on the
 # first race. ci/lsan.supp and ci/tsan.supp name the only suppressed reports
 # (inside uninstrumented system libraries), each with its reason.
