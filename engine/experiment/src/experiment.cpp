@@ -1,4 +1,5 @@
 #include "safeprio/engine/experiment/experiment.hpp"
+#include "safeprio/optimize/fork_join.hpp"
 
 #include "progress.hpp"
 #include "result_json.hpp"
@@ -228,7 +229,9 @@ ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOpti
     else
       full[i] = problem.rollout(static_cast<int>(i - count - 1), out.best_params, {false, options.record_stride});
   };
-  batch.execute([&] { tbb::parallel_for(std::size_t{0}, full.size(), rollout); });
+  optimize::ForkJoin edges;
+  batch.execute(edges.task([&] { tbb::parallel_for(std::size_t{0}, full.size(), edges.task(rollout)); }));
+  edges.join();
   out.best_rollouts.assign(std::make_move_iterator(full.begin() + static_cast<std::ptrdiff_t>(count + 1)),
                            std::make_move_iterator(full.end()));
   for (std::size_t i = 0; i < count; ++i) {
