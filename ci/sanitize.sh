@@ -7,7 +7,8 @@
 #                           the bad-input corpus (tests/corpus) on the sanitized
 #                           executable, then each fuzz target once over its seeds
 #   ci/sanitize.sh fuzz     the fuzz targets of the same build, FUZZ_SECONDS each
-#                           (default 60) on a scratch copy of their seeds
+#                           (default 60) on a scratch copy of their seeds, mutation
+#                           seed FUZZ_SEED (default 1)
 #   ci/sanitize.sh asan     gcc, ASan + UBSan (BUILD-asan): the unit tests and the corpus
 #   ci/sanitize.sh tsan     gcc, TSan (BUILD-tsan): the tests that run threads
 #                           (TBB batches, the MPI slot queue, parallel repetitions)
@@ -65,7 +66,9 @@ case "${1:-}" in
       # New inputs go to a scratch copy; the seeds in the repository stay as they are.
       rm -rf "${out:?}/$target" && mkdir -p "$out/$target" && cp -r "tests/fuzz/corpus/$target/." "$out/$target/"
       rc=0
-      "$build-fuzz/bin/fuzz_$target" -max_total_time="${FUZZ_SECONDS:-60}" -rss_limit_mb=4096 -print_final_stats=1 \
+      # A fixed mutation seed (FUZZ_SEED, default 1): the same inputs in the same
+      # order on every run, so a CI failure is the code's, not the draw's.
+      "$build-fuzz/bin/fuzz_$target" -seed="${FUZZ_SEED:-1}" -max_total_time="${FUZZ_SECONDS:-60}" -rss_limit_mb=4096 -print_final_stats=1 \
         -artifact_prefix="$out/$target-" "$out/$target" >"$out/$target.log" 2>&1 || rc=$?
       echo "fuzz_$target: $(grep -E '^stat::number_of_executed_units' "$out/$target.log" | grep -oE '[0-9]+$' || echo '?') executions," \
         "$(grep -E '^stat::average_exec_per_sec' "$out/$target.log" | grep -oE '[0-9]+$' || echo '?') per second, exit $rc"
