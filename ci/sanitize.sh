@@ -6,14 +6,19 @@
 #   ci/sanitize.sh corpus   clang 14, ASan + UBSan + libFuzzer coverage (BUILD-fuzz):
 #                           the bad-input corpus (tests/corpus) on the sanitized
 #                           executable, then each fuzz target once over its seeds
-#   ci/sanitize.sh fuzz     the fuzz targets of the same build, FUZZ_SECONDS each
-#                           (default 60) on a scratch copy of their seeds, mutation
-#                           seed FUZZ_SEED (default 1)
+#   ci/sanitize.sh fuzz     the fuzz targets of the same build on a scratch copy of
+#                           their seeds, mutation seed FUZZ_SEED (default 1), for
+#                           FUZZ_SECONDS each (default 60) or, with FUZZ_RUNS, a
+#                           fixed number of executions each: FUZZ_RUNS=N, or
+#                           FUZZ_RUNS=ci for the per-target counts below
 #   ci/sanitize.sh asan     gcc, ASan + UBSan (BUILD-asan): the unit tests and the corpus
 #   ci/sanitize.sh tsan     gcc, TSan (BUILD-tsan): the tests that run threads
 #                           (TBB batches, the MPI slot queue, parallel repetitions)
 #
-# .ci/run runs `corpus` and `fuzz` with FUZZ_SECONDS=20; ci/nightly.sh runs
+# .ci/run runs `corpus` and `fuzz` with FUZZ_RUNS=ci: a fixed seed and a fixed
+# number of executions replay the same inputs on any machine, so CI passes or
+# fails on the code alone (a time budget runs more inputs on a faster machine
+# and once failed CI on an input the local run never reached); ci/nightly.sh runs
 # `asan`, `tsan` and `fuzz` (60 s). Any sanitizer finding fails the stage:
 # UBSan halts on the first report, ASan reports leaks, TSan halts on the
 # first race. ci/lsan.supp and ci/tsan.supp name the only suppressed reports
@@ -27,6 +32,8 @@ cd "$(dirname "$0")/.."
 build=${BUILD_DIR:-build}
 jobs=${JOBS:-2}
 fuzz_targets=(scenario urdf mesh checkpoint baseline)
+# FUZZ_RUNS=ci: executions per target, about 15 s each on a CI core.
+declare -A fuzz_ci_runs=([scenario]=25000 [urdf]=14000 [mesh]=900 [checkpoint]=75000 [baseline]=250000)
 
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0"
 export LSAN_OPTIONS="suppressions=$PWD/ci/lsan.supp"
@@ -68,7 +75,13 @@ case "${1:-}" in
       rc=0
       # A fixed mutation seed (FUZZ_SEED, default 1): the same inputs in the same
       # order on every run, so a CI failure is the code's, not the draw's.
-      "$build-fuzz/bin/fuzz_$target" -seed="${FUZZ_SEED:-1}" -max_total_time="${FUZZ_SECONDS:-60}" -rss_limit_mb=4096 -print_final_stats=1 \
+      budget=(-max_total_time="${FUZZ_SECONDS:-60}")
+      case "${FUZZ_RUNS:-}" in
+        "") ;;
+        ci) budget=(-runs="${fuzz_ci_runs[$target]}") ;;
+        *) budget=(-runs="$FUZZ_RUNS") ;;
+      esac
+      "$build-fuzz/bin/fuzz_$target" -seed="${FUZZ_SEED:-1}" "${budget[@]}" -rss_limit_mb=4096 -print_final_stats=1 \
         -artifact_prefix="$out/$target-" "$out/$target" >"$out/$target.log" 2>&1 || rc=$?
       echo "fuzz_$target: $(grep -E '^stat::number_of_executed_units' "$out/$target.log" | grep -oE '[0-9]+$' || echo '?') executions," \
         "$(grep -E '^stat::average_exec_per_sec' "$out/$target.log" | grep -oE '[0-9]+$' || echo '?') per second, exit $rc"

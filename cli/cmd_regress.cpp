@@ -65,15 +65,16 @@ nlohmann::json read_result(const fs::path& file) {
 int create_baseline(const RegressOptions& o) {
   if (o.baselines.size() != 1) throw std::invalid_argument("--create writes exactly one BASELINE file");
   const std::string& file = o.baselines.front();
-  if (!o.force && fs::exists(file))
+  std::error_code error;  // the non-throwing overloads: a bad path gets the writer's clear error
+  if (!o.force && fs::exists(file, error))
     throw std::invalid_argument(file + ": exists already; --create does not replace a baseline without --force "
                                 "(--update rewrites baselines from new results)");
   engine::Baseline b;
-  if (fs::is_directory(o.create)) {
+  if (fs::is_directory(o.create, error)) {
     const fs::path result_file = fs::path(o.create) / "result.json";
     const nlohmann::json result = read_result(result_file);
     const auto scenario = result.value("scenario_file", std::string());
-    if (scenario.empty() || !fs::is_regular_file(scenario))
+    if (scenario.empty() || !fs::is_regular_file(scenario, error))
       throw std::invalid_argument(result_file.string() + ": scenario_file: no such scenario file '" + scenario + "'");
     b = engine::baseline_from_result(result, result_file.string(), scenario, file, provenance_now(), o.tolerances);
   } else {

@@ -230,7 +230,9 @@ Baseline baseline_from_json(const json& j, const std::string& file) {
 }
 
 Baseline read_baseline(const std::string& path) {
-  if (!fs::is_regular_file(path)) throw BaselineError(path + ": cannot open baseline file (no such file)");
+  std::error_code error;
+  if (!fs::is_regular_file(path, error))
+    throw BaselineError(path + ": cannot open baseline file (" + (error ? error.message() : "no such file") + ")");
   std::ifstream in(path);
   if (!in) throw BaselineError(path + ": cannot open baseline file");
   json j;
@@ -271,7 +273,8 @@ void write_baseline(const Baseline& baseline) {
 ScenarioModel load_baseline_scenario(const Baseline& b) {
   const Reader r(b.file);
   const std::string path = b.scenario_path();
-  if (!fs::is_regular_file(path)) r.fail("scenario", "no such scenario file '" + path + "'");
+  std::error_code error;
+  if (!fs::is_regular_file(path, error)) r.fail("scenario", "no such scenario file '" + path + "'");
   Scenario s;
   try {
     s = load_scenario(path);

@@ -677,8 +677,9 @@ std::vector<std::string> split(const std::string& text, char separator) {
 // otherwise DIR/NAME is.
 std::string find_in_dir(const std::string& dir, const std::string& package) {
   const fs::path path(dir);
-  if (path.filename() == package && fs::is_directory(path)) return path.string();
-  if (fs::is_directory(path / package)) return (path / package).string();
+  std::error_code error;  // an unusable DIR (too long, unreadable) holds no package
+  if (path.filename() == package && fs::is_directory(path, error)) return path.string();
+  if (fs::is_directory(path / package, error)) return (path / package).string();
   return {};
 }
 
@@ -783,7 +784,8 @@ std::string resolve_mesh_uri(const std::string& uri, const std::string& base_dir
     if (const char* env = std::getenv("AMENT_PREFIX_PATH"); root.empty() && env != nullptr) {
       searched += ", AMENT_PREFIX_PATH=" + std::string(env) + " (PREFIX/share/NAME)";
       for (const auto& entry : split(env, ':')) {
-        if (fs::is_directory(fs::path(entry) / "share" / package)) root = (fs::path(entry) / "share" / package).string();
+        std::error_code error;
+        if (fs::is_directory(fs::path(entry) / "share" / package, error)) root = (fs::path(entry) / "share" / package).string();
         if (!root.empty()) break;
       }
     }

@@ -254,7 +254,12 @@ RobotSpec parse_robot(const Reader& r, const YAML::Node& node) {
   r.check_section(node, path, "robot");
   RobotSpec robot;
   robot.urdf = r.path_of(r.require(node, path, "urdf"), "robot.urdf");
-  if (!fs::exists(robot.urdf)) r.fail(node["urdf"], "robot.urdf", "file not found: " + robot.urdf);
+  // The non-throwing overload: a path the OS rejects (too long, a component
+  // that is not a directory) is reported like a missing file, not thrown raw.
+  std::error_code error;
+  if (!fs::exists(robot.urdf, error))
+    r.fail(node["urdf"], "robot.urdf",
+           (error ? "cannot access (" + error.message() + "): " : "file not found: ") + robot.urdf);
   if (const auto packages = node["packages"]; packages.IsDefined()) {
     if (!packages.IsMap()) r.fail(packages, "robot.packages", "expected a mapping NAME: DIR");
     for (const auto& item : packages) {
