@@ -1,5 +1,7 @@
 #include "safeprio/engine/model/mesh.hpp"
 
+#include "safeprio/engine/model/collada_check.hpp"
+
 #include <LinearMath/btConvexHullComputer.h>
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
@@ -9,8 +11,9 @@
 
 #include <algorithm>
 #include <array>
-#include <limits>
 #include <filesystem>
+#include <fstream>
+#include <limits>
 #include <queue>
 #include <stdexcept>
 
@@ -36,6 +39,29 @@ void collect_node(const aiScene& scene, const aiNode& node, const aiMatrix4x4& p
   for (unsigned c = 0; c < node.mNumChildren; ++c) collect_node(scene, *node.mChildren[c], transform, scale, out);
 }
 
+// assimp trusts the sizes a COLLADA file declares (collada_check.hpp): they
+// are checked against the file's data before the import. A zipped COLLADA
+// file (which assimp unpacks itself, whatever its name) cannot be checked, so
+// it is refused.
+void check_collada(const std::string& path, std::uintmax_t size) {
+  std::ifstream in(path, std::ios::binary);
+  std::string text(static_cast<std::size_t>(std::min<std::uintmax_t>(size, 4096)), '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(std::max<std::streamsize>(in.gcount(), 0)));
+  if (!looks_like_collada(path, text)) return;
+  if (text.rfind("PK\x03\x04", 0) == 0)
+    throw std::invalid_argument("mesh file '" + path +
+                                "' is a zip archive (compressed COLLADA): its sizes cannot be checked before the "
+                                "import, so it is not read; unzip it to a .dae file");
+  const std::size_t head = text.size();
+  text.resize(static_cast<std::size_t>(size));
+  if (head < text.size()) {
+    in.read(text.data() + head, static_cast<std::streamsize>(text.size() - head));
+    if (!in) throw std::invalid_argument("mesh file '" + path + "' cannot be read to its end");
+  }
+  check_collada_sizes(text, path);
+}
+
 }  // namespace
 
 MeshVertices load_mesh(const std::string& path, const Eigen::Vector3d& scale) {
@@ -46,9 +72,12 @@ MeshVertices load_mesh(const std::string& path, const Eigen::Vector3d& scale) {
   // wrong file is refused before the importer spends memory on it.
   constexpr std::uintmax_t kMostBytes = 256u << 20;
   std::error_code error;
-  if (const std::uintmax_t size = std::filesystem::file_size(path, error); !error && size > kMostBytes)
+  const std::uintmax_t size = std::filesystem::file_size(path, error);
+  if (error) throw std::invalid_argument("mesh file '" + path + "' cannot be read: " + error.message());
+  if (size > kMostBytes)
     throw std::invalid_argument("mesh file '" + path + "' has " + std::to_string(size) + " bytes; at most " +
                                 std::to_string(kMostBytes) + " are read");
+  check_collada(path, size);
   Assimp::Importer importer;
   // Only vertex positions matter for convex hulls: no normals, no UVs.
   importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TEXCOORDS |
