@@ -16,6 +16,7 @@ namespace {
 // Counts saturate: a declared size past 2^64 is as wrong as one past the data.
 using Count = std::uint64_t;
 constexpr Count kSaturated = std::numeric_limits<Count>::max();
+constexpr std::size_t kMostDepth = 1024;
 Count add(Count a, Count b) { return a > kSaturated - b ? kSaturated : a + b; }
 Count mul(Count a, Count b) { return a != 0 && b > kSaturated / a ? kSaturated : a * b; }
 
@@ -41,11 +42,15 @@ struct List {
   Count sum = 0;
 };
 
+// The records of open elements form stacks, as the elements do: what the
+// check keeps is bounded by the nesting depth, not by the file's size.
 struct Primitive {
   Count count = 0;
   Count offsets = 1;  // index values per vertex: the largest <input> offset + 1
   List vcount;
-  std::vector<List> ps;
+  std::string element;
+  std::size_t pos = 0;
+  Kind kind = Kind::other;
 };
 
 struct Weights {
@@ -70,7 +75,7 @@ struct Open {
   std::string name;
   std::size_t pos = 0;
   Kind kind = Kind::other;
-  std::size_t record = 0;     // index into the checker's records of this kind
+  std::size_t record = 0;     // index into the checker's stack of records of this kind
   Kind owner = Kind::other;   // lists: the primitive or weights element they belong to
   std::size_t owner_record = 0;
   bool counted = false;       // content is a list whose values are counted
@@ -112,7 +117,7 @@ class Checker {
       }
     }
     // An unclosed element is pugixml's to refuse (assimp then reads nothing).
-    check_accessors();
+    for (const Accessor& a : later_accessors_) check_accessor(a);
   }
 
  private:
@@ -220,6 +225,8 @@ class Checker {
       attributes.emplace_back(std::move(key), std::string(text_.substr(k + 1, close - k - 1)));
       k = close + 1;
     }
+    // Deeper than any mesh file nests; assimp reads scene nodes recursively.
+    if (stack_.size() >= kMostDepth) fail(lt, "<" + o.name + "> is nested deeper than " + std::to_string(kMostDepth) + " elements");
     classify(o, attributes);
     stack_.push_back(std::move(o));
     if (self_closing) close_element();
@@ -281,7 +288,7 @@ class Checker {
                : n == "polylist" ? Kind::polylist
                                  : Kind::other_primitive;
       o.record = primitives_.size();
-      primitives_.push_back(Primitive{number(o, attributes, "count", 0), 1, {}, {}});
+      primitives_.push_back(Primitive{number(o, attributes, "count", 0), 1, {}, n, o.pos, o.kind});
     } else if (n == "vertex_weights") {
       o.kind = Kind::weights;
       o.record = weights_.size();
@@ -336,9 +343,10 @@ class Checker {
           Weights& w = weights_[o.owner_record];
           (o.name == "vcount" ? w.vcount : w.v) = o.list;
         } else if (o.name == "p") {
-          primitives_[o.owner_record].ps.push_back(o.list);
+          check_p(primitives_[o.owner_record], o.list);
         } else if (o.name == "vcount") {
           primitives_[o.owner_record].vcount = o.list;
+          check_vcount_entries(primitives_[o.owner_record], o.list.pos);
         }
         break;
       case Kind::array:
@@ -350,11 +358,23 @@ class Checker {
       case Kind::triangles:
       case Kind::lines:
       case Kind::polylist:
-        check_primitive(o, primitives_[o.record]);
+      case Kind::other_primitive:
+        primitives_.pop_back();
         break;
       case Kind::weights:
-        check_weights(o, weights_[o.record]);
+        check_weights(o, weights_.back());
+        weights_.pop_back();
         break;
+      case Kind::accessor: {
+        // Its array comes first in every exporter's output; a later one is checked at the end.
+        Accessor& a = accessors_.back();
+        if (!a.source.empty() && arrays_.count(a.source.substr(1)) != 0)
+          check_accessor(a);
+        else
+          later_accessors_.push_back(std::move(a));
+        accessors_.pop_back();
+        break;
+      }
       default:
         break;
     }
@@ -364,35 +384,37 @@ class Checker {
     return "<" + element + (id.empty() ? "" : " id=\"" + id + "\"") + " count=\"" + std::to_string(count) + "\">";
   }
 
-  // What assimp reserves before reading: 3 × count × offsets indices per <p>
-  // of <triangles>, 2 × count × offsets of <lines>, the <vcount> sum ×
-  // offsets of <polylist>, and count entries of <vcount>.
-  void check_primitive(const Open& o, const Primitive& p) const {
-    if (p.count == 0) return;  // assimp reads no index of it
-    const std::string element = declared(o.name, "", p.count);
-    if (o.kind == Kind::polylist && (p.vcount.present || !p.ps.empty()) && p.vcount.values < p.count)
-      fail(p.vcount.present ? p.vcount.pos : o.pos,
-           element + " declares " + std::to_string(p.count) + " polygons but its <vcount> holds " +
-               std::to_string(p.vcount.values) + " vertex counts");
-    for (const List& list : p.ps) {
-      Count need = 0;
-      std::string what;
-      if (o.kind == Kind::triangles) {
-        need = mul(mul(3, p.count), p.offsets);
-        what = std::to_string(p.count) + " triangles × 3 vertices";
-      } else if (o.kind == Kind::lines) {
-        need = mul(p.count, p.offsets);
-        what = std::to_string(p.count) + " lines × at least 1 vertex";
-      } else {
-        need = mul(p.vcount.sum, p.offsets);
-        what = "the " + std::to_string(p.vcount.sum) + " vertices its <vcount> counts";
-      }
-      if (need > list.values)
-        fail(list.pos, "<p> of " + element + other_line(o.pos, list.pos) + " holds " + std::to_string(list.values) +
-                           " indices; " + what + " × " + std::to_string(p.offsets) +
-                           (p.offsets == 1 ? " index offset need " : " index offsets need ") +
-                           (need == kSaturated ? "more than 2^64" : std::to_string(need)));
+  // What assimp reserves before reading a <p> (with the <input>s and the
+  // <vcount> read so far, as assimp reads them in document order):
+  // 3 × count × offsets indices for <triangles>, 2 × count × offsets for
+  // <lines>, the <vcount> sum × offsets for <polylist>; and count entries
+  // of <vcount>.
+  void check_p(const Primitive& p, const List& list) const {
+    if (p.count == 0 || p.kind == Kind::other_primitive) return;  // no size from `count`
+    check_vcount_entries(p, list.pos);
+    Count need = 0;
+    std::string what;
+    if (p.kind == Kind::triangles) {
+      need = mul(mul(3, p.count), p.offsets);
+      what = std::to_string(p.count) + " triangles × 3 vertices";
+    } else if (p.kind == Kind::lines) {
+      need = mul(p.count, p.offsets);
+      what = std::to_string(p.count) + " lines × at least 1 vertex";
+    } else {
+      need = mul(p.vcount.sum, p.offsets);
+      what = "the " + std::to_string(p.vcount.sum) + " vertices its <vcount> counts";
     }
+    if (need > list.values)
+      fail(list.pos, "<p> of " + declared(p.element, "", p.count) + other_line(p.pos, list.pos) + " holds " +
+                         std::to_string(list.values) + " indices; " + what + " × " + std::to_string(p.offsets) +
+                         (p.offsets == 1 ? " index offset need " : " index offsets need ") +
+                         (need == kSaturated ? "more than 2^64" : std::to_string(need)));
+  }
+
+  void check_vcount_entries(const Primitive& p, std::size_t pos) const {
+    if (p.kind != Kind::polylist || p.count == 0 || p.vcount.values >= p.count) return;
+    fail(pos, declared(p.element, "", p.count) + other_line(p.pos, pos) + " declares " + std::to_string(p.count) +
+                  " polygons but its <vcount> holds " + std::to_string(p.vcount.values) + " vertex counts");
   }
 
   // assimp sizes the per-vertex weight counts from `count` and the weights
@@ -414,20 +436,17 @@ class Checker {
 
   // An accessor reads `count` elements of `params` values each, `stride`
   // values apart from `offset`: the last one must lie inside its array.
-  void check_accessors() const {
-    for (const Accessor& a : accessors_) {
-      if (a.count == 0 || a.source.empty() || a.source.front() != '#') continue;
-      const auto array = arrays_.find(a.source.substr(1));
-      if (array == arrays_.end()) continue;  // an unresolved source is assimp's error
-      const Count end = add(add(a.offset, mul(a.count - 1, a.stride)), std::max<Count>(a.params, 1));
-      if (end > array->second.count)
-        fail(a.pos, "<accessor source=\"" + a.source + "\" count=\"" + std::to_string(a.count) + "\" stride=\"" +
-                        std::to_string(a.stride) + "\" offset=\"" + std::to_string(a.offset) + "\"> reads " +
-                        (end == kSaturated ? "more than 2^64" : std::to_string(end)) + " values but <" +
-                        array->second.element + " id=\"" + array->first + "\">" +
-                        other_line(array->second.pos, a.pos) + " declares " +
-                        std::to_string(array->second.count));
-    }
+  void check_accessor(const Accessor& a) const {
+    if (a.count == 0 || a.source.empty() || a.source.front() != '#') return;
+    const auto array = arrays_.find(a.source.substr(1));
+    if (array == arrays_.end()) return;  // an unresolved source is assimp's error
+    const Count end = add(add(a.offset, mul(a.count - 1, a.stride)), std::max<Count>(a.params, 1));
+    if (end > array->second.count)
+      fail(a.pos, "<accessor source=\"" + a.source + "\" count=\"" + std::to_string(a.count) + "\" stride=\"" +
+                      std::to_string(a.stride) + "\" offset=\"" + std::to_string(a.offset) + "\"> reads " +
+                      (end == kSaturated ? "more than 2^64" : std::to_string(end)) + " values but <" +
+                      array->second.element + " id=\"" + array->first + "\">" + other_line(array->second.pos, a.pos) +
+                      " declares " + std::to_string(array->second.count));
   }
 
   std::string_view text_;
@@ -435,7 +454,8 @@ class Checker {
   std::vector<Open> stack_;
   std::vector<Primitive> primitives_;
   std::vector<Weights> weights_;
-  std::vector<Accessor> accessors_;
+  std::vector<Accessor> accessors_;        // open ones
+  std::vector<Accessor> later_accessors_;  // closed before their array
   std::map<std::string, Array> arrays_;
 };
 

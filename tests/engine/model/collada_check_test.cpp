@@ -115,6 +115,11 @@ TEST(ColladaCheck, AccessorBeyondItsArrayIsRefused) {
                  "id=\"pa\"> (line 5) declares 12");
   expect_refused(replaced(kTetra, "count=\"4\" stride=\"3\"", "count=\"4\" stride=\"3\" offset=\"1\""), "6",
                  "reads 13 values");
+  // An accessor before its array is checked at the end.
+  const std::string array = "<float_array id=\"pa\" count=\"12\">0 0 0 0.1 0 0 0 0.1 0 0 0 0.1</float_array>";
+  expect_refused(replaced(replaced(replaced(kTetra, array, ""), "count=\"4\" stride=\"3\"", "count=\"5\" stride=\"3\""),
+                          "</technique_common>", "</technique_common>" + array),
+                 "6", "<accessor source=\"#pa\" count=\"5\" stride=\"3\" offset=\"0\"> reads 15 values");
   // Exactly the array: count 4 × stride 3 = 12 values.
   EXPECT_EQ(refusal(replaced(kTetra, "count=\"4\" stride=\"3\"", "count=\"2\" stride=\"3\" offset=\"6\"")), "");
 }
@@ -182,6 +187,21 @@ TEST(ColladaCheck, WellFormedVariantsPassAndLoad) {
 TEST(ColladaCheck, MalformedTagsAreRefused) {
   expect_refused(replaced(kTetra, "</triangles>", "</triangle>"), "8", "</triangle> does not close <triangles>");
   expect_refused(replaced(kTetra, "count=\"4\">", "count=4>"), "8", "the value of attribute 'count' is not quoted");
+}
+
+// kTetra's <instance_geometry> is 5 elements deep; `extra` nodes around its <node>.
+std::string nested(int extra) {
+  std::string open, close;
+  for (int i = 0; i < extra; ++i) {
+    open += "<node>";
+    close += "</node>";
+  }
+  return replaced(replaced(kTetra, "<node id=\"n\">", open + "<node id=\"n\">"), "</node>", "</node>" + close);
+}
+
+TEST(ColladaCheck, NestingIsBounded) {
+  EXPECT_EQ(refusal(nested(1019)), "");  // 1024 levels
+  expect_refused(nested(1020), "10", "<instance_geometry> is nested deeper than 1024 elements");
 }
 
 TEST(ColladaCheck, RecognisesColladaByNameOrRoot) {

@@ -22,7 +22,9 @@
 //    the pairs of its <v>;
 //  - <accessor> (`count`, `stride`, `offset`): its last element starts
 //    inside the array it reads.
-// It checks no more than that: the rest of the file is assimp's to judge.
+// What the check itself keeps grows with the nesting depth only (at most
+// 1024 elements deep; assimp reads scene nodes recursively). It checks no
+// more than that: the rest of the file is assimp's to judge.
 #pragma once
 
 #include <string>
