@@ -1,76 +1,234 @@
 #include "safeprio/control/pseudo_inverse.hpp"
 
-#include <Eigen/Householder>
-
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace safeprio::control {
+namespace {
+
+// The Householder reflector H = I − τ v vᵀ with v = [1; x[1..len)] that maps
+// x[0..len) to [β; 0]: x[1..len) is overwritten by v's tail, x[0] by β
+// (LAPACK's xLARFG). τ = 0 (H = I) when the tail is already zero.
+double make_reflector(double* x, int len) {
+  const double alpha = x[0];
+  double sigma = 0.0;
+  for (int i = 1; i < len; ++i) sigma += x[i] * x[i];
+  if (sigma == 0.0) return 0.0;
+  const double beta = -std::copysign(std::sqrt(alpha * alpha + sigma), alpha);
+  const double scale = 1.0 / (alpha - beta);
+  for (int i = 1; i < len; ++i) x[i] *= scale;
+  x[0] = beta;
+  return (beta - alpha) / beta;
+}
+
+// y[0..len) ← H y with H = I − τ v vᵀ, v = [1; v[1..len)].
+void apply_reflector(const double* v, double tau, double* y, int len) {
+  if (tau == 0.0) return;
+  double dot = y[0];
+  for (int i = 1; i < len; ++i) dot += v[i] * y[i];
+  dot *= tau;
+  y[0] -= dot;
+  for (int i = 1; i < len; ++i) y[i] -= dot * v[i];
+}
+
+// The columns of X (m × cols, column major, column i at x + i × stride)
+// that are not exactly zero, into `kept`; returns their count. M > 0 fixes m
+// at compile time, so the inner loops unroll for the common 3-row tasks.
+template <int M>
+int nonzero_columns(const double* x, Eigen::Index stride, int m_dynamic, int cols, int* kept) {
+  const int m = M > 0 ? M : m_dynamic;
+  int n = 0;
+  for (int i = 0; i < cols; ++i) {
+    const double* column = x + i * stride;
+    bool zero = true;
+    for (int j = 0; j < m; ++j) zero = zero && column[j] == 0.0;
+    if (!zero) kept[n++] = i;
+  }
+  return n;
+}
+
+// y = Xᵀ (X Xᵀ)⁻¹ b over the n kept columns (y zero elsewhere) when the
+// L D Lᵀ factors of X Xᵀ exist with D > 0 and the bound on κ(X)² is at most
+// `most_condition_squared`; false, y untouched, otherwise. m ≤ kMostRows.
+constexpr int kMostRows = PseudoInverseSolver::kMostNormalEquationRows;
+template <int M>
+bool normal_equations(const double* x, Eigen::Index stride, int m_dynamic, const int* kept, int n, const double* b,
+                      double most_condition_squared, Eigen::Ref<Eigen::VectorXd> y) {
+  const int m = M > 0 ? M : m_dynamic;
+  // G = X Xᵀ over the kept columns, lower triangle, in one pass over X.
+  double g[kMostRows][kMostRows] = {};
+  for (int i = 0; i < n; ++i) {
+    const double* column = x + kept[i] * stride;
+    for (int j = 0; j < m; ++j)
+      for (int l = 0; l <= j; ++l) g[j][l] += column[j] * column[l];
+  }
+  double trace = 0.0;
+  for (int j = 0; j < m; ++j) trace += g[j][j];
+  // G = L D Lᵀ in place (L unit lower triangular, no square roots), det G =
+  // Π D_jj; one division per row, the rest multiplications by 1 / D_jj.
+  double det = 1.0, inv_d[kMostRows];
+  for (int j = 0; j < m; ++j) {
+    double d = g[j][j];
+    for (int k = 0; k < j; ++k) d -= g[j][k] * g[j][k] * g[k][k];
+    if (!(d > 0.0) || !std::isfinite(d)) return false;  // singular, indefinite by rounding, or NaN
+    det *= d;
+    g[j][j] = d;
+    inv_d[j] = 1.0 / d;
+    for (int i = j + 1; i < m; ++i) {
+      double s = g[i][j];
+      for (int k = 0; k < j; ++k) s -= g[i][k] * g[j][k] * g[k][k];
+      g[i][j] = s * inv_d[j];
+    }
+  }
+  // κ(X)² = λ_max / λ_min of G with λ_max ≤ tr G and, by the AM–GM
+  // inequality on the other m − 1 eigenvalues, λ_min ≥ det G / (tr G / (m − 1))^(m − 1).
+  if (m > 1) {
+    double bound = trace;
+    for (int k = 1; k < m; ++k) bound *= trace / (m - 1);
+    if (!(bound <= most_condition_squared * det)) return false;
+  }
+  // c = G⁻¹ b = L⁻ᵀ D⁻¹ L⁻¹ b, then y = Xᵀ c on the kept columns.
+  double c[kMostRows];
+  for (int j = 0; j < m; ++j) {
+    double s = b[j];
+    for (int k = 0; k < j; ++k) s -= g[j][k] * c[k];
+    c[j] = s;
+  }
+  for (int j = m - 1; j >= 0; --j) {
+    double s = c[j] * inv_d[j];
+    for (int k = j + 1; k < m; ++k) s -= g[k][j] * c[k];
+    c[j] = s;
+  }
+  y.setZero();
+  for (int i = 0; i < n; ++i) {
+    const double* column = x + kept[i] * stride;
+    double s = 0.0;
+    for (int j = 0; j < m; ++j) s += column[j] * c[j];
+    y(kept[i]) = s;
+  }
+  return true;
+}
+
+}  // namespace
 
 PseudoInverseSolver::PseudoInverseSolver(int rows, int cols, double relative_tolerance)
-    : rows_(rows),
-      cols_(cols),
-      qr_(cols > 0 ? cols : 1, rows > 0 ? rows : 1),
-      c_(rows > 0 ? rows : 1),
-      w_(rows > 0 ? rows : 1, std::max(1, std::min(rows, cols))),
-      w_tau_(std::max(1, std::min(rows, cols))),
-      z_(cols > 0 ? cols : 1) {
+    : rows_(rows), cols_(cols), tolerance_(relative_tolerance) {
   if (rows < 1 || cols < 1)
     throw std::invalid_argument("pseudo-inverse: the system must be at least 1 x 1, got " + std::to_string(rows) +
                                 " x " + std::to_string(cols));
   if (!(relative_tolerance > 0.0) || !(relative_tolerance < 1.0))
     throw std::invalid_argument("pseudo-inverse: tolerance must be in (0, 1), got " + std::to_string(relative_tolerance));
-  qr_.setThreshold(relative_tolerance);
+  a_.resize(cols, rows);
+  tau_.resize(std::min(rows, cols));
+  perm_.resize(static_cast<std::size_t>(rows));
+  kept_.resize(static_cast<std::size_t>(cols));
+  c_.resize(rows);
+  w_.resize(rows, std::min(rows, cols));
+  z_.resize(cols);
 }
 
 int PseudoInverseSolver::solve(const Eigen::Ref<const Eigen::MatrixXd>& X, const Eigen::VectorXd& b,
                                Eigen::Ref<Eigen::VectorXd> y) {
   eigen_assert(X.rows() == rows_ && X.cols() == cols_ && b.size() == rows_ && y.size() == cols_);
-  qr_.compute(X.transpose());  // copies Xᵀ into the decomposition's own storage
-  const int r = static_cast<int>(qr_.rank());
-  if (r == 0) {
+  // Columns of X that are exactly zero (the joints a Jacobian's point does
+  // not depend on) get y = 0 in the minimum-norm solution and add exact zeros
+  // to every sum below: the system is solved on the others only. X is column
+  // major, so column i is the m doubles at x + i × stride.
+  const int m = rows_;
+  const double* x = X.data();
+  const Eigen::Index stride = X.outerStride();
+  int* kept = kept_.data();
+  const int n = m == 3 ? nonzero_columns<3>(x, stride, m, cols_, kept) : nonzero_columns<0>(x, stride, m, cols_, kept);
+  if (m <= kMostNormalEquationRows && n >= m) {
+    const double c2 = kMostNormalEquationConditionSquared;
+    if (m == 3 ? normal_equations<3>(x, stride, m, kept, n, b.data(), c2, y)
+               : normal_equations<0>(x, stride, m, kept, n, b.data(), c2, y))
+      return m;
+  }
+
+  double* a = a_.data();  // column j of A = Xᵀ is row j of X (kept columns), n × m
+  for (int i = 0; i < n; ++i) {
+    const double* column = x + kept[i] * stride;
+    for (int j = 0; j < m; ++j) a[j * n + i] = column[j];
+  }
+  for (int j = 0; j < m; ++j) perm_[static_cast<std::size_t>(j)] = j;
+
+  // Xᵀ P = Q R, one reflector per accepted pivot.
+  int rank = 0;
+  double largest_pivot = 0.0;
+  const int steps = std::min(m, n);
+  for (int k = 0; k < steps; ++k) {
+    int pivot = k;
+    double pivot_sq = -1.0;
+    for (int j = k; j < m; ++j) {
+      const double* column = a + j * n;
+      double sq = 0.0;
+      for (int i = k; i < n; ++i) sq += column[i] * column[i];
+      if (!std::isfinite(sq)) {  // NaN or overflow in X: no meaningful X⁺
+        y.setConstant(std::numeric_limits<double>::quiet_NaN());
+        return 0;
+      }
+      if (sq > pivot_sq) {
+        pivot_sq = sq;
+        pivot = j;
+      }
+    }
+    const double pivot_norm = std::sqrt(pivot_sq);
+    if (k == 0) largest_pivot = pivot_norm;
+    if (!(pivot_norm > tolerance_ * largest_pivot)) break;  // also X = 0: rank 0
+    if (pivot != k) {
+      std::swap_ranges(a + k * n, a + (k + 1) * n, a + pivot * n);
+      std::swap(perm_[static_cast<std::size_t>(k)], perm_[static_cast<std::size_t>(pivot)]);
+    }
+    double* column = a + k * n;
+    tau_(k) = make_reflector(column + k, n - k);
+    for (int j = k + 1; j < m; ++j) apply_reflector(column + k, tau_(k), a + j * n + k, n - k);
+    rank = k + 1;
+  }
+  if (rank == 0) {
     y.setZero();
     return 0;
   }
-  // Xᵀ P = Q R, so X y = b reads Rᵀ (Qᵀ y) = Pᵀ b; column k of P is e_{indices(k)}.
-  const auto& indices = qr_.colsPermutation().indices();
-  for (int k = 0; k < rows_; ++k) c_(k) = b(indices(k));
-  const Eigen::MatrixXd& qr = qr_.matrixQR();
-  auto W = w_.leftCols(r);
-  for (int k = 0; k < r; ++k)
-    for (int i = 0; i < rows_; ++i) W(i, k) = i >= k ? qr(k, i) : 0.0;
 
-  if (r == rows_) {
+  // X y = b reads W (Q₁ᵀ y) = Pᵀ b with W = R₁ᵀ, W(j, k) = R(k, j) = a[j n + k].
+  double* c = c_.data();
+  for (int j = 0; j < m; ++j) c[j] = b(perm_[static_cast<std::size_t>(j)]);
+  const int r = rank;
+  if (r == m) {
     // Full row rank: W is square and lower triangular, the system exact.
-    W.triangularView<Eigen::Lower>().solveInPlace(c_);
-  } else {
-    // W (rows × r) has more rows than columns: least squares by Householder
-    // QR in place. The workspace is one scalar per column being updated.
-    double workspace = 0.0;
-    for (int k = 0; k < r; ++k) {
-      const int remaining = rows_ - k;
-      double beta = 0.0;
-      W.col(k).tail(remaining).makeHouseholderInPlace(w_tau_(k), beta);
-      W(k, k) = beta;
-      const auto essential = W.col(k).tail(remaining - 1);
-      for (int j = k + 1; j < r; ++j)
-        W.col(j).tail(remaining).applyHouseholderOnTheLeft(essential, w_tau_(k), &workspace);
-      c_.tail(remaining).applyHouseholderOnTheLeft(essential, w_tau_(k), &workspace);
+    for (int j = 0; j < m; ++j) {
+      double s = c[j];
+      for (int k = 0; k < j; ++k) s -= a[j * n + k] * c[k];
+      c[j] = s / a[j * n + j];
     }
-    W.topRows(r).triangularView<Eigen::Upper>().solveInPlace(c_.head(r));
+  } else {
+    // W (m × r) has more rows than columns: least squares by Householder QR
+    // of W in place, then the r × r upper-triangular solve.
+    double* w = w_.data();
+    for (int k = 0; k < r; ++k)
+      for (int j = 0; j < m; ++j) w[k * m + j] = j >= k ? a[j * n + k] : 0.0;
+    for (int k = 0; k < r; ++k) {
+      double* column = w + k * m + k;
+      const double tau = make_reflector(column, m - k);
+      for (int j = k + 1; j < r; ++j) apply_reflector(column, tau, w + j * m + k, m - k);
+      apply_reflector(column, tau, c + k, m - k);
+    }
+    for (int k = r - 1; k >= 0; --k) {
+      double s = c[k];
+      for (int j = k + 1; j < r; ++j) s -= w[j * m + k] * c[j];
+      c[k] = s / w[k * m + k];
+    }
   }
-  // y = Q [w; 0] = H_0 H_1 … H_{p-1} [w; 0], applied reflector by reflector on
-  // column segments (HouseholderSequence on a Ref destination allocates).
-  z_.setZero();
-  z_.head(r) = c_.head(r);
-  const Eigen::VectorXd& h = qr_.hCoeffs();
-  double workspace = 0.0;
-  for (Eigen::Index k = h.size() - 1; k >= 0; --k) {
-    const Eigen::Index remaining = cols_ - k;
-    z_.tail(remaining).applyHouseholderOnTheLeft(qr.col(k).tail(remaining - 1), h(k), &workspace);
-  }
-  y = z_;
+  // y = Q₁ c = H₀ H₁ … H_{r−1} [c; 0], scattered to the kept columns.
+  double* z = z_.data();
+  for (int i = 0; i < n; ++i) z[i] = i < r ? c[i] : 0.0;
+  for (int k = r - 1; k >= 0; --k) apply_reflector(a + k * n + k, tau_(k), z + k, n - k);
+  y.setZero();
+  for (int i = 0; i < n; ++i) y(kept[i]) = z[i];
   return r;
 }
 

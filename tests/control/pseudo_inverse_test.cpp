@@ -7,6 +7,7 @@
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 
 namespace safeprio::control {
@@ -112,6 +113,38 @@ TEST(PseudoInverse, ZeroMatrixGivesZero) {
   Eigen::VectorXd y = Eigen::VectorXd::Ones(7);
   EXPECT_EQ(solver.solve(Eigen::MatrixXd::Zero(3, 7), Eigen::Vector3d(1, 2, 3), y), 0);
   EXPECT_EQ(y.norm(), 0.0);
+}
+
+TEST(PseudoInverse, NonFiniteMatrixGivesNaNNotASilentZero) {
+  PseudoInverseSolver solver(3, 7, 1e-10);
+  Eigen::MatrixXd X = Eigen::MatrixXd::Ones(3, 7);
+  Eigen::VectorXd y(7);
+  for (double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(), 1e300}) {
+    X(1, 4) = bad;  // 1e300 overflows the squared column norm
+    y.setZero();
+    EXPECT_EQ(solver.solve(X, Eigen::Vector3d(1, 2, 3), y), 0);
+    EXPECT_TRUE(y.array().isNaN().all()) << bad;
+  }
+}
+
+TEST(PseudoInverse, RankDeficientRowsMatchTheSvdPseudoInverseAtEveryPivotOrder) {
+  // Rank-2 systems whose dependent row sits first, in the middle or last, so
+  // the pivoting has to move it and the least-squares branch sees every
+  // permutation; compared with an SVD-built X⁺.
+  std::mt19937 gen(21);
+  PseudoInverseSolver solver(3, 17, 1e-10);
+  for (int dependent = 0; dependent < 3; ++dependent) {
+    Eigen::MatrixXd X = randn(gen, 3, 17);
+    X.row(dependent) = 0.7 * X.row((dependent + 1) % 3) - 1.3 * X.row((dependent + 2) % 3);
+    const Eigen::VectorXd b = randn(gen, 3, 1);
+    Eigen::VectorXd y(17);
+    ASSERT_EQ(solver.solve(X, b, y), 2);
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(X, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    Eigen::VectorXd inv = svd.singularValues();
+    for (Eigen::Index i = 0; i < inv.size(); ++i) inv(i) = inv(i) > 1e-10 * inv(0) ? 1.0 / inv(i) : 0.0;
+    const Eigen::VectorXd reference = svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose() * b;
+    EXPECT_LT((y - reference).norm(), 1e-12 * (1.0 + reference.norm())) << "dependent row " << dependent;
+  }
 }
 
 TEST(PseudoInverse, RejectsBadSizesAndTolerances) {

@@ -1,6 +1,10 @@
 #include "safeprio/engine/model/rigid_body_dynamics.hpp"
 
+#include "safeprio/engine/model/sin_cos.hpp"
+
 #include <Eigen/Geometry>
+
+#include <cmath>
 
 namespace safeprio::engine {
 namespace {
@@ -15,6 +19,8 @@ void newton_euler(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::V
                   const Eigen::VectorXd* qdd, Eigen::VectorXd& tau) {
   const int n = model.dof();
   auto& bodies = ws.bodies;
+  BodyState base;  // the fixed base: at rest, at its pose (all accelerations zero)
+  base.origin_m = model.base_pose().translation_m;
   for (int i = 0; i < n; ++i) {
     BodyState& s = bodies[static_cast<std::size_t>(i)];
     if (qdd == nullptr) {
@@ -23,23 +29,18 @@ void newton_euler(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::V
     } else {
       const Body& body = model.body(i);
       const double qddi = (*qdd)[i];
-      Eigen::Vector3d alpha_p = Eigen::Vector3d::Zero(), accel_p = Eigen::Vector3d::Zero();
-      Eigen::Vector3d omega_p = Eigen::Vector3d::Zero(), origin_p = model.base_pose().translation_m;
-      if (body.parent >= 0) {
-        const BodyState& p = bodies[static_cast<std::size_t>(body.parent)];
-        alpha_p = p.alpha;
-        accel_p = p.accel;
-        omega_p = p.omega_radps;
-        origin_p = p.origin_m;
-      }
-      const Eigen::Vector3d r = s.origin_m - origin_p;
-      const Eigen::Vector3d zqd = s.axis * ws.qd[i];
-      s.accel = accel_p + alpha_p.cross(r) + omega_p.cross(omega_p.cross(r));
+      const BodyState& p = body.parent >= 0 ? bodies[static_cast<std::size_t>(body.parent)] : base;
+      // The accelerations are forward_kinematics' velocity-product terms
+      // (q̈ = 0) plus what q̈ adds, which propagates without the velocity
+      // products: δα = δα_p + z q̈ (revolute), δa = δa_p + δα_p × r (+ z q̈, prismatic).
+      const Eigen::Vector3d delta_alpha_p = p.alpha - p.alpha_bias, delta_accel_p = p.accel - p.accel_bias;
+      const Eigen::Vector3d r = s.origin_m - p.origin_m;
+      s.accel = s.accel_bias + delta_accel_p + delta_alpha_p.cross(r);
       if (body.type == JointType::kRevolute) {
-        s.alpha = alpha_p + omega_p.cross(zqd) + s.axis * qddi;
+        s.alpha = s.alpha_bias + delta_alpha_p + s.axis * qddi;
       } else {
-        s.alpha = alpha_p;
-        s.accel += 2.0 * omega_p.cross(zqd) + s.axis * qddi;
+        s.alpha = s.alpha_bias + delta_alpha_p;
+        s.accel += s.axis * qddi;
       }
     }
     s.force.setZero();
@@ -54,7 +55,13 @@ void newton_euler(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::V
         s.accel + s.alpha.cross(rc) + s.omega_radps.cross(s.omega_radps.cross(rc)) - gravity;
     const Eigen::Vector3d f = m * accel_com;
     s.force += f;
-    s.moment += s.inertia_world * s.alpha + s.omega_radps.cross(s.inertia_world * s.omega_radps) + rc.cross(f);
+    // I ω̇ + ω × I ω with I = R I_b Rᵀ, evaluated in the body frame (cheaper
+    // than forming I): R (I_b ω̇_b + ω_b × I_b ω_b).
+    const Eigen::Matrix3d& inertia = body.mass.inertia_kgm2;
+    const Eigen::Vector3d alpha_body = s.rotation.transpose() * s.alpha;
+    const Eigen::Vector3d omega_body = s.rotation.transpose() * s.omega_radps;
+    const Eigen::Vector3d euler_body = inertia * alpha_body + omega_body.cross(inertia * omega_body);
+    s.moment += s.rotation * euler_body + rc.cross(f);
     tau[i] = body.type == JointType::kRevolute ? s.axis.dot(s.moment) : s.axis.dot(s.force);
     if (body.parent >= 0) {
       BodyState& p = bodies[static_cast<std::size_t>(body.parent)];
@@ -67,40 +74,51 @@ void newton_euler(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::V
 }  // namespace
 
 DynamicsWorkspace::DynamicsWorkspace(const RobotModel& model)
-    : bodies(static_cast<std::size_t>(model.dof())),
+    : joints(static_cast<std::size_t>(model.dof())),
+      bodies(static_cast<std::size_t>(model.dof())),
       q(Eigen::VectorXd::Zero(model.dof())),
-      qd(Eigen::VectorXd::Zero(model.dof())) {}
+      qd(Eigen::VectorXd::Zero(model.dof())) {
+  for (int i = 0; i < model.dof(); ++i) {
+    const Body& body = model.body(i);
+    JointKinematics& j = joints[static_cast<std::size_t>(i)];
+    Eigen::Matrix3d k;
+    k << 0.0, -body.axis.z(), body.axis.y(), body.axis.z(), 0.0, -body.axis.x(), -body.axis.y(), body.axis.x(), 0.0;
+    j.rotation_in_parent = body.rotation_in_parent;
+    j.rotation_k = body.rotation_in_parent * k;
+    j.rotation_k2 = j.rotation_k * k;
+    j.axis_in_parent = body.rotation_in_parent * body.axis;
+  }
+}
 
 void forward_kinematics(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::VectorXd& q,
                         const Eigen::VectorXd& qd) {
   ws.q = q;
   ws.qd = qd;
   ws.base_pose = model.base_pose();
+  // The fixed base as the parent of the root bodies: at rest, at its pose.
+  BodyState base;
+  base.rotation = model.base_pose().rotation;
+  base.origin_m = model.base_pose().translation_m;
   const int n = model.dof();
   for (int i = 0; i < n; ++i) {
     const Body& body = model.body(i);
     BodyState& s = ws.bodies[static_cast<std::size_t>(i)];
-    Eigen::Matrix3d rotation_p = model.base_pose().rotation;
-    Eigen::Vector3d origin_p = model.base_pose().translation_m, omega_p = Eigen::Vector3d::Zero(),
-                    velocity_p = Eigen::Vector3d::Zero(), alpha_p = Eigen::Vector3d::Zero(),
-                    accel_p = Eigen::Vector3d::Zero();
-    if (body.parent >= 0) {
-      const BodyState& p = ws.bodies[static_cast<std::size_t>(body.parent)];
-      rotation_p = p.rotation;
-      origin_p = p.origin_m;
-      omega_p = p.omega_radps;
-      velocity_p = p.velocity_mps;
-      alpha_p = p.alpha_bias;
-      accel_p = p.accel_bias;
-    }
-    const Eigen::Matrix3d rotation_tree = rotation_p * body.rotation_in_parent;
-    s.axis = rotation_tree * body.axis;  // the joint motion leaves its own axis fixed
+    const BodyState& p = body.parent >= 0 ? ws.bodies[static_cast<std::size_t>(body.parent)] : base;
+    const Eigen::Matrix3d& rotation_p = p.rotation;
+    const Eigen::Vector3d &origin_p = p.origin_m, &omega_p = p.omega_radps, &velocity_p = p.velocity_mps,
+                          &alpha_p = p.alpha_bias, &accel_p = p.accel_bias;
+    const JointKinematics& joint = ws.joints[static_cast<std::size_t>(i)];
+    s.axis = rotation_p * joint.axis_in_parent;  // the joint motion leaves its own axis fixed
     Eigen::Vector3d r = rotation_p * body.origin_in_parent_m;
     const Eigen::Vector3d zqd = s.axis * qd[i];
     if (body.type == JointType::kRevolute) {
-      s.rotation = rotation_tree * Eigen::AngleAxisd(q[i], body.axis).toRotationMatrix();
+      double sin_q, cos_q;
+      sin_cos(q[i], sin_q, cos_q);
+      const Eigen::Matrix3d in_parent =
+          joint.rotation_in_parent + sin_q * joint.rotation_k + (1.0 - cos_q) * joint.rotation_k2;
+      s.rotation.noalias() = rotation_p * in_parent;
     } else {
-      s.rotation = rotation_tree;
+      s.rotation.noalias() = rotation_p * joint.rotation_in_parent;
       r += s.axis * q[i];
     }
     s.origin_m = origin_p + r;
@@ -117,7 +135,6 @@ void forward_kinematics(const RobotModel& model, DynamicsWorkspace& ws, const Ei
       s.accel_bias += 2.0 * omega_p.cross(zqd);
     }
     s.com_m = s.origin_m + s.rotation * body.mass.com_m;
-    s.inertia_world = s.rotation * body.mass.inertia_kgm2 * s.rotation.transpose();
   }
 }
 
@@ -131,7 +148,8 @@ void mass_matrix(const RobotModel& model, DynamicsWorkspace& ws, Eigen::MatrixXd
     const double m = model.body(i).mass.mass_kg;
     s.composite_mass = m;
     s.composite_first_moment = m * s.com_m;
-    s.composite_inertia_origin = s.inertia_world + point_mass_inertia(m, s.com_m);
+    s.composite_inertia_origin =
+        s.rotation * model.body(i).mass.inertia_kgm2 * s.rotation.transpose() + point_mass_inertia(m, s.com_m);
   }
   for (int i = n - 1; i >= 0; --i) {
     const int parent = model.body(i).parent;
@@ -266,9 +284,11 @@ double total_energy(const RobotModel& model, const DynamicsWorkspace& ws, const 
   double energy = 0.0;
   for (int i = 0; i < model.dof(); ++i) {
     const BodyState& s = ws.bodies[static_cast<std::size_t>(i)];
-    const double m = model.body(i).mass.mass_kg;
+    const Body& body = model.body(i);
+    const double m = body.mass.mass_kg;
     const Eigen::Vector3d v_com = s.velocity_mps + s.omega_radps.cross(s.com_m - s.origin_m);
-    energy += 0.5 * m * v_com.squaredNorm() + 0.5 * s.omega_radps.dot(s.inertia_world * s.omega_radps) -
+    const Eigen::Vector3d omega_body = s.rotation.transpose() * s.omega_radps;
+    energy += 0.5 * m * v_com.squaredNorm() + 0.5 * omega_body.dot(body.mass.inertia_kgm2 * omega_body) -
               m * gravity_mps2.dot(s.com_m);
   }
   return energy;

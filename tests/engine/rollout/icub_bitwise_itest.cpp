@@ -78,13 +78,17 @@ TEST(IcubBitwise, E2RolloutsAreTheRecordedOnes) {
   EXPECT_EQ(fixed.steps, 20000);
   if (!reference_platform()) GTEST_SKIP() << "recorded with GCC 12, x86-64, no FMA, Release";
   // Both feasible: every integral constraint is exactly 0 (the same digest);
-  // the distances and joint values are in the series.
-  EXPECT_EQ(optimized.fitness, -0x1.9026875bcfce3p-3);
+  // the distances and joint values are in the series. Re-recorded on
+  // 2026-12-21 when the step got faster by changing its arithmetic (the
+  // normal-equations pseudo-inverse, Rodrigues kinematics, the sin_cos of
+  // the joint angles, body-frame Newton–Euler): both fitnesses moved by one
+  // unit in the last place.
+  EXPECT_EQ(optimized.fitness, -0x1.9026875bcfce4p-3);
   EXPECT_EQ(optimized.constraints, 0x4080ad07535cbe63ULL);
-  EXPECT_EQ(optimized.series, 0x0b6b5755175f74d7ULL);
-  EXPECT_EQ(fixed.fitness, -0x1.a70476bb0d0f4p-3);
+  EXPECT_EQ(optimized.series, 0xf5bba6355be777d2ULL);
+  EXPECT_EQ(fixed.fitness, -0x1.a70476bb0d0f5p-3);
   EXPECT_EQ(fixed.constraints, 0x4080ad07535cbe63ULL);
-  EXPECT_EQ(fixed.series, 0x0992838d722d2edfULL);
+  EXPECT_EQ(fixed.series, 0x685be093a4a5bcf2ULL);
 }
 
 }  // namespace

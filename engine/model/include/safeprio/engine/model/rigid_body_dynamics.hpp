@@ -29,7 +29,6 @@ struct BodyState {
   Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();  ///< velocity of the origin
   Eigen::Vector3d alpha_bias = Eigen::Vector3d::Zero();    ///< angular acceleration at q̈ = 0
   Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();    ///< origin acceleration at q̈ = 0, no gravity
-  Eigen::Matrix3d inertia_world = Eigen::Matrix3d::Zero(); ///< about the COM, world axes
   // Recursion scratch (accelerations with q̈, forces, composite inertias).
   Eigen::Vector3d alpha = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel = Eigen::Vector3d::Zero();
@@ -40,9 +39,21 @@ struct BodyState {
   Eigen::Matrix3d composite_inertia_origin = Eigen::Matrix3d::Zero(); ///< about the world origin
 };
 
+/// A joint's motion in its parent's frame, for forward_kinematics: the
+/// body's rotation in its parent at q is R_ip Rot(a, q) = R_ip + sin q · R_ip K
+/// + (1 − cos q) · R_ip K² with K = [a]× (Rodrigues), so two constant products
+/// replace a 3 × 3 product and the axis-angle matrix at every step.
+struct JointKinematics {
+  Eigen::Matrix3d rotation_in_parent;       ///< R_ip
+  Eigen::Matrix3d rotation_k;               ///< R_ip K
+  Eigen::Matrix3d rotation_k2;              ///< R_ip K²
+  Eigen::Vector3d axis_in_parent;           ///< R_ip a
+};
+
 /// Per-worker scratch for one model.
 struct DynamicsWorkspace {
   explicit DynamicsWorkspace(const RobotModel& model);
+  std::vector<JointKinematics> joints;  ///< constants of the model's joints
   std::vector<BodyState> bodies;
   Eigen::VectorXd q, qd;  ///< the state forward_kinematics last saw
   Pose base_pose;         ///< the model's base pose forward_kinematics last saw
