@@ -64,4 +64,10 @@ CLI::Validator file_or_bundled(const std::string& kind, const std::string& exten
                         "FILE|NAME");
 }
 
+CLI::Option* add_scenario_argument(CLI::App& app, std::string& scenario, const std::string& description) {
+  return app.add_option("scenario", scenario, description)
+      ->required()
+      ->transform(file_or_bundled("scenarios", ".yaml"));
+}
+
 }  // namespace safeprio::cli

@@ -21,6 +21,9 @@ std::filesystem::path data_dir(std::string* why = nullptr);
 /// (or DATA/<kind>/NAME). E.g. `safeprio optimize rb1` runs
 /// share/safeprio/scenarios/rb1.yaml. Fails naming both places looked at.
 CLI::Validator file_or_bundled(const std::string& kind, const std::string& extension);
+/// A subcommand's required positional "scenario" argument into `scenario`: a
+/// scenario file, or a bundled scenario's name (file_or_bundled("scenarios", ".yaml")).
+CLI::Option* add_scenario_argument(CLI::App& app, std::string& scenario, const std::string& description);
 /// The same resolution outside option parsing: a bare NAME that resolves to
 /// nothing throws std::invalid_argument; a path (or NAME<extension>) that is
 /// no file is returned unchanged for its reader to report.

@@ -167,9 +167,7 @@ int run_optimize_mpi(const OptimizeOptions& o) {
 
 RunFunction setup_optimize(CLI::App& app) {
   auto o = std::make_shared<OptimizeOptions>();
-  app.add_option("scenario", o->scenario, "Scenario file (YAML) or bundled scenario name (rb1, rb2)")
-      ->required()
-      ->transform(file_or_bundled("scenarios", ".yaml"));
+  add_scenario_argument(app, o->scenario, "Scenario file (YAML) or bundled scenario name (rb1, rb2)");
   app.add_option("--algo", o->algo, "Optimizer by registry name (default: the scenario's)");
   app.add_option("--budget", o->budget, "Evaluations per repetition (default: the scenario's)")
       ->check(positive_integer());

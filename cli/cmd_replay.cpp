@@ -54,9 +54,7 @@ int run_replay(const ReplayOptions& o) {
 
 RunFunction setup_replay(CLI::App& app) {
   auto o = std::make_shared<ReplayOptions>();
-  app.add_option("scenario", o->scenario, "Scenario file (YAML) or bundled scenario name")
-      ->required()
-      ->transform(file_or_bundled("scenarios", ".yaml"));
+  add_scenario_argument(app, o->scenario, "Scenario file (YAML) or bundled scenario name");
   app.add_option("--result", o->result, "result.json of a run")->required()->check(CLI::ExistingFile);
   return [o] { return run_replay(*o); };
 }

@@ -43,9 +43,7 @@ int run_simulate(const SimulateOptions& o) {
 
 RunFunction setup_simulate(CLI::App& app) {
   auto o = std::make_shared<SimulateOptions>();
-  app.add_option("scenario", o->scenario, "Scenario file (YAML) or bundled scenario name")
-      ->required()
-      ->transform(file_or_bundled("scenarios", ".yaml"));
+  add_scenario_argument(app, o->scenario, "Scenario file (YAML) or bundled scenario name");
   auto* params = app.add_option("--params", o->params, "Priority parameters v1,v2,... (task-major)")->delimiter(',');
   auto* result = app.add_option("--result", o->result, "Take best_params from a result.json")->check(CLI::ExistingFile);
   params->excludes(result);

@@ -82,9 +82,7 @@ int run_validate(const ValidateOptions& o) {
 
 RunFunction setup_validate(CLI::App& app) {
   auto o = std::make_shared<ValidateOptions>();
-  app.add_option("scenario", o->scenario, "Scenario file (YAML) with a robustness section, or bundled scenario name")
-      ->required()
-      ->transform(file_or_bundled("scenarios", ".yaml"));
+  add_scenario_argument(app, o->scenario, "Scenario file (YAML) with a robustness section, or bundled scenario name");
   app.add_option("--result", o->result, "result.json of a run (its best_params are validated)")
       ->required()
       ->check(CLI::ExistingFile);

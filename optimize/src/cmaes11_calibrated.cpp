@@ -44,7 +44,7 @@
 #include "safeprio/optimize/cmaes11_calibrated.hpp"
 
 #include "builtin_optimizers.hpp"
-#include "optimizer_common.hpp"
+#include "cmaes11_family.hpp"
 #include "safeprio/optimize/random.hpp"
 
 #include <algorithm>
@@ -70,16 +70,10 @@ enum class Phase { kStart = 0, kCalibrating = 1, kMain = 2 };
 
 Cmaes11CalibrationParams Cmaes11CalibrationParams::from_settings(const OptimizerSettings& settings) {
   Cmaes11CalibrationParams p;
-  json own = json::object();
-  p.inner_options = json::object();
+  json own;
   const std::vector<std::string> keys = {"sigma0", "calibration_block", "feasible_target", "max_halvings",
                                          "f_target"};
-  for (const auto& [key, value] : settings.options.items()) {
-    if (std::find(keys.begin(), keys.end(), key) != keys.end())
-      own[key] = value;
-    else
-      p.inner_options[key] = value;  // checked by the inner (1+1)
-  }
+  detail::split_wrapper_options(settings.options, keys, own, p.inner_options);
   const detail::Options o(own, kName, keys);
   p.sigma0 = o.number("sigma0", p.sigma0);
   p.block = o.integer("calibration_block", p.block);
@@ -91,14 +85,7 @@ Cmaes11CalibrationParams Cmaes11CalibrationParams::from_settings(const Optimizer
   if (p.block < 1 || p.block > 1000000) fail("'calibration_block' must be an integer in [1, 1e6]");
   if (!(p.feasible_target > 0.0 && p.feasible_target <= 1.0)) fail("'feasible_target' must lie in (0, 1]");
   if (p.max_halvings < 0 || p.max_halvings > 60) fail("'max_halvings' must be an integer in [0, 60]");
-  // The inner method validates its keys now, so that bad options fail at construction.
-  OptimizerSettings probe = settings;
-  probe.options = p.inner_options;
-  try {
-    (void)Cmaes11Params::from_settings(probe);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string(kName) + ": " + e.what());
-  }
+  (void)detail::inner_cmaes11_params(settings, p.inner_options, kName);
   return p;
 }
 
@@ -122,7 +109,7 @@ long Cmaes11CalibrationParams::feasible_needed() const {
 
 namespace {
 
-class Cmaes11Calibrated final : public Optimizer {
+class Cmaes11Calibrated final : public detail::Cmaes11FamilyOptimizer {
  public:
   explicit Cmaes11Calibrated(const OptimizerSettings& settings)
       : settings_(settings),
@@ -133,13 +120,11 @@ class Cmaes11Calibrated final : public Optimizer {
   }
 
   std::string name() const override { return kName; }
-  EvaluationMode evaluation_mode() const override { return EvaluationMode::kConstraintsFirst; }
-  bool needs_feasible_start() const override { return true; }
 
   std::vector<Eigen::VectorXd> ask() override;
   void tell(const std::vector<Eigen::VectorXd>& candidates, const std::vector<Evaluation>& evaluations) override;
   std::vector<std::string> stop() const override;
-  OptimizerResult result() const override { return detail::make_result(best_, counts_, iterations_, stop()); }
+  OptimizerResult result() const override { return record_.result(stop()); }
 
   std::vector<std::pair<std::string, double>> diagnostics() const override;
   Eigen::VectorXd mean() const override { return phase_ == Phase::kMain ? inner_->mean() : settings_.x0; }
@@ -168,14 +153,11 @@ class Cmaes11Calibrated final : public Optimizer {
   long block_feasible_ = 0;     // of the current block
   long block_infeasible_ = 0;   // of the current block
   long draws_ = 0;              // calibration samples drawn (the seed's generation index)
-  long main_start_ = 0;         // counts_.evaluations when the main run started
+  long main_start_ = 0;         // record_.counts.evaluations when the main run started
   Eigen::VectorXd main_x0_;     // where it started
-  long iterations_ = 0;
   bool pending_ = false;        // a start or calibration candidate awaits tell()
   std::vector<Eigen::VectorXd> candidate_;
-  detail::EvaluationCounts counts_;
-  detail::BestTracker best_;
-  Evaluation best_evaluation_;  // of best_.x() (told to the main run)
+  detail::WrapperRecord record_;  // its best_evaluation is told to the main run
   std::unique_ptr<Optimizer> inner_;
 
   Eigen::VectorXd z_;  // workspace
@@ -225,11 +207,11 @@ OptimizerSettings Cmaes11Calibrated::main_settings() const {
 
 void Cmaes11Calibrated::start_main() {
   phase_ = Phase::kMain;
-  main_start_ = counts_.evaluations;
-  main_x0_ = best_.x();
+  main_start_ = record_.counts.evaluations;
+  main_x0_ = record_.best.x();
   inner_ = make_optimizer(kInner, main_settings());
   const auto first = inner_->ask();  // the best feasible point, already evaluated
-  inner_->tell(first, {best_evaluation_});
+  inner_->tell(first, {record_.best_evaluation});
 }
 
 void Cmaes11Calibrated::tell(const std::vector<Eigen::VectorXd>& candidates,
@@ -250,9 +232,7 @@ void Cmaes11Calibrated::tell(const std::vector<Eigen::VectorXd>& candidates,
     if (!feasible) throw std::invalid_argument(std::string(kName) + ": the objective at the start x0 is not finite");
   }
   pending_ = false;
-  counts_.add(e, m());
-  ++iterations_;
-  if (best_.offer(candidates[0], e)) best_evaluation_ = e;
+  record_.add(candidates[0], e, m());
   if (phase_ == Phase::kStart) {
     phase_ = Phase::kCalibrating;
   } else if (phase_ == Phase::kCalibrating) {
@@ -261,9 +241,7 @@ void Cmaes11Calibrated::tell(const std::vector<Eigen::VectorXd>& candidates,
 }
 
 std::vector<std::string> Cmaes11Calibrated::stop() const {
-  std::vector<std::string> reasons;
-  if (counts_.evaluations >= settings_.max_evaluations) reasons.emplace_back("max_evaluations");
-  if (best_.feasible() && best_.f() <= p_.f_target) reasons.emplace_back("f_target");
+  std::vector<std::string> reasons = record_.stop(settings_.max_evaluations, p_.f_target);
   if (phase_ == Phase::kMain)
     for (const auto& reason : inner_->stop())
       if (reason != "max_evaluations") reasons.push_back(reason);
@@ -279,7 +257,8 @@ std::vector<std::pair<std::string, double>> Cmaes11Calibrated::diagnostics() con
   }
   d.emplace_back("calibrating", phase_ == Phase::kMain ? 0.0 : 1.0);
   d.emplace_back("calibration_halvings", static_cast<double>(halvings_));
-  d.emplace_back("calibration_evaluations", static_cast<double>(phase_ == Phase::kMain ? main_start_ : counts_.evaluations));
+  d.emplace_back("calibration_evaluations",
+                 static_cast<double>(phase_ == Phase::kMain ? main_start_ : record_.counts.evaluations));
   d.emplace_back("calibrated_sigma", phase_ == Phase::kMain ? sigma_ : std::numeric_limits<double>::quiet_NaN());
   return d;
 }
@@ -287,61 +266,49 @@ std::vector<std::pair<std::string, double>> Cmaes11Calibrated::diagnostics() con
 json Cmaes11Calibrated::state() const {
   using detail::double_to_json;
   using detail::vector_to_json;
-  return {{"method", kName},
-          {"n", settings_.x0.size()},
-          {"m", m()},
-          {"phase", static_cast<int>(phase_)},
-          {"sigma", double_to_json(sigma_)},
-          {"halvings", halvings_},
-          {"block_feasible", block_feasible_},
-          {"block_infeasible", block_infeasible_},
-          {"draws", draws_},
-          {"main_start", main_start_},
-          {"main_x0", phase_ == Phase::kMain ? vector_to_json(main_x0_) : json(nullptr)},
-          {"iterations", iterations_},
-          {"pending", pending_},
-          {"candidate", vector_to_json(candidate_[0])},
-          {"counts", counts_.to_json()},
-          {"best", best_.to_json()},
-          {"best_evaluation", detail::evaluation_to_json(best_evaluation_)},
-          {"inner", phase_ == Phase::kMain ? inner_->state() : json(nullptr)}};
+  json out = {{"phase", static_cast<int>(phase_)},
+              {"sigma", double_to_json(sigma_)},
+              {"halvings", halvings_},
+              {"block_feasible", block_feasible_},
+              {"block_infeasible", block_infeasible_},
+              {"draws", draws_},
+              {"main_start", main_start_},
+              {"main_x0", phase_ == Phase::kMain ? vector_to_json(main_x0_) : json(nullptr)},
+              {"pending", pending_},
+              {"candidate", vector_to_json(candidate_[0])},
+              {"inner", phase_ == Phase::kMain ? inner_->state() : json(nullptr)}};
+  record_.write_state(out, kName, settings_.x0.size(), m());
+  return out;
 }
 
 void Cmaes11Calibrated::set_state(const json& state) {
-  using detail::double_from_json;
-  using detail::vector_from_json;
   const std::string method(kName);
-  auto field = [&](const json& from, const char* key) -> const json& {
-    return detail::state_field(from, key, method);
-  };
+  auto field = [&](const char* key) -> const json& { return detail::state_field(state, key, method); };
   detail::check_state_header(state, method, settings_.x0.size(), m());
-  const int phase = field(state, "phase").get<int>();
+  const int phase = field("phase").get<int>();
   if (phase < 0 || phase > 2) throw std::invalid_argument(method + " set_state: 'phase' must be 0, 1 or 2");
-  const Eigen::VectorXd candidate = vector_from_json(field(state, "candidate"));
+  const Eigen::VectorXd candidate = detail::vector_from_json(field("candidate"));
   if (candidate.size() != settings_.x0.size())
     throw std::invalid_argument(method + " set_state: 'candidate' does not match the dimension");
   phase_ = static_cast<Phase>(phase);
-  sigma_ = double_from_json(field(state, "sigma"));
-  halvings_ = field(state, "halvings").get<long>();
-  block_feasible_ = field(state, "block_feasible").get<long>();
-  block_infeasible_ = field(state, "block_infeasible").get<long>();
-  draws_ = field(state, "draws").get<long>();
-  main_start_ = field(state, "main_start").get<long>();
-  iterations_ = field(state, "iterations").get<long>();
-  pending_ = field(state, "pending").get<bool>();
+  sigma_ = detail::double_from_json(field("sigma"));
+  halvings_ = field("halvings").get<long>();
+  block_feasible_ = field("block_feasible").get<long>();
+  block_infeasible_ = field("block_infeasible").get<long>();
+  draws_ = field("draws").get<long>();
+  main_start_ = field("main_start").get<long>();
+  pending_ = field("pending").get<bool>();
   candidate_[0] = candidate;
-  counts_ = detail::EvaluationCounts::from_json(field(state, "counts"));
-  best_.from_json(field(state, "best"));
-  best_evaluation_ = detail::evaluation_from_json(field(state, "best_evaluation"), method);
+  record_.read_state(state, method);
   if (main_start_ < 0 || main_start_ > settings_.max_evaluations)
     throw std::invalid_argument(method + " set_state: 'main_start' out of range");
   inner_.reset();
   if (phase_ == Phase::kMain) {
-    main_x0_ = vector_from_json(field(state, "main_x0"));
+    main_x0_ = detail::vector_from_json(field("main_x0"));
     if (main_x0_.size() != settings_.x0.size())
       throw std::invalid_argument(method + " set_state: 'main_x0' does not match the dimension");
     inner_ = make_optimizer(kInner, main_settings());
-    inner_->set_state(field(state, "inner"));
+    inner_->set_state(field("inner"));
   }
 }
 

@@ -1,7 +1,7 @@
 #include "safeprio/optimize/cmaes11_constrained.hpp"
 
 #include "builtin_optimizers.hpp"
-#include "optimizer_common.hpp"
+#include "cmaes11_family.hpp"
 #include "safeprio/optimize/random.hpp"
 
 #include <Eigen/SVD>
@@ -72,13 +72,11 @@ namespace {
 
 constexpr const char* kName = "cmaes11-constrained";
 
-class Cmaes11Constrained final : public Optimizer {
+class Cmaes11Constrained final : public detail::Cmaes11FamilyOptimizer {
  public:
   explicit Cmaes11Constrained(const OptimizerSettings& settings);
 
   std::string name() const override { return kName; }
-  EvaluationMode evaluation_mode() const override { return EvaluationMode::kConstraintsFirst; }
-  bool needs_feasible_start() const override { return true; }
 
   std::vector<Eigen::VectorXd> ask() override;
   void tell(const std::vector<Eigen::VectorXd>& candidates, const std::vector<Evaluation>& evaluations) override;

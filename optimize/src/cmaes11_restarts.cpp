@@ -29,7 +29,7 @@
 // The first local run is the plain (1+1) with the same seed: until the first
 // restart, both methods ask for bitwise the same points.
 #include "builtin_optimizers.hpp"
-#include "optimizer_common.hpp"
+#include "cmaes11_family.hpp"
 #include "safeprio/optimize/cmaes11_restarts.hpp"
 #include "safeprio/optimize/random.hpp"
 
@@ -61,27 +61,13 @@ Cmaes11RestartParams Cmaes11RestartParams::defaults(int n) {
 
 Cmaes11RestartParams Cmaes11RestartParams::from_settings(const OptimizerSettings& settings) {
   Cmaes11RestartParams p = defaults(static_cast<int>(settings.x0.size()));
-  json own = json::object();
-  p.inner_options = json::object();
-  for (const auto& [key, value] : settings.options.items()) {
-    if (key == "sigma0" || key == "small_sigma_factor" || key == "patience" || key == "tol_fun" ||
-        key == "f_target")
-      own[key] = value;
-    else
-      p.inner_options[key] = value;  // checked by the inner (1+1)
-  }
-  const detail::Options o(own, kName, {"sigma0", "small_sigma_factor", "patience", "tol_fun", "f_target"});
+  json own;
+  const std::vector<std::string> keys = {"sigma0", "small_sigma_factor", "patience", "tol_fun", "f_target"};
+  detail::split_wrapper_options(settings.options, keys, own, p.inner_options);
+  const detail::Options o(own, kName, keys);
   p.sigma0 = o.number("sigma0", p.sigma0);
   p.small_sigma_factor = o.number("small_sigma_factor", p.small_sigma_factor);
-  // The inner method validates its keys now, so that bad options fail at construction.
-  OptimizerSettings probe = settings;
-  probe.options = p.inner_options;
-  Cmaes11Params inner;
-  try {
-    inner = Cmaes11Params::from_settings(probe);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string(kName) + ": " + e.what());
-  }
+  const Cmaes11Params inner = detail::inner_cmaes11_params(settings, p.inner_options, kName);
   // A number (YAML scenarios hand every option over as a double) with an integer value.
   const double patience = o.number("patience", static_cast<double>(patience_for(inner.p_target)));
   if (!(patience >= 1.0 && patience <= 1e9 && patience == std::floor(patience)))
@@ -114,7 +100,7 @@ double Cmaes11RestartParams::restart_sigma(long restart) const {
 
 namespace {
 
-class Cmaes11Restarts final : public Optimizer {
+class Cmaes11Restarts final : public detail::Cmaes11FamilyOptimizer {
  public:
   explicit Cmaes11Restarts(const OptimizerSettings& settings)
       : settings_(settings),
@@ -123,15 +109,11 @@ class Cmaes11Restarts final : public Optimizer {
   }
 
   std::string name() const override { return kName; }
-  EvaluationMode evaluation_mode() const override { return EvaluationMode::kConstraintsFirst; }
-  bool needs_feasible_start() const override { return true; }
 
   std::vector<Eigen::VectorXd> ask() override { return inner_->ask(); }
   void tell(const std::vector<Eigen::VectorXd>& candidates, const std::vector<Evaluation>& evaluations) override;
   std::vector<std::string> stop() const override;
-  OptimizerResult result() const override {
-    return detail::make_result(best_, counts_, iterations_, stop());
-  }
+  OptimizerResult result() const override { return record_.result(stop()); }
 
   std::vector<std::pair<std::string, double>> diagnostics() const override {
     auto d = inner_->diagnostics();
@@ -161,14 +143,11 @@ class Cmaes11Restarts final : public Optimizer {
   std::unique_ptr<Optimizer> inner_;
   Eigen::VectorXd local_x0_;
   long restart_ = 0;            // index of the running local run
-  long local_start_ = 0;        // counts_.evaluations when it started
+  long local_start_ = 0;        // record_.counts.evaluations when it started
   long local_feasible_ = 0;     // feasible evaluations of the local run
   long local_best_at_ = 0;      // local_feasible_ at its last improvement
   double local_best_f_ = std::numeric_limits<double>::infinity();
-  long iterations_ = 0;
-  detail::EvaluationCounts counts_;
-  detail::BestTracker best_;
-  Evaluation best_evaluation_;  // of best_.x() (told to a restarted run)
+  detail::WrapperRecord record_;  // its best_evaluation is told to a restarted run
 };
 
 OptimizerSettings Cmaes11Restarts::local_settings(const Eigen::VectorXd& x0) const {
@@ -185,7 +164,7 @@ OptimizerSettings Cmaes11Restarts::local_settings(const Eigen::VectorXd& x0) con
 
 void Cmaes11Restarts::start_local(const Eigen::VectorXd& x0, const Evaluation* known) {
   local_x0_ = x0;
-  local_start_ = counts_.evaluations;
+  local_start_ = record_.counts.evaluations;
   local_feasible_ = 0;
   local_best_at_ = 0;
   inner_ = make_optimizer(kInner, local_settings(x0));
@@ -201,9 +180,7 @@ void Cmaes11Restarts::tell(const std::vector<Eigen::VectorXd>& candidates,
                            const std::vector<Evaluation>& evaluations) {
   inner_->tell(candidates, evaluations);  // validates; throws on an infeasible start
   const Evaluation& e = evaluations[0];
-  counts_.add(e, m());
-  ++iterations_;
-  if (best_.offer(candidates[0], e)) best_evaluation_ = e;
+  record_.add(candidates[0], e, m());
   if (e.feasible() && e.objective_evaluated) {
     ++local_feasible_;
     // (The first feasible sample of a run always improves on its +inf.)
@@ -213,9 +190,9 @@ void Cmaes11Restarts::tell(const std::vector<Eigen::VectorXd>& candidates,
       local_best_at_ = local_feasible_;
     }
   }
-  if (counts_.evaluations < settings_.max_evaluations && local_stagnated() && best_.feasible()) {
+  if (record_.counts.evaluations < settings_.max_evaluations && local_stagnated() && record_.best.feasible()) {
     ++restart_;
-    start_local(best_.x(), &best_evaluation_);
+    start_local(record_.best.x(), &record_.best_evaluation);
   }
 }
 
@@ -227,56 +204,41 @@ bool Cmaes11Restarts::local_stagnated() const {
 }
 
 std::vector<std::string> Cmaes11Restarts::stop() const {
-  std::vector<std::string> reasons;
-  if (counts_.evaluations >= settings_.max_evaluations) reasons.emplace_back("max_evaluations");
-  if (best_.feasible() && best_.f() <= p_.f_target) reasons.emplace_back("f_target");
-  return reasons;
+  return record_.stop(settings_.max_evaluations, p_.f_target);
 }
 
 json Cmaes11Restarts::state() const {
   using detail::double_to_json;
   using detail::vector_to_json;
-  return {{"method", kName},
-          {"n", settings_.x0.size()},
-          {"m", m()},
-          {"inner", inner_->state()},
-          {"local_x0", vector_to_json(local_x0_)},
-          {"restart", restart_},
-          {"local_start", local_start_},
-          {"local_feasible", local_feasible_},
-          {"local_best_at", local_best_at_},
-          {"local_best_f", double_to_json(local_best_f_)},
-          {"iterations", iterations_},
-          {"counts", counts_.to_json()},
-          {"best", best_.to_json()},
-          {"best_evaluation", detail::evaluation_to_json(best_evaluation_)}};
+  json out = {{"inner", inner_->state()},
+              {"local_x0", vector_to_json(local_x0_)},
+              {"restart", restart_},
+              {"local_start", local_start_},
+              {"local_feasible", local_feasible_},
+              {"local_best_at", local_best_at_},
+              {"local_best_f", double_to_json(local_best_f_)}};
+  record_.write_state(out, kName, settings_.x0.size(), m());
+  return out;
 }
 
 void Cmaes11Restarts::set_state(const json& state) {
-  using detail::double_from_json;
-  using detail::vector_from_json;
   const std::string method(kName);
-  auto field = [&](const json& from, const char* key) -> const json& {
-    return detail::state_field(from, key, method);
-  };
+  auto field = [&](const char* key) -> const json& { return detail::state_field(state, key, method); };
   detail::check_state_header(state, method, settings_.x0.size(), m());
-  const Eigen::VectorXd local_x0 = vector_from_json(field(state, "local_x0"));
+  const Eigen::VectorXd local_x0 = detail::vector_from_json(field("local_x0"));
   if (local_x0.size() != settings_.x0.size())
     throw std::invalid_argument(method + " set_state: 'local_x0' does not match the dimension");
-  restart_ = field(state, "restart").get<long>();
-  local_start_ = field(state, "local_start").get<long>();
+  restart_ = field("restart").get<long>();
+  local_start_ = field("local_start").get<long>();
   if (restart_ < 0 || local_start_ < 0 || local_start_ > settings_.max_evaluations)
     throw std::invalid_argument(method + " set_state: 'restart' or 'local_start' out of range");
   local_x0_ = local_x0;
   inner_ = make_optimizer(kInner, local_settings(local_x0_));
-  inner_->set_state(field(state, "inner"));
-  local_feasible_ = field(state, "local_feasible").get<long>();
-  local_best_at_ = field(state, "local_best_at").get<long>();
-  local_best_f_ = double_from_json(field(state, "local_best_f"));
-  iterations_ = field(state, "iterations").get<long>();
-  counts_ = detail::EvaluationCounts::from_json(field(state, "counts"));
-  best_.from_json(field(state, "best"));
-  best_evaluation_ = detail::evaluation_from_json(field(state, "best_evaluation"), method);
+  inner_->set_state(field("inner"));
+  local_feasible_ = field("local_feasible").get<long>();
+  local_best_at_ = field("local_best_at").get<long>();
+  local_best_f_ = detail::double_from_json(field("local_best_f"));
+  record_.read_state(state, method);
 }
 
 }  // namespace

@@ -7,7 +7,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <string>
 
 namespace safeprio::optimize {
@@ -62,63 +61,39 @@ double diagnostic(const Optimizer& o, const std::string& key) {
   return std::nan("");
 }
 
-struct Trace {
-  OptimizerResult result;
-  std::vector<Eigen::VectorXd> asked;
-  bool best_always_feasible = true;
+/// A testing::traced_run that also records the calibration's outcome (for kAlgo).
+struct Trace : testing::Trace {
   long calibration_evaluations = -1;  // when the calibration ended
   double calibrated_sigma = std::nan("");
   double halvings = 0;
 };
 
 Trace trace(const std::string& algo, const Problem& problem, const OptimizerSettings& s) {
-  auto opt = make_optimizer(algo, s);
   Trace t;
-  while (opt->stop().empty()) {
-    const auto x = opt->ask();
-    t.asked.push_back(x[0]);
-    opt->tell(x, {problem.evaluate(x[0], opt->evaluation_mode())});
-    const OptimizerResult r = opt->result();
-    if (!r.feasible || !problem.evaluate(r.x_best, EvaluationMode::kFull).feasible()) t.best_always_feasible = false;
-    if (algo == kAlgo && t.calibration_evaluations < 0 && diagnostic(*opt, "calibrating") == 0.0) {
-      t.calibration_evaluations = static_cast<long>(diagnostic(*opt, "calibration_evaluations"));
-      t.calibrated_sigma = diagnostic(*opt, "calibrated_sigma");
-      t.halvings = diagnostic(*opt, "calibration_halvings");
+  static_cast<testing::Trace&>(t) = testing::traced_run(algo, problem, s, [&](const Optimizer& opt) {
+    if (algo == kAlgo && t.calibration_evaluations < 0 && diagnostic(opt, "calibrating") == 0.0) {
+      t.calibration_evaluations = static_cast<long>(diagnostic(opt, "calibration_evaluations"));
+      t.calibrated_sigma = diagnostic(opt, "calibrated_sigma");
+      t.halvings = diagnostic(opt, "calibration_halvings");
     }
-  }
-  t.result = opt->result();
+  });
   return t;
 }
 
 TEST(Cmaes11Calibrated, IsRegisteredAndNeedsAFeasibleStartEvaluatedConstraintsFirst) {
-  const auto names = optimizer_names();
-  EXPECT_NE(std::find(names.begin(), names.end(), kAlgo), names.end());
-  const auto g09 = make_analytic_problem("g09");
-  auto opt = make_optimizer(kAlgo, testing::settings_for(*g09, 1, 100));
-  EXPECT_EQ(opt->name(), kAlgo);
-  EXPECT_TRUE(opt->needs_feasible_start());
-  EXPECT_EQ(opt->evaluation_mode(), EvaluationMode::kConstraintsFirst);
-  EXPECT_EQ(opt->ask()[0], testing::settings_for(*g09, 1, 100).x0);
+  EXPECT_EQ(testing::family_interface_mismatches(kAlgo), "");
 }
 
 TEST(Cmaes11Calibrated, RejectsAnInfeasibleStartAndBadOptions) {
+  EXPECT_FALSE(testing::infeasible_start_accepted(kAlgo));
   const auto g07 = make_analytic_problem("g07");
-  OptimizerSettings s = testing::settings_for(*g07, 1, 1000);
-  s.x0 = Eigen::VectorXd::Constant(10, 10.0);  // violates g07's constraints
-  auto opt = make_optimizer(kAlgo, s);
-  EXPECT_THROW(run(*opt, *g07), std::invalid_argument);
-  for (const nlohmann::json& bad :
-       {nlohmann::json{{"calibration_block", 0}}, nlohmann::json{{"calibration_block", 2.5}},
-        nlohmann::json{{"feasible_target", 0.0}}, nlohmann::json{{"feasible_target", 1.5}},
-        nlohmann::json{{"max_halvings", -1}}, nlohmann::json{{"sigma0", -1.0}}, nlohmann::json{{"beta", 2.0}},
-        nlohmann::json{{"no_such_key", 1.0}}}) {
-    try {
-      make_optimizer(kAlgo, testing::settings_for(*g07, 1, 1000, bad));
-      ADD_FAILURE() << "accepted " << bad.dump();
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::strstr(e.what(), kAlgo), nullptr) << e.what();
-    }
-  }
+  using nlohmann::json;
+  EXPECT_EQ(testing::bad_options_accepted(
+                kAlgo, *g07,
+                {json{{"calibration_block", 0}}, json{{"calibration_block", 2.5}}, json{{"feasible_target", 0.0}},
+                 json{{"feasible_target", 1.5}}, json{{"max_halvings", -1}}, json{{"sigma0", -1.0}},
+                 json{{"beta", 2.0}}, json{{"no_such_key", 1.0}}}),
+            "");
   EXPECT_NO_THROW(make_optimizer(kAlgo, testing::settings_for(*g07, 1, 1000, {{"beta", 0.01}, {"max_halvings", 4.0}})));
 }
 
@@ -269,36 +244,17 @@ TEST(Cmaes11Calibrated, CheckpointedRunEqualsUninterruptedRunBitwise) {
   // Checkpoints inside the calibration and inside the main run, once between
   // tell() and ask() and once between ask() and tell().
   const BallProblem ball(Eigen::VectorXd::Zero(6), 0.3);
-  const OptimizerSettings s = ball_settings(ball, 8, 600);
-  auto whole = make_optimizer(kAlgo, s);
-  const OptimizerResult r_whole = run(*whole, ball);
-  for (const int tells : {3, 200}) {
-    for (const bool mid_ask : {false, true}) {
-      auto first = make_optimizer(kAlgo, s);
-      for (int i = 0; i < tells; ++i) {
-        const auto x = first->ask();
-        first->tell(x, {ball.evaluate(x[0], EvaluationMode::kConstraintsFirst)});
-      }
-      EXPECT_EQ(diagnostic(*first, "calibrating"), tells == 3 ? 1.0 : 0.0);
-      if (mid_ask) first->ask();
-      const std::string checkpoint = first->state().dump();
-      auto resumed = make_optimizer(kAlgo, s);
-      resumed->set_state(nlohmann::json::parse(checkpoint));
-      EXPECT_EQ(resumed->state().dump(), checkpoint);
-      EXPECT_EQ(testing::result_bits(run(*resumed, ball)), testing::result_bits(r_whole));
-      EXPECT_EQ(resumed->state().dump(), whole->state().dump());
-    }
-  }
+  EXPECT_EQ(testing::checkpoint_mismatches(kAlgo, ball, ball_settings(ball, 8, 600), {3, 200},
+                                           [](const Optimizer& first, int tells) {
+                                             EXPECT_EQ(diagnostic(first, "calibrating"), tells == 3 ? 1.0 : 0.0);
+                                           }),
+            "");
 }
 
 TEST(Cmaes11Calibrated, SetStateRejectsAForeignState) {
+  EXPECT_EQ(testing::foreign_state_accepted(kAlgo, "cmaes11-constrained"), "");
   const auto g07 = make_analytic_problem("g07");
-  const auto g09 = make_analytic_problem("g09");
   auto a = make_optimizer(kAlgo, testing::settings_for(*g07, 1, 100));
-  auto b = make_optimizer(kAlgo, testing::settings_for(*g09, 1, 100));
-  auto c = make_optimizer("cmaes11-constrained", testing::settings_for(*g07, 1, 100));
-  EXPECT_THROW(b->set_state(a->state()), std::invalid_argument);
-  EXPECT_THROW(a->set_state(c->state()), std::invalid_argument);
   nlohmann::json broken = a->state();
   broken.erase("phase");
   EXPECT_THROW(a->set_state(broken), std::invalid_argument);

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdint>
-#include <cstring>
 #include <string>
 
 namespace safeprio::optimize {
@@ -15,55 +14,39 @@ namespace {
 
 constexpr const char* kAlgo = "cmaes11-restarts";
 
-/// Runs to the end, recording every told evaluation and the best after each tell.
-struct Trace {
-  OptimizerResult result;
-  std::vector<Eigen::VectorXd> asked;
-  bool best_always_feasible = true;
+double restarts_of(const Optimizer& opt) {
+  double restarts = 0;
+  for (const auto& [k, v] : opt.diagnostics())
+    if (k == "restarts") restarts = v;
+  return restarts;
+}
+
+/// A testing::traced_run that also records the most restarts seen.
+struct Trace : testing::Trace {
   long max_restarts = 0;
 };
 
 Trace trace(const std::string& algo, const Problem& problem, const OptimizerSettings& s) {
-  auto opt = make_optimizer(algo, s);
   Trace t;
-  while (opt->stop().empty()) {
-    const auto x = opt->ask();
-    t.asked.push_back(x[0]);
-    opt->tell(x, {problem.evaluate(x[0], opt->evaluation_mode())});
-    const OptimizerResult r = opt->result();
-    // Judged on the problem itself, not on the optimizer's own flag.
-    if (!r.feasible || !problem.evaluate(r.x_best, EvaluationMode::kFull).feasible()) t.best_always_feasible = false;
-    for (const auto& [k, v] : opt->diagnostics())
-      if (k == "restarts") t.max_restarts = std::max(t.max_restarts, static_cast<long>(v));
-  }
-  t.result = opt->result();
+  static_cast<testing::Trace&>(t) = testing::traced_run(algo, problem, s, [&t](const Optimizer& opt) {
+    t.max_restarts = std::max(t.max_restarts, static_cast<long>(restarts_of(opt)));
+  });
   return t;
 }
 
 TEST(Cmaes11Restarts, IsRegisteredAndNeedsConstraintsFirst) {
-  const auto g09 = make_analytic_problem("g09");
-  auto opt = make_optimizer(kAlgo, testing::settings_for(*g09, 1, 100));
-  EXPECT_EQ(opt->name(), kAlgo);
-  EXPECT_EQ(opt->evaluation_mode(), EvaluationMode::kConstraintsFirst);
-  EXPECT_EQ(opt->ask()[0], testing::settings_for(*g09, 1, 100).x0);
+  EXPECT_EQ(testing::family_interface_mismatches(kAlgo), "");
 }
 
 TEST(Cmaes11Restarts, RejectsAnInfeasibleStartAndBadOptions) {
+  EXPECT_FALSE(testing::infeasible_start_accepted(kAlgo));
   const auto g07 = make_analytic_problem("g07");
-  OptimizerSettings s = testing::settings_for(*g07, 1, 1000);
-  s.x0 = Eigen::VectorXd::Constant(10, 10.0);  // violates g07's constraints
-  auto opt = make_optimizer(kAlgo, s);
-  EXPECT_THROW(run(*opt, *g07), std::invalid_argument);
-  for (const nlohmann::json& bad : {nlohmann::json{{"patience", 0}}, nlohmann::json{{"patience", 2.5}},
-                                    nlohmann::json{{"small_sigma_factor", 1.0}}, nlohmann::json{{"sigma0", -1.0}},
-                                    nlohmann::json{{"beta", 2.0}}, nlohmann::json{{"no_such_key", 1.0}}}) {
-    try {
-      make_optimizer(kAlgo, testing::settings_for(*g07, 1, 1000, bad));
-      ADD_FAILURE() << "accepted " << bad.dump();
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::strstr(e.what(), kAlgo), nullptr) << e.what();
-    }
-  }
+  using nlohmann::json;
+  EXPECT_EQ(testing::bad_options_accepted(kAlgo, *g07,
+                                          {json{{"patience", 0}}, json{{"patience", 2.5}},
+                                           json{{"small_sigma_factor", 1.0}}, json{{"sigma0", -1.0}},
+                                           json{{"beta", 2.0}}, json{{"no_such_key", 1.0}}}),
+            "");
   // Inner (1+1) options pass through; a patience given as a double with an integer value is fine.
   EXPECT_NO_THROW(make_optimizer(kAlgo, testing::settings_for(*g07, 1, 1000, {{"beta", 0.01}, {"patience", 300.0}})));
 }
@@ -147,36 +130,15 @@ TEST(Cmaes11Restarts, CheckpointedRunEqualsUninterruptedRunBitwise) {
   // tell() and ask() and once between ask() and tell().
   const auto g10 = make_analytic_problem("g10");
   const OptimizerSettings s = testing::settings_for(*g10, 8, 2500, {{"patience", 2}});
-  auto whole = make_optimizer(kAlgo, s);
-  const OptimizerResult r_whole = run(*whole, *g10);
-  for (const bool mid_ask : {false, true}) {
-    auto first = make_optimizer(kAlgo, s);
-    for (int i = 0; i < 900; ++i) {
-      const auto x = first->ask();
-      first->tell(x, {g10->evaluate(x[0], EvaluationMode::kConstraintsFirst)});
-    }
-    double restarts = 0;
-    for (const auto& [k, v] : first->diagnostics())
-      if (k == "restarts") restarts = v;
-    EXPECT_GE(restarts, 1.0);
-    if (mid_ask) first->ask();
-    const std::string checkpoint = first->state().dump();
-    auto resumed = make_optimizer(kAlgo, s);
-    resumed->set_state(nlohmann::json::parse(checkpoint));
-    EXPECT_EQ(resumed->state().dump(), checkpoint);
-    EXPECT_EQ(testing::result_bits(run(*resumed, *g10)), testing::result_bits(r_whole));
-    EXPECT_EQ(resumed->state().dump(), whole->state().dump());
-  }
+  EXPECT_EQ(testing::checkpoint_mismatches(kAlgo, *g10, s, {900},
+                                           [](const Optimizer& first, int) { EXPECT_GE(restarts_of(first), 1.0); }),
+            "");
 }
 
 TEST(Cmaes11Restarts, SetStateRejectsAForeignState) {
+  EXPECT_EQ(testing::foreign_state_accepted(kAlgo, "cmaes11-constrained"), "");
   const auto g07 = make_analytic_problem("g07");
-  const auto g09 = make_analytic_problem("g09");
   auto a = make_optimizer(kAlgo, testing::settings_for(*g07, 1, 100));
-  auto b = make_optimizer(kAlgo, testing::settings_for(*g09, 1, 100));
-  auto c = make_optimizer("cmaes11-constrained", testing::settings_for(*g07, 1, 100));
-  EXPECT_THROW(b->set_state(a->state()), std::invalid_argument);
-  EXPECT_THROW(a->set_state(c->state()), std::invalid_argument);
   nlohmann::json broken = a->state();
   broken.erase("inner");
   EXPECT_THROW(a->set_state(broken), std::invalid_argument);

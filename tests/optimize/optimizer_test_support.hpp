@@ -14,8 +14,10 @@
 #include <cstring>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace safeprio::optimize::testing {
 
@@ -203,6 +205,136 @@ inline std::string analytic_suite_shortfalls(const std::string& algo) {
     if (st.parent_infeasible_runs + st.outside_box_runs > 0) shortfalls += name + ": left the feasible box; ";
   }
   return shortfalls;
+}
+
+/// A run to the end, one candidate per ask (the (1+1) family): every asked
+/// point, and whether the best was feasible after every tell (judged on the
+/// problem itself, not on the optimizer's own flag). `after_tell`, when given,
+/// sees the optimizer after each tell.
+struct Trace {
+  OptimizerResult result;
+  std::vector<Eigen::VectorXd> asked;
+  bool best_always_feasible = true;
+};
+
+inline Trace traced_run(const std::string& algo, const Problem& problem, const OptimizerSettings& s,
+                        const std::function<void(const Optimizer&)>& after_tell = {}) {
+  auto opt = make_optimizer(algo, s);
+  Trace t;
+  while (opt->stop().empty()) {
+    const auto x = opt->ask();
+    t.asked.push_back(x[0]);
+    opt->tell(x, {problem.evaluate(x[0], opt->evaluation_mode())});
+    const OptimizerResult r = opt->result();
+    if (!r.feasible || !problem.evaluate(r.x_best, EvaluationMode::kFull).feasible()) t.best_always_feasible = false;
+    if (after_tell) after_tell(*opt);
+  }
+  t.result = opt->result();
+  return t;
+}
+
+/// The interface of the (1+1) family: `algo` is registered under its name,
+/// needs a feasible start, evaluates constraints first and first asks for the
+/// start (g09). Returns what differs ("" = nothing).
+inline std::string family_interface_mismatches(const std::string& algo) {
+  std::string mismatches;
+  const auto names = optimizer_names();
+  if (std::find(names.begin(), names.end(), algo) == names.end()) mismatches += "not registered; ";
+  const auto g09 = make_analytic_problem("g09");
+  const OptimizerSettings s = settings_for(*g09, 1, 100);
+  auto opt = make_optimizer(algo, s);
+  if (opt->name() != algo) mismatches += "named " + opt->name() + "; ";
+  if (!opt->needs_feasible_start()) mismatches += "needs no feasible start; ";
+  if (opt->evaluation_mode() != EvaluationMode::kConstraintsFirst) mismatches += "not constraints first; ";
+  if (opt->ask()[0] != s.x0) mismatches += "the first candidate is not the start; ";
+  return mismatches;
+}
+
+/// Whether a run of `algo` on g07 from the infeasible x0 = (10, ..., 10) went
+/// through instead of throwing std::invalid_argument.
+inline bool infeasible_start_accepted(const std::string& algo) {
+  const auto g07 = make_analytic_problem("g07");
+  OptimizerSettings s = settings_for(*g07, 1, 1000);
+  s.x0 = Eigen::VectorXd::Constant(10, 10.0);  // violates g07's constraints
+  auto opt = make_optimizer(algo, s);
+  try {
+    run(*opt, *g07);
+  } catch (const std::invalid_argument&) {
+    return false;
+  }
+  return true;
+}
+
+/// Each of `bad` (the options of a settings_for(problem, 1, 1000)) must be
+/// rejected at construction with a std::invalid_argument naming `algo`.
+/// Returns what was not ("" = all were).
+inline std::string bad_options_accepted(const std::string& algo, const Problem& problem,
+                                        const std::vector<nlohmann::json>& bad) {
+  std::string accepted;
+  for (const nlohmann::json& options : bad) {
+    try {
+      make_optimizer(algo, settings_for(problem, 1, 1000, options));
+      accepted += "accepted " + options.dump() + "; ";
+    } catch (const std::invalid_argument& e) {
+      if (std::strstr(e.what(), algo.c_str()) == nullptr) accepted += std::string("unnamed: ") + e.what() + "; ";
+    }
+  }
+  return accepted;
+}
+
+/// For each number of tells in `tells`, once between tell() and ask() and once
+/// between ask() and tell(): checkpoints a run of `algo` there (as JSON text),
+/// resumes it in a fresh optimizer and runs it to the end. The resumed state
+/// must dump as the checkpoint, and the resumed run must end bitwise as the
+/// uninterrupted one. `at_checkpoint` (when given) sees the run before it is
+/// checkpointed. Returns what differed ("" = nothing).
+inline std::string checkpoint_mismatches(const std::string& algo, const Problem& problem, const OptimizerSettings& s,
+                                         const std::vector<int>& tells,
+                                         const std::function<void(const Optimizer&, int tells)>& at_checkpoint = {}) {
+  auto whole = make_optimizer(algo, s);
+  const OptimizerResult r_whole = run(*whole, problem);
+  std::string mismatches;
+  for (const int count : tells) {
+    for (const bool mid_ask : {false, true}) {
+      const std::string where = std::to_string(count) + (mid_ask ? " tells and an ask: " : " tells: ");
+      auto first = make_optimizer(algo, s);
+      for (int i = 0; i < count; ++i) {
+        const auto x = first->ask();
+        first->tell(x, {problem.evaluate(x[0], EvaluationMode::kConstraintsFirst)});
+      }
+      if (at_checkpoint) at_checkpoint(*first, count);
+      if (mid_ask) first->ask();
+      const std::string checkpoint = first->state().dump();
+      auto resumed = make_optimizer(algo, s);
+      resumed->set_state(nlohmann::json::parse(checkpoint));
+      if (resumed->state().dump() != checkpoint) mismatches += where + "the resumed state differs; ";
+      if (result_bits(run(*resumed, problem)) != result_bits(r_whole)) mismatches += where + "the result differs; ";
+      if (resumed->state().dump() != whole->state().dump()) mismatches += where + "the final state differs; ";
+    }
+  }
+  return mismatches;
+}
+
+/// set_state must reject the state of `algo` on another problem and the state
+/// of `other_algo` on the same one. Returns what it accepted ("" = neither).
+inline std::string foreign_state_accepted(const std::string& algo, const std::string& other_algo) {
+  const auto g07 = make_analytic_problem("g07");
+  const auto g09 = make_analytic_problem("g09");
+  auto a = make_optimizer(algo, settings_for(*g07, 1, 100));
+  auto b = make_optimizer(algo, settings_for(*g09, 1, 100));
+  auto c = make_optimizer(other_algo, settings_for(*g07, 1, 100));
+  std::string accepted;
+  auto rejects = [](Optimizer& into, const nlohmann::json& state) {
+    try {
+      into.set_state(state);
+    } catch (const std::invalid_argument&) {
+      return true;
+    }
+    return false;
+  };
+  if (!rejects(*b, a->state())) accepted += "the state of another problem; ";
+  if (!rejects(*a, c->state())) accepted += "the state of " + other_algo + "; ";
+  return accepted;
 }
 
 }  // namespace safeprio::optimize::testing

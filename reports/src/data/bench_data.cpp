@@ -38,10 +38,7 @@ BenchData parse_bench_results(const std::string& json_text, const std::string& s
   b.feasibility_tolerance = jf::number(j, "feasibility_tolerance", source);
   b.success_tolerance = jf::number(j, "success_tolerance", source);
   const auto& runs = jf::array(j, "runs", source);
-  for (std::size_t i = 0; i < runs.size(); ++i) {
-    const auto& e = runs[i];
-    const std::string w = source + ": runs[" + std::to_string(i) + "]";
-    if (!e.is_object()) throw InputError(w + ": expected an object");
+  jf::for_each_object(runs, source + ": runs", [&](const nlohmann::json& e, const std::string& w, std::size_t) {
     BenchRun r;
     r.problem = jf::string(e, "problem", w);
     r.algo = jf::string(e, "algo", w);
@@ -70,7 +67,7 @@ BenchData parse_bench_results(const std::string& json_text, const std::string& s
     add_unique(b.problems, r.problem);
     add_unique(b.algos, r.algo);
     b.runs.push_back(std::move(r));
-  }
+  });
   return b;
 }
 

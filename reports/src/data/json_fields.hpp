@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <limits>
@@ -29,5 +30,18 @@ bool boolean(const nlohmann::json& obj, const char* key, const std::string& wher
 const nlohmann::json& array(const nlohmann::json& obj, const char* key, const std::string& where);
 /// A JSON number or null (NaN) as double.
 double as_double(const nlohmann::json& v, const std::string& where);
+
+/// Calls read(element, element_where, i) for each element i of the JSON array
+/// `items`, element_where being "<where>[i]"; an element that is not an object
+/// is an InputError "<where>[i]: expected an object".
+template <class Read>
+void for_each_object(const nlohmann::json& items, const std::string& where, Read&& read) {
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const auto& e = items[i];
+    const std::string w = where + "[" + std::to_string(i) + "]";
+    if (!e.is_object()) throw InputError(w + ": expected an object");
+    read(e, w, i);
+  }
+}
 
 }  // namespace safeprio::reports::json_fields

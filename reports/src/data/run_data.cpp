@@ -80,10 +80,8 @@ RunResult parse_run_result(const std::string& json_text, const std::string& sour
   r.objective_evaluations = jf::integer(j, "objective_evaluations", source);
   r.wall_s = jf::number(j, "wall_s", source);
   if (const auto it = j.find("repetitions"); it != j.end() && it->is_array()) {
-    for (std::size_t i = 0; i < it->size(); ++i) {
-      const auto& e = (*it)[i];
-      const std::string w = source + ": repetitions[" + std::to_string(i) + "]";
-      if (!e.is_object()) throw InputError(w + ": expected an object");
+    jf::for_each_object(*it, source + ": repetitions",
+                        [&](const nlohmann::json& e, const std::string& w, std::size_t i) {
       Repetition rep;
       rep.rep = static_cast<int>(jf::integer(e, "rep", w, static_cast<long>(i)));
       rep.seed = jf::unsigned_integer(e, "seed", w);
@@ -91,7 +89,7 @@ RunResult parse_run_result(const std::string& json_text, const std::string& sour
       rep.violations = jf::integer(e, "violations", w);
       rep.evaluations = jf::integer(e, "evaluations", w);
       r.repetitions.push_back(rep);
-    }
+    });
   }
   if (const auto it = j.find("robustness"); it != j.end() && it->is_object()) {
     const std::string w = source + ": robustness";
@@ -100,27 +98,22 @@ RunResult parse_run_result(const std::string& json_text, const std::string& sour
     r.robust_aggregate_fitness = jf::number(*it, "best_aggregate_fitness", w);
     if (const auto bt = it->find("best_rollouts"); bt != it->end()) {
       if (!bt->is_array()) throw InputError(w + ": 'best_rollouts': expected an array");
-      for (std::size_t i = 0; i < bt->size(); ++i) {
-        const auto& e = (*bt)[i];
-        const std::string wb = w + ".best_rollouts[" + std::to_string(i) + "]";
-        if (!e.is_object()) throw InputError(wb + ": expected an object");
+      jf::for_each_object(*bt, w + ".best_rollouts",
+                          [&](const nlohmann::json& e, const std::string& wb, std::size_t i) {
         RobustRollout b;
         b.rollout = static_cast<int>(jf::integer(e, "rollout", wb, static_cast<long>(i)));
         b.fitness = jf::number(e, "fitness", wb);
         b.violations = jf::integer(e, "violations", wb);
         b.status = jf::string(e, "status", wb);
         r.best_rollouts.push_back(b);
-      }
+      });
     }
   }
   if (const auto it = j.find("model"); it != j.end() && it->is_object()) {
     const auto& model = *it;
     const std::string w = source + ": model";
     if (const auto jt = model.find("joints"); jt != model.end() && jt->is_array()) {
-      for (std::size_t i = 0; i < jt->size(); ++i) {
-        const auto& e = (*jt)[i];
-        const std::string wj = w + ".joints[" + std::to_string(i) + "]";
-        if (!e.is_object()) throw InputError(wj + ": expected an object");
+      jf::for_each_object(*jt, w + ".joints", [&](const nlohmann::json& e, const std::string& wj, std::size_t i) {
         JointInfo joint;
         joint.name = jf::string(e, "name", wj, "joint" + std::to_string(i));
         joint.lower_rad = jf::number(e, "lower", wj);
@@ -128,15 +121,12 @@ RunResult parse_run_result(const std::string& json_text, const std::string& sour
         joint.velocity_rad_s = jf::number(e, "velocity", wj, 0.0);
         joint.effort_Nm = jf::number(e, "effort", wj, 0.0);
         r.joints.push_back(joint);
-      }
+      });
     }
     r.tasks = names(model, "tasks", w);
     r.checkpoints = names(model, "checkpoints", w);
     if (const auto ot = model.find("obstacles"); ot != model.end() && ot->is_array()) {
-      for (std::size_t i = 0; i < ot->size(); ++i) {
-        const auto& e = (*ot)[i];
-        const std::string wo = w + ".obstacles[" + std::to_string(i) + "]";
-        if (!e.is_object()) throw InputError(wo + ": expected an object");
+      jf::for_each_object(*ot, w + ".obstacles", [&](const nlohmann::json& e, const std::string& wo, std::size_t i) {
         ObstacleInfo o;
         o.name = jf::string(e, "name", wo, "obstacle" + std::to_string(i));
         o.type = jf::string(e, "type", wo, "box");
@@ -145,7 +135,7 @@ RunResult parse_run_result(const std::string& json_text, const std::string& sour
         o.radius_m = jf::number(e, "radius", wo, 0.0);
         o.rotation = rotation(e, wo);
         r.obstacles.push_back(o);
-      }
+      });
     }
     r.clearance_m = jf::number(model, "clearance_m", w, 0.0);
   }

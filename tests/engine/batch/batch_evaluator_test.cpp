@@ -1,7 +1,7 @@
 #include "safeprio/engine/batch/batch_evaluator.hpp"
 
+#include "engine/batch/batch_test_support.hpp"
 #include "engine/scenario_support.hpp"
-#include "safeprio/optimize/random.hpp"
 
 #include <gtest/gtest.h>
 
@@ -15,15 +15,9 @@ std::shared_ptr<const ScenarioModel> short_rb2() {
   return std::make_shared<const ScenarioModel>(testing::parse_text(testing::short_rb("rb2", "2")));
 }
 
+/// Candidates in RB1/RB2's parameter box [-14, 14]^n.
 std::vector<Eigen::VectorXd> random_candidates(int count, int n) {
-  optimize::Rng rng(42);
-  std::vector<Eigen::VectorXd> out;
-  for (int i = 0; i < count; ++i) {
-    Eigen::VectorXd x(n);
-    for (int k = 0; k < n; ++k) x(k) = -14.0 + 28.0 * rng.uniform();
-    out.push_back(x);
-  }
-  return out;
+  return testing::random_candidates(count, n, -14.0, 14.0, 42);
 }
 
 TEST(RolloutProblem, FlipsTheSignOnceAndReportsStatus) {

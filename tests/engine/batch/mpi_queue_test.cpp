@@ -6,8 +6,8 @@
 #include "safeprio/engine/batch/batch_evaluator.hpp"
 #include "safeprio/engine/experiment/experiment.hpp"
 
+#include "engine/batch/batch_test_support.hpp"
 #include "engine/scenario_support.hpp"
-#include "safeprio/optimize/random.hpp"
 
 #include <gtest/gtest.h>
 
@@ -72,15 +72,8 @@ class ThreadRemote final : public RemoteEvaluator {
 };
 
 std::vector<Eigen::VectorXd> random_candidates(const ScenarioModel& model, int count) {
-  optimize::Rng rng(11);
   const auto& s = model.scenario();
-  std::vector<Eigen::VectorXd> out;
-  for (int i = 0; i < count; ++i) {
-    Eigen::VectorXd x(s.parameter_count());
-    for (int k = 0; k < x.size(); ++k) x(k) = s.priorities.lower + (s.priorities.upper - s.priorities.lower) * rng.uniform();
-    out.push_back(x);
-  }
-  return out;
+  return testing::random_candidates(count, s.parameter_count(), s.priorities.lower, s.priorities.upper, 11);
 }
 
 void expect_bitwise_equal(const optimize::Evaluation& a, const optimize::Evaluation& b) {

@@ -5,8 +5,8 @@
 #include "safeprio/engine/batch/batch_evaluator.hpp"
 #include "safeprio/engine/batch/robust_aggregation.hpp"
 
+#include "engine/batch/batch_test_support.hpp"
 #include "engine/scenario_support.hpp"
-#include "safeprio/optimize/random.hpp"
 
 #include <gtest/gtest.h>
 
@@ -22,15 +22,9 @@ std::string short_rb1(const std::string& robustness) {
   return text;
 }
 
+/// Candidates in RB1/RB2's parameter box [-14, 14]^n.
 std::vector<Eigen::VectorXd> random_candidates(int count, int n) {
-  optimize::Rng rng(7);
-  std::vector<Eigen::VectorXd> out;
-  for (int i = 0; i < count; ++i) {
-    Eigen::VectorXd x(n);
-    for (int k = 0; k < n; ++k) x(k) = -14.0 + 28.0 * rng.uniform();
-    out.push_back(x);
-  }
-  return out;
+  return testing::random_candidates(count, n, -14.0, 14.0, 7);
 }
 
 RolloutResult result(std::vector<double> g, double fitness, bool computed = true, std::string status = {}) {

@@ -8,6 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+#include <string>
+
 #include "common/malloc_counter.hpp"
 #include "engine/engine_test_support.hpp"
 #include "engine/scenario_support.hpp"
@@ -17,6 +20,34 @@ namespace {
 
 using safeprio::test::g_allocations;
 using safeprio::test::g_counting;
+
+struct CountedRun {
+  RolloutResult warm;  // the first run
+  long allocations;    // of the second
+};
+
+/// Runs alpha once (the caches warm up), then counts the allocations of the
+/// same run again, which must take as many steps.
+CountedRun count_second_run(Rollout& rollout, const Eigen::VectorXd& alpha) {
+  CountedRun c{rollout.run_fixed_alpha(alpha), 0};
+  g_allocations = 0;
+  g_counting = true;
+  const RolloutResult r = rollout.run_fixed_alpha(alpha);
+  g_counting = false;
+  EXPECT_EQ(r.steps, c.warm.steps);
+  c.allocations = g_allocations.load();
+  return c;
+}
+
+/// A 3 s episode allocates as often as a 1 s one (2000 steps more), and the
+/// 1 s one fewer than 20 times.
+void expect_no_allocation_per_step(const std::function<long(const std::string& duration_s)>& allocations_of,
+                                   const std::string& what) {
+  const long short_run = allocations_of("1");
+  const long long_run = allocations_of("3");
+  EXPECT_EQ(long_run, short_run) << what << "2000 more steps allocated " << long_run - short_run << " more times";
+  EXPECT_LT(short_run, 20) << what;
+}
 
 TEST(SimWorldAllocations, StepViewAndDistancesDoNotAllocate) {
   if (!SAFEPRIO_COUNT_ALLOCATIONS) GTEST_SKIP() << "sanitizer build: malloc is the sanitizer's";
@@ -62,19 +93,11 @@ TEST(RolloutAllocations, CountDoesNotGrowWithTheEpisodeLength) {
       const ScenarioModel model(testing::parse_text(testing::short_rb(name, duration_s)));
       Rollout rollout(model);
       const Eigen::VectorXd alpha = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(model.scenario().tasks.size()), 0.5);
-      const RolloutResult warm = rollout.run_fixed_alpha(alpha);
-      EXPECT_FALSE(warm.diverged) << warm.status;
-      g_allocations = 0;
-      g_counting = true;
-      const RolloutResult r = rollout.run_fixed_alpha(alpha);
-      g_counting = false;
-      EXPECT_EQ(r.steps, warm.steps);
-      return g_allocations.load();
+      const CountedRun c = count_second_run(rollout, alpha);
+      EXPECT_FALSE(c.warm.diverged) << c.warm.status;
+      return c.allocations;
     };
-    const long short_run = allocations_of("1");
-    const long long_run = allocations_of("3");
-    EXPECT_EQ(long_run, short_run) << name << ": 2000 more steps allocated " << long_run - short_run << " more times";
-    EXPECT_LT(short_run, 20) << name;
+    expect_no_allocation_per_step(allocations_of, std::string(name) + ": ");
   }
 }
 
@@ -90,19 +113,9 @@ TEST(RolloutAllocations, APerturbedRolloutDoesNotAllocatePerStep) {
     const Perturbation p = sample_perturbation(model.scenario(), model.dof(), 99);
     EXPECT_TRUE(p.delay && p.changes_plant());
     Rollout rollout(model, p);
-    const Eigen::VectorXd alpha = Eigen::VectorXd::Constant(3, 0.5);
-    const RolloutResult warm = rollout.run_fixed_alpha(alpha);
-    g_allocations = 0;
-    g_counting = true;
-    const RolloutResult r = rollout.run_fixed_alpha(alpha);
-    g_counting = false;
-    EXPECT_EQ(r.steps, warm.steps);
-    return g_allocations.load();
+    return count_second_run(rollout, Eigen::VectorXd::Constant(3, 0.5)).allocations;
   };
-  const long short_run = allocations_of("1");
-  const long long_run = allocations_of("3");
-  EXPECT_EQ(long_run, short_run) << "2000 more steps allocated " << long_run - short_run << " more times";
-  EXPECT_LT(short_run, 20);
+  expect_no_allocation_per_step(allocations_of, "");
 }
 
 }  // namespace
