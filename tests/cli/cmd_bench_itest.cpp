@@ -1,6 +1,7 @@
 // `safeprio bench analytic` end to end: exit codes, messages, files, and
 // bitwise-identical results for one and two threads.
 #include "common/command_run.hpp"
+#include "common/json_support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -28,15 +29,6 @@ Outcome bench(const std::string& args, const std::string& tag) {
   return safeprio::test::run_split(std::string("\"") + SAFEPRIO_EXE + "\" bench analytic " + args, kOutRoot / tag);
 }
 
-void strip_wall_time(nlohmann::json& j) {
-  if (j.is_object()) {
-    j.erase("wall_s");
-    for (auto& [key, value] : j.items()) strip_wall_time(value);
-  } else if (j.is_array()) {
-    for (auto& value : j) strip_wall_time(value);
-  }
-}
-
 const std::string kSmall =
     "--problems TR2,g09 --algos cmaes11-constrained,slsqp --reps 4 --budget 800 --exploration 0.1 --seed 5 "
     "--feasibility-tolerance 2e-08";
@@ -53,8 +45,8 @@ TEST(CmdBench, ThreadCountDoesNotChangeTheResults) {
   nlohmann::json jb = nlohmann::json::parse(read_bytes(two / "results.json"));
   ASSERT_EQ(ja["runs"].size(), 2u * 2u * 4u);
   EXPECT_TRUE(ja["runs"][0]["wall_s"].is_number());
-  strip_wall_time(ja);
-  strip_wall_time(jb);
+  safeprio::test::strip_wall_time(ja);
+  safeprio::test::strip_wall_time(jb);
   EXPECT_EQ(ja.dump(), jb.dump());
   EXPECT_EQ(safeprio::test::without_last_column(read_bytes(one / "summary.csv")), safeprio::test::without_last_column(read_bytes(two / "summary.csv")));
   // The printed table names every problem × algorithm.

@@ -31,13 +31,7 @@ using Clock = std::chrono::steady_clock;
 fs::path output_root() { return fs::path(SAFEPRIO_BINARY_DIR) / "test-output" / "crash_resume"; }
 
 fs::path write_scenario(const std::string& file, const std::string& text) {
-  const fs::path path = output_root() / file;
-  fs::create_directories(path.parent_path());
-  std::string fixed = text;
-  const std::string from = "urdf: ../robots/", to = "urdf: " + testing::scenario_dir() + "/../robots/";
-  fixed.replace(fixed.find(from), from.size(), to);
-  std::ofstream(path) << fixed;
-  return path;
+  return testing::write_scenario_file(output_root() / file, text);
 }
 
 std::vector<std::string> split_words(const std::string& text) {

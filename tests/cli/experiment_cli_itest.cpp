@@ -30,13 +30,8 @@ fs::path out_dir(const std::string& name) {
 // A scenario file next to the bundled ones (its relative URDF path resolves).
 fs::path write_scenario(const std::string& file, const std::string& text) {
   const fs::path path = fs::path(SAFEPRIO_BINARY_DIR) / "test-output" / "cli" / file;
-  fs::create_directories(path.parent_path());
   fs::remove_all(path);
-  std::string fixed = text;
-  const std::string from = "urdf: ../robots/", to = "urdf: " + testing::scenario_dir() + "/../robots/";
-  fixed.replace(fixed.find(from), from.size(), to);
-  std::ofstream(path) << fixed;
-  return path;
+  return testing::write_scenario_file(path, text);
 }
 
 void expect_bad_input(const std::string& file, const std::string& text, const std::vector<std::string>& needles) {

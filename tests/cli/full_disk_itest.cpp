@@ -34,12 +34,7 @@ fs::path output_root() {
 }
 
 fs::path write_scenario(const fs::path& path) {
-  fs::create_directories(path.parent_path());
-  std::string text = testing::short_rb("rb1", "0.5");
-  const std::string from = "urdf: ../robots/", to = "urdf: " + testing::scenario_dir() + "/../robots/";
-  text.replace(text.find(from), from.size(), to);
-  std::ofstream(path) << text;
-  return path;
+  return testing::write_scenario_file(path, testing::short_rb("rb1", "0.5"));
 }
 
 std::map<std::string, std::string> directory_bytes(const fs::path& dir) {

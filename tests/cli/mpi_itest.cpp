@@ -41,13 +41,8 @@ fs::path out_dir(const std::string& name) {
 }
 
 // A scenario file next to the bundled ones' robots (absolute URDF path).
-fs::path write_scenario(const std::string& file, std::string text) {
-  const fs::path path = fs::path(SAFEPRIO_BINARY_DIR) / "test-output" / "mpi" / file;
-  fs::create_directories(path.parent_path());
-  const std::string from = "urdf: ../robots/", to = "urdf: " + testing::scenario_dir() + "/../robots/";
-  text.replace(text.find(from), from.size(), to);
-  std::ofstream(path) << text;
-  return path;
+fs::path write_scenario(const std::string& file, const std::string& text) {
+  return testing::write_scenario_file(fs::path(SAFEPRIO_BINARY_DIR) / "test-output" / "mpi" / file, text);
 }
 
 std::string read(const fs::path& path) { return testing::read_text(path.string()); }

@@ -25,13 +25,7 @@ using safeprio::test::CommandRun;
 fs::path root() { return fs::path(SAFEPRIO_BINARY_DIR) / "test-output" / "no_clobber"; }
 
 fs::path write_scenario(const std::string& file, const std::string& text) {
-  const fs::path path = root() / file;
-  fs::create_directories(path.parent_path());
-  std::string fixed = text;
-  const std::string from = "urdf: ../robots/", to = "urdf: " + testing::scenario_dir() + "/../robots/";
-  fixed.replace(fixed.find(from), from.size(), to);
-  std::ofstream(path) << fixed;
-  return path;
+  return testing::write_scenario_file(root() / file, text);
 }
 
 bool contains(const std::string& text, const std::string& needle) { return text.find(needle) != std::string::npos; }

@@ -113,9 +113,7 @@ TEST(ReportCli, RobustRunShowsTheBestOverItsKRollouts) {
   const fs::path dir = fresh_dir("rb1_robust");
   fs::create_directories(dir);
   auto scenario = [&](const std::string& name, const std::string& rollouts) {
-    std::string text = engine::testing::short_rb("rb1_robust", "1");
-    const std::string from = "urdf: ../robots/", to = "urdf: " + engine::testing::scenario_dir() + "/../robots/";
-    text.replace(text.find(from), from.size(), to);
+    std::string text = engine::testing::with_absolute_urdf(engine::testing::short_rb("rb1_robust", "1"));
     const std::string k = "rollouts: 8";
     text.replace(text.find(k), k.size(), "rollouts: " + rollouts);
     std::ofstream(dir / (name + ".yaml")) << text;

@@ -25,12 +25,8 @@ fs::path test_dir(const std::string& name) {
   return dir;
 }
 
-fs::path write_scenario(const fs::path& dir, const std::string& file, std::string text) {
-  const std::string from = "urdf: ../robots/", to = "urdf: " + testing::scenario_dir() + "/../robots/";
-  text.replace(text.find(from), from.size(), to);
-  const fs::path path = dir / file;
-  std::ofstream(path) << text;
-  return path;
+fs::path write_scenario(const fs::path& dir, const std::string& file, const std::string& text) {
+  return testing::write_scenario_file(dir / file, text);
 }
 
 nlohmann::json read_json(const fs::path& path) { return nlohmann::json::parse(std::ifstream(path)); }

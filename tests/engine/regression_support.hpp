@@ -28,9 +28,7 @@ inline fs::path fresh_dir(const std::string& name) {
 /// RB1 shortened to `duration_s` as a file in `dir` (URDF path made absolute,
 /// so the file works from anywhere), with a small budget.
 inline fs::path write_short_rb1(const fs::path& dir, const std::string& duration_s = "2", long budget = 12) {
-  std::string text = short_rb("rb1", duration_s);
-  const std::string from = "urdf: ../robots/", to = "urdf: " + scenario_dir() + "/../robots/";
-  text.replace(text.find(from), from.size(), to);
+  std::string text = with_absolute_urdf(short_rb("rb1", duration_s));
   const std::string budget_from = "budget: 400";
   text.replace(text.find(budget_from), budget_from.size(), "budget: " + std::to_string(budget));
   const fs::path path = dir / "short_rb1.yaml";

@@ -4,6 +4,7 @@
 
 #include "safeprio/engine/scenario/scenario.hpp"
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -41,6 +42,21 @@ std::string error_of(F&& f) {
 
 inline Scenario parse_text(const std::string& text, const std::string& label = "test.yaml") {
   return parse_scenario(text, label, scenario_dir());
+}
+
+/// A bundled scenario's text with its robot's URDF path (relative to
+/// assets/scenarios) made absolute, so that the file works from any folder.
+inline std::string with_absolute_urdf(std::string text) {
+  const std::string from = "urdf: ../robots/", to = "urdf: " + scenario_dir() + "/../robots/";
+  text.replace(text.find(from), from.size(), to);
+  return text;
+}
+
+/// Writes with_absolute_urdf(text) to `path` (creating its folder) and returns the path.
+inline std::filesystem::path write_scenario_file(const std::filesystem::path& path, const std::string& text) {
+  std::filesystem::create_directories(path.parent_path());
+  std::ofstream(path) << with_absolute_urdf(text);
+  return path;
 }
 
 /// RB1 shortened to `duration_s` (for fast tests of the machinery).

@@ -5,6 +5,8 @@
 #include "safeprio/optimize/analytic_problems.hpp"
 #include "safeprio/optimize/feasible_start.hpp"
 
+#include "common/json_support.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -32,16 +34,6 @@ void expect_invalid(const BenchmarkConfig& c, const std::string& needle) {
     ADD_FAILURE() << "expected std::invalid_argument mentioning '" << needle << "'";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
-}
-
-/// Removes every "wall_s" key: the only fields allowed to differ between executions.
-void strip_wall_time(nlohmann::json& j) {
-  if (j.is_object()) {
-    j.erase("wall_s");
-    for (auto& [key, value] : j.items()) strip_wall_time(value);
-  } else if (j.is_array()) {
-    for (auto& value : j) strip_wall_time(value);
   }
 }
 
@@ -105,8 +97,8 @@ TEST(BenchmarkSuite, ResultsAreIdenticalForAnyThreadCount) {
   two.threads = 2;
   nlohmann::json a = results_to_json(run_benchmark(one));
   nlohmann::json b = results_to_json(run_benchmark(two));
-  strip_wall_time(a);
-  strip_wall_time(b);
+  safeprio::test::strip_wall_time(a);
+  safeprio::test::strip_wall_time(b);
   EXPECT_EQ(a.dump(), b.dump());
   // And a different seed changes the stochastic method's runs.
   BenchmarkConfig other = small_config();
