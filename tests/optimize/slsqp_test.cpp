@@ -3,6 +3,8 @@
 #include "safeprio/optimize/feasible_start.hpp"
 #include "safeprio/optimize/optimizer.hpp"
 
+#include "optimize/optimizer_test_support.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,15 +12,9 @@
 namespace safeprio::optimize {
 namespace {
 
+/// The paper's protocol with the default seed (SLSQP draws no random numbers).
 OptimizerSettings settings_for(const Problem& p, long budget = 5000, nlohmann::json options = nlohmann::json::object()) {
-  OptimizerSettings s;
-  s.bounds = p.bounds();
-  s.x0 = feasible_start(p);
-  s.initial_step = 0.1 * s.bounds.width();
-  s.constraint_count = p.constraint_count();
-  s.max_evaluations = budget;
-  s.options = std::move(options);
-  return s;
+  return testing::settings_for(p, OptimizerSettings{}.seed, budget, std::move(options));
 }
 
 class SlsqpOnPaperProblems : public ::testing::TestWithParam<std::string> {};
