@@ -115,6 +115,29 @@ TEST(PseudoInverse, ZeroMatrixGivesZero) {
   EXPECT_EQ(y.norm(), 0.0);
 }
 
+TEST(PseudoInverse, BothPathsAgreeWithTheSvdOnEitherSideOfTheConditionBound) {
+  // κ(X) from 1 to 10⁵: the normal equations take the well-conditioned ones
+  // (bound κ² ≤ 10⁶), the QR the rest; both must give X⁺ b to rounding.
+  std::mt19937 gen(34);
+  const Eigen::MatrixXd U = Eigen::MatrixXd(randn(gen, 3, 3)).householderQr().householderQ();
+  const Eigen::MatrixXd V = Eigen::MatrixXd(randn(gen, 17, 17)).householderQr().householderQ();
+  PseudoInverseSolver solver(3, 17, 1e-10);
+  for (double kappa : {1.0, 10.0, 300.0, 1000.0, 3000.0, 1e5}) {
+    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(3, 17);
+    S.diagonal() << 1.0, std::sqrt(1.0 / kappa), 1.0 / kappa;
+    const Eigen::MatrixXd X = U * S * V.transpose();
+    const Eigen::VectorXd b = randn(gen, 3, 1);
+    Eigen::VectorXd y(17);
+    ASSERT_EQ(solver.solve(X, b, y), 3) << kappa;
+    const Eigen::VectorXd reference = V * S.transpose().cwiseInverse().unaryExpr([](double v) {
+      return std::isfinite(v) ? v : 0.0;
+    }) * U.transpose() * b;
+    // Rounding of either method grows with κ (QR) or κ² (normal equations, κ² ≤ 10⁶).
+    EXPECT_LT((y - reference).norm(), 1e-15 * kappa * kappa * reference.norm() + 1e-13 * reference.norm()) << kappa;
+    EXPECT_LT((y - reference).norm(), 1e-9 * reference.norm()) << kappa;
+  }
+}
+
 TEST(PseudoInverse, NonFiniteMatrixGivesNaNNotASilentZero) {
   PseudoInverseSolver solver(3, 7, 1e-10);
   Eigen::MatrixXd X = Eigen::MatrixXd::Ones(3, 7);

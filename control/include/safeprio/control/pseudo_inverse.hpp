@@ -4,10 +4,11 @@
 // pseudo-inverse; Jᵀ(J Jᵀ)⁻¹ blows up there).
 //
 // Fast path, the normal equations: y = Xᵀ (X Xᵀ)⁻¹ b by an L D Lᵀ
-// (square-root-free Cholesky) factorization of the m × m Gram matrix, taken only when X provably has
-// full row rank and κ(X)² ≤ 10⁶ (a bound from det and trace of X Xᵀ, below):
-// then the squared condition number costs at most about 10⁻¹⁰ relative
-// rounding, and the result is X⁺ b to that accuracy. Every other X (rank
+// (square-root-free Cholesky) factorization of the m × m Gram matrix, taken
+// only when X provably has full row rank and κ(X)² ≤ 10⁶ (a bound from det
+// and trace of X Xᵀ, in pseudo_inverse.cpp): then squaring the condition
+// number costs at most about 10⁻¹⁰ relative rounding (κ² × 2⁻⁵³), and the
+// result is X⁺ b to that accuracy. Every other X (rank
 // deficient, ill-conditioned, m > 6 rows, more rows than columns) goes the
 // rank-revealing way:
 //
@@ -23,17 +24,19 @@
 // or 3 × 17 Jacobians of position tasks it costs a few hundred flops.
 //
 // Columns of X that are exactly zero are left out before the decomposition:
-// a point's Jacobian is zero in the joints outside its chain (10 of the 17
-// columns are nonzero for an iCub hand, 6 for an elbow), their y is zero in
+// a point's Jacobian is zero in the joints outside its chain (an iCub hand
+// depends on 10 of the 17: torso and one arm), their y is zero in
 // the minimum-norm solution, and every sum over them adds exact zeros.
 //
 // The loops are written out over contiguous columns instead of going through
 // Eigen's ColPivHouseholderQR: for systems this small the generic
-// decomposition spends most of its time outside the arithmetic (about 5 000
-// instructions per 3 × 17 solve against about 1 000 here; callgrind, see
-// docs/BENCHMARKS.md "iCub E1/E2"). tests/control/pseudo_inverse_test.cpp
-// checks the result against the Moore–Penrose conditions from an SVD and
-// against Eigen's complete orthogonal decomposition.
+// decomposition spends most of its time outside the arithmetic. Measured
+// with callgrind on the iCub E2 step (docs/BENCHMARKS.md, "Speed"): Eigen's
+// decomposition took about 5 300 instructions per 3 × 17 solve, the QR here
+// about 3 000 on a hand's 3 × 10 nonzero block, the normal equations about
+// 700. tests/control/pseudo_inverse_test.cpp checks both paths against the
+// Moore–Penrose conditions from an SVD and against Eigen's complete
+// orthogonal decomposition.
 //
 // All buffers are sized in the constructor: solve() never allocates.
 #pragma once
