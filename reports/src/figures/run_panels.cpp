@@ -64,7 +64,10 @@ std::string fixed(double v, int decimals) {
   if (!std::isfinite(v)) return format_number(v);
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
+  // A value that rounds to zero prints without a sign ("0.000", not "-0.000").
+  std::string text(buf);
+  if (text.front() == '-' && text.find_first_not_of("-0.") == std::string::npos) text.erase(0, 1);
+  return text;
 }
 
 void add_no_columns_message(Axes& ax, const CsvTable& t, const std::string& what) {
