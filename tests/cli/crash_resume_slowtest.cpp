@@ -12,6 +12,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -83,17 +84,25 @@ struct CrashFigures {
 };
 
 // Kills `runs` runs of `command` (without --out) at instants drawn from
-// [0, 0.9·T] (T: the reference run's time), resumes each, compares.
+// [0, 0.9·T] (T: the shorter of two uninterrupted runs), resumes each, compares.
 CrashFigures kill_and_resume(const std::string& name, const std::string& command, int runs, unsigned seed) {
   const fs::path root = output_root() / name;
   fs::remove_all(root);
   fs::create_directories(root);
   const fs::path reference = root / "reference";
-  const auto t0 = Clock::now();
+  auto t0 = Clock::now();
   const safeprio::test::CommandRun whole = safeprio::test::run_safeprio(command + " --out " + reference.string());
-  const double reference_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  double reference_s = std::chrono::duration<double>(Clock::now() - t0).count();
   EXPECT_EQ(whole.exit_code, 0) << whole.output;
   const auto expected = directory_bytes(reference);
+  // T is the shorter of two uninterrupted runs: on a machine whose load
+  // drops after the first, instants drawn from a slow T would mostly fall
+  // after the killed runs had already finished.
+  t0 = Clock::now();
+  const safeprio::test::CommandRun timing = safeprio::test::run_safeprio(command + " --out " + (root / "timing").string());
+  reference_s = std::min(reference_s, std::chrono::duration<double>(Clock::now() - t0).count());
+  EXPECT_EQ(timing.exit_code, 0) << timing.output;
+  fs::remove_all(root / "timing");
 
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> instant(0.0, 0.9 * reference_s);
