@@ -41,9 +41,12 @@ bool MultiTaskController::compute(const DynamicsView& view, const Eigen::VectorX
                                   Eigen::Ref<Eigen::VectorXd> u) {
   if (view.dynamics && all_act_through_mass_matrix_) {
     qdd_.setZero();
+    if (!task_torques_zero_) {  // this path leaves every u_i zero
+      for (auto& torque : task_torques_) torque.setZero();
+      task_torques_zero_ = true;
+    }
     for (std::size_t i = 0; i < tasks_.size(); ++i) {
       const double a = alpha(static_cast<Eigen::Index>(i));
-      task_torques_[i].setZero();
       if (a == 0.0) {
         task_accelerations_[i].setZero();
         continue;
@@ -67,6 +70,7 @@ bool MultiTaskController::compute(const DynamicsView& view, const Eigen::VectorX
   }
   if (any_needs_factor_ && !factor_.factor(view.mass_matrix)) return false;
   u = view.bias;
+  task_torques_zero_ = false;
   for (std::size_t i = 0; i < tasks_.size(); ++i) {
     const double a = alpha(static_cast<Eigen::Index>(i));
     if (a == 0.0) {

@@ -113,6 +113,42 @@ bool normal_equations(const double* x, Eigen::Index stride, int m_dynamic, const
   return true;
 }
 
+// The same for m = 3 by the adjugate: G⁻¹ = adj(G) / det G, whose six
+// cofactors are independent 2 × 2 determinants, so the solve is one division
+// deep instead of three. det G > 0 and the κ bound above make G safely
+// positive definite (a Gram matrix is positive semidefinite; rounding moves
+// its eigenvalues by about ε tr G, far below the λ_min the bound implies).
+bool normal_equations_3(const double* x, Eigen::Index stride, const int* kept, int n, const double* b,
+                        double most_condition_squared, Eigen::Ref<Eigen::VectorXd> y) {
+  double g00 = 0.0, g01 = 0.0, g02 = 0.0, g11 = 0.0, g12 = 0.0, g22 = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double* column = x + kept[i] * stride;
+    const double x0 = column[0], x1 = column[1], x2 = column[2];
+    g00 += x0 * x0;
+    g01 += x1 * x0;
+    g02 += x2 * x0;
+    g11 += x1 * x1;
+    g12 += x2 * x1;
+    g22 += x2 * x2;
+  }
+  const double c00 = g11 * g22 - g12 * g12, c01 = g02 * g12 - g01 * g22, c02 = g01 * g12 - g02 * g11;
+  const double c11 = g00 * g22 - g02 * g02, c12 = g01 * g02 - g00 * g12, c22 = g00 * g11 - g01 * g01;
+  const double det = g00 * c00 + g01 * c01 + g02 * c02;
+  const double trace = g00 + g11 + g22;
+  if (!(det > 0.0) || !std::isfinite(det)) return false;  // singular, indefinite by rounding, or NaN
+  if (!(trace * (trace / 2) * (trace / 2) <= most_condition_squared * det)) return false;
+  const double inv_det = 1.0 / det;
+  const double c0 = (c00 * b[0] + c01 * b[1] + c02 * b[2]) * inv_det;
+  const double c1 = (c01 * b[0] + c11 * b[1] + c12 * b[2]) * inv_det;
+  const double c2 = (c02 * b[0] + c12 * b[1] + c22 * b[2]) * inv_det;
+  y.setZero();
+  for (int i = 0; i < n; ++i) {
+    const double* column = x + kept[i] * stride;
+    y(kept[i]) = column[0] * c0 + column[1] * c1 + column[2] * c2;
+  }
+  return true;
+}
+
 }  // namespace
 
 PseudoInverseSolver::PseudoInverseSolver(int rows, int cols, double relative_tolerance)
@@ -145,7 +181,7 @@ int PseudoInverseSolver::solve(const Eigen::Ref<const Eigen::MatrixXd>& X, const
   const int n = m == 3 ? nonzero_columns<3>(x, stride, m, cols_, kept) : nonzero_columns<0>(x, stride, m, cols_, kept);
   if (m <= kMostNormalEquationRows && n >= m) {
     const double c2 = kMostNormalEquationConditionSquared;
-    if (m == 3 ? normal_equations<3>(x, stride, m, kept, n, b.data(), c2, y)
+    if (m == 3 ? normal_equations_3(x, stride, kept, n, b.data(), c2, y)
                : normal_equations<0>(x, stride, m, kept, n, b.data(), c2, y))
       return m;
   }

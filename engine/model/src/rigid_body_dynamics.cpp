@@ -76,6 +76,8 @@ void newton_euler(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::V
 DynamicsWorkspace::DynamicsWorkspace(const RobotModel& model)
     : joints(static_cast<std::size_t>(model.dof())),
       bodies(static_cast<std::size_t>(model.dof())),
+      sin_q(static_cast<std::size_t>(model.dof())),
+      cos_q(static_cast<std::size_t>(model.dof())),
       q(Eigen::VectorXd::Zero(model.dof())),
       qd(Eigen::VectorXd::Zero(model.dof())) {
   for (int i = 0; i < model.dof(); ++i) {
@@ -100,6 +102,11 @@ void forward_kinematics(const RobotModel& model, DynamicsWorkspace& ws, const Ei
   base.rotation = model.base_pose().rotation;
   base.origin_m = model.base_pose().translation_m;
   const int n = model.dof();
+  // The joints' sines and cosines first: independent of each other, they
+  // overlap in the pipeline instead of lengthening every step of the recursion.
+  double* sin_q = ws.sin_q.data();
+  double* cos_q = ws.cos_q.data();
+  for (int i = 0; i < n; ++i) sin_cos(q[i], sin_q[i], cos_q[i]);
   for (int i = 0; i < n; ++i) {
     const Body& body = model.body(i);
     BodyState& s = ws.bodies[static_cast<std::size_t>(i)];
@@ -112,10 +119,8 @@ void forward_kinematics(const RobotModel& model, DynamicsWorkspace& ws, const Ei
     Eigen::Vector3d r = rotation_p * body.origin_in_parent_m;
     const Eigen::Vector3d zqd = s.axis * qd[i];
     if (body.type == JointType::kRevolute) {
-      double sin_q, cos_q;
-      sin_cos(q[i], sin_q, cos_q);
       const Eigen::Matrix3d in_parent =
-          joint.rotation_in_parent + sin_q * joint.rotation_k + (1.0 - cos_q) * joint.rotation_k2;
+          joint.rotation_in_parent + sin_q[i] * joint.rotation_k + (1.0 - cos_q[i]) * joint.rotation_k2;
       s.rotation.noalias() = rotation_p * in_parent;
     } else {
       s.rotation.noalias() = rotation_p * joint.rotation_in_parent;
@@ -218,7 +223,7 @@ void point_kinematics(const RobotModel& model, const DynamicsWorkspace& ws, cons
   const Eigen::Vector3d omega_r = s.omega_radps.cross(r);
   velocity_mps = s.velocity_mps + omega_r;
   jdot_qdot_mps2 = s.accel_bias + s.alpha_bias.cross(r) + s.omega_radps.cross(omega_r);
-  for (int j = point.body; j >= 0; j = model.body(j).parent) {
+  for (const int j : model.supports(point.body)) {
     const BodyState& sj = ws.bodies[static_cast<std::size_t>(j)];
     if (model.body(j).type == JointType::kRevolute) {
       jacobian.col(j) = sj.axis.cross(position_m - sj.origin_m);

@@ -114,6 +114,12 @@ int ModelBuilder::add_body(Body body) {
   if (!model_.joint_by_name_.emplace(body.joint_name, index).second) {
     throw std::invalid_argument(model_.source_file_ + ": joint '" + body.joint_name + "' appears twice");
   }
+  std::vector<int> supports{index};
+  if (body.parent >= 0) {
+    const auto& above = model_.supports_[static_cast<std::size_t>(body.parent)];
+    supports.insert(supports.end(), above.begin(), above.end());
+  }
+  model_.supports_.push_back(std::move(supports));
   model_.bodies_.push_back(std::move(body));
   return index;
 }

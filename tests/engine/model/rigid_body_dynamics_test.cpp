@@ -60,6 +60,18 @@ class BranchyTree : public ::testing::Test {
   }
 };
 
+TEST_F(BranchyTree, SupportsAreTheChainsToTheRoot) {
+  for (int i = 0; i < n; ++i) {
+    std::vector<int> walk;
+    for (int j = i; j >= 0; j = model.body(j).parent) walk.push_back(j);
+    EXPECT_EQ(model.supports(i), walk) << "body " << i;
+  }
+  // The tree branches: two bodies share a parent, so some chain skips an index.
+  bool skips = false;
+  for (int i = 0; i < n; ++i) skips = skips || static_cast<int>(model.supports(i).size()) != i + 1;
+  EXPECT_TRUE(skips);
+}
+
 TEST_F(BranchyTree, JacobianMatchesFiniteDifferences) {
   ASSERT_EQ(n, 4);
   DynamicsWorkspace ws(model), probe(model);

@@ -82,13 +82,16 @@ TEST(IcubBitwise, E2RolloutsAreTheRecordedOnes) {
   // 2026-12-21 when the step got faster by changing its arithmetic (the
   // normal-equations pseudo-inverse, Rodrigues kinematics, the sin_cos of
   // the joint angles, body-frame Newton–Euler): both fitnesses moved by one
-  // unit in the last place.
-  EXPECT_EQ(optimized.fitness, -0x1.9026875bcfce4p-3);
+  // unit in the last place. Re-recorded again when the three-row
+  // pseudo-inverse took the adjugate of X Xᵀ instead of its L D Lᵀ factors:
+  // the optimized fitness moved by two units in the last place, the other
+  // not at all.
+  EXPECT_EQ(optimized.fitness, -0x1.9026875bcfce2p-3);
   EXPECT_EQ(optimized.constraints, 0x4080ad07535cbe63ULL);
-  EXPECT_EQ(optimized.series, 0xf5bba6355be777d2ULL);
+  EXPECT_EQ(optimized.series, 0xbbfb589f1acac4edULL);
   EXPECT_EQ(fixed.fitness, -0x1.a70476bb0d0f5p-3);
   EXPECT_EQ(fixed.constraints, 0x4080ad07535cbe63ULL);
-  EXPECT_EQ(fixed.series, 0x685be093a4a5bcf2ULL);
+  EXPECT_EQ(fixed.series, 0x37018d2ead8fcf41ULL);
 }
 
 }  // namespace

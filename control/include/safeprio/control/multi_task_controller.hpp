@@ -66,6 +66,7 @@ class MultiTaskController {
   std::vector<Eigen::VectorXd> task_accelerations_;
   Eigen::VectorXd qdd_, tau_;
   InertiaFactor factor_;
+  bool task_torques_zero_ = true;  ///< every task_torques_[i] is zero
   bool any_needs_factor_ = false;
   bool all_act_through_mass_matrix_ = true;
 };

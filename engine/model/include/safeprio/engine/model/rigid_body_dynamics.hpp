@@ -55,6 +55,7 @@ struct DynamicsWorkspace {
   explicit DynamicsWorkspace(const RobotModel& model);
   std::vector<JointKinematics> joints;  ///< constants of the model's joints
   std::vector<BodyState> bodies;
+  std::vector<double> sin_q, cos_q;  ///< forward_kinematics' scratch
   Eigen::VectorXd q, qd;  ///< the state forward_kinematics last saw
   Pose base_pose;         ///< the model's base pose forward_kinematics last saw
 };

@@ -135,6 +135,10 @@ class RobotModel {
   int dof() const { return static_cast<int>(bodies_.size()); }
   const std::vector<Body>& bodies() const { return bodies_; }
   const Body& body(int i) const { return bodies_[static_cast<std::size_t>(i)]; }
+  /// The bodies whose joints move body i: i, its parent, …, the root body
+  /// (Featherstone's support set, in descending index order). A contiguous
+  /// list, so walking a chain does not wait on one parent load per joint.
+  const std::vector<int>& supports(int i) const { return supports_[static_cast<std::size_t>(i)]; }
   /// Mass and shapes of the fixed base (root link plus everything fixed to it).
   const MassProperties& base_mass() const { return base_mass_; }
   const std::vector<CollisionShape>& base_shapes() const { return base_shapes_; }
@@ -189,6 +193,7 @@ class RobotModel {
   double load_time_s_ = 0.0;
   LoadReport report_;
   std::vector<Body> bodies_;
+  std::vector<std::vector<int>> supports_;
   MassProperties base_mass_;
   Pose base_pose_;
   std::vector<CollisionShape> base_shapes_;
