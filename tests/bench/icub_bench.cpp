@@ -70,6 +70,9 @@ void BM_IcubE2StepParts(benchmark::State& state) {
   world.update_view(view, lean);
   rollout.controller().compute(view, alpha, u);
   engine::DynamicsWorkspace workspace(model.robot());
+  // The controller's last stage alone: Newton–Euler at the q̈ it asked for.
+  Eigen::VectorXd qdd = Eigen::VectorXd::Zero(model.dof()), tau(model.dof());
+  for (int i = 0; i < rollout.controller().task_count(); ++i) qdd += 0.5 * rollout.controller().task_acceleration(i);
   const int part = static_cast<int>(state.range(0));
   for (auto _ : state) {
     switch (part) {
@@ -78,15 +81,16 @@ void BM_IcubE2StepParts(benchmark::State& state) {
       case 2: world.check_point_distances(d); break;
       case 3: world.step(u); world.set_state(model.scenario().q0, model.scenario().qd0); break;
       case 4: engine::forward_kinematics(model.robot(), workspace, view.q, view.qd); break;
+      case 5: world.inverse_dynamics(qdd, tau); break;
     }
     benchmark::ClobberMemory();
   }
   // update_view reuses the kinematics of the unchanged state: part 4 is the
   // forward-kinematics pass every step adds to it.
   static const char* names[] = {"update_view (kinematics cached)", "controller", "distances", "bullet_step+set_state",
-                                "forward_kinematics"};
+                                "forward_kinematics", "inverse_dynamics (Newton-Euler)"};
   state.SetLabel(names[part]);
 }
-BENCHMARK(BM_IcubE2StepParts)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_IcubE2StepParts)->DenseRange(0, 5)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
