@@ -4,7 +4,9 @@
 // pseudo-inverse; Jᵀ(J Jᵀ)⁻¹ blows up there).
 //
 // Fast path, the normal equations: y = Xᵀ (X Xᵀ)⁻¹ b by an L D Lᵀ
-// (square-root-free Cholesky) factorization of the m × m Gram matrix, taken
+// (square-root-free Cholesky) factorization of the m × m Gram matrix (for
+// m = 3, the position tasks, by its adjugate: one division instead of three
+// in a row, the same accuracy under the same bound), taken
 // only when X provably has full row rank and κ(X)² ≤ 10⁶ (a bound from det
 // and trace of X Xᵀ, in pseudo_inverse.cpp): then squaring the condition
 // number costs at most about 10⁻¹⁰ relative rounding (κ² × 2⁻⁵³), and the
