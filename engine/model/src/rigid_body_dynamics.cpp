@@ -6,6 +6,21 @@
 
 #include <cmath>
 
+// The kernels every control step runs (forward kinematics, Newton–Euler,
+// point kinematics) are compiled twice, for x86-64 with AVX2 and for the
+// x86-64 baseline, and the dynamic loader picks one for the CPU (GCC's
+// target_clones, an ifunc). AVX2 brings no fused multiply-add (FMA is a
+// separate extension) and GCC reassociates no floating-point sum without
+// -ffast-math, so both versions perform the same IEEE operations in the same
+// order and give the same bits (tests/engine/rollout/icub_bitwise_itest.cpp
+// holds for either); the wider registers only pack more of them per
+// instruction. Elsewhere the attribute is empty.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__AVX2__)
+#define SAFEPRIO_KERNEL __attribute__((target_clones("avx2", "default")))
+#else
+#define SAFEPRIO_KERNEL
+#endif
+
 namespace safeprio::engine {
 namespace {
 
@@ -15,8 +30,8 @@ Eigen::Matrix3d point_mass_inertia(double mass, const Eigen::Vector3d& r) {
 
 // Newton–Euler with the given joint accelerations (nullptr: q̈ = 0, which
 // reuses the velocity-product accelerations forward_kinematics cached).
-void newton_euler(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::Vector3d& gravity,
-                  const Eigen::VectorXd* qdd, Eigen::VectorXd& tau) {
+SAFEPRIO_KERNEL void newton_euler(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::Vector3d& gravity,
+                                  const Eigen::VectorXd* qdd, Eigen::VectorXd& tau) {
   const int n = model.dof();
   auto& bodies = ws.bodies;
   BodyState base;  // the fixed base: at rest, at its pose (all accelerations zero)
@@ -92,8 +107,8 @@ DynamicsWorkspace::DynamicsWorkspace(const RobotModel& model)
   }
 }
 
-void forward_kinematics(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::VectorXd& q,
-                        const Eigen::VectorXd& qd) {
+SAFEPRIO_KERNEL void forward_kinematics(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::VectorXd& q,
+                                        const Eigen::VectorXd& qd) {
   ws.q = q;
   ws.qd = qd;
   ws.base_pose = model.base_pose();
@@ -207,9 +222,10 @@ Eigen::Vector3d point_position(const DynamicsWorkspace& ws, const BodyPoint& poi
   return s.origin_m + s.rotation * point.offset_m;
 }
 
-void point_kinematics(const RobotModel& model, const DynamicsWorkspace& ws, const BodyPoint& point,
-                      Eigen::Vector3d& position_m, Eigen::Vector3d& velocity_mps,
-                      Eigen::Matrix<double, 3, Eigen::Dynamic>& jacobian, Eigen::Vector3d& jdot_qdot_mps2) {
+SAFEPRIO_KERNEL void point_kinematics(const RobotModel& model, const DynamicsWorkspace& ws, const BodyPoint& point,
+                                      Eigen::Vector3d& position_m, Eigen::Vector3d& velocity_mps,
+                                      Eigen::Matrix<double, 3, Eigen::Dynamic>& jacobian,
+                                      Eigen::Vector3d& jdot_qdot_mps2) {
   jacobian.setZero();
   if (point.body < 0) {
     position_m = model.base_pose().apply(point.offset_m);
