@@ -180,8 +180,11 @@ TEST_F(MpiOptimize, RanksWithDifferentScenariosRefuseToStart) {
 // Ctrl-C on mpirun reaches every rank as SIGTERM: the workers keep serving
 // until rank 0 has checkpointed at its next iteration boundary, and the run
 // resumed under MPI ends with the files of an uninterrupted plain run.
+// mpirun (OpenMPI 4.1) passes the signal on up to about 2 s later (measured:
+// a run interrupted 0.05 s after its first checkpoint stopped 2.0 s after the
+// kill), so the run must outlast that: 10 s episodes make it about 5 s long.
 TEST_F(MpiOptimize, InterruptedRunCheckpointsAndResumesToThePlainRunsFiles) {
-  const fs::path scenario = write_scenario("sigint_rb1.yaml", testing::short_rb("rb1", "2"));
+  const fs::path scenario = write_scenario("sigint_rb1.yaml", testing::short_rb("rb1", "10"));
   const std::string args = " optimize " + scenario.string() + " --budget 100 --reps 2 --seed 7 --quiet --no-report ";
   const fs::path whole = out_dir("sigint_whole"), split = out_dir("sigint_split");
   ASSERT_EQ(run(std::string(SAFEPRIO_EXE) + args + "--threads 1 --out " + whole.string()).exit_code, 0);
