@@ -13,7 +13,7 @@ namespace {
 // The Householder reflector H = I − τ v vᵀ with v = [1; x[1..len)] that maps
 // x[0..len) to [β; 0]: x[1..len) is overwritten by v's tail, x[0] by β
 // (LAPACK's xLARFG). τ = 0 (H = I) when the tail is already zero.
-double make_reflector(double* x, int len) {
+inline double make_reflector(double* x, int len) {
   const double alpha = x[0];
   double sigma = 0.0;
   for (int i = 1; i < len; ++i) sigma += x[i] * x[i];
@@ -26,7 +26,7 @@ double make_reflector(double* x, int len) {
 }
 
 // y[0..len) ← H y with H = I − τ v vᵀ, v = [1; v[1..len)].
-void apply_reflector(const double* v, double tau, double* y, int len) {
+inline void apply_reflector(const double* v, double tau, double* y, int len) {
   if (tau == 0.0) return;
   double dot = y[0];
   for (int i = 1; i < len; ++i) dot += v[i] * y[i];
@@ -149,6 +149,95 @@ bool normal_equations_3(const double* x, Eigen::Index stride, const int* kept, i
   return true;
 }
 
+// The minimum-norm least-squares y = X⁺ b by a column-pivoted Householder QR
+// of Xᵀ over the n kept columns, with the rank decided by the relative
+// tolerance on the pivots; returns the rank. M > 0 fixes m at compile time
+// (the same operations in the same order, unrolled). Scratch: a (n × m),
+// taus (m), perm (m), c (m), w (m × m), z (n).
+template <int M>
+int rank_revealing_solve(const double* x, Eigen::Index stride, int m_dynamic, const int* kept, int n, const double* b,
+                         double tolerance, double* a, double* taus, int* perm, double* c, double* w, double* z,
+                         Eigen::Ref<Eigen::VectorXd> y) {
+  const int m = M > 0 ? M : m_dynamic;
+  // column j of A = Xᵀ is row j of X (kept columns), n × m
+  for (int i = 0; i < n; ++i) {
+    const double* column = x + kept[i] * stride;
+    for (int j = 0; j < m; ++j) a[j * n + i] = column[j];
+  }
+  for (int j = 0; j < m; ++j) perm[j] = j;
+
+  // Xᵀ P = Q R, one reflector per accepted pivot.
+  int rank = 0;
+  double largest_pivot = 0.0;
+  const int steps = std::min(m, n);
+  for (int k = 0; k < steps; ++k) {
+    int pivot = k;
+    double pivot_sq = -1.0;
+    for (int j = k; j < m; ++j) {
+      const double* column = a + j * n;
+      double sq = 0.0;
+      for (int i = k; i < n; ++i) sq += column[i] * column[i];
+      if (!std::isfinite(sq)) {  // NaN or overflow in X: no meaningful X⁺
+        y.setConstant(std::numeric_limits<double>::quiet_NaN());
+        return 0;
+      }
+      if (sq > pivot_sq) {
+        pivot_sq = sq;
+        pivot = j;
+      }
+    }
+    const double pivot_norm = std::sqrt(pivot_sq);
+    if (k == 0) largest_pivot = pivot_norm;
+    if (!(pivot_norm > tolerance * largest_pivot)) break;  // also X = 0: rank 0
+    if (pivot != k) {
+      std::swap_ranges(a + k * n, a + (k + 1) * n, a + pivot * n);
+      std::swap(perm[k], perm[pivot]);
+    }
+    double* column = a + k * n;
+    taus[k] = make_reflector(column + k, n - k);
+    for (int j = k + 1; j < m; ++j) apply_reflector(column + k, taus[k], a + j * n + k, n - k);
+    rank = k + 1;
+  }
+  if (rank == 0) {
+    y.setZero();
+    return 0;
+  }
+
+  // X y = b reads W (Q₁ᵀ y) = Pᵀ b with W = R₁ᵀ, W(j, k) = R(k, j) = a[j n + k].
+  for (int j = 0; j < m; ++j) c[j] = b[perm[j]];
+  const int r = rank;
+  if (r == m) {
+    // Full row rank: W is square and lower triangular, the system exact.
+    for (int j = 0; j < m; ++j) {
+      double s = c[j];
+      for (int k = 0; k < j; ++k) s -= a[j * n + k] * c[k];
+      c[j] = s / a[j * n + j];
+    }
+  } else {
+    // W (m × r) has more rows than columns: least squares by Householder QR
+    // of W in place, then the r × r upper-triangular solve.
+    for (int k = 0; k < r; ++k)
+      for (int j = 0; j < m; ++j) w[k * m + j] = j >= k ? a[j * n + k] : 0.0;
+    for (int k = 0; k < r; ++k) {
+      double* column = w + k * m + k;
+      const double tau = make_reflector(column, m - k);
+      for (int j = k + 1; j < r; ++j) apply_reflector(column, tau, w + j * m + k, m - k);
+      apply_reflector(column, tau, c + k, m - k);
+    }
+    for (int k = r - 1; k >= 0; --k) {
+      double s = c[k];
+      for (int j = k + 1; j < r; ++j) s -= w[j * m + k] * c[j];
+      c[k] = s / w[k * m + k];
+    }
+  }
+  // y = Q₁ c = H₀ H₁ … H_{r−1} [c; 0], scattered to the kept columns.
+  for (int i = 0; i < n; ++i) z[i] = i < r ? c[i] : 0.0;
+  for (int k = r - 1; k >= 0; --k) apply_reflector(a + k * n + k, taus[k], z + k, n - k);
+  y.setZero();
+  for (int i = 0; i < n; ++i) y(kept[i]) = z[i];
+  return r;
+}
+
 }  // namespace
 
 PseudoInverseSolver::PseudoInverseSolver(int rows, int cols, double relative_tolerance)
@@ -186,86 +275,10 @@ int PseudoInverseSolver::solve(const Eigen::Ref<const Eigen::MatrixXd>& X, const
       return m;
   }
 
-  double* a = a_.data();  // column j of A = Xᵀ is row j of X (kept columns), n × m
-  for (int i = 0; i < n; ++i) {
-    const double* column = x + kept[i] * stride;
-    for (int j = 0; j < m; ++j) a[j * n + i] = column[j];
-  }
-  for (int j = 0; j < m; ++j) perm_[static_cast<std::size_t>(j)] = j;
-
-  // Xᵀ P = Q R, one reflector per accepted pivot.
-  int rank = 0;
-  double largest_pivot = 0.0;
-  const int steps = std::min(m, n);
-  for (int k = 0; k < steps; ++k) {
-    int pivot = k;
-    double pivot_sq = -1.0;
-    for (int j = k; j < m; ++j) {
-      const double* column = a + j * n;
-      double sq = 0.0;
-      for (int i = k; i < n; ++i) sq += column[i] * column[i];
-      if (!std::isfinite(sq)) {  // NaN or overflow in X: no meaningful X⁺
-        y.setConstant(std::numeric_limits<double>::quiet_NaN());
-        return 0;
-      }
-      if (sq > pivot_sq) {
-        pivot_sq = sq;
-        pivot = j;
-      }
-    }
-    const double pivot_norm = std::sqrt(pivot_sq);
-    if (k == 0) largest_pivot = pivot_norm;
-    if (!(pivot_norm > tolerance_ * largest_pivot)) break;  // also X = 0: rank 0
-    if (pivot != k) {
-      std::swap_ranges(a + k * n, a + (k + 1) * n, a + pivot * n);
-      std::swap(perm_[static_cast<std::size_t>(k)], perm_[static_cast<std::size_t>(pivot)]);
-    }
-    double* column = a + k * n;
-    tau_(k) = make_reflector(column + k, n - k);
-    for (int j = k + 1; j < m; ++j) apply_reflector(column + k, tau_(k), a + j * n + k, n - k);
-    rank = k + 1;
-  }
-  if (rank == 0) {
-    y.setZero();
-    return 0;
-  }
-
-  // X y = b reads W (Q₁ᵀ y) = Pᵀ b with W = R₁ᵀ, W(j, k) = R(k, j) = a[j n + k].
-  double* c = c_.data();
-  for (int j = 0; j < m; ++j) c[j] = b(perm_[static_cast<std::size_t>(j)]);
-  const int r = rank;
-  if (r == m) {
-    // Full row rank: W is square and lower triangular, the system exact.
-    for (int j = 0; j < m; ++j) {
-      double s = c[j];
-      for (int k = 0; k < j; ++k) s -= a[j * n + k] * c[k];
-      c[j] = s / a[j * n + j];
-    }
-  } else {
-    // W (m × r) has more rows than columns: least squares by Householder QR
-    // of W in place, then the r × r upper-triangular solve.
-    double* w = w_.data();
-    for (int k = 0; k < r; ++k)
-      for (int j = 0; j < m; ++j) w[k * m + j] = j >= k ? a[j * n + k] : 0.0;
-    for (int k = 0; k < r; ++k) {
-      double* column = w + k * m + k;
-      const double tau = make_reflector(column, m - k);
-      for (int j = k + 1; j < r; ++j) apply_reflector(column, tau, w + j * m + k, m - k);
-      apply_reflector(column, tau, c + k, m - k);
-    }
-    for (int k = r - 1; k >= 0; --k) {
-      double s = c[k];
-      for (int j = k + 1; j < r; ++j) s -= w[j * m + k] * c[j];
-      c[k] = s / w[k * m + k];
-    }
-  }
-  // y = Q₁ c = H₀ H₁ … H_{r−1} [c; 0], scattered to the kept columns.
-  double* z = z_.data();
-  for (int i = 0; i < n; ++i) z[i] = i < r ? c[i] : 0.0;
-  for (int k = r - 1; k >= 0; --k) apply_reflector(a + k * n + k, tau_(k), z + k, n - k);
-  y.setZero();
-  for (int i = 0; i < n; ++i) y(kept[i]) = z[i];
-  return r;
+  return m == 3 ? rank_revealing_solve<3>(x, stride, m, kept, n, b.data(), tolerance_, a_.data(), tau_.data(),
+                                           perm_.data(), c_.data(), w_.data(), z_.data(), y)
+                 : rank_revealing_solve<0>(x, stride, m, kept, n, b.data(), tolerance_, a_.data(), tau_.data(),
+                                           perm_.data(), c_.data(), w_.data(), z_.data(), y);
 }
 
 }  // namespace safeprio::control

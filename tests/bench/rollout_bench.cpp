@@ -1,12 +1,14 @@
 // Speed of the rollout: µs per control step (controller + Bullet step +
 // distances + bookkeeping, i.e. one full 20 s episode divided by its 20000
-// steps), rollouts per second, the parts of a step, and batch throughput at
-// 1 and 2 threads. Run: build/bin/rollout_bench (Release).
+// steps), rollouts per second, the RB1 control step against the bare Bullet
+// step, the parts of a step, and batch throughput at 1 and 2 threads.
+// Run: build/bin/rollout_bench (Release).
 #include "safeprio/engine/batch/batch_evaluator.hpp"
 #include "safeprio/optimize/random.hpp"
 
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <memory>
 
 namespace {
@@ -63,6 +65,44 @@ BENCHMARK(BM_RolloutStartRb1)->Unit(benchmark::kMillisecond)->UseRealTime();
 void BM_RolloutAllTasksRb2(benchmark::State& state) { full_rollout(state, "rb2", Eigen::Vector3d::Constant(0.5)); }
 BENCHMARK(BM_RolloutStartRb2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RolloutAllTasksRb2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Per iteration: one full 20 s RB1 rollout at the scenario's start (what
+// BM_RolloutStartRb1 times), then as many bare Bullet steps of the same world
+// from the same start, holding the start's gravity-compensation torque (the
+// arm stays near its start). Target: a control step costs at most 1.25 x the
+// bare step.
+void BM_Rb1RolloutVsBareBulletStep(benchmark::State& state) {
+  using Clock = std::chrono::steady_clock;
+  const auto model = scenario_model("rb1");
+  engine::Rollout rollout(*model);
+  const Eigen::VectorXd start = model->scenario().optimizer.start;
+  auto& world = rollout.world();
+  auto view = world.make_view();
+  world.reset(model->scenario().q0, model->scenario().qd0);
+  world.update_view(view);
+  const Eigen::VectorXd hold = view.bias;
+  double control_s = 0.0, bare_s = 0.0;
+  long control_steps = 0, bare_steps = 0;
+  for (auto _ : state) {
+    auto t0 = Clock::now();
+    const engine::RolloutResult r = rollout.run(start);
+    benchmark::DoNotOptimize(r.fitness);
+    control_s += std::chrono::duration<double>(Clock::now() - t0).count();
+    control_steps += r.steps;
+    world.reset(model->scenario().q0, model->scenario().qd0);
+    t0 = Clock::now();
+    for (int k = 0; k < r.steps; ++k) world.step(hold);
+    benchmark::ClobberMemory();
+    bare_s += std::chrono::duration<double>(Clock::now() - t0).count();
+    bare_steps += r.steps;
+  }
+  const double control_us = 1e6 * control_s / static_cast<double>(control_steps);
+  const double bare_us = 1e6 * bare_s / static_cast<double>(bare_steps);
+  state.counters["control_step_us"] = control_us;
+  state.counters["bare_bullet_step_us"] = bare_us;
+  state.counters["ratio"] = control_us / bare_us;
+}
+BENCHMARK(BM_Rb1RolloutVsBareBulletStep)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
 
 // The parts of one step, at the start state of RB2 with every task on.
 void BM_StepParts(benchmark::State& state) {

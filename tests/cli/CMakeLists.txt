@@ -9,6 +9,12 @@ add_test(NAME cli.no_subcommand COMMAND ${CMAKE_COMMAND} -DEXE=${SAFEPRIO_EXE}
          -DARGS= -DEXPECTED=2 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 set_tests_properties(cli.help cli.version cli.unknown_subcommand cli.no_subcommand PROPERTIES LABELS unit)
 
+# The script that regenerates README.md's figures runs end to end on a tiny
+# budget into a scratch directory (not the committed docs/figures).
+add_test(NAME readme_figures COMMAND bash ${CMAKE_SOURCE_DIR}/docs/figures/make.sh --safeprio ${SAFEPRIO_EXE}
+         --budget 3 --out ${CMAKE_CURRENT_BINARY_DIR}/readme_figures)
+set_tests_properties(readme_figures PROPERTIES LABELS integration TIMEOUT 300)
+
 # Integration tests that run the executable (its subcommands end to end).
 if(TARGET safeprio::engine AND TARGET safeprio::reports)
   safeprio_add_library_tests(cli LIBS safeprio::engine safeprio::reports nlohmann_json::nlohmann_json
