@@ -89,7 +89,8 @@ RunFunction setup_bench(CLI::App& bench) {
   analytic->add_option("--reps", opts->config.reps, "Repetitions per problem and optimizer")
       ->check(positive_integer(std::numeric_limits<int>::max()))
       ->capture_default_str();
-  analytic->add_option("--budget", opts->config.budget, "Evaluations per run")
+  analytic->add_option("--budget", opts->config.budget, "Evaluations per run (the CMA-ES methods need at least one generation, lambda; slsqp evaluates "
+                     "at least its start)")
       ->check(positive_integer())
       ->capture_default_str();
   analytic->add_option("--exploration", opts->config.exploration, "Initial step as a fraction of the box width")

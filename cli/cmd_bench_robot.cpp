@@ -174,7 +174,8 @@ RunFunction setup_bench_robot(CLI::App& bench) {
       ->capture_default_str();
   robot->add_option("--algos", o->config.algos, "Optimizers by registry name")->delimiter(',')->capture_default_str();
   robot->add_option("--reps", o->config.reps, "Repetitions per scenario and optimizer")->capture_default_str();
-  robot->add_option("--budget", o->config.budget, "Evaluations (rollouts) per run")->capture_default_str();
+  robot->add_option("--budget", o->config.budget, "Evaluations (rollouts) per run (the CMA-ES methods need at least one generation, "
+                  "lambda; slsqp evaluates at least its start)")->capture_default_str();
   robot->add_option("--exploration", o->config.exploration, "Initial step as a fraction of the box width")
       ->capture_default_str();
   robot->add_option("--threads", o->threads, "Worker threads (0 = all); results do not depend on it")

@@ -169,7 +169,8 @@ RunFunction setup_optimize(CLI::App& app) {
   auto o = std::make_shared<OptimizeOptions>();
   add_scenario_argument(app, o->scenario, "Scenario file (YAML) or bundled scenario name (rb1, rb2)");
   app.add_option("--algo", o->algo, "Optimizer by registry name (default: the scenario's)");
-  app.add_option("--budget", o->budget, "Evaluations per repetition (default: the scenario's)")
+  app.add_option("--budget", o->budget, "Evaluations per repetition (default: the scenario's). The CMA-ES methods need at least one "
+                 "generation (lambda); slsqp evaluates at least its start, and below 1 + n only its start")
       ->check(positive_integer());
   app.add_option("--reps", o->reps, "Independent repetitions (default: the scenario's)")
       ->check(positive_integer(kMostRepetitions));

@@ -361,11 +361,12 @@ std::string summary_table(const std::vector<BenchmarkSummaryRow>& rows) {
   for (const auto& r : rows) {
     const int successes = static_cast<int>(std::lround(r.success_rate * r.n));
     out << std::left << std::setw(6) << r.problem << std::setw(21) << r.algo << std::right << std::setw(9)
-        << (std::to_string(successes) + "/" + std::to_string(r.n)) << std::setprecision(3) << std::setw(11)
-        << r.m1.median << std::setw(11) << r.m2.median << std::setw(8) << std::setprecision(6) << r.m3.median
-        << std::setw(15) << std::setprecision(10) << r.m4.median << std::setw(9) << std::setprecision(6)
-        << r.objective_evaluations_median << std::setw(9) << r.constraint_evaluations_median << std::setw(10)
-        << std::setprecision(3) << 1e3 * r.wall_s_median << '\n';
+        << (std::to_string(successes) + "/" + std::to_string(r.n)) << std::setw(11) << format_cell(r.m1.median, 3)
+        << std::setw(11) << format_cell(r.m2.median, 3) << std::setw(8) << format_cell(r.m3.median, 6)
+        << std::setw(15) << format_cell(r.m4.median, 10) << std::setw(9)
+        << format_cell(r.objective_evaluations_median, 6) << std::setw(9)
+        << format_cell(r.constraint_evaluations_median, 6) << std::setw(10) << format_cell(1e3 * r.wall_s_median, 3)
+        << '\n';
   }
   return out.str();
 }

@@ -27,6 +27,13 @@
 // every method by one feasibility tolerance over all the points it evaluated
 // (optimize/benchmark_suite.hpp, docs/BENCHMARKS.md), not by this result.
 //
+// Small budgets: a gradient costs 1 + n evaluations (1 + 2n central). A batch
+// that no longer fits the budget is not evaluated; when it starts at a new
+// iterate, that iterate alone is evaluated instead, and the run stops on
+// "max_evaluations". So every budget >= 1 evaluates at least the start, which
+// is then the result (as with the (1+1) methods); a budget below 1 + n
+// evaluates the start only.
+//
 // Options: gradient ("forward" = 0 / "central" = 1, numeric), xtol_rel
 // (1e-10), ftol_rel (1e-12), constraint_margin, feasibility_tolerance.
 //
@@ -237,10 +244,21 @@ class SlsqpOptimizer final : public Optimizer {
 
   /// Called on the worker: hands `points` to ask() and waits for tell().
   /// Throws nlopt::forced_stop when the batch would exceed the budget or the
-  /// optimizer is being destroyed.
-  std::vector<Evaluation> evaluate_batch(std::vector<Eigen::VectorXd> points) {
+  /// optimizer is being destroyed. When `first_is_iterate` (points[0] is a new
+  /// iterate, the rest its difference points) and the whole batch does not fit
+  /// but one more evaluation does, the iterate alone is evaluated first (so a
+  /// budget below 1 + n still evaluates the start, and the last budget unit is
+  /// spent on the newest iterate rather than left unused), then the run stops.
+  std::vector<Evaluation> evaluate_batch(std::vector<Eigen::VectorXd> points, bool first_is_iterate) {
     std::unique_lock lock(mutex_);
-    if (counts_.evaluations + static_cast<long>(points.size()) > settings_.max_evaluations) {
+    const long remaining = settings_.max_evaluations - counts_.evaluations;
+    if (static_cast<long>(points.size()) > remaining) {
+      if (first_is_iterate && remaining >= 1) {
+        points.resize(1);
+        request_ = std::move(points);
+        cv_.notify_all();
+        cv_.wait(lock, [&] { return !request_.has_value() || abort_; });
+      }
       budget_exhausted_ = true;
       throw nlopt::forced_stop();
     }
@@ -292,7 +310,7 @@ class SlsqpOptimizer final : public Optimizer {
         }
       }
     }
-    const std::vector<Evaluation> values = evaluate_batch(points);
+    const std::vector<Evaluation> values = evaluate_batch(points, !have_base);
     std::size_t k = 0;
     if (!have_base) {
       cache_ = PointData{};

@@ -16,6 +16,10 @@ std::string format_number(double value, int precision) {
   return out.str();
 }
 
+std::string format_cell(double value, int precision) {
+  return std::isfinite(value) ? format_number(value, precision) : "n/a";
+}
+
 void write_text(const std::filesystem::path& path, const std::string& text) { write_file_atomic(path, text); }
 
 }  // namespace safeprio::optimize

@@ -1,6 +1,7 @@
 // The benchmark runner: validation, seeds, thread-count independence, the
 // metrics it records and the files it writes.
 #include "safeprio/optimize/benchmark_suite.hpp"
+#include "safeprio/optimize/text.hpp"
 
 #include "safeprio/optimize/analytic_problems.hpp"
 #include "safeprio/optimize/feasible_start.hpp"
@@ -376,6 +377,27 @@ TEST(BenchmarkSuite, SummaryAndFilesFollowTheFormat) {
   csv_text << csv_file.rdbuf();
   EXPECT_EQ(csv_text.str(), csv);
   EXPECT_NE(summary_table(rows).find("2/4"), std::string::npos);
+}
+
+// A cell without a value (no run found a feasible point) reads n/a, never nan.
+TEST(BenchmarkSuite, SummaryTablePrintsNaForMissingMetrics) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  BenchmarkSummaryRow row;
+  row.problem = "g07";
+  row.algo = "slsqp";
+  row.n = 1;
+  row.m1 = {kNaN, kNaN, kNaN};
+  row.m2 = {-kNaN, -kNaN, -kNaN};
+  row.m3 = {0, 0, 0};
+  row.m4 = {std::numeric_limits<double>::infinity(), kNaN, kNaN};
+  const std::string table = summary_table({row});
+  EXPECT_EQ(table.find("nan"), std::string::npos) << table;
+  EXPECT_EQ(table.find("inf"), std::string::npos) << table;
+  std::size_t count = 0;
+  for (std::size_t at = table.find("n/a"); at != std::string::npos; at = table.find("n/a", at + 1)) ++count;
+  EXPECT_EQ(count, 3u) << table;  // m1, m2 and m4; m3 = 0 is a value
+  EXPECT_EQ(format_cell(0.25, 3), "0.25");
+  EXPECT_EQ(format_cell(-kNaN, 3), "n/a");
 }
 
 }  // namespace

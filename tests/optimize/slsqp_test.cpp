@@ -76,6 +76,37 @@ TEST(Slsqp, RespectsTheBudget) {
   EXPECT_TRUE(r.feasible);  // the start itself is feasible and was evaluated
 }
 
+// A gradient costs 1 + n evaluations: below that the start alone is
+// evaluated, and it is the result; the last unit of a budget goes to the
+// newest iterate instead of being left unused.
+TEST(Slsqp, BudgetsBelowAGradientEvaluateTheStart) {
+  const auto p = make_analytic_problem("g07");
+  const long n = p->dimension();
+  for (long budget = 1; budget <= n + 2; ++budget) {
+    SCOPED_TRACE("budget " + std::to_string(budget));
+    const OptimizerSettings settings = settings_for(*p, budget);
+    auto opt = make_optimizer("slsqp", settings);
+    const OptimizerResult r = run(*opt, *p);
+    EXPECT_EQ(r.stop_reasons, std::vector<std::string>{"max_evaluations"});
+    ASSERT_EQ(r.x_best.size(), n);
+    if (budget < n + 1) {
+      EXPECT_EQ(r.evaluations, 1);
+      EXPECT_EQ(r.x_best, settings.x0);
+      EXPECT_EQ(r.f_best, p->evaluate(settings.x0, EvaluationMode::kFull).f);
+    } else {
+      EXPECT_EQ(r.evaluations, budget == n + 1 ? n + 1 : n + 2);  // the gradient, then the next iterate alone
+    }
+  }
+  // A run that ended on such a truncated batch resumes from its state exactly.
+  auto first = make_optimizer("slsqp", settings_for(*p, n + 2));
+  const OptimizerResult ended = run(*first, *p);
+  auto resumed = make_optimizer("slsqp", settings_for(*p, n + 2));
+  resumed->set_state(nlohmann::json::parse(first->state().dump()));
+  EXPECT_EQ(resumed->result().evaluations, ended.evaluations);
+  EXPECT_EQ(resumed->result().x_best, ended.x_best);
+  EXPECT_EQ(resumed->stop(), ended.stop_reasons);
+}
+
 TEST(Slsqp, DeterministicAndStateReplaysExactly) {
   const auto p = make_analytic_problem("g09");
   auto reference = make_optimizer("slsqp", settings_for(*p));

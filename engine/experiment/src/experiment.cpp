@@ -207,6 +207,12 @@ ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOpti
     result.seed = r.seed;
     result.optimizer = r.optimizer->result();
     result.wall_s = scheduler.wall_s(r.rep);
+    // Every registered method returns an evaluated best within any budget it
+    // accepts; one that does not is named here instead of failing later in
+    // the priority profile of an empty vector.
+    if (result.optimizer.x_best.size() != s.parameter_count())
+      throw ScenarioError(s.optimizer.algorithm + " returned no evaluated best within a budget of " +
+                          std::to_string(s.optimizer.budget) + " evaluations");
     out.evaluations += result.optimizer.evaluations;
     out.objective_evaluations += result.optimizer.objective_evaluations;
     out.repetitions.push_back(std::move(result));

@@ -31,6 +31,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using optimize::format_number;
+using optimize::format_cell;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -203,9 +204,9 @@ std::string robot_summary_table(const std::vector<optimize::BenchmarkSummaryRow>
       if (run.result.feasible) best_phi = std::max(best_phi, -run.result.f_best);
     }
     out << std::left << std::setw(10) << r.problem << std::setw(22) << r.algo << std::right << std::setw(10)
-        << (std::to_string(feasible) + "/" + std::to_string(r.n)) << std::setprecision(4) << std::setw(11)
-        << r.m2.median << std::setw(8) << r.m3.median << std::setw(12) << r.m4.median << std::setw(12) << best_phi
-        << '\n';
+        << (std::to_string(feasible) + "/" + std::to_string(r.n)) << std::setw(11) << format_cell(r.m2.median, 4)
+        << std::setw(8) << format_cell(r.m3.median, 4) << std::setw(12) << format_cell(r.m4.median, 4)
+        << std::setw(12) << format_cell(best_phi, 4) << '\n';
   }
   return out.str();
 }
