@@ -36,19 +36,68 @@ inline void apply_reflector(const double* v, double tau, double* y, int len) {
 }
 
 // The columns of X (m × cols, column major, column i at x + i × stride)
-// that are not exactly zero, into `kept`; returns their count. M > 0 fixes m
-// at compile time, so the inner loops unroll for the common 3-row tasks.
+// with an entry above `relative` × the largest |X_ij|, into `kept`; returns
+// their count (relative = 0: the columns that are not exactly zero). A
+// non-finite largest entry (±inf) keeps every column, so the QR below sees it
+// and answers NaN. M > 0 fixes m at compile time, so the inner loops unroll
+// for the common 3-row tasks.
 template <int M>
-int nonzero_columns(const double* x, Eigen::Index stride, int m_dynamic, int cols, int* kept) {
+int kept_columns(const double* x, Eigen::Index stride, int m_dynamic, int cols, double relative, int* kept) {
   const int m = M > 0 ? M : m_dynamic;
+  double largest = 0.0;
+  if (relative > 0.0) {
+    for (int i = 0; i < cols; ++i)
+      for (int j = 0; j < m; ++j) largest = std::max(largest, std::abs(x[i * stride + j]));
+    if (!std::isfinite(largest)) largest = 0.0;
+  }
+  const double cut = relative * largest;
   int n = 0;
   for (int i = 0; i < cols; ++i) {
     const double* column = x + i * stride;
-    bool zero = true;
-    for (int j = 0; j < m; ++j) zero = zero && column[j] == 0.0;
-    if (!zero) kept[n++] = i;
+    bool negligible = true;  // a NaN entry is never negligible
+    for (int j = 0; j < m; ++j) negligible = negligible && std::abs(column[j]) <= cut;
+    if (!negligible) kept[n++] = i;
   }
   return n;
+}
+
+// y = (Xᵀ X)⁻¹ Xᵀ b for n = 1 or 2 kept columns and more rows (m > n): X has
+// full column rank, so this least-squares solution is unique and is X⁺ b.
+// Taken when det(Xᵀ X) > 0 and, for n = 2, the bound κ(X)² ≤ tr² / det (the
+// larger eigenvalue is at most the trace, the smaller at least det / trace)
+// is at most `most_condition_squared`: the same accuracy as the row normal
+// equations below. False, y untouched, otherwise.
+bool column_normal_equations(const double* x, Eigen::Index stride, int m, const int* kept, int n, const double* b,
+                             double most_condition_squared, Eigen::Ref<Eigen::VectorXd> y) {
+  const double* u = x + kept[0] * stride;
+  if (n == 1) {
+    double uu = 0.0, ub = 0.0;
+    for (int j = 0; j < m; ++j) {
+      uu += u[j] * u[j];
+      ub += u[j] * b[j];
+    }
+    if (!(uu > 0.0) || !std::isfinite(uu) || !std::isfinite(ub)) return false;
+    y.setZero();
+    y(kept[0]) = ub / uu;
+    return true;
+  }
+  const double* v = x + kept[1] * stride;
+  double h00 = 0.0, h01 = 0.0, h11 = 0.0, r0 = 0.0, r1 = 0.0;
+  for (int j = 0; j < m; ++j) {
+    h00 += u[j] * u[j];
+    h01 += u[j] * v[j];
+    h11 += v[j] * v[j];
+    r0 += u[j] * b[j];
+    r1 += v[j] * b[j];
+  }
+  const double det = h00 * h11 - h01 * h01, trace = h00 + h11;
+  if (!(det > 0.0) || !std::isfinite(det) || !std::isfinite(r0) || !std::isfinite(r1)) return false;
+  if (!(trace * trace <= most_condition_squared * det)) return false;
+  const double inv_det = 1.0 / det;
+  y.setZero();
+  y(kept[0]) = (h11 * r0 - h01 * r1) * inv_det;
+  y(kept[1]) = (h00 * r1 - h01 * r0) * inv_det;
+  return true;
 }
 
 // y = Xᵀ (X Xᵀ)⁻¹ b over the n kept columns (y zero elsewhere) when the
@@ -259,15 +308,26 @@ PseudoInverseSolver::PseudoInverseSolver(int rows, int cols, double relative_tol
 int PseudoInverseSolver::solve(const Eigen::Ref<const Eigen::MatrixXd>& X, const Eigen::VectorXd& b,
                                Eigen::Ref<Eigen::VectorXd> y) {
   eigen_assert(X.rows() == rows_ && X.cols() == cols_ && b.size() == rows_ && y.size() == cols_);
-  // Columns of X that are exactly zero (the joints a Jacobian's point does
-  // not depend on) get y = 0 in the minimum-norm solution and add exact zeros
-  // to every sum below: the system is solved on the others only. X is column
-  // major, so column i is the m doubles at x + i × stride.
+  // Columns of X that are zero (the joints a Jacobian's point does not depend
+  // on) get y = 0 in the minimum-norm solution: the system is solved on the
+  // others only. "Zero" includes columns whose every entry is within
+  // kNegligibleColumn (4 ε) of the largest |X_ij|, the rounding of a column
+  // that is zero in exact arithmetic (the LWR elbow point lies on joint 3's
+  // axis, and its Jacobian column comes out at about 1e-17); that drop is
+  // taken only when the pivot tolerance would cut such a column's direction
+  // anyway (√m · 4 ε ≤ tolerance, a column's share of any singular value
+  // being at most its norm). X is column major, so column i is the m doubles
+  // at x + i × stride.
   const int m = rows_;
   const double* x = X.data();
   const Eigen::Index stride = X.outerStride();
   int* kept = kept_.data();
-  const int n = m == 3 ? nonzero_columns<3>(x, stride, m, cols_, kept) : nonzero_columns<0>(x, stride, m, cols_, kept);
+  const double relative = std::sqrt(static_cast<double>(m)) * kNegligibleColumn <= tolerance_ ? kNegligibleColumn : 0.0;
+  const int n = m == 3 ? kept_columns<3>(x, stride, m, cols_, relative, kept)
+                       : kept_columns<0>(x, stride, m, cols_, relative, kept);
+  if (n >= 1 && n <= 2 && n < m &&
+      column_normal_equations(x, stride, m, kept, n, b.data(), kMostNormalEquationConditionSquared, y))
+    return n;
   if (m <= kMostNormalEquationRows && n >= m) {
     const double c2 = kMostNormalEquationConditionSquared;
     if (m == 3 ? normal_equations_3(x, stride, kept, n, b.data(), c2, y)

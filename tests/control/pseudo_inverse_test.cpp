@@ -75,6 +75,71 @@ TEST(PseudoInverse, ElbowLikeJacobianWithStructuralZerosHasRankTwo) {
   EXPECT_LT((y.head(2) - expected).norm(), 1e-12 * expected.norm());
 }
 
+TEST(PseudoInverse, ColumnsAtRoundingLevelCountAsZero) {
+  // The LWR elbow point lies on joint 3's axis: that Jacobian column is zero
+  // in exact arithmetic and about 1e-17 as computed. It must act like the
+  // exact zero (rank 2, y exactly 0 there), not add a rank-3 direction.
+  std::mt19937 gen(6);
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(3, 7);
+  J.leftCols(2) = randn(gen, 3, 2);
+  J.col(2) << 2.5e-33, -1.1e-17, 0.0;
+  const Eigen::Vector3d b(0.3, -0.2, 0.5);
+  PseudoInverseSolver solver(3, 7, 1e-10);
+  Eigen::VectorXd y(7);
+  EXPECT_EQ(solver.solve(J, b, y), 2);
+  EXPECT_EQ(y.tail(5).norm(), 0.0);
+  const Eigen::Vector2d expected = J.leftCols(2).colPivHouseholderQr().solve(b);
+  EXPECT_LT((y.head(2) - expected).norm(), 1e-12 * expected.norm());
+  // A small column above the pivot tolerance (1e-8 relative) is a real direction.
+  J.col(2) << 1e-8, -2e-8, 0.5e-8;
+  EXPECT_EQ(solver.solve(J, b, y), 3);
+  EXPECT_NE(y(2), 0.0);
+  // The drop follows the tolerance: a 1e-17 column that alone spans the third
+  // row is cut by the default tolerance (as the QR would cut it) and kept by
+  // a tolerance below the rounding level.
+  Eigen::MatrixXd D = Eigen::MatrixXd::Zero(3, 7);
+  D(0, 0) = 1.0;
+  D(1, 1) = 1.0;
+  D(2, 2) = 1e-17;
+  EXPECT_EQ(solver.solve(D, b, y), 2);
+  EXPECT_EQ(y(2), 0.0);
+  PseudoInverseSolver strict(3, 7, 1e-20);
+  EXPECT_EQ(strict.solve(D, b, y), 3);
+  EXPECT_NEAR(y(2), 0.5e17, 1e3);
+}
+
+TEST(PseudoInverse, FewerColumnsThanRowsMatchTheSvdAcrossConditioning) {
+  // One or two nonzero columns under more rows: the least-squares solution is
+  // unique; the column normal equations take κ² ≤ 10⁶, the QR the rest.
+  std::mt19937 gen(44);
+  for (int rows : {3, 6}) {
+    for (int used : {1, 2}) {
+      for (double kappa : {1.0, 30.0, 999.0, 3000.0, 1e6}) {
+        const Eigen::MatrixXd U = Eigen::MatrixXd(randn(gen, rows, rows)).householderQr().householderQ();
+        const Eigen::MatrixXd V = Eigen::MatrixXd(randn(gen, used, used)).householderQr().householderQ();
+        Eigen::MatrixXd S = Eigen::MatrixXd::Zero(rows, used);
+        S(0, 0) = 1.0;
+        if (used == 2) S(1, 1) = 1.0 / kappa;
+        Eigen::MatrixXd X = Eigen::MatrixXd::Zero(rows, 7);
+        const Eigen::MatrixXd block = U * S * V.transpose();
+        for (int k = 0; k < used; ++k) X.col(2 * k + 1) = block.col(k);  // columns 1 and 3, the rest zero
+        const Eigen::VectorXd b = randn(gen, rows, 1);
+        PseudoInverseSolver solver(rows, 7, 1e-10);
+        Eigen::VectorXd y(7);
+        ASSERT_EQ(solver.solve(X, b, y), used) << rows << " " << used << " " << kappa;
+        const Eigen::JacobiSVD<Eigen::MatrixXd> svd(X, Eigen::ComputeThinU | Eigen::ComputeThinV);
+        Eigen::VectorXd inv = svd.singularValues();
+        for (Eigen::Index i = 0; i < inv.size(); ++i) inv(i) = inv(i) > 1e-10 * inv(0) ? 1.0 / inv(i) : 0.0;
+        const Eigen::VectorXd reference = svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose() * b;
+        const double k2 = used == 2 ? kappa * kappa : 1.0;
+        EXPECT_LT((y - reference).norm(), (1e-15 * k2 + 1e-13) * (1.0 + reference.norm()))
+            << rows << " " << used << " " << kappa;
+        for (int j : {0, 2, 4, 5, 6}) EXPECT_EQ(y(j), 0.0);
+      }
+    }
+  }
+}
+
 TEST(PseudoInverse, HandComputedDiagonalCase) {
   // X = diag(2, 0) padded: X⁺ = diag(1/2, 0).
   Eigen::MatrixXd X = Eigen::MatrixXd::Zero(2, 3);

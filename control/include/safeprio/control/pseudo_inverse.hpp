@@ -25,10 +25,15 @@
 // the size only, so the cut is rank-revealing in practice, and for the 3 × 7
 // or 3 × 17 Jacobians of position tasks it costs a few hundred flops.
 //
-// Columns of X that are exactly zero are left out before the decomposition:
-// a point's Jacobian is zero in the joints outside its chain (an iCub hand
-// depends on 10 of the 17: torso and one arm), their y is zero in
-// the minimum-norm solution, and every sum over them adds exact zeros.
+// Columns of X that are zero are left out before the decomposition: a
+// point's Jacobian is zero in the joints outside its chain (an iCub hand
+// depends on 10 of the 17: torso and one arm) and in a joint whose axis
+// passes through the point (the LWR elbow point lies on joint 3's axis; that
+// column comes out of the kinematics as rounding, about 1e-17, and counts as
+// zero when all its entries are within 4 ε of the largest |X_ij|). Their y is
+// zero in the minimum-norm solution. With fewer kept columns than rows (the
+// LWR elbow: 2 joints for 3 rows) and full column rank, y = (Xᵀ X)⁻¹ Xᵀ b
+// by the 1 × 1 or 2 × 2 normal equations, under the same κ² ≤ 10⁶ bound.
 //
 // The loops are written out over contiguous columns instead of going through
 // Eigen's ColPivHouseholderQR: for systems this small the generic
@@ -45,6 +50,7 @@
 
 #include <Eigen/Core>
 
+#include <limits>
 #include <vector>
 
 namespace safeprio::control {
@@ -66,6 +72,9 @@ class PseudoInverseSolver {
   /// bound on κ(X)² below which it is taken.
   static constexpr int kMostNormalEquationRows = 6;
   static constexpr double kMostNormalEquationConditionSquared = 1e6;
+  /// Columns whose entries are all within this fraction of the largest |X_ij|
+  /// count as zero (rounding of an exact zero), when the tolerance allows it.
+  static constexpr double kNegligibleColumn = 4.0 * std::numeric_limits<double>::epsilon();
 
  private:
   int rows_, cols_;
