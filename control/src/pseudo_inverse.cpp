@@ -36,29 +36,39 @@ inline void apply_reflector(const double* v, double tau, double* y, int len) {
 }
 
 // The columns of X (m × cols, column major, column i at x + i × stride)
-// with an entry above `relative` × the largest |X_ij|, into `kept`; returns
-// their count (relative = 0: the columns that are not exactly zero). A
-// non-finite largest entry (±inf) keeps every column, so the QR below sees it
-// and answers NaN. M > 0 fixes m at compile time, so the inner loops unroll
-// for the common 3-row tasks.
+// that are not exactly zero, into `kept`; returns their count. M > 0 fixes m
+// at compile time, so the inner loops unroll for the common 3-row tasks.
 template <int M>
-int kept_columns(const double* x, Eigen::Index stride, int m_dynamic, int cols, double relative, int* kept) {
+int nonzero_columns(const double* x, Eigen::Index stride, int m_dynamic, int cols, int* kept) {
   const int m = M > 0 ? M : m_dynamic;
-  double largest = 0.0;
-  if (relative > 0.0) {
-    for (int i = 0; i < cols; ++i)
-      for (int j = 0; j < m; ++j) largest = std::max(largest, std::abs(x[i * stride + j]));
-    if (!std::isfinite(largest)) largest = 0.0;
-  }
-  const double cut = relative * largest;
   int n = 0;
   for (int i = 0; i < cols; ++i) {
     const double* column = x + i * stride;
-    bool negligible = true;  // a NaN entry is never negligible
-    for (int j = 0; j < m; ++j) negligible = negligible && std::abs(column[j]) <= cut;
-    if (!negligible) kept[n++] = i;
+    bool zero = true;
+    for (int j = 0; j < m; ++j) zero = zero && column[j] == 0.0;
+    if (!zero) kept[n++] = i;
   }
   return n;
+}
+
+// Of the n kept columns, those with an entry above `relative` × the largest
+// |X_ij| stay in `kept` (in order); returns their count. A non-finite
+// largest entry keeps them all, so the QR sees it and answers NaN; a NaN
+// entry is never negligible.
+int drop_negligible_columns(const double* x, Eigen::Index stride, int m, int* kept, int n, double relative) {
+  double largest = 0.0;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < m; ++j) largest = std::max(largest, std::abs(x[kept[i] * stride + j]));
+  if (!std::isfinite(largest)) return n;
+  const double cut = relative * largest;
+  int kept_count = 0;
+  for (int i = 0; i < n; ++i) {
+    const double* column = x + kept[i] * stride;
+    bool negligible = true;
+    for (int j = 0; j < m; ++j) negligible = negligible && std::abs(column[j]) <= cut;
+    if (!negligible) kept[kept_count++] = kept[i];
+  }
+  return kept_count;
 }
 
 // y = (Xᵀ X)⁻¹ Xᵀ b for n = 1 or 2 kept columns and more rows (m > n): X has
@@ -308,32 +318,34 @@ PseudoInverseSolver::PseudoInverseSolver(int rows, int cols, double relative_tol
 int PseudoInverseSolver::solve(const Eigen::Ref<const Eigen::MatrixXd>& X, const Eigen::VectorXd& b,
                                Eigen::Ref<Eigen::VectorXd> y) {
   eigen_assert(X.rows() == rows_ && X.cols() == cols_ && b.size() == rows_ && y.size() == cols_);
-  // Columns of X that are zero (the joints a Jacobian's point does not depend
-  // on) get y = 0 in the minimum-norm solution: the system is solved on the
-  // others only. "Zero" includes columns whose every entry is within
-  // kNegligibleColumn (4 ε) of the largest |X_ij|, the rounding of a column
-  // that is zero in exact arithmetic (the LWR elbow point lies on joint 3's
-  // axis, and its Jacobian column comes out at about 1e-17); that drop is
-  // taken only when the pivot tolerance would cut such a column's direction
-  // anyway (√m · 4 ε ≤ tolerance, a column's share of any singular value
-  // being at most its norm). X is column major, so column i is the m doubles
-  // at x + i × stride.
+  // Columns of X that are exactly zero (the joints a Jacobian's point does
+  // not depend on) get y = 0 in the minimum-norm solution: the system is
+  // solved on the others only. Where the normal equations do not apply, so
+  // do the columns whose every entry is within kNegligibleColumn (4 ε) of
+  // the largest |X_ij|, the rounding of a column that is zero in exact
+  // arithmetic (the LWR elbow point lies on joint 3's axis, and its Jacobian
+  // column comes out at about 1e-17); that drop is taken only when the pivot
+  // tolerance would cut such a column's direction anyway (√m · 4 ε ≤
+  // tolerance, a column's share of any singular value being at most its
+  // norm). X is column major, so column i is the m doubles at x + i × stride.
   const int m = rows_;
   const double* x = X.data();
   const Eigen::Index stride = X.outerStride();
   int* kept = kept_.data();
-  const double relative = std::sqrt(static_cast<double>(m)) * kNegligibleColumn <= tolerance_ ? kNegligibleColumn : 0.0;
-  const int n = m == 3 ? kept_columns<3>(x, stride, m, cols_, relative, kept)
-                       : kept_columns<0>(x, stride, m, cols_, relative, kept);
-  if (n >= 1 && n <= 2 && n < m &&
-      column_normal_equations(x, stride, m, kept, n, b.data(), kMostNormalEquationConditionSquared, y))
-    return n;
+  int n = m == 3 ? nonzero_columns<3>(x, stride, m, cols_, kept) : nonzero_columns<0>(x, stride, m, cols_, kept);
   if (m <= kMostNormalEquationRows && n >= m) {
     const double c2 = kMostNormalEquationConditionSquared;
     if (m == 3 ? normal_equations_3(x, stride, kept, n, b.data(), c2, y)
                : normal_equations<0>(x, stride, m, kept, n, b.data(), c2, y))
       return m;
   }
+  // Not provably full row rank and well conditioned: before the rank
+  // decisions, the columns that are zero up to rounding go too.
+  if (std::sqrt(static_cast<double>(m)) * kNegligibleColumn <= tolerance_)
+    n = drop_negligible_columns(x, stride, m, kept, n, kNegligibleColumn);
+  if (n >= 1 && n <= 2 && n < m &&
+      column_normal_equations(x, stride, m, kept, n, b.data(), kMostNormalEquationConditionSquared, y))
+    return n;
 
   return m == 3 ? rank_revealing_solve<3>(x, stride, m, kept, n, b.data(), tolerance_, a_.data(), tau_.data(),
                                            perm_.data(), c_.data(), w_.data(), z_.data(), y)
