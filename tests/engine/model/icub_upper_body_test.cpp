@@ -10,9 +10,10 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <iterator>
 #include <random>
 
-#include "engine/engine_test_support.hpp"
+#include "engine/model/icub_support.hpp"
 
 namespace safeprio::engine {
 namespace {
@@ -50,14 +51,7 @@ Eigen::VectorXd posture() {
   return q;
 }
 
-Eigen::VectorXd random_in_limits(const RobotModel& model, std::mt19937& rng) {
-  Eigen::VectorXd q(model.dof());
-  for (int i = 0; i < model.dof(); ++i) {
-    const auto& l = model.body(i).limits;
-    q[i] = std::uniform_real_distribution<double>(l.lower, l.upper)(rng);
-  }
-  return q;
-}
+using test::random_in_limits;
 
 TEST(IcubUpperBody, SeventeenJointsWithThePapersLimitsAndTheAssumedTorques) {
   const RobotModel all = load_urdf(icub_urdf());  // no selection: every joint of the file
@@ -90,22 +84,9 @@ TEST(IcubUpperBody, SeventeenJointsWithThePapersLimitsAndTheAssumedTorques) {
 
 TEST(IcubUpperBody, GravityCompensationHoldsItStill) {
   const RobotModel model = ours(false);
-  SimWorld world(model);
-  auto view = world.make_view();
   std::mt19937 rng(3);
-  for (const Eigen::VectorXd& q0 : {posture(), random_in_limits(model, rng)}) {
-    world.reset(q0, Eigen::VectorXd::Zero(17));
-    for (int k = 0; k < 1000; ++k) {
-      world.update_view(view);
-      world.step(view.bias);
-    }
-    EXPECT_LT((world.q() - q0).cwiseAbs().maxCoeff(), 1e-6);
-    EXPECT_LT(world.qd().cwiseAbs().maxCoeff(), 1e-6);
-    // Without compensation it falls by far more.
-    world.reset(q0, Eigen::VectorXd::Zero(17));
-    for (int k = 0; k < 1000; ++k) world.step(Eigen::VectorXd::Zero(17));
-    EXPECT_GT((world.q() - q0).cwiseAbs().maxCoeff(), 0.1);
-  }
+  test::expect_gravity_compensation_holds(model, posture());
+  test::expect_gravity_compensation_holds(model, random_in_limits(model, rng));
 }
 
 // The frames whose positions must agree (the hand, elbow, wrist and
@@ -126,41 +107,19 @@ TEST(IcubUpperBody, AgreesWithTheFullIcubDescription) {
   const RobotModel full = load_urdf(real, options);
   const RobotModel model = ours(false);
   ASSERT_EQ(full.joint_names(), model.joint_names());
-  DynamicsWorkspace ws_full(full), ws_ours(model);
-  const Eigen::Vector3d g(0, 0, -9.81);
-  Eigen::MatrixXd m_full(17, 17), m_ours(17, 17);
-  Eigen::VectorXd f_full(17), f_ours(17);
-  std::mt19937 rng(20);
-  double worst_position = 0.0, worst_m = 0.0, worst_f = 0.0, max_m = 0.0, max_f = 0.0;
-  for (int trial = 0; trial < 20; ++trial) {
-    const Eigen::VectorXd q = random_in_limits(model, rng);
-    const Eigen::VectorXd qd = test::random_vector(rng, 17, 1.0);
-    forward_kinematics(full, ws_full, q, qd);
-    forward_kinematics(model, ws_ours, q, qd);
-    for (const char* frame : kFrames) {
-      const double d = (point_position(ws_full, full.point(frame)) - point_position(ws_ours, model.point(frame))).norm();
-      worst_position = std::max(worst_position, d);
-      EXPECT_LT(d, 1e-3) << frame << " at trial " << trial;
-    }
-    mass_matrix(full, ws_full, m_full);
-    mass_matrix(model, ws_ours, m_ours);
-    bias_forces(full, ws_full, g, f_full);
-    bias_forces(model, ws_ours, g, f_ours);
-    worst_m = std::max(worst_m, (m_full - m_ours).cwiseAbs().maxCoeff());
-    worst_f = std::max(worst_f, (f_full - f_ours).cwiseAbs().maxCoeff());
-    max_m = std::max(max_m, m_full.cwiseAbs().maxCoeff());
-    max_f = std::max(max_f, f_full.cwiseAbs().maxCoeff());
-  }
+  const test::ModelAgreement a =
+      test::compare_models(full, model, std::vector<std::string>(std::begin(kFrames), std::end(kFrames)), 20);
   std::printf("icub_upper_body vs iCub v2.5 over 20 configurations: worst position %.3g m, "
               "worst |dM| %.3g kg m^2 (max |M| %.3g), worst |df| %.3g N m (max |f| %.3g)\n",
-              worst_position, worst_m, max_m, worst_f, max_f);
-  RecordProperty("worst_position_m", std::to_string(worst_position));
-  RecordProperty("worst_mass_matrix", std::to_string(worst_m));
-  RecordProperty("worst_bias", std::to_string(worst_f));
+              a.worst_position_m, a.worst_m, a.max_m, a.worst_f, a.max_f);
+  RecordProperty("worst_position_m", std::to_string(a.worst_position_m));
+  RecordProperty("worst_mass_matrix", std::to_string(a.worst_m));
+  RecordProperty("worst_bias", std::to_string(a.worst_f));
   // Measured (README.md of the asset): the composite bodies reproduce the
   // full description's dynamics up to the 12-digit rounding of the table.
-  EXPECT_LT(worst_m, 1e-9 * max_m);
-  EXPECT_LT(worst_f, 1e-9 * max_f);
+  EXPECT_LT(a.worst_position_m, 1e-3);
+  EXPECT_LT(a.worst_m, 1e-9 * a.max_m);
+  EXPECT_LT(a.worst_f, 1e-9 * a.max_f);
 }
 
 }  // namespace

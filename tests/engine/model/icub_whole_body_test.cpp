@@ -12,9 +12,10 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <iterator>
 #include <random>
 
-#include "engine/engine_test_support.hpp"
+#include "engine/model/icub_support.hpp"
 
 namespace safeprio::engine {
 namespace {
@@ -39,15 +40,6 @@ RobotModel ours(bool collision = true) {
   options.actuated_joints = joints();
   options.load_collision = collision;
   return load_urdf(icub_urdf(), options);
-}
-
-Eigen::VectorXd random_in_limits(const RobotModel& model, std::mt19937& rng) {
-  Eigen::VectorXd q(model.dof());
-  for (int i = 0; i < model.dof(); ++i) {
-    const auto& l = model.body(i).limits;
-    q[i] = std::uniform_real_distribution<double>(l.lower, l.upper)(rng);
-  }
-  return q;
 }
 
 TEST(IcubWholeBody, TwentyNineJointsWithTheDescriptionsLegLimits) {
@@ -86,22 +78,9 @@ TEST(IcubWholeBody, TwentyNineJointsWithTheDescriptionsLegLimits) {
 
 TEST(IcubWholeBody, GravityCompensationHoldsItStillInBullet) {
   const RobotModel model = ours(false);
-  SimWorld world(model);
-  auto view = world.make_view();
   std::mt19937 rng(5);
-  for (int trial = 0; trial < 2; ++trial) {
-    const Eigen::VectorXd q0 = trial == 0 ? Eigen::VectorXd::Zero(29) : random_in_limits(model, rng);
-    world.reset(q0, Eigen::VectorXd::Zero(29));
-    for (int k = 0; k < 1000; ++k) {
-      world.update_view(view);
-      world.step(view.bias);
-    }
-    EXPECT_LT((world.q() - q0).cwiseAbs().maxCoeff(), 1e-6);
-    EXPECT_LT(world.qd().cwiseAbs().maxCoeff(), 1e-6);
-    world.reset(q0, Eigen::VectorXd::Zero(29));
-    for (int k = 0; k < 1000; ++k) world.step(Eigen::VectorXd::Zero(29));
-    EXPECT_GT((world.q() - q0).cwiseAbs().maxCoeff(), 0.1);  // without compensation it falls
-  }
+  test::expect_gravity_compensation_holds(model, Eigen::VectorXd::Zero(29));
+  test::expect_gravity_compensation_holds(model, test::random_in_limits(model, rng));
 }
 
 const char* const kFrames[] = {"r_hand_dh_frame", "l_hand_dh_frame", "head", "r_upper_leg", "r_lower_leg",
@@ -120,36 +99,14 @@ TEST(IcubWholeBody, AgreesWithTheFullIcubDescription) {
   const RobotModel model = ours(false);
   ASSERT_EQ(full.joint_names(), model.joint_names());
   EXPECT_NEAR(full.total_mass_kg(), model.total_mass_kg(), 1e-9);
-  DynamicsWorkspace ws_full(full), ws_ours(model);
-  const Eigen::Vector3d g(0, 0, -9.81);
-  Eigen::MatrixXd m_full(29, 29), m_ours(29, 29);
-  Eigen::VectorXd f_full(29), f_ours(29);
-  std::mt19937 rng(29);
-  double worst_position = 0.0, worst_m = 0.0, worst_f = 0.0, max_m = 0.0, max_f = 0.0;
-  for (int trial = 0; trial < 20; ++trial) {
-    const Eigen::VectorXd q = random_in_limits(model, rng);
-    const Eigen::VectorXd qd = test::random_vector(rng, 29, 1.0);
-    forward_kinematics(full, ws_full, q, qd);
-    forward_kinematics(model, ws_ours, q, qd);
-    for (const char* frame : kFrames) {
-      const double d = (point_position(ws_full, full.point(frame)) - point_position(ws_ours, model.point(frame))).norm();
-      worst_position = std::max(worst_position, d);
-      EXPECT_LT(d, 1e-9) << frame << " at trial " << trial;
-    }
-    mass_matrix(full, ws_full, m_full);
-    mass_matrix(model, ws_ours, m_ours);
-    bias_forces(full, ws_full, g, f_full);
-    bias_forces(model, ws_ours, g, f_ours);
-    worst_m = std::max(worst_m, (m_full - m_ours).cwiseAbs().maxCoeff());
-    worst_f = std::max(worst_f, (f_full - f_ours).cwiseAbs().maxCoeff());
-    max_m = std::max(max_m, m_full.cwiseAbs().maxCoeff());
-    max_f = std::max(max_f, f_full.cwiseAbs().maxCoeff());
-  }
+  const test::ModelAgreement a =
+      test::compare_models(full, model, std::vector<std::string>(std::begin(kFrames), std::end(kFrames)), 29);
   std::printf("icub vs iCub v2.5 over 20 configurations: worst position %.3g m, worst |dM| %.3g kg m^2 "
               "(max |M| %.3g), worst |df| %.3g N m (max |f| %.3g)\n",
-              worst_position, worst_m, max_m, worst_f, max_f);
-  EXPECT_LT(worst_m, 1e-9 * max_m);
-  EXPECT_LT(worst_f, 1e-9 * max_f);
+              a.worst_position_m, a.worst_m, a.max_m, a.worst_f, a.max_f);
+  EXPECT_LT(a.worst_position_m, 1e-9);
+  EXPECT_LT(a.worst_m, 1e-9 * a.max_m);
+  EXPECT_LT(a.worst_f, 1e-9 * a.max_f);
 }
 
 }  // namespace
