@@ -1,12 +1,14 @@
 // `safeprio optimize SCENARIO`: learn safe task priorities for a scenario
 // (engine/experiment/experiment.hpp) and write the run directory (docs/FORMATS.md).
 #include "assets.hpp"
+#include "audit_file.hpp"
 #include "command.hpp"
 #include "options.hpp"
 #include "safeprio/engine/batch/mpi_run.hpp"
 #include "safeprio/engine/experiment/checkpoint.hpp"
 #include "safeprio/engine/experiment/experiment.hpp"
 #include "safeprio/engine/experiment/interrupt_scope.hpp"
+#include "safeprio/optimize/file_output.hpp"
 #include "safeprio/version.hpp"
 
 #include "safeprio/reports/report.hpp"
@@ -33,6 +35,7 @@ struct OptimizeOptions {
   std::string out;
   bool quiet = false;
   bool no_report = false;
+  bool no_audit = false;
   long checkpoint_every = 200;
   long stop_after = 0;
   std::optional<std::string> resume;  ///< set by --resume; empty value: the --out directory
@@ -110,6 +113,13 @@ int run_optimize(const OptimizeOptions& o, const engine::ScenarioModel& model, c
               << model.constraint_count() << " constraints violated, " << result.evaluations << " evaluations, "
               << result.wall_s << " s\n";
   }
+  if (result.status == engine::RunStatus::kComplete && !o.no_audit) {
+    // The whole-geometry audit of the best (docs/GEOMETRY.md), whatever the
+    // scenario constrains: the report flags a best that touches.
+    const std::vector<double> best(result.best_params.data(), result.best_params.data() + result.best_params.size());
+    const nlohmann::json audit = audit_document(s, {{"best", best}}, out + "/result.json");
+    optimize::write_file_atomic(out + "/audit.json", audit.dump(2) + "\n");
+  }
   if (!o.no_report) {
     const auto files = reports::write_report(out);
     std::cout << "report: " << files.size() << " files in " << out << "\n";
@@ -180,6 +190,7 @@ RunFunction setup_optimize(CLI::App& app) {
   app.add_option("--out", o->out, "Output directory (default: runs/<scenario name>)");
   app.add_flag("--quiet", o->quiet, "No progress line on stderr");
   app.add_flag("--no-report", o->no_report, "Do not render the PNG report");
+  app.add_flag("--no-audit", o->no_audit, "Do not write audit.json (the whole-geometry audit of the best)");
   app.add_option("--checkpoint-every", o->checkpoint_every,
                  "Write DIR/checkpoint.json every N evaluations of a repetition (0 = only when stopped)")
       ->check(non_negative_integer())

@@ -1,7 +1,9 @@
-// `safeprio replay SCENARIO --result DIR/result.json`: re-simulates the stored
-// best solution and checks that fitness and constraint values are bitwise
-// equal to the stored ones (exit 1 if not).
+// `safeprio replay SCENARIO --result DIR/result.json [--audit]`: re-simulates
+// the stored best solution and checks that fitness and constraint values are
+// bitwise equal to the stored ones (exit 1 if not); --audit adds the
+// whole-geometry audit (docs/GEOMETRY.md; exit 1 when a link touches).
 #include "assets.hpp"
+#include "audit_file.hpp"
 #include "command.hpp"
 #include "params.hpp"
 #include "safeprio/engine/batch/rollout_problem.hpp"
@@ -19,6 +21,7 @@ namespace {
 struct ReplayOptions {
   std::string scenario;
   std::string result;
+  bool audit = false;
 };
 
 // JSON null stands for a non-finite value (see result.json).
@@ -49,13 +52,21 @@ int run_replay(const ReplayOptions& o) {
             << r.violated_count() << " of " << r.constraints.size() << " constraints violated"
             << (r.status.empty() ? "" : ", " + r.status) << "\n";
   std::cout << (equal ? "replay matches the stored result bitwise\n" : "replay DIFFERS from the stored result\n");
-  return equal ? kSuccess : kCheckFailed;
+  bool clear = true;
+  if (o.audit) {
+    const std::vector<double> values(params.data(), params.data() + params.size());
+    const nlohmann::json audit = audit_document(model.scenario(), {{"best", values}}, o.result);
+    clear = audit["touching"].get<int>() == 0;
+    std::cout << "audit: " << audit["audits"][0]["summary"].get<std::string>() << "\n";
+  }
+  return equal && clear ? kSuccess : kCheckFailed;
 }
 
 RunFunction setup_replay(CLI::App& app) {
   auto o = std::make_shared<ReplayOptions>();
   add_scenario_argument(app, o->scenario, "Scenario file (YAML) or bundled scenario name");
   app.add_option("--result", o->result, "result.json of a run")->required()->check(CLI::ExistingFile);
+  app.add_flag("--audit", o->audit, "Also audit the whole geometry (exit 1 when a link touches an obstacle)");
   return [o] { return run_replay(*o); };
 }
 

@@ -104,15 +104,26 @@ SHAPES = {
     # chest frame: x to the robot's left, y up, z forward.
     "chest": [("box", (0.0, 0.06, -0.005), (0.085, 0.08, 0.065)),
               ("sphere", (0.0, 0.225, 0.01), 0.075)],  # head (merged into the chest)
+    # The short bodies between two joints (torso_1, *_shoulder_2, *_elbow_1,
+    # *_wrist_1) span their own joint origin to their child joint's, with
+    # the radius of the part they sit in: the waist, the upper arm, between
+    # upper arm and forearm, the hand.
+    "torso_1": [("cyl", (0.0, 0.0, 0.0), "torso_roll", 0.04)],
     "torso_2": [("cyl", (0.0, 0.0, 0.0), "torso_yaw", 0.06)],
     "r_shoulder_1": [("sphere", (0.0, 0.0, 0.0), 0.035)],
+    "r_shoulder_2": [("cyl", (0.0, 0.0, 0.0), "r_shoulder_yaw", 0.03)],
     "r_shoulder_3": [("cyl", (0.0, 0.0, 0.0), "r_elbow", 0.03)],
+    "r_elbow_1": [("cyl", (0.0, 0.0, 0.0), "r_wrist_prosup", 0.028)],
     "r_forearm": [("cyl", (0.0, 0.0, 0.0), "r_wrist_pitch", 0.026)],
+    "r_wrist_1": [("cyl", (0.0, 0.0, 0.0), "r_wrist_yaw", 0.022)],
     "r_hand": [("cyl", (0.0, 0.0, 0.0), "r_hand_dh_frame", 0.022),
                ("box", "r_hand_dh_frame", (0.012, 0.012, 0.012))],
     "l_shoulder_1": [("sphere", (0.0, 0.0, 0.0), 0.035)],
+    "l_shoulder_2": [("cyl", (0.0, 0.0, 0.0), "l_shoulder_yaw", 0.03)],
     "l_shoulder_3": [("cyl", (0.0, 0.0, 0.0), "l_elbow", 0.03)],
+    "l_elbow_1": [("cyl", (0.0, 0.0, 0.0), "l_wrist_prosup", 0.028)],
     "l_forearm": [("cyl", (0.0, 0.0, 0.0), "l_wrist_pitch", 0.026)],
+    "l_wrist_1": [("cyl", (0.0, 0.0, 0.0), "l_wrist_yaw", 0.022)],
     "l_hand": [("cyl", (0.0, 0.0, 0.0), "l_hand_dh_frame", 0.022),
                ("box", "l_hand_dh_frame", (0.012, 0.012, 0.012))],
 }

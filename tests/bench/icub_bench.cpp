@@ -1,7 +1,8 @@
 // Speed of the iCub E2 rollout (17 DOF, four Cartesian tasks + posture, all
 // on, nine check points against the wall) against the bare Bullet step of the
 // same model, measured in the same run. Target: a control step costs at most
-// 1.3 x the bare step. Run: build/bin/icub_bench (Release).
+// 1.3 x the bare step (1.5 x with link constraints on all 17 bodies,
+// BM_IcubE2GeometryStepVsBareBulletStep). Run: build/bin/icub_bench (Release).
 #include "safeprio/engine/rollout/rollout.hpp"
 
 #include <benchmark/benchmark.h>
@@ -19,11 +20,18 @@ const engine::ScenarioModel& e2() {
   return model;
 }
 
+// E2 with whole-geometry constraints (docs/GEOMETRY.md): the nine check
+// points and every link's shapes (17 bodies) against the wall.
+const engine::ScenarioModel& e2_geometry() {
+  static const engine::ScenarioModel model(
+      engine::load_scenario(SAFEPRIO_SOURCE_DIR "/assets/scenarios/icub_e2_geometry.yaml"));
+  return model;
+}
+
 // Per iteration: one full 20 s E2 rollout with every task at α = 0.5, then
 // 20000 bare Bullet steps of the same world from the same start, holding the
 // start's gravity-compensation torque (the robot stays near its start).
-void BM_IcubE2StepVsBareBulletStep(benchmark::State& state) {
-  const auto& model = e2();
+void step_vs_bare_bullet_step(benchmark::State& state, const engine::ScenarioModel& model) {
   engine::Rollout rollout(model);
   const Eigen::VectorXd alpha = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(model.scenario().tasks.size()), 0.5);
   auto& world = rollout.world();
@@ -53,8 +61,17 @@ void BM_IcubE2StepVsBareBulletStep(benchmark::State& state) {
   state.counters["bare_bullet_step_us"] = bare_us;
   state.counters["ratio"] = control_us / bare_us;
   state.counters["rollout_s"] = control_s / static_cast<double>(state.iterations());
+  state.counters["link_pairs_measured"] =
+      static_cast<double>(world.measured_pairs()) / static_cast<double>(state.iterations());
+  state.counters["link_pairs_culled"] = static_cast<double>(world.culled_pairs()) / static_cast<double>(state.iterations());
 }
+
+void BM_IcubE2StepVsBareBulletStep(benchmark::State& state) { step_vs_bare_bullet_step(state, e2()); }
 BENCHMARK(BM_IcubE2StepVsBareBulletStep)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+// The same with link constraints on all 17 bodies (culled as in every run).
+void BM_IcubE2GeometryStepVsBareBulletStep(benchmark::State& state) { step_vs_bare_bullet_step(state, e2_geometry()); }
+BENCHMARK(BM_IcubE2GeometryStepVsBareBulletStep)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 // The parts of one E2 step at the start state with every task on.
 void BM_IcubE2StepParts(benchmark::State& state) {

@@ -9,7 +9,7 @@ endif()
 # What each engine concern may include besides itself (one-way, experiment → model).
 set(allowed_model "")
 set(allowed_sim "model")
-set(allowed_scenario "model")
+set(allowed_scenario "model;sim")
 set(allowed_rollout "model;sim;scenario")
 set(allowed_batch "model;sim;scenario;rollout")
 set(allowed_experiment "model;sim;scenario;rollout;batch")

@@ -169,7 +169,8 @@ std::string Baseline::scenario_path() const {
 
 Baseline baseline_from_json(const json& j, const std::string& file) {
   const Reader r(file);
-  r.check_keys(j, "", {"format", "format_version", "kind", "scenario", "run", "solution", "provenance", "tolerances"});
+  r.check_keys(j, "", {"format", "format_version", "kind", "scenario", "note", "run", "solution", "provenance",
+                       "tolerances"});
   if (r.string(j, "", "format") != kBaselineFormat)
     r.fail("format", std::string("expected \"") + kBaselineFormat + "\", got " + j["format"].dump());
   if (r.integer(j, "", "format_version", 0) != kBaselineFormatVersion)
@@ -188,6 +189,7 @@ Baseline baseline_from_json(const json& j, const std::string& file) {
   const bool optimization = b.kind == BaselineKind::kOptimization;
   b.scenario = r.string(j, "", "scenario");
   if (b.scenario.empty()) r.fail("scenario", "expected a scenario file path, got an empty string");
+  if (j.contains("note")) b.note = r.string(j, "", "note");
 
   if (optimization) {
     const json& run = r.object(j, "", "run");
@@ -250,6 +252,7 @@ ordered_json to_json(const Baseline& b) {
             {"format_version", kBaselineFormatVersion},
             {"kind", optimization ? "optimization" : "replay"},
             {"scenario", b.scenario}};
+  if (!b.note.empty()) j["note"] = b.note;
   if (optimization)
     j["run"] = {{"algorithm", b.algorithm}, {"seed", b.seed}, {"budget", b.budget}, {"repetitions", b.repetitions}};
   j["solution"] = {{"params", b.params},

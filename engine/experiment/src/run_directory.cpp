@@ -144,7 +144,7 @@ RunDirectory RunDirectory::start(Lock lock, const std::string& dir, const std::s
   }
   // Files of an earlier run here would not belong to this one; the
   // checkpoint goes first, so that a crash in between leaves no resumable run.
-  for (const char* stale : {"checkpoint.json", "result.json", "best_rollout.csv", "robust_rollouts.csv"}) {
+  for (const char* stale : {"checkpoint.json", "result.json", "best_rollout.csv", "robust_rollouts.csv", "audit.json"}) {
     std::error_code error;
     fs::remove(path / stale, error);
     if (error) throw optimize::WriteError((path / stale).string() + ": cannot remove: " + error.message());

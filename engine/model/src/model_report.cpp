@@ -162,6 +162,13 @@ int print_load_check(std::ostream& out, const RobotModel& model) {
         << " mm";
   }
   out << "\n";
+  // A moving body without shapes is invisible to link-geometry constraints
+  // and to the audit (docs/GEOMETRY.md): say which.
+  std::vector<std::string> shapeless;
+  for (int b = 0; b < model.dof(); ++b)
+    if (model.body(b).shapes.empty())
+      shapeless.push_back(model.body(b).link_name + " (joint " + model.body(b).joint_name + ")");
+  section("moving links without collision shapes, not checked by link constraints or the audit", shapeless);
   return far;
 }
 

@@ -74,6 +74,8 @@ Rollout::Rollout(const ScenarioModel& model, const Perturbation& perturbation) :
   noise_seed_ = perturbation.noise_seed;
   delay_ = perturbation.delay;
   for (const auto& name : s.constraints.check_points) world_->add_check_point(name);
+  for (const int body : model.link_bodies()) world_->add_link_check(body);
+  for (const auto& [a, b] : model.self_pairs()) world_->add_self_pair(a, b);
 
   const int dof = model.dof();
   std::vector<std::unique_ptr<control::Task>> tasks;
@@ -107,7 +109,11 @@ Rollout::Rollout(const ScenarioModel& model, const Perturbation& perturbation) :
   applied_ = Eigen::VectorXd::Zero(dof);
   previous_u_ = Eigen::VectorXd::Zero(dof);
   error_ = Eigen::VectorXd::Zero(dof > 3 ? dof : 3);
-  distances_ = Eigen::MatrixXd::Zero(world_->n_check_points(), static_cast<Eigen::Index>(s.obstacles.size()));
+  distances_ = Eigen::MatrixXd::Zero(world_->n_check_points() + world_->n_link_checks(),
+                                     static_cast<Eigen::Index>(s.obstacles.size()));
+  skip_from_ = Eigen::MatrixXd::Zero(world_->n_link_checks(), static_cast<Eigen::Index>(s.obstacles.size()));
+  self_ = Eigen::VectorXd::Zero(world_->n_self_pairs());
+  self_skip_from_ = Eigen::VectorXd::Zero(world_->n_self_pairs());
   for (const auto& term : s.fitness.terms) {
     std::vector<int> indices;
     for (const auto& name : term.tasks)
@@ -132,10 +138,30 @@ RolloutResult Rollout::run_fixed_alpha(const Eigen::VectorXd& alpha, const Rollo
   return simulate(&alpha, options);
 }
 
-void Rollout::sample_constraints(const Eigen::VectorXd& u, std::vector<double>& g, bool& violated) {
+// Culling is exact: a pair is skipped only when its bounding-sphere bound b
+// (≤ the true distance d) gives a value g' = clearance − b that cannot change
+// the aggregate, g' ≤ min(G, 0) for the aggregate G so far (max: max(G, g')
+// = G; integral: max(0, g') = 0), and the true g ≤ g' cannot either.
+void Rollout::sample_constraints(const Eigen::VectorXd& u, std::vector<double>& g, bool& violated, bool cull) {
   const ConstraintSpec& c = model_.scenario().constraints;
-  if (distances_.size() > 0) world_->check_point_distances(distances_);
-  model_.constraints().evaluate(view_.q, view_.qd, u, distances_, sample_.data());
+  const ConstraintLayout& layout = model_.constraints();
+  const int n_points = world_->n_check_points(), n_links = world_->n_link_checks();
+  if (n_points > 0 && distances_.cols() > 0) world_->check_point_distances(distances_.topRows(n_points));
+  if (n_links > 0 && distances_.cols() > 0) {
+    const std::size_t first = static_cast<std::size_t>(layout.first_distance() + n_points * distances_.cols());
+    for (Eigen::Index l = 0; l < skip_from_.rows(); ++l)
+      for (Eigen::Index o = 0; o < skip_from_.cols(); ++o)
+        skip_from_(l, o) = layout.row_clearances_m()(n_points + l) -
+                           std::min(g[first + static_cast<std::size_t>(l * skip_from_.cols() + o)], 0.0);
+    world_->link_distances(distances_.bottomRows(n_links), cull ? &skip_from_ : nullptr);
+  }
+  if (self_.size() > 0) {
+    const std::size_t first = g.size() - static_cast<std::size_t>(self_.size());
+    for (Eigen::Index p = 0; p < self_.size(); ++p)
+      self_skip_from_(p) = layout.self_clearance_m() - std::min(g[first + static_cast<std::size_t>(p)], 0.0);
+    world_->self_distances(self_, cull ? &self_skip_from_ : nullptr);
+  }
+  layout.evaluate(view_.q, view_.qd, u, distances_, sample_.data(), &self_);
   const bool integral = c.aggregation == Aggregation::kIntegral;
   for (std::size_t i = 0; i < g.size(); ++i) {
     const double value = sample_[i];
@@ -164,6 +190,7 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
   if (options.record_stride > 0) start_series(result.series);
 
   world_->reset(q0_, s.qd0);
+  if (options.on_state) (*options.on_state)(*world_);
   optimize::Rng noise(noise_seed_);  // the same noise in every run of this worker
   const bool actuation = torque_noise_Nm_ > 0.0 || delay_;
   const int steps = s.episode.steps();
@@ -187,7 +214,7 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
     }
     if (k % c_stride == 0) {
       bool violated = false;
-      sample_constraints(u_, result.constraints, violated);
+      sample_constraints(u_, result.constraints, violated, options.cull_geometry);
       if (violated && options.stop_at_first_violation) {
         result.status = "stopped at first violation at t = " + time_text(t) + " s";
         result.steps = k + 1;
@@ -218,6 +245,7 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
     } else {
       world_->step(u_);
     }
+    if (options.on_state && world_->state_finite()) (*options.on_state)(*world_);
     if (!world_->state_finite()) {
       failure = "non-finite state";
       ++k;
@@ -250,6 +278,9 @@ void Rollout::start_series(TimeSeries& series) const {
   for (const auto& t : s.tasks) series.columns.push_back("err_" + t.name);
   for (const auto& cp : model_.check_point_labels())
     for (const auto& o : s.obstacles) series.columns.push_back("dist_" + cp + "__" + o.name);
+  for (const auto& link : model_.link_labels())
+    for (const auto& o : s.obstacles) series.columns.push_back("dist_link_" + link + "__" + o.name);
+  for (const auto& pair : model_.self_labels()) series.columns.push_back("dist_self_" + pair);
   for (const auto& t : s.tasks) {
     if (t.type != TaskType::kCartesianPosition) continue;
     for (const char* axis : {"_x", "_y", "_z"}) series.columns.push_back("pos_" + t.frame + axis);
@@ -269,10 +300,16 @@ void Rollout::record(TimeSeries& series, const Eigen::VectorXd& u) const {
     controller_->task(i).error(view_, head);
     v.push_back(head.norm());
   }
+  // Recording only: allocation is fine here, and every pair is measured.
   Eigen::MatrixXd d(distances_.rows(), distances_.cols());
-  if (d.size() > 0) world_->check_point_distances(d);  // recording only: allocation is fine here
+  const int n_points = world_->n_check_points();
+  if (d.cols() > 0 && n_points > 0) world_->check_point_distances(d.topRows(n_points));
+  if (d.cols() > 0 && world_->n_link_checks() > 0) world_->link_distances(d.bottomRows(world_->n_link_checks()));
   for (Eigen::Index cp = 0; cp < d.rows(); ++cp)
     for (Eigen::Index o = 0; o < d.cols(); ++o) v.push_back(d(cp, o));
+  Eigen::VectorXd self(world_->n_self_pairs());
+  if (self.size() > 0) world_->self_distances(self);
+  for (double x : self) v.push_back(x);
   const auto& tasks = model_.scenario().tasks;
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     if (tasks[i].type != TaskType::kCartesianPosition) continue;

@@ -424,13 +424,63 @@ ConstraintSpec parse_constraints(const Reader& r, const YAML::Node& node, int do
     if ((c.torque_limits.array() <= 0).any()) r.fail(*torque, p + ".torque.limits", "limits must be > 0 N m");
   }
   if (const YAML::Node b = node["obstacle_distance"]; b.IsDefined()) {
-    r.check_section(b, p + ".obstacle_distance", "constraints.obstacle_distance");
-    c.check_points = r.strings(r.require(b, p + ".obstacle_distance", "check_points"), p + ".obstacle_distance.check_points");
-    r.check_count(b["check_points"], p + ".obstacle_distance.check_points", kMostPoints, "check points");
-    c.clearance_m = r.number(b, p + ".obstacle_distance", "clearance", 0.01);
-    if (!(c.clearance_m >= 0.0))
-      r.fail(b["clearance"], p + ".obstacle_distance.clearance",
-             "expected a distance >= 0 m, got " + b["clearance"].Scalar());
+    const std::string d = p + ".obstacle_distance";
+    if (!b.IsMap()) r.fail(b, d, "expected a mapping (check_points, links, clearance, link_clearance, self_collision)");
+    r.check_section(b, d, "constraints.obstacle_distance");
+    if (b["check_points"].IsDefined()) {
+      c.check_points = r.strings(b["check_points"], d + ".check_points");
+      r.check_count(b["check_points"], d + ".check_points", kMostPoints, "check points");
+    }
+    const auto distance = [&](const YAML::Node& map, const std::string& path, const std::string& key, double fallback) {
+      const double value = r.number(map, path, key, fallback);
+      if (!(value >= 0.0)) r.fail(map[key], path + "." + key, "expected a distance >= 0 m, got " + map[key].Scalar());
+      return value;
+    };
+    c.clearance_m = distance(b, d, "clearance", 0.01);
+    if (const YAML::Node links = b["links"]; links.IsDefined()) {
+      if (links.IsScalar() && links.Scalar() == "all") {
+        c.all_links = true;
+      } else if (links.IsScalar() && links.Scalar() == "none") {
+        // check points (or self-collision) only
+      } else {
+        if (!links.IsSequence() || links.size() == 0)
+          r.fail(links, d + ".links", "expected 'all', 'none' or a non-empty list of link names");
+        c.links = r.strings(links, d + ".links");
+        r.check_count(links, d + ".links", kMostPoints, "links");
+      }
+    } else if (c.check_points.empty()) {
+      c.all_links = true;  // the safe default: the whole robot
+    }
+    if (const YAML::Node per = b["link_clearance"]; per.IsDefined()) {
+      if (!c.has_links()) r.fail(per, d + ".link_clearance", "given without links");
+      if (per.IsScalar()) c.link_clearance_all_m = distance(b, d, "link_clearance", 0.0);
+      else if (!per.IsMap()) r.fail(per, d + ".link_clearance", "expected a distance (m) or a mapping LINK: CLEARANCE_M");
+      if (per.IsMap())
+        for (const auto& item : per) {
+          const auto name = r.key_text(item.first, d + ".link_clearance");
+          c.link_clearance_m[name] = distance(per, d + ".link_clearance", name, 0.0);
+        }
+    }
+    if (const YAML::Node self = b["self_collision"]; self.IsDefined()) {
+      const std::string sp = d + ".self_collision";
+      if (self.IsScalar() && (self.Scalar() == "true" || self.Scalar() == "false")) {
+        c.self_collision = self.Scalar() == "true";
+      } else {
+        if (!self.IsMap()) r.fail(self, sp, "expected true, false or a mapping (clearance, exclude)");
+        r.check_section(self, sp, "constraints.obstacle_distance.self_collision");
+        c.self_collision = true;
+        c.self_clearance_m = distance(self, sp, "clearance", c.self_clearance_m);
+        if (const YAML::Node exclude = self["exclude"]; exclude.IsDefined()) {
+          if (!exclude.IsSequence()) r.fail(exclude, sp + ".exclude", "expected a list of [link, link] pairs");
+          for (std::size_t i = 0; i < exclude.size(); ++i) {
+            const std::string ip = sp + ".exclude[" + std::to_string(i) + "]";
+            if (!exclude[i].IsSequence() || exclude[i].size() != 2) r.fail(exclude[i], ip, "expected a pair [link, link]");
+            const auto pair = r.strings(exclude[i], ip);
+            c.self_exclude.emplace_back(pair[0], pair[1]);
+          }
+        }
+      }
+    }
   }
   return c;
 }
@@ -726,8 +776,11 @@ Scenario parse_scenario(const std::string& yaml, const std::string& label, const
     for (std::size_t i = 0; i < obstacles.size(); ++i) s.obstacles.push_back(parse_obstacle(r, obstacles[i], i));
   }
   s.constraints = parse_constraints(r, root["constraints"].IsDefined() ? root["constraints"] : YAML::Node(YAML::NodeType::Map), dof);
-  if (!s.constraints.check_points.empty() && s.obstacles.empty())
-    r.fail(root["constraints"], "constraints.obstacle_distance", "check points given but the scenario has no obstacles");
+  if ((!s.constraints.check_points.empty() || (s.constraints.has_links() && !s.constraints.self_collision)) &&
+      s.obstacles.empty())
+    r.fail(root["constraints"]["obstacle_distance"], "constraints.obstacle_distance",
+           std::string(s.constraints.check_points.empty() ? "links" : "check points") +
+               " given but the scenario has no obstacles");
   s.fitness = parse_fitness(r, r.require(root, "", "fitness"));
   for (std::size_t i = 0; i < s.fitness.terms.size(); ++i) {
     const FitnessTerm& term = s.fitness.terms[i];

@@ -1,6 +1,12 @@
 #include "safeprio/engine/scenario/scenario_model.hpp"
 
+#include "safeprio/engine/model/rigid_body_dynamics.hpp"
 #include "safeprio/engine/model/urdf_loader.hpp"
+#include "safeprio/engine/sim/distance.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
 
 #include <map>
 #include <optional>
@@ -68,8 +74,11 @@ RobotModel load_scenario_robot(const Scenario& s, const RobotFiles& files) {
   return std::move(*loaded);
 }
 
-ScenarioModel::ScenarioModel(Scenario scenario) : scenario_(std::move(scenario)) {
-  robot_ = std::make_shared<RobotModel>(load_scenario_robot(scenario_));
+ScenarioModel::ScenarioModel(Scenario scenario, bool with_geometry) : scenario_(std::move(scenario)) {
+  RobotFiles files;
+  files.load_collision = with_geometry || scenario_.constraints.has_geometry();
+  has_geometry_ = files.load_collision;
+  robot_ = std::make_shared<RobotModel>(load_scenario_robot(scenario_, files));
   if (!scenario_.robot.world_frame.empty()) {
     // From here on the scenario states the root's pose itself (config.yaml),
     // and the model uses exactly the pose that text parses back to.
@@ -125,8 +134,103 @@ ScenarioModel::ScenarioModel(Scenario scenario) : scenario_(std::move(scenario))
   }
   std::vector<std::string> obstacle_names;
   for (const auto& obstacle : s.obstacles) obstacle_names.push_back(obstacle.name);
+  resolve_geometry();
+  std::vector<double> link_clearances;
+  for (const auto& label : link_labels_) {
+    double clearance = std::isnan(c.link_clearance_all_m) ? c.clearance_m : c.link_clearance_all_m;
+    // A per-link clearance names any URDF link merged into the body.
+    for (const auto& [link, value] : c.link_clearance_m)
+      if (robot.links()[static_cast<std::size_t>(robot.link_index(link))].body ==
+          robot.links()[static_cast<std::size_t>(robot.link_index(label))].body)
+        clearance = value;
+    link_clearances.push_back(clearance);
+  }
   constraints_.emplace(c, names, joint_lower_, joint_upper_, velocity_limits_, torque_limits_, check_point_labels_,
-                       obstacle_names);
+                       obstacle_names, link_labels_, link_clearances, self_labels_, c.self_clearance_m);
+}
+
+// Which bodies the link constraints and self-collision pairs cover.
+void ScenarioModel::resolve_geometry() {
+  const Scenario& s = scenario_;
+  const ConstraintSpec& c = s.constraints;
+  const RobotModel& robot = *robot_;
+  const std::string d = "constraints.obstacle_distance";
+  auto body_of_link = [&](const std::string& link, const std::string& key) {
+    if (!robot.has_link(link))
+      throw ScenarioError(s.error_prefix(key) + "unknown link '" + link + "' (expected a link name: " +
+                          known_names(robot) + ")");
+    const int body = robot.links()[static_cast<std::size_t>(robot.link_index(link))].body;
+    return body;
+  };
+  if (has_geometry_)
+    for (int b = 0; b < robot.dof(); ++b)
+      if (robot.body(b).shapes.empty()) unchecked_links_.push_back(robot.body(b).link_name);
+  std::vector<int> bodies;
+  if (c.all_links) {
+    for (int b = 0; b < robot.dof(); ++b)
+      if (!robot.body(b).shapes.empty()) bodies.push_back(b);
+  } else {
+    for (std::size_t i = 0; i < c.links.size(); ++i) {
+      const std::string key = d + ".links[" + std::to_string(i) + "]";
+      const int body = body_of_link(c.links[i], key);
+      if (body < 0)
+        throw ScenarioError(s.error_prefix(key) + "link '" + c.links[i] + "' is on the fixed base: it cannot move");
+      if (robot.body(body).shapes.empty())
+        throw ScenarioError(s.error_prefix(key) + "link '" + c.links[i] + "' (body of joint '" +
+                            robot.body(body).joint_name + "') has no collision geometry: it cannot be checked");
+      if (std::find(bodies.begin(), bodies.end(), body) == bodies.end()) bodies.push_back(body);
+    }
+  }
+  for (const auto& entry : c.link_clearance_m) {
+    const std::string& link = entry.first;
+    const int body = body_of_link(link, d + ".link_clearance." + link);
+    if (std::find(bodies.begin(), bodies.end(), body) == bodies.end())
+      throw ScenarioError(s.error_prefix(d + ".link_clearance." + link) + "link '" + link +
+                          "' is not among the constrained links");
+  }
+  link_bodies_ = bodies;
+  for (const int b : bodies) link_labels_.push_back(robot.body(b).link_name);
+  if (!c.self_collision) return;
+
+  // Self-collision: every pair of moving bodies with shapes except parent
+  // and child (they share a joint), pairs closer than the clearance at q0
+  // (in contact by construction) and the listed exclusions.
+  std::set<std::pair<int, int>> excluded;
+  for (std::size_t i = 0; i < c.self_exclude.size(); ++i) {
+    const std::string key = d + ".self_collision.exclude[" + std::to_string(i) + "]";
+    const int a = body_of_link(c.self_exclude[i].first, key);
+    const int b = body_of_link(c.self_exclude[i].second, key);
+    excluded.insert({std::min(a, b), std::max(a, b)});
+  }
+  DynamicsWorkspace ws(robot);
+  forward_kinematics(robot, ws, s.q0, Eigen::VectorXd::Zero(robot.dof()));
+  // Body −1 is the fixed base (its shapes: the root link and what is merged into it).
+  auto pose = [&](int b) {
+    if (b < 0) return robot.base_pose();
+    const BodyState& state = ws.bodies[static_cast<std::size_t>(b)];
+    return Pose{state.rotation, state.origin_m};
+  };
+  auto shapes = [&](int b) -> const std::vector<CollisionShape>& {
+    return b < 0 ? robot.base_shapes() : robot.body(b).shapes;
+  };
+  std::string base_label = "base";  // the root link: the base's link at the base frame
+  for (const auto& link : robot.links())
+    if (link.body < 0 && link.in_body.translation_m.isZero(0.0) && link.in_body.rotation.isIdentity(0.0)) {
+      base_label = link.name;
+      break;
+    }
+  auto label = [&](int b) { return b < 0 ? base_label : robot.body(b).link_name; };
+  for (int a = -1; a < robot.dof(); ++a) {
+    if (shapes(a).empty()) continue;
+    for (int b = a + 1; b < robot.dof(); ++b) {
+      if (shapes(b).empty() || robot.body(b).parent == a || (a >= 0 && robot.body(a).parent == b)) continue;
+      if (excluded.count({a, b})) continue;
+      const double at_q0 = shapes_distance(shapes(a), pose(a), shapes(b), pose(b)).distance_m;
+      if (at_q0 <= c.self_clearance_m) continue;
+      self_pairs_.emplace_back(a, b);
+      self_labels_.push_back(label(a) + "__" + label(b));
+    }
+  }
 }
 
 std::string ScenarioModel::link_of(const std::string& frame) const {

@@ -150,10 +150,28 @@ std::string to_yaml(const Scenario& s) {
   limit_block("joint_position", c.joint_position, {{"lower", &c.joint_lower}, {"upper", &c.joint_upper}});
   limit_block("joint_velocity", c.joint_velocity, {{"limits", &c.velocity_limits}});
   limit_block("torque", c.torque, {{"limits", &c.torque_limits}});
-  if (!c.check_points.empty()) {
+  if (!c.check_points.empty() || c.has_geometry()) {
     out << YAML::Key << "obstacle_distance" << YAML::Value << YAML::BeginMap;
-    out << YAML::Key << "check_points" << YAML::Value << YAML::Flow << c.check_points;
-    out << YAML::Key << "clearance" << YAML::Value << c.clearance_m << YAML::EndMap;
+    if (!c.check_points.empty()) out << YAML::Key << "check_points" << YAML::Value << YAML::Flow << c.check_points;
+    if (c.all_links) out << YAML::Key << "links" << YAML::Value << "all";
+    else if (!c.links.empty()) out << YAML::Key << "links" << YAML::Value << YAML::Flow << c.links;
+    else if (c.check_points.empty()) out << YAML::Key << "links" << YAML::Value << "none";
+    out << YAML::Key << "clearance" << YAML::Value << c.clearance_m;
+    if (!std::isnan(c.link_clearance_all_m)) out << YAML::Key << "link_clearance" << YAML::Value << c.link_clearance_all_m;
+    if (!c.link_clearance_m.empty()) {
+      out << YAML::Key << "link_clearance" << YAML::Value << YAML::BeginMap;
+      for (const auto& [name, value] : c.link_clearance_m) out << YAML::Key << name << YAML::Value << value;
+      out << YAML::EndMap;
+    }
+    if (c.self_collision) {
+      out << YAML::Key << "self_collision" << YAML::Value << YAML::BeginMap;
+      out << YAML::Key << "clearance" << YAML::Value << c.self_clearance_m;
+      out << YAML::Key << "exclude" << YAML::Value << YAML::BeginSeq;
+      for (const auto& [a, b] : c.self_exclude)
+        out << YAML::Flow << YAML::BeginSeq << a << b << YAML::EndSeq;
+      out << YAML::EndSeq << YAML::EndMap;
+    }
+    out << YAML::EndMap;
   }
   out << YAML::EndMap;
 

@@ -45,6 +45,7 @@ btQuaternion to_bt_quaternion(const Eigen::Matrix3d& rotation) {
 struct ShapeOnBody {
   std::unique_ptr<btConvexShape> shape;
   Pose in_body;
+  PolytopeAxes axes;  // separating-axis candidates (empty: no polytope)
 };
 
 }  // namespace
@@ -67,6 +68,7 @@ struct SimWorld::BulletWorld {
   // Distance-query shapes: index 0 is the base, index i + 1 body i.
   std::vector<std::vector<ShapeOnBody>> body_shapes;
   std::vector<std::unique_ptr<btConvexShape>> obstacle_shapes;  // per obstacle; nullptr for planes
+  std::vector<PolytopeAxes> obstacle_axes;                       // per obstacle (boxes: their faces)
   std::vector<std::unique_ptr<btCollisionShape>> obstacle_world_shapes;
   std::vector<std::unique_ptr<btCollisionObject>> obstacle_objects;
 
@@ -140,10 +142,17 @@ SimWorld::SimWorld(const RobotModel& model, const RobotModel& plant, const World
 
   b.body_shapes.resize(static_cast<std::size_t>(n) + 1);
   auto add_shapes = [&](std::size_t slot, const std::vector<CollisionShape>& shapes) {
-    for (const auto& shape : shapes) b.body_shapes[slot].push_back(ShapeOnBody{make_bullet_shape(shape), shape.pose});
+    for (const auto& shape : shapes)
+      b.body_shapes[slot].push_back(ShapeOnBody{make_bullet_shape(shape), shape.pose, polytope_axes(shape)});
   };
   add_shapes(0, model.base_shapes());
   for (int i = 0; i < n; ++i) add_shapes(static_cast<std::size_t>(i) + 1, model.body(i).shapes);
+  auto sphere_of = [](const std::vector<CollisionShape>& shapes) {
+    const auto [center, radius] = bounding_sphere_of(shapes);
+    return BoundingSphere{center, radius};
+  };
+  spheres_.push_back(sphere_of(model.base_shapes()));
+  for (int i = 0; i < n; ++i) spheres_.push_back(sphere_of(model.body(i).shapes));
 
   reset();
 }
@@ -204,6 +213,7 @@ int SimWorld::add_obstacle(const Obstacle& obstacle) {
   BulletWorld& b = *bullet_;
   obstacles_.push_back(obstacle);
   b.obstacle_shapes.push_back(make_bullet_shape(obstacle));
+  b.obstacle_axes.push_back(polytope_axes(obstacle));
   auto object = std::make_unique<btCollisionObject>();
   object->setCollisionFlags(object->getCollisionFlags() | btCollisionObject::CF_STATIC_OBJECT);
   std::unique_ptr<btCollisionShape> world_shape;
@@ -365,7 +375,7 @@ void SimWorld::inverse_dynamics(const Eigen::VectorXd& qdd, Eigen::VectorXd& tau
   engine::inverse_dynamics(model_, workspace_, options_.gravity_mps2, qdd, tau);
 }
 
-void SimWorld::check_point_distances(Eigen::MatrixXd& out) {
+void SimWorld::check_point_distances(Eigen::Ref<Eigen::MatrixXd> out) {
   if (out.rows() != n_check_points() || out.cols() != static_cast<Eigen::Index>(obstacles_.size())) {
     throw std::invalid_argument("check_point_distances: out must be n_check_points() x obstacles().size()");
   }
@@ -386,23 +396,117 @@ DistanceResult SimWorld::check_point_distance(int check_point, int obstacle) {
                          obstacles_.at(static_cast<std::size_t>(obstacle)));
 }
 
+Pose SimWorld::body_pose(int body) const {
+  if (body < 0) return model_.base_pose();
+  const BodyState& state = workspace_.bodies[static_cast<std::size_t>(body)];
+  return Pose{state.rotation, state.origin_m};
+}
+
 DistanceResult SimWorld::body_distance(int body, int obstacle) {
   if (body < -1 || body >= dof()) throw std::invalid_argument("body_distance: body index out of range");
   ensure_kinematics();
   const Obstacle& o = obstacles_.at(static_cast<std::size_t>(obstacle));
   const btConvexShape* obstacle_shape = bullet_->obstacle_shapes[static_cast<std::size_t>(obstacle)].get();
-  Pose body_pose = model_.base_pose();
-  if (body >= 0) {
-    const BodyState& s = workspace_.bodies[static_cast<std::size_t>(body)];
-    body_pose = Pose{s.rotation, s.origin_m};
-  }
+  const Pose pose = body_pose(body);
   DistanceResult best;
   best.distance_m = std::numeric_limits<double>::infinity();
   for (const auto& shape : bullet_->body_shapes[static_cast<std::size_t>(body + 1)]) {
-    const DistanceResult d = convex_distance(*shape.shape, body_pose * shape.in_body, o, obstacle_shape);
+    const DistanceResult d = convex_distance(*shape.shape, pose * shape.in_body, o, obstacle_shape, &shape.axes,
+                                             &bullet_->obstacle_axes[static_cast<std::size_t>(obstacle)]);
     if (d.distance_m < best.distance_m) best = d;
   }
   return best;
+}
+
+const SimWorld::BoundingSphere& SimWorld::bounding_sphere(int body) const {
+  if (body < -1 || body >= dof()) throw std::invalid_argument("bounding_sphere: body index out of range");
+  return spheres_[static_cast<std::size_t>(body + 1)];
+}
+
+int SimWorld::add_link_check(int body) {
+  if (body < 0 || body >= dof()) throw std::invalid_argument("add_link_check: body index out of range");
+  if (bounding_sphere(body).radius_m < 0.0)
+    throw std::invalid_argument("add_link_check: body '" + model_.body(body).link_name + "' has no collision shapes");
+  link_checks_.push_back(body);
+  return n_link_checks() - 1;
+}
+
+int SimWorld::add_self_pair(int body_a, int body_b) {
+  for (const int body : {body_a, body_b}) {
+    if (body < -1 || body >= dof()) throw std::invalid_argument("add_self_pair: body index out of range");
+    if (bounding_sphere(body).radius_m < 0.0) throw std::invalid_argument("add_self_pair: a body without collision shapes");
+  }
+  if (body_a == body_b) throw std::invalid_argument("add_self_pair: a body paired with itself");
+  self_pairs_.emplace_back(body_a, body_b);
+  return n_self_pairs() - 1;
+}
+
+// The distance from the body's bounding sphere to the obstacle: a lower
+// bound of the signed distance of the shapes inside it (for penetration too:
+// a subset of the sphere penetrates no deeper than the sphere).
+double SimWorld::sphere_bound(int body, const Obstacle& obstacle) const {
+  const BoundingSphere& sphere = spheres_[static_cast<std::size_t>(body + 1)];
+  return signed_distance(obstacle, body_pose(body).apply(sphere.center_m)) - sphere.radius_m;
+}
+
+void SimWorld::link_distances(Eigen::Ref<Eigen::MatrixXd> out, const Eigen::MatrixXd* skip_from) {
+  const auto n_obstacles = static_cast<Eigen::Index>(obstacles_.size());
+  if (out.rows() != n_link_checks() || out.cols() != n_obstacles ||
+      (skip_from && (skip_from->rows() != out.rows() || skip_from->cols() != out.cols())))
+    throw std::invalid_argument("link_distances: out (and skip_from) must be n_link_checks() x obstacles().size()");
+  ensure_kinematics();
+  for (Eigen::Index l = 0; l < out.rows(); ++l) {
+    const int body = link_checks_[static_cast<std::size_t>(l)];
+    for (Eigen::Index o = 0; o < n_obstacles; ++o) {
+      if (skip_from) {
+        const double bound = sphere_bound(body, obstacles_[static_cast<std::size_t>(o)]);
+        if (bound >= (*skip_from)(l, o)) {
+          out(l, o) = bound;
+          ++culled_pairs_;
+          continue;
+        }
+      }
+      out(l, o) = body_distance(body, static_cast<int>(o)).distance_m;
+      ++measured_pairs_;
+    }
+  }
+}
+
+DistanceResult SimWorld::body_pair_distance(int body_a, int body_b) {
+  if (body_a < -1 || body_a >= dof() || body_b < -1 || body_b >= dof())
+    throw std::invalid_argument("body_pair_distance: body index out of range");
+  ensure_kinematics();
+  const Pose pose_a = body_pose(body_a), pose_b = body_pose(body_b);
+  DistanceResult best;
+  best.distance_m = std::numeric_limits<double>::infinity();
+  for (const auto& a : bullet_->body_shapes[static_cast<std::size_t>(body_a + 1)])
+    for (const auto& b : bullet_->body_shapes[static_cast<std::size_t>(body_b + 1)]) {
+      const DistanceResult d = pair_distance(*a.shape, pose_a * a.in_body, &a.axes, *b.shape, pose_b * b.in_body, &b.axes);
+      if (d.distance_m < best.distance_m) best = d;
+    }
+  return best;
+}
+
+void SimWorld::self_distances(Eigen::Ref<Eigen::VectorXd> out, const Eigen::VectorXd* skip_from) {
+  if (out.size() != n_self_pairs() || (skip_from && skip_from->size() != out.size()))
+    throw std::invalid_argument("self_distances: out (and skip_from) must have n_self_pairs() values");
+  ensure_kinematics();
+  for (Eigen::Index p = 0; p < out.size(); ++p) {
+    const auto [a, b] = self_pairs_[static_cast<std::size_t>(p)];
+    if (skip_from) {
+      const BoundingSphere& sa = spheres_[static_cast<std::size_t>(a + 1)];
+      const BoundingSphere& sb = spheres_[static_cast<std::size_t>(b + 1)];
+      const double bound =
+          (body_pose(a).apply(sa.center_m) - body_pose(b).apply(sb.center_m)).norm() - sa.radius_m - sb.radius_m;
+      if (bound >= (*skip_from)(p)) {
+        out(p) = bound;
+        ++culled_pairs_;
+        continue;
+      }
+    }
+    out(p) = body_pair_distance(a, b).distance_m;
+    ++measured_pairs_;
+  }
 }
 
 }  // namespace safeprio::engine

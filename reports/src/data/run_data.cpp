@@ -209,6 +209,25 @@ RunData load_run(const std::filesystem::path& dir) {
   table("log.csv", d.log, d.log_error);
   table("best_rollout.csv", d.rollout, d.rollout_error);
   std::error_code ec;
+  if (std::filesystem::exists(dir / "audit.json", ec)) {
+    const auto path = (dir / "audit.json").string();
+    try {
+      const nlohmann::json j = jf::parse(jf::read_text(dir / "audit.json"), path);
+      const auto& audits = j.at("audits");
+      if (!audits.is_array() || audits.empty()) throw InputError(path + ": audits: expected a non-empty list");
+      const auto& best = audits.front();
+      GeometryAuditInfo info;
+      info.touches = best.at("touches").get<bool>();
+      info.summary = best.at("summary").get<std::string>();
+      info.violated = best.at("violated_constraints").get<int>();
+      info.not_checked = best.at("not_checked").get<std::vector<std::string>>();
+      d.audit = info;
+    } catch (const InputError& e) {
+      d.audit_error = e.what();
+    } catch (const std::exception& e) {
+      d.audit_error = path + ": " + e.what();
+    }
+  }
   if (std::filesystem::exists(dir / "robust_rollouts.csv", ec)) {
     table("robust_rollouts.csv", d.robust, d.robust_error);
     if (d.robust && !d.robust->has("rollout")) {

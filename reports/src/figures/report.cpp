@@ -122,6 +122,29 @@ std::string summary_table(const BenchData& b) {
 
 }  // namespace
 
+// A solution whose geometry touches an obstacle, said plainly: most of all
+// when the scenario's own constraints call it safe (docs/GEOMETRY.md).
+static std::string geometry_warning(const RunData& run) {
+  if (!run.audit) return "";
+  std::ostringstream md;
+  const GeometryAuditInfo& a = *run.audit;
+  if (a.touches) {
+    md << "> **UNSAFE GEOMETRY.** "
+       << (a.violated == 0 ? "The best solution violates none of the scenario's constraints, yet its geometry "
+                             "touches or penetrates an obstacle: "
+                           : "The best solution's geometry touches or penetrates an obstacle: ")
+       << md_escape(a.summary)
+       << ". The check points do not cover the whole robot; constrain the links "
+          "(`constraints.obstacle_distance.links: all`, docs/GEOMETRY.md).\n\n";
+  }
+  if (!a.not_checked.empty()) {
+    md << "> Links without collision geometry, not checked by the audit: ";
+    for (std::size_t i = 0; i < a.not_checked.size(); ++i) md << (i ? ", " : "") << md_escape(a.not_checked[i]);
+    md << ".\n\n";
+  }
+  return md.str();
+}
+
 DirectoryKind detect_directory(const std::filesystem::path& dir) {
   std::error_code ec;
   if (!std::filesystem::is_directory(dir, ec)) throw InputError(dir.string() + ": not a directory");
@@ -175,8 +198,14 @@ std::vector<std::filesystem::path> write_report(const std::filesystem::path& dir
            << (robust_figures_apply(run) ? "; robustness.png and paths.png show the best's K rollouts"
                                          : "; robust_rollouts.csv missing: no bands")
            << ") |\n";
+      md << "| whole geometry (audit.json) | "
+         << (run.audit ? md_escape(run.audit->summary)
+                       : run.audit_error.empty() ? std::string("not audited: run `safeprio audit DIR`")
+                                                 : md_escape(run.audit_error))
+         << " |\n";
       md
          << "| wall time | " << format_number(r.wall_s) << " s |\n\n";
+      md << geometry_warning(run);
       if (r.repetitions.empty()) md << "> This run has no repetitions listed: spreads are not shown.\n\n";
     } else {
       md << "> **Missing input:** " << md_escape(run.result_error) << "\n\n";

@@ -193,6 +193,12 @@ ReportFigure summary(const RunData& run) {
              "evaluations: " + std::to_string(r.evaluations),
              "repetitions: " + std::to_string(r.repetitions.size()),
              "wall time: " + format_number(r.wall_s) + " s"};
+    if (run.audit) {
+      lines.push_back(run.audit->touches ? "UNSAFE GEOMETRY: a link touches an obstacle" : "geometry clear (audit.json)");
+      lines.push_back(run.audit->summary);
+    } else {
+      lines.push_back("whole geometry: not audited");
+    }
     if (!r.version.empty()) lines.push_back("safeprio " + r.version);
     f.numbers.emplace_back("best fitness", format_number(r.best_fitness));
     f.numbers.emplace_back("violations", std::to_string(r.violations));

@@ -79,10 +79,9 @@ TEST(IcubUpperBody, SeventeenJointsWithThePapersLimitsAndTheAssumedTorques) {
     EXPECT_GE(q[i], model.body(i).limits.lower);
     EXPECT_LE(q[i], model.body(i).limits.upper);
   }
-  // Every moving link has its own primitives except the torso's first two.
-  int with_shapes = 0;
-  for (const auto& body : model.bodies()) with_shapes += body.shapes.empty() ? 0 : 1;
-  EXPECT_EQ(with_shapes, 10);  // torso_2, chest, and per arm shoulder_1, shoulder_3, forearm, hand
+  // Every moving link has its own primitives (docs/GEOMETRY.md: a body
+  // without shapes could not be checked against the obstacles).
+  for (const auto& body : model.bodies()) EXPECT_FALSE(body.shapes.empty()) << body.link_name;
   EXPECT_FALSE(model.base_shapes().empty());
   // The iCub v2.5 upper body with the head, plus the waist.
   std::printf("icub_upper_body: total mass with the fixed base %.3f kg\n", model.total_mass_kg());

@@ -124,3 +124,53 @@ TEST(EditDistance, Levenshtein) {
 
 }  // namespace
 }  // namespace safeprio::engine
+
+namespace safeprio::engine {
+namespace {
+
+using testing::edited;
+using testing::error_of;
+using testing::parse_text;
+
+// The obstacle_distance block's link keys (docs/GEOMETRY.md).
+TEST(ScenarioLinks, LinksAllNamesNoneAndTheSafeDefault) {
+  const std::string from = "check_points: [ee, dh_frame_6, dh_frame_5, dh_frame_4]";
+  const Scenario all = parse_text(edited("rb1", from, "links: all"));
+  EXPECT_TRUE(all.constraints.all_links);
+  EXPECT_TRUE(all.constraints.check_points.empty());
+  // No check points and no links: every link (the safe default).
+  const Scenario bare = parse_text(edited("rb1", from, ""));
+  EXPECT_TRUE(bare.constraints.all_links);
+  const Scenario named = parse_text(edited("rb1", from, from + "\n    links: [link_7, link_5]\n    link_clearance: 0.02"));
+  EXPECT_EQ(named.constraints.links, (std::vector<std::string>{"link_7", "link_5"}));
+  EXPECT_EQ(named.constraints.link_clearance_all_m, 0.02);
+  EXPECT_FALSE(named.constraints.all_links);
+  const Scenario none = parse_text(edited("rb1", from, from + "\n    links: none"));
+  EXPECT_FALSE(none.constraints.has_links());
+  // The written scenario parses back to the same.
+  for (const Scenario* s : {&all, &named, &none}) EXPECT_EQ(to_yaml(parse_text(to_yaml(*s))), to_yaml(*s));
+  EXPECT_NE(error_of([&] { parse_text(edited("rb1", from, "links: []")); })
+                .find("constraints.obstacle_distance.links: expected 'all', 'none' or a non-empty list"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { parse_text(edited("rb1", from, "links: all\n    link_clearance: -1")); })
+                .find("expected a distance >= 0 m"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { parse_text(edited("rb1", from, "self_collision: maybe")); })
+                .find("self_collision: expected true, false or a mapping"),
+            std::string::npos);
+}
+
+TEST(ScenarioLinks, ModelResolvesLinksToBodies) {
+  const std::string from = "check_points: [ee, dh_frame_6, dh_frame_5, dh_frame_4]";
+  const ScenarioModel m(parse_text(edited("rb1", from, from + "\n    links: all")));
+  EXPECT_TRUE(m.has_geometry());
+  EXPECT_EQ(m.link_bodies().size(), 7u);
+  EXPECT_EQ(m.constraint_names().back(), "dist_link_link_7__wall");
+  EXPECT_EQ(m.constraint_count(), 14 + 14 + 4 + 7);
+  EXPECT_NE(error_of([&] { ScenarioModel(parse_text(edited("rb1", from, "links: [lnk_7]"))); })
+                .find("constraints.obstacle_distance.links[0]: unknown link 'lnk_7'"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace safeprio::engine

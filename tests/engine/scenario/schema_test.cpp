@@ -76,7 +76,12 @@ constraints:
   joint_position: {lower: -2.5, upper: [2.5, 2, 2.5, 2, 2.5, 2]}
   joint_velocity: {limits: 1.5}
   torque: {limits: [300, 300, 150, 150, 100, 40]}
-  obstacle_distance: {check_points: [tip, link_4], clearance: 0.02}
+  obstacle_distance:
+    check_points: [tip, link_4]
+    links: [link_6, link_5]
+    clearance: 0.02
+    link_clearance: {link_6: 0.01}
+    self_collision: {clearance: 0.004, exclude: [[link_2, link_4]]}
 fitness:
   stride: 20
   terms:

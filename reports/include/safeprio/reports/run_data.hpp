@@ -83,6 +83,14 @@ struct ScenarioInfo {
   std::vector<TaskTarget> targets;
 };
 
+/// audit.json: the whole-geometry audit of the best solution (docs/GEOMETRY.md).
+struct GeometryAuditInfo {
+  bool touches = false;
+  std::string summary;                   ///< one line, "geometry clear: …" or "GEOMETRY TOUCHES: …"
+  int violated = 0;                      ///< the scenario's own constraints the audited rollout violates
+  std::vector<std::string> not_checked;  ///< moving links without collision geometry
+};
+
 struct RunData {
   std::filesystem::path dir;
   std::optional<RunResult> result;
@@ -92,8 +100,9 @@ struct RunData {
   /// is no error: robust_error stays empty).
   std::optional<CsvTable> robust;
   std::optional<ScenarioInfo> scenario;  ///< config.yaml
+  std::optional<GeometryAuditInfo> audit;  ///< audit.json (absent: the run was not audited)
   /// Why a part is empty, per file ("result.json: missing ...").
-  std::string result_error, log_error, rollout_error, scenario_error, robust_error;
+  std::string result_error, log_error, rollout_error, scenario_error, robust_error, audit_error;
 };
 
 /// Parses result.json text; throws InputError naming `source` and the key.

@@ -58,6 +58,9 @@ std::string utc_now_iso8601();
 struct Baseline {
   std::string file;      ///< where it was read from / is written to (messages, relative paths)
   std::string scenario;  ///< as stored: absolute, or relative to the baseline file's folder
+  /// What is known about the solution beyond its checks (e.g. its
+  /// whole-geometry audit, docs/GEOMETRY.md); optional, kept on rewrite.
+  std::string note;
   BaselineKind kind = BaselineKind::kOptimization;
   // How the optimization is re-run (kOptimization only).
   std::string algorithm;

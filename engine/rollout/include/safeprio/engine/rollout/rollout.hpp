@@ -19,6 +19,7 @@
 #include "safeprio/engine/scenario/scenario_model.hpp"
 #include "safeprio/engine/sim/sim_world.hpp"
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -48,6 +49,13 @@ struct RolloutOptions {
   bool stop_at_first_violation = false;
   /// Record the time series every `record_stride` control steps (0: off).
   int record_stride = 0;
+  /// Skip the exact distance of a link (or self) pair whose bounding-sphere
+  /// bound proves it cannot change the aggregated constraint value
+  /// (docs/GEOMETRY.md); the constraint values are bitwise the same either way.
+  bool cull_geometry = true;
+  /// Called with the world at every state the rollout visits (the start,
+  /// then after every control step) for the audit; null: none.
+  std::function<void(SimWorld&)>* on_state = nullptr;
 };
 
 struct RolloutResult {
@@ -93,7 +101,7 @@ class Rollout {
 
  private:
   RolloutResult simulate(const Eigen::VectorXd* fixed_alpha, const RolloutOptions& options);
-  void sample_constraints(const Eigen::VectorXd& u, std::vector<double>& g, bool& violated);
+  void sample_constraints(const Eigen::VectorXd& u, std::vector<double>& g, bool& violated, bool cull);
   double finish_fitness(bool diverged) const;
   void start_series(TimeSeries& series) const;
   void record(TimeSeries& series, const Eigen::VectorXd& u) const;
@@ -111,7 +119,9 @@ class Rollout {
   control::DynamicsView view_;
   control::ViewRequest view_request_;  ///< what the controller needs of the view
   Eigen::VectorXd alpha_, u_, error_;
-  Eigen::MatrixXd distances_;
+  Eigen::MatrixXd distances_;          ///< (check points, then links) × obstacles
+  Eigen::MatrixXd skip_from_;          ///< links × obstacles: culling thresholds
+  Eigen::VectorXd self_, self_skip_from_;
   std::vector<std::vector<int>> tracking_tasks_;  ///< per fitness term: task indices (empty: effort)
   std::vector<double> term_sums_;
   std::vector<double> sample_;          ///< constraint values at one sample

@@ -22,6 +22,7 @@
 #include <map>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace safeprio::engine {
@@ -103,7 +104,23 @@ struct ConstraintSpec {
   bool torque = true;
   Eigen::VectorXd torque_limits;             ///< N m, symmetric; empty: URDF
   std::vector<std::string> check_points;     ///< link or point names; × every obstacle
-  double clearance_m = 0.01;
+  double clearance_m = 0.01;                 ///< check points, and links without their own
+  /// Link geometry (docs/GEOMETRY.md): the collision shapes of these links'
+  /// bodies × every obstacle. `all_links`: every moving body with shapes
+  /// (the default of an obstacle_distance block without check points).
+  bool all_links = false;
+  std::vector<std::string> links;            ///< link names (when !all_links)
+  /// `link_clearance: 0.01` sets every link's (NaN: clearance_m);
+  /// `link_clearance: {LINK: m}` some links' (the others: clearance_m).
+  double link_clearance_all_m = std::numeric_limits<double>::quiet_NaN();
+  std::map<std::string, double> link_clearance_m;
+  /// Self-collision: shapes of every pair of moving bodies except parent and
+  /// child, pairs closer than self_clearance_m at q0, and `self_exclude`.
+  bool self_collision = false;
+  double self_clearance_m = 0.005;
+  std::vector<std::pair<std::string, std::string>> self_exclude;  ///< link names
+  bool has_links() const { return all_links || !links.empty(); }
+  bool has_geometry() const { return has_links() || self_collision; }
 };
 
 enum class FitnessTermType { kTracking, kEffort };

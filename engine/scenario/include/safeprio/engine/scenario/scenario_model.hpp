@@ -11,6 +11,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace safeprio::engine {
@@ -42,7 +43,9 @@ class ScenarioModel {
   /// scenario() it keeps is resolved: robot.base is the root's pose in the
   /// world and robot.world_frame is empty, so that its to_yaml (config.yaml)
   /// parses back to the same robot placement.
-  explicit ScenarioModel(Scenario scenario);
+  /// `with_geometry`: load the robot's collision shapes even when no
+  /// constraint needs them (the audit; constraints on links always load them).
+  explicit ScenarioModel(Scenario scenario, bool with_geometry = false);
 
   const Scenario& scenario() const { return scenario_; }
   const RobotModel& robot() const { return *robot_; }
@@ -61,6 +64,17 @@ class ScenarioModel {
   int constraint_count() const { return constraints_->size(); }
   /// Unique check-point labels (a repeated name gets a _2, _3 suffix).
   const std::vector<std::string>& check_point_labels() const { return check_point_labels_; }
+  /// Whether robot() has its collision shapes.
+  bool has_geometry() const { return has_geometry_; }
+  /// Link-geometry constraints (docs/GEOMETRY.md): the constrained bodies in
+  /// the layout's order, their labels (the body's URDF link) and clearances.
+  const std::vector<int>& link_bodies() const { return link_bodies_; }
+  const std::vector<std::string>& link_labels() const { return link_labels_; }
+  /// Moving bodies without collision shapes: no constraint can check them.
+  const std::vector<std::string>& unchecked_links() const { return unchecked_links_; }
+  /// Self-collision pairs (body indices) and their labels "<link>__<link>".
+  const std::vector<std::pair<int, int>>& self_pairs() const { return self_pairs_; }
+  const std::vector<std::string>& self_labels() const { return self_labels_; }
   /// The link whose axes a task frame has: the frame itself for a link, a
   /// named point's link for a point of robot.points.
   std::string link_of(const std::string& frame) const;
@@ -70,6 +84,11 @@ class ScenarioModel {
   std::shared_ptr<RobotModel> robot_;
   Eigen::VectorXd joint_lower_, joint_upper_, velocity_limits_, torque_limits_;
   std::vector<std::string> check_point_labels_;
+  bool has_geometry_ = false;
+  std::vector<int> link_bodies_;
+  std::vector<std::string> link_labels_, unchecked_links_, self_labels_;
+  std::vector<std::pair<int, int>> self_pairs_;
+  void resolve_geometry();
   std::optional<ConstraintLayout> constraints_;  // built last, from the limits above
 };
 

@@ -13,6 +13,8 @@
 #include <Eigen/Core>
 
 #include <memory>
+#include <utility>
+#include <vector>
 
 class btConvexShape;  // Bullet stays out of the headers: only sim/src includes it
 
@@ -27,6 +29,16 @@ struct DistanceResult {
 /// A sphere of `radius_m` (0: a point) centred at `center_m` against an obstacle.
 DistanceResult sphere_distance(const Eigen::Vector3d& center_m, double radius_m, const Obstacle& obstacle);
 
+/// The separating-axis candidates of a convex polytope (shape frame): its
+/// unique face normals and edge directions, unit length. Empty for shapes
+/// that are no polytope (spheres, cylinders).
+struct PolytopeAxes {
+  std::vector<Eigen::Vector3d> faces, edges;
+  bool empty() const { return faces.empty(); }
+};
+PolytopeAxes polytope_axes(const CollisionShape& shape);
+PolytopeAxes polytope_axes(const Obstacle& obstacle);
+
 /// A Bullet convex shape with margin 0 built from a CollisionShape (shape frame).
 std::unique_ptr<btConvexShape> make_bullet_shape(const CollisionShape& shape);
 /// The same for an obstacle (boxes and spheres; planes have no convex shape: nullptr).
@@ -34,7 +46,28 @@ std::unique_ptr<btConvexShape> make_bullet_shape(const Obstacle& obstacle);
 
 /// Signed distance between a convex shape at `shape_pose` (world) and an
 /// obstacle; `obstacle_shape` is make_bullet_shape(obstacle) (unused for planes).
+/// Penetration: Bullet's EPA is not reliable between polytopes with
+/// parallel faces (it can report 0 or a fraction of the depth), so when both
+/// are polytopes (`shape_axes`, `obstacle_axes` not empty) the depth is the
+/// separating-axis minimum over face normals and edge cross products (exact
+/// for convex polytopes); a sphere obstacle uses its centre's exact depth.
 DistanceResult convex_distance(const btConvexShape& shape, const Pose& shape_pose,
-                               const Obstacle& obstacle, const btConvexShape* obstacle_shape);
+                               const Obstacle& obstacle, const btConvexShape* obstacle_shape,
+                               const PolytopeAxes* shape_axes = nullptr, const PolytopeAxes* obstacle_axes = nullptr);
+
+/// Signed distance of two convex shapes placed in the world, with the
+/// separating-axis depth for two polytopes in penetration (as above).
+DistanceResult pair_distance(const btConvexShape& a, const Pose& pose_a, const PolytopeAxes* axes_a,
+                             const btConvexShape& b, const Pose& pose_b, const PolytopeAxes* axes_b);
+
+/// Signed distance between two sets of collision shapes (the closest pair),
+/// each set placed by its body's pose in the world; +infinity when a set is
+/// empty. Builds its Bullet shapes on every call: for setup, not per step.
+DistanceResult shapes_distance(const std::vector<CollisionShape>& a, const Pose& pose_a,
+                               const std::vector<CollisionShape>& b, const Pose& pose_b);
+
+/// The smallest sphere centred at the midpoint of the shapes' bounding box
+/// that holds them all (body frame): {centre, radius}; radius −1 when empty.
+std::pair<Eigen::Vector3d, double> bounding_sphere_of(const std::vector<CollisionShape>& shapes);
 
 }  // namespace safeprio::engine

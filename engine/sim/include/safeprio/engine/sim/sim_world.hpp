@@ -38,6 +38,7 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 class btMultiBody;
@@ -136,11 +137,42 @@ class SimWorld final : public control::InverseDynamics {
   // --- Distances at the current state.
   /// out(c, o) = signed distance (m) of check point c to obstacle o; `out`
   /// must be n_check_points() × obstacles().size().
-  void check_point_distances(Eigen::MatrixXd& out);
+  void check_point_distances(Eigen::Ref<Eigen::MatrixXd> out);
   DistanceResult check_point_distance(int check_point, int obstacle);
   /// Closest approach of a body's collision shapes (body -1: the base) to an
   /// obstacle; +infinity when the body has no shapes.
   DistanceResult body_distance(int body, int obstacle);
+
+  // --- Link geometry (docs/GEOMETRY.md): a body's collision shapes against
+  // every obstacle, and pairs of bodies against each other.
+  /// A sphere that holds every collision shape of a body, in the body frame
+  /// (radius < 0: the body has no shapes). Body -1 is the base.
+  struct BoundingSphere {
+    Eigen::Vector3d center_m = Eigen::Vector3d::Zero();
+    double radius_m = -1.0;
+  };
+  const BoundingSphere& bounding_sphere(int body) const;
+  /// Registers a body (0 … dof−1) with collision shapes for link_distances;
+  /// throws std::invalid_argument for a body without shapes.
+  int add_link_check(int body);
+  int n_link_checks() const { return static_cast<int>(link_checks_.size()); }
+  /// Registers a pair of bodies with shapes for self_distances.
+  int add_self_pair(int body_a, int body_b);
+  int n_self_pairs() const { return static_cast<int>(self_pairs_.size()); }
+  /// out(l, o) = signed distance (m) of link check l's shapes to obstacle o
+  /// (out: n_link_checks() × obstacles().size()). Culling: with `skip_from`
+  /// (same size), a pair whose bounding-sphere lower bound b (sphere
+  /// distance ≤ the shapes' signed distance) is ≥ skip_from(l, o) is not
+  /// measured and gets out(l, o) = b. nullptr: every pair measured.
+  void link_distances(Eigen::Ref<Eigen::MatrixXd> out, const Eigen::MatrixXd* skip_from = nullptr);
+  /// out(p) = signed distance between the shapes of self pair p, with the
+  /// same culling (sphere-sphere lower bound) as link_distances.
+  void self_distances(Eigen::Ref<Eigen::VectorXd> out, const Eigen::VectorXd* skip_from = nullptr);
+  /// Closest approach of two bodies' shapes (+infinity when one has none).
+  DistanceResult body_pair_distance(int body_a, int body_b);
+  /// Pairs measured and pairs skipped by culling since construction.
+  long measured_pairs() const { return measured_pairs_; }
+  long culled_pairs() const { return culled_pairs_; }
 
   /// The recursive-algorithm state for the current (q, q̇).
   const DynamicsWorkspace& kinematics();
@@ -175,6 +207,12 @@ class SimWorld final : public control::InverseDynamics {
   std::vector<OrientationFrame> orientations_;
   bool center_of_mass_ = false;
   std::vector<CheckPoint> check_points_;
+  std::vector<BoundingSphere> spheres_;  // index 0: the base, i + 1: body i
+  std::vector<int> link_checks_;
+  std::vector<std::pair<int, int>> self_pairs_;
+  long measured_pairs_ = 0, culled_pairs_ = 0;
+  Pose body_pose(int body) const;  // needs ensure_kinematics() first
+  double sphere_bound(int body, const Obstacle& obstacle) const;
 };
 
 }  // namespace safeprio::engine
