@@ -22,6 +22,8 @@
       <mass value="0.67144"/>
       <inertia ixx="0.00040911" ixy="-1.04522e-06" ixz="-1.02516e-06" iyy="0.000384141" iyz="6.50708e-06" izz="0.000299445"/>
     </inertial>
+    <visual><geometry><mesh filename="meshes/torso_1_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/torso_1_0.stl"/></geometry></collision>
   </link>
   <joint name="torso_roll" type="revolute">
     <parent link="torso_1"/><child link="torso_2"/>
@@ -82,6 +84,8 @@
       <mass value="0.238162"/>
       <inertia ixx="0.000158626" ixy="-1.12091e-07" ixz="1.02574e-05" iyy="0.000206526" iyz="1.19785e-06" izz="0.000104956"/>
     </inertial>
+    <visual><geometry><mesh filename="meshes/r_shoulder_2_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/r_shoulder_2_0.stl"/></geometry></collision>
   </link>
   <joint name="r_shoulder_yaw" type="revolute">
     <parent link="r_shoulder_2"/><child link="r_shoulder_3"/>
@@ -110,6 +114,8 @@
       <mass value="0.267903"/>
       <inertia ixx="8.13344e-05" ixy="7.36974e-06" ixz="-1.04536e-05" iyy="5.86947e-05" iyz="3.92498e-06" izz="9.68353e-05"/>
     </inertial>
+    <visual><geometry><mesh filename="meshes/r_elbow_1_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/r_elbow_1_0.stl"/></geometry></collision>
   </link>
   <joint name="r_wrist_prosup" type="revolute">
     <parent link="r_elbow_1"/><child link="r_forearm"/>
@@ -138,6 +144,8 @@
       <mass value="0.0362615"/>
       <inertia ixx="5.57722e-06" ixy="-3.10462e-08" ixz="-9.44554e-07" iyy="5.29845e-06" iyz="-1.59685e-07" izz="1.87724e-06"/>
     </inertial>
+    <visual><geometry><mesh filename="meshes/r_wrist_1_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/r_wrist_1_0.stl"/></geometry></collision>
   </link>
   <joint name="r_wrist_yaw" type="revolute">
     <parent link="r_wrist_1"/><child link="r_hand"/>
@@ -183,6 +191,8 @@
       <mass value="0.238162"/>
       <inertia ixx="0.000159621" ixy="1.19701e-07" ixz="-1.29687e-05" iyy="0.000222574" iyz="1.20112e-06" izz="0.000120056"/>
     </inertial>
+    <visual><geometry><mesh filename="meshes/l_shoulder_2_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/l_shoulder_2_0.stl"/></geometry></collision>
   </link>
   <joint name="l_shoulder_yaw" type="revolute">
     <parent link="l_shoulder_2"/><child link="l_shoulder_3"/>
@@ -211,6 +221,8 @@
       <mass value="0.267903"/>
       <inertia ixx="8.13352e-05" ixy="-7.37159e-06" ixz="1.04505e-05" iyy="5.86823e-05" iyz="3.9319e-06" izz="9.68469e-05"/>
     </inertial>
+    <visual><geometry><mesh filename="meshes/l_elbow_1_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/l_elbow_1_0.stl"/></geometry></collision>
   </link>
   <joint name="l_wrist_prosup" type="revolute">
     <parent link="l_elbow_1"/><child link="l_forearm"/>
@@ -239,6 +251,8 @@
       <mass value="0.0362152"/>
       <inertia ixx="5.56774e-06" ixy="3.08362e-08" ixz="9.42153e-07" iyy="5.28838e-06" iyz="-1.58924e-07" izz="1.87579e-06"/>
     </inertial>
+    <visual><geometry><mesh filename="meshes/l_wrist_1_0.stl"/></geometry></visual>
+    <collision><geometry><mesh filename="meshes/l_wrist_1_0.stl"/></geometry></collision>
   </link>
   <joint name="l_wrist_yaw" type="revolute">
     <parent link="l_wrist_1"/><child link="l_hand"/>
