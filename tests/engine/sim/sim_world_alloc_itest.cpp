@@ -87,8 +87,9 @@ TEST(SimWorldAllocations, StepViewAndDistancesDoNotAllocate) {
 // per-rollout result, never per step.
 TEST(RolloutAllocations, CountDoesNotGrowWithTheEpisodeLength) {
   if (!SAFEPRIO_COUNT_ALLOCATIONS) GTEST_SKIP() << "sanitizer build: malloc is the sanitizer's";
-  // rb1_orientation: also the orientation task's view filling and error.
-  for (const char* name : {"rb2", "rb1_orientation"}) {
+  // rb1_orientation: also the orientation task's view filling and error;
+  // rb1_geometry: the link-geometry distances (GJK, culling, penetration).
+  for (const char* name : {"rb2", "rb1_orientation", "rb1_geometry"}) {
     auto allocations_of = [name](const std::string& duration_s) {
       const ScenarioModel model(testing::parse_text(testing::short_rb(name, duration_s)));
       Rollout rollout(model);
