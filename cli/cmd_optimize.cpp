@@ -116,9 +116,16 @@ int run_optimize(const OptimizeOptions& o, const engine::ScenarioModel& model, c
   if (result.status == engine::RunStatus::kComplete && !o.no_audit) {
     // The whole-geometry audit of the best (docs/GEOMETRY.md), whatever the
     // scenario constrains: the report flags a best that touches.
+    // A robot whose collision geometry cannot be loaded (a mesh package
+    // the rollouts never needed) leaves the run unaudited, not failed.
     const std::vector<double> best(result.best_params.data(), result.best_params.data() + result.best_params.size());
-    const nlohmann::json audit = audit_document(s, {{"best", best}}, out + "/result.json");
-    optimize::write_file_atomic(out + "/audit.json", audit.dump(2) + "\n");
+    std::optional<nlohmann::json> audit;
+    try {
+      audit = audit_document(s, {{"best", best}}, out + "/result.json");
+    } catch (const std::invalid_argument& e) {
+      std::cerr << "audit: not run (the robot's collision geometry did not load): " << e.what() << "\n";
+    }
+    if (audit) optimize::write_file_atomic(out + "/audit.json", audit->dump(2) + "\n");
   }
   if (!o.no_report) {
     const auto files = reports::write_report(out);
