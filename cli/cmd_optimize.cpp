@@ -7,6 +7,7 @@
 #include "safeprio/engine/experiment/checkpoint.hpp"
 #include "safeprio/engine/experiment/experiment.hpp"
 #include "safeprio/engine/experiment/interrupt_scope.hpp"
+#include "safeprio/engine/experiment/safe_seeds.hpp"
 #include "safeprio/version.hpp"
 
 #include "safeprio/reports/report.hpp"
@@ -38,6 +39,7 @@ struct OptimizeOptions {
   std::optional<std::string> resume;  ///< set by --resume; empty value: the --out directory
   bool force = false;
   bool mpi = false;
+  std::string safe_seeds;  ///< --safe-seeds FILE
 };
 
 // A stopped run is not a failure nor bad input: the job is unfinished and
@@ -53,6 +55,10 @@ engine::Scenario load_with_overrides(const OptimizeOptions& o) {
   if (o.budget) scenario.optimizer.budget = *o.budget;
   if (o.reps) scenario.repetitions = *o.reps;
   if (o.seed) scenario.seed = *o.seed;
+  // Known-safe points for a safe-exploration method: part of the effective
+  // scenario (config.yaml), so that the run reproduces without the file.
+  if (!o.safe_seeds.empty())
+    scenario.optimizer.options["safe_seeds"] = engine::read_safe_seeds(o.safe_seeds, scenario.parameter_count());
   return scenario;
 }
 
@@ -178,6 +184,9 @@ RunFunction setup_optimize(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--seed", o->seed, "Run seed (default: the scenario's)")->check(seed_value());
   app.add_option("--out", o->out, "Output directory (default: runs/<scenario name>)");
+  app.add_option("--safe-seeds", o->safe_seeds,
+                 "Known-safe parameter vectors for safe-cmaes / safe-trust: a result.json (its violation-free "
+                 "bests) or a CSV of vectors");
   app.add_flag("--quiet", o->quiet, "No progress line on stderr");
   app.add_flag("--no-report", o->no_report, "Do not render the PNG report");
   app.add_option("--checkpoint-every", o->checkpoint_every,

@@ -60,7 +60,7 @@ class AnalyticProblem final : public Problem {
     Evaluation e;
     e.g.resize(static_cast<std::size_t>(spec_.constraints));
     spec_.g(x.data(), e.g.data());
-    if (mode == EvaluationMode::kConstraintsFirst && !e.feasible()) {
+    if (constraints_first(mode) && !e.feasible()) {
       e.objective_evaluated = false;
       return e;
     }

@@ -82,7 +82,20 @@ class JudgedProblem final : public Problem {
     Evaluation e = inner_.evaluate(x, mode);
     std::lock_guard lock(mutex_);
     best_.offer(x, e);
+    if (e.unsafe()) {
+      ++unsafe_;
+      unsafe_violation_ += e.violation();
+    }
     return e;
+  }
+
+  long unsafe_evaluations() const {
+    std::lock_guard lock(mutex_);
+    return unsafe_;
+  }
+  double unsafe_violation() const {
+    std::lock_guard lock(mutex_);
+    return unsafe_violation_;
   }
 
   detail::BestTracker best() const {
@@ -94,6 +107,8 @@ class JudgedProblem final : public Problem {
   const Problem& inner_;
   mutable std::mutex mutex_;
   mutable detail::BestTracker best_;
+  mutable long unsafe_ = 0;
+  mutable double unsafe_violation_ = 0.0;
 };
 
 BenchmarkRun run_one(const Problem& problem, const std::string& algo, int rep, const Eigen::VectorXd& x0,
@@ -125,6 +140,8 @@ BenchmarkRun run_one(const Problem& problem, const std::string& algo, int rep, c
   run.reported_f_best = run.result.f_best;
   run.reported_feasible = run.result.feasible;
   judged.best().fill(run.result);
+  run.unsafe_evaluations = judged.unsafe_evaluations();
+  run.unsafe_violation = judged.unsafe_violation();
   run.metrics = compute_metrics(problem, run.result, run.trace);
   run.success = is_success(run.result.f_best, run.metrics.m2, run.f_star, config.feasibility_tolerance);
   return run;
@@ -251,8 +268,12 @@ std::vector<BenchmarkSummaryRow> summarize(const BenchmarkResults& results) {
       row.algo = algo;
       row.n = static_cast<int>(runs.size());
       int successes = 0;
-      std::vector<double> m1, m2, m3, m4;
+      std::vector<double> m1, m2, m3, m4, unsafe;
+      long unsafe_total = 0, evaluations_total = 0;
       for (const BenchmarkRun* r : runs) {
+        unsafe.push_back(r->unsafe_fraction());
+        unsafe_total += r->unsafe_evaluations;
+        evaluations_total += r->result.evaluations;
         successes += r->success ? 1 : 0;
         m1.push_back(r->metrics.m1);
         m2.push_back(r->metrics.m2);
@@ -264,6 +285,8 @@ std::vector<BenchmarkSummaryRow> summarize(const BenchmarkResults& results) {
       row.m2 = quartiles(m2);
       row.m3 = quartiles(m3);
       row.m4 = quartiles(m4);
+      row.unsafe_fraction = quartiles(unsafe);
+      row.unsafe_fraction_pooled = optimize::unsafe_fraction(unsafe_total, evaluations_total);
       row.objective_evaluations_median =
           median_of(runs, [](const BenchmarkRun& r) { return static_cast<double>(r.result.objective_evaluations); });
       row.constraint_evaluations_median =
@@ -318,6 +341,9 @@ json results_to_json(const BenchmarkResults& results, std::size_t max_trace_rows
                     {"objective_evaluations", r.result.objective_evaluations},
                     {"constraint_evaluations", r.result.constraint_evaluations},
                     {"evaluations", r.result.evaluations},
+                    {"unsafe_evaluations", r.unsafe_evaluations},
+                    {"unsafe_fraction", number_or_null(r.unsafe_fraction())},
+                    {"unsafe_violation", number_or_null(r.unsafe_violation)},
                     {"iterations", r.result.iterations},
                     {"feasible", r.result.feasible},
                     {"success", r.success},
@@ -342,22 +368,30 @@ json results_to_json(const BenchmarkResults& results, std::size_t max_trace_rows
 std::string summary_csv(const std::vector<BenchmarkSummaryRow>& rows) {
   std::ostringstream out;
   out << "problem,algo,n,success_rate,m1_q1,m1_median,m1_q3,m2_q1,m2_median,m2_q3,m3_q1,m3_median,m3_q3,"
-         "m4_q1,m4_median,m4_q3,objective_evaluations_median,constraint_evaluations_median,wall_s_median\n";
+         "m4_q1,m4_median,m4_q3,objective_evaluations_median,constraint_evaluations_median,wall_s_median,"
+         "unsafe_fraction_q1,unsafe_fraction_median,unsafe_fraction_q3,unsafe_fraction_pooled\n";
   for (const auto& r : rows) {
     out << r.problem << ',' << r.algo << ',' << r.n << ',' << format_number(r.success_rate, 10);
     for (const Quartiles& q : {r.m1, r.m2, r.m3, r.m4})
       out << ',' << format_number(q.q1, 10) << ',' << format_number(q.median, 10) << ',' << format_number(q.q3, 10);
     out << ',' << format_number(r.objective_evaluations_median, 10) << ','
-        << format_number(r.constraint_evaluations_median, 10) << ',' << format_number(r.wall_s_median, 10) << '\n';
+        << format_number(r.constraint_evaluations_median, 10) << ',' << format_number(r.wall_s_median, 10)
+        << unsafe_csv_cells(r) << '\n';
   }
   return out.str();
+}
+
+std::string unsafe_csv_cells(const BenchmarkSummaryRow& r) {
+  return ',' + format_number(r.unsafe_fraction.q1, 10) + ',' + format_number(r.unsafe_fraction.median, 10) + ',' +
+         format_number(r.unsafe_fraction.q3, 10) + ',' + format_number(r.unsafe_fraction_pooled, 10);
 }
 
 std::string summary_table(const std::vector<BenchmarkSummaryRow>& rows) {
   std::ostringstream out;
   out << std::left << std::setw(6) << "prob" << std::setw(21) << "algo" << std::right << std::setw(9) << "success"
       << std::setw(11) << "m1 med" << std::setw(11) << "m2 med" << std::setw(8) << "m3 med" << std::setw(15)
-      << "m4 med" << std::setw(9) << "f-evals" << std::setw(9) << "g-evals" << std::setw(10) << "wall ms" << '\n';
+      << "m4 med" << std::setw(9) << "f-evals" << std::setw(9) << "g-evals" << std::setw(10) << "wall ms"
+      << std::setw(9) << "unsafe" << '\n';
   for (const auto& r : rows) {
     const int successes = static_cast<int>(std::lround(r.success_rate * r.n));
     out << std::left << std::setw(6) << r.problem << std::setw(21) << r.algo << std::right << std::setw(9)
@@ -365,7 +399,8 @@ std::string summary_table(const std::vector<BenchmarkSummaryRow>& rows) {
         << r.m1.median << std::setw(11) << r.m2.median << std::setw(8) << std::setprecision(6) << r.m3.median
         << std::setw(15) << std::setprecision(10) << r.m4.median << std::setw(9) << std::setprecision(6)
         << r.objective_evaluations_median << std::setw(9) << r.constraint_evaluations_median << std::setw(10)
-        << std::setprecision(3) << 1e3 * r.wall_s_median << '\n';
+        << std::setprecision(3) << 1e3 * r.wall_s_median << std::setw(8) << std::setprecision(3)
+        << 100.0 * r.unsafe_fraction_pooled << '%' << '\n';
   }
   return out.str();
 }

@@ -20,5 +20,7 @@ std::unique_ptr<Optimizer> make_cmaes11_constrained_optimizer(const OptimizerSet
 std::unique_ptr<Optimizer> make_cmaes11_restarts_optimizer(const OptimizerSettings& settings);  // cmaes11_restarts.cpp
 std::unique_ptr<Optimizer> make_cmaes11_calibrated_optimizer(const OptimizerSettings& settings);  // cmaes11_calibrated.cpp
 std::unique_ptr<Optimizer> make_slsqp_optimizer(const OptimizerSettings& settings);  // slsqp.cpp
+std::unique_ptr<Optimizer> make_safe_cmaes_optimizer(const OptimizerSettings& settings);  // safe_cmaes.cpp
+std::unique_ptr<Optimizer> make_safe_trust_optimizer(const OptimizerSettings& settings);  // safe_cmaes.cpp
 
 }  // namespace safeprio::optimize::detail

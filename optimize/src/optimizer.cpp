@@ -24,6 +24,8 @@ constexpr BuiltinOptimizer kBuiltinOptimizers[] = {
     {"cmaes11-restarts", &detail::make_cmaes11_restarts_optimizer},
     {"cmaes11-calibrated", &detail::make_cmaes11_calibrated_optimizer},
     {"slsqp", &detail::make_slsqp_optimizer},
+    {"safe-cmaes", &detail::make_safe_cmaes_optimizer},
+    {"safe-trust", &detail::make_safe_trust_optimizer},
 };
 
 class Registry {
@@ -91,7 +93,7 @@ OptimizerResult run(Optimizer& optimizer, const Problem& problem, const Iteratio
       Evaluation e = problem.evaluate(x, mode);
       // A problem that ignores kConstraintsFirst still gives a valid answer; a
       // problem that skips the objective of a feasible point does not.
-      if (!e.objective_evaluated && (mode == EvaluationMode::kFull || e.feasible()))
+      if (!e.objective_evaluated && (!constraints_first(mode) || e.feasible()))
         throw std::logic_error("problem " + problem.name() + " skipped the objective of a point it must evaluate");
       evaluations.push_back(std::move(e));
     }

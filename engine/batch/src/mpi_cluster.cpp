@@ -152,6 +152,8 @@ void put_evaluation(Writer& w, const optimize::Evaluation& e, bool failed) {
   w.bytes(e.g.data(), e.g.size() * sizeof(double));
   w.put(static_cast<std::uint32_t>(e.status.size()));
   w.bytes(e.status.data(), e.status.size());
+  w.put(static_cast<std::int32_t>(e.rollouts));
+  w.put(static_cast<std::int32_t>(e.unsafe_rollouts));
 }
 
 // One rollout's outcome, what the aggregation needs (robust_aggregation.hpp).
@@ -190,6 +192,8 @@ bool get_evaluation(Reader& r, optimize::Evaluation& e) {
   r.bytes(e.g.data(), e.g.size() * sizeof(double));
   e.status.resize(r.get<std::uint32_t>());
   r.bytes(e.status.data(), e.status.size());
+  e.rollouts = r.get<std::int32_t>();
+  e.unsafe_rollouts = r.get<std::int32_t>();
   return (flags & kFailed) == 0;
 }
 

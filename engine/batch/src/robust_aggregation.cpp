@@ -35,8 +35,12 @@ optimize::Evaluation aggregate_rollouts(const std::vector<RolloutResult>& result
   bool all_computed = !results.empty() && static_cast<int>(results.size()) == rollouts;
   bool feasible = true;
   std::vector<double> fitness;
+  e.rollouts = static_cast<int>(results.size());
+  e.unsafe_rollouts = 0;
   for (std::size_t k = 0; k < results.size(); ++k) {
     const RolloutResult& r = results[k];
+    // Unsafe by the one definition (optimize::Evaluation::unsafe), per rollout.
+    e.unsafe_rollouts += (!r.feasible() || !r.status.empty()) ? 1 : 0;
     if (k == 0) {
       e.g = r.constraints;
     } else {
@@ -50,7 +54,7 @@ optimize::Evaluation aggregate_rollouts(const std::vector<RolloutResult>& result
     feasible = feasible && r.feasible();
     fitness.push_back(r.fitness);
   }
-  e.objective_evaluated = all_computed && !(mode == optimize::EvaluationMode::kConstraintsFirst && !feasible);
+  e.objective_evaluated = all_computed && !(optimize::constraints_first(mode) && !feasible);
   e.f = e.objective_evaluated ? objective_from_fitness(aggregate_fitness(fitness, how, level))
                               : std::numeric_limits<double>::quiet_NaN();
   return e;

@@ -73,7 +73,7 @@ optimize::Evaluation RolloutProblem::evaluate(const Eigen::VectorXd& x, optimize
   optimize::Evaluation e;
   e.g = r.constraints;
   e.status = r.status;
-  e.objective_evaluated = r.fitness_computed && !(mode == optimize::EvaluationMode::kConstraintsFirst && !r.feasible());
+  e.objective_evaluated = r.fitness_computed && !(optimize::constraints_first(mode) && !r.feasible());
   e.f = e.objective_evaluated ? objective_from_fitness(r.fitness) : std::numeric_limits<double>::quiet_NaN();
   return e;
 }
@@ -81,7 +81,8 @@ optimize::Evaluation RolloutProblem::evaluate(const Eigen::VectorXd& x, optimize
 RolloutOptions RolloutProblem::rollout_options(optimize::EvaluationMode mode) const {
   RolloutOptions options;
   options.stop_at_first_violation =
-      mode == optimize::EvaluationMode::kConstraintsFirst && model_.scenario().episode.stop_at_first_violation;
+      optimize::constraints_first(mode) && model_.scenario().episode.stop_at_first_violation;
+  options.margins = mode == optimize::EvaluationMode::kMargins;
   return options;
 }
 

@@ -64,7 +64,11 @@ json tracker_json(const LogTracker& t) {
           {"best_feasible_fitness", optimize::double_to_json(t.best_feasible)},
           {"evaluations", t.evaluations},
           {"objective_evaluations", t.objective_evaluations},
-          {"iteration", t.iteration}};
+          {"iteration", t.iteration},
+          {"unsafe_evaluations", t.unsafe_evaluations},
+          {"unsafe_violation", optimize::double_to_json(t.unsafe_violation)},
+          {"rollouts", t.rollouts},
+          {"unsafe_rollouts", t.unsafe_rollouts}};
 }
 
 LogTracker tracker_from(const Reader& r, const json& j, const std::string& path) {
@@ -74,6 +78,10 @@ LogTracker tracker_from(const Reader& r, const json& j, const std::string& path)
   t.evaluations = r.integer<long>(j, "evaluations", path);
   t.objective_evaluations = r.integer<long>(j, "objective_evaluations", path);
   t.iteration = r.integer<long>(j, "iteration", path);
+  t.unsafe_evaluations = r.integer<long>(j, "unsafe_evaluations", path);
+  t.unsafe_violation = r.real(j, "unsafe_violation", path);
+  t.rollouts = r.integer<long>(j, "rollouts", path);
+  t.unsafe_rollouts = r.integer<long>(j, "unsafe_rollouts", path);
   return t;
 }
 

@@ -207,6 +207,9 @@ ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOpti
     result.seed = r.seed;
     result.optimizer = r.optimizer->result();
     result.wall_s = scheduler.wall_s(r.rep);
+    const LogTracker& t = r.tracker;
+    result.unsafe = {t.evaluations, t.unsafe_evaluations, t.unsafe_violation, t.rollouts, t.unsafe_rollouts};
+    out.unsafe += result.unsafe;
     out.evaluations += result.optimizer.evaluations;
     out.objective_evaluations += result.optimizer.objective_evaluations;
     out.repetitions.push_back(std::move(result));

@@ -12,6 +12,8 @@
 namespace safeprio::engine {
 namespace {
 
+using optimize::unsafe_fraction;
+
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Every digit a double needs to read back exactly.
@@ -35,7 +37,7 @@ const optimize::Evaluation& iteration_best(const std::vector<optimize::Evaluatio
 std::string log_header(int dimension) {
   std::string header =
       "rep,iteration,evaluations,objective_evaluations,sigma,axis_ratio,fitness,best_fitness,best_feasible_fitness,"
-      "violation,n_violated";
+      "violation,n_violated,unsafe_evaluations,unsafe_fraction,unsafe_violation,rollouts,unsafe_rollouts";
   for (int i = 0; i < dimension; ++i) header += ",mean_" + std::to_string(i);
   for (int i = 0; i < dimension; ++i) header += ",std_" + std::to_string(i);
   return header;
@@ -50,6 +52,12 @@ double diagnostic(const optimize::Optimizer& optimizer, const std::string& name)
 void count_evaluations(LogTracker& tracker, const std::vector<optimize::Evaluation>& evaluations) {
   for (const auto& e : evaluations) {
     ++tracker.evaluations;
+    if (e.unsafe()) {
+      ++tracker.unsafe_evaluations;
+      tracker.unsafe_violation += e.violation();
+    }
+    tracker.rollouts += e.rollouts;
+    tracker.unsafe_rollouts += e.unsafe_rollout_count();
     if (!e.objective_evaluated || !std::isfinite(e.f)) continue;
     ++tracker.objective_evaluations;
     const double phi = fitness_from_objective(e.f);
@@ -68,7 +76,9 @@ std::string log_row(int rep, int dimension, const LogTracker& tracker, const opt
       << csv_number(diagnostic(optimizer, "sigma")) << ',' << csv_number(diagnostic(optimizer, "axis_ratio")) << ','
       << csv_number(fitness) << ',' << csv_number(finite_or_nan(tracker.best_fitness)) << ','
       << csv_number(finite_or_nan(tracker.best_feasible)) << ',' << csv_number(b.violation()) << ','
-      << b.violated_count();
+      << b.violated_count() << ',' << tracker.unsafe_evaluations << ','
+      << csv_number(unsafe_fraction(tracker.unsafe_evaluations, tracker.evaluations)) << ','
+      << csv_number(tracker.unsafe_violation) << ',' << tracker.rollouts << ',' << tracker.unsafe_rollouts;
   const Eigen::VectorXd mean = optimizer.mean(), sd = optimizer.standard_deviations();
   // Methods without a search distribution leave these columns NaN.
   for (int i = 0; i < dimension; ++i) log << ',' << csv_number(i < mean.size() ? mean(i) : kNaN);

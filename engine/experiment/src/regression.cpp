@@ -220,8 +220,14 @@ Baseline baseline_from_json(const json& j, const std::string& file) {
 
   const json& tolerances = r.object(j, "", "tolerances");
   if (optimization) {
-    r.check_keys(tolerances, "tolerances", {"replay_rel_tol", "fitness_drop_tol"});
+    r.check_keys(tolerances, "tolerances", {"replay_rel_tol", "fitness_drop_tol", "max_unsafe_fraction"});
     b.tolerances.fitness_drop_tol = r.non_negative(tolerances, "tolerances", "fitness_drop_tol");
+    if (tolerances.contains("max_unsafe_fraction")) {
+      const double bound = r.non_negative(tolerances, "tolerances", "max_unsafe_fraction");
+      if (bound > 1.0)
+        r.fail("tolerances.max_unsafe_fraction", "expected a fraction in [0, 1], got " + json(bound).dump());
+      b.tolerances.max_unsafe_fraction = bound;
+    }
   } else {
     r.check_keys(tolerances, "tolerances", {"replay_rel_tol"});
   }
@@ -260,6 +266,8 @@ ordered_json to_json(const Baseline& b) {
   j["provenance"] = {{"version", b.provenance.version}, {"commit", b.provenance.commit}, {"date", b.provenance.date}};
   j["tolerances"] = {{"replay_rel_tol", b.tolerances.replay_rel_tol}};
   if (optimization) j["tolerances"]["fitness_drop_tol"] = b.tolerances.fitness_drop_tol;
+  if (optimization && b.tolerances.max_unsafe_fraction)
+    j["tolerances"]["max_unsafe_fraction"] = *b.tolerances.max_unsafe_fraction;
   return j;
 }
 
@@ -423,6 +431,8 @@ BaselineOutcome check_baseline(const Baseline& b, const RegressionOptions& optio
     oc.violations = run.best.violated_count();
     oc.improved = oc.difference > 0.0;
     oc.evaluations = run.evaluations;
+    oc.unsafe_evaluations = run.unsafe.unsafe;
+    oc.unsafe_fraction = run.unsafe.fraction();
     oc.wall_s = run.wall_s;
     oc.status = run.best.status;
     if (oc.violations != 0)
@@ -431,6 +441,10 @@ BaselineOutcome check_baseline(const Baseline& b, const RegressionOptions& optio
       oc.reason = "the new best has no finite fitness";
     else if (!(oc.difference >= -oc.tolerance))
       oc.reason = "best fitness dropped by more than fitness_drop_tol";
+    else if (b.tolerances.max_unsafe_fraction && !(oc.unsafe_fraction <= *b.tolerances.max_unsafe_fraction))
+      oc.reason = "learning was less safe than max_unsafe_fraction " +
+                  format_number(*b.tolerances.max_unsafe_fraction, 6) + ": " + std::to_string(oc.unsafe_evaluations) +
+                  " unsafe rollouts, fraction " + format_number(oc.unsafe_fraction, 6);
     out.run_dir = options.run_dir;
     out.params = to_vector(run.best_params);
     out.fitness = run.best.fitness;
@@ -463,7 +477,8 @@ std::string describe(const BaselineOutcome& outcome, const CheckResult& c) {
     line << "best fitness " << format_number(c.fitness, 12) << " (stored " << format_number(c.stored_fitness, 12)
          << ", diff " << (c.difference > 0.0 ? "+" : "") << format_number(c.difference, 3)
          << (c.improved ? ", improved" : "") << ", allowed drop " << format_number(c.tolerance, 3)
-         << "), violations " << c.violations << ", " << c.evaluations << " evaluations, "
+         << "), violations " << c.violations << ", " << c.evaluations << " evaluations, " << c.unsafe_evaluations
+         << " unsafe (" << format_number(100.0 * c.unsafe_fraction, 3) << " %), "
          << format_number(c.wall_s, 3) << " s";
   }
   if (!c.status.empty()) line << ", " << c.status;
@@ -492,6 +507,8 @@ ordered_json regression_json(const std::vector<BaselineOutcome>& outcomes, const
       if (c.kind == CheckKind::kOptimization) {
         item["improved"] = c.improved;
         item["evaluations"] = c.evaluations;
+        item["unsafe_evaluations"] = c.unsafe_evaluations;
+        item["unsafe_fraction"] = number_or_null(c.unsafe_fraction);
         item["wall_s"] = c.wall_s;
       }
       list.push_back(std::move(item));

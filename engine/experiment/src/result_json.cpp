@@ -11,6 +11,15 @@ namespace {
 using optimize::number_or_null;
 using optimize::numbers_or_null;
 
+// The unsafe counts of `u` as result.json spells them.
+void put_unsafe(nlohmann::json& j, const UnsafeCounts& u) {
+  j["unsafe_evaluations"] = u.unsafe;
+  j["unsafe_fraction"] = number_or_null(u.fraction());
+  j["unsafe_violation"] = number_or_null(u.violation);
+  j["rollouts"] = u.rollouts;
+  j["unsafe_rollouts"] = u.unsafe_rollouts;
+}
+
 nlohmann::json model_json(const ScenarioModel& model) {
   const Scenario& s = model.scenario();
   nlohmann::json joints = nlohmann::json::array();
@@ -60,7 +69,7 @@ nlohmann::json result_json(const ScenarioModel& model, const ExperimentResult& o
                            const ExecutionFigures& execution) {
   const Scenario& s = model.scenario();
   nlohmann::json rep_json = nlohmann::json::array();
-  for (const auto& r : out.repetitions)
+  for (const auto& r : out.repetitions) {
     rep_json.push_back({{"rep", r.rep},
                         {"seed", r.seed},
                         {"best_fitness", number_or_null(r.best_fitness)},
@@ -70,6 +79,8 @@ nlohmann::json result_json(const ScenarioModel& model, const ExperimentResult& o
                         {"iterations", r.optimizer.iterations},
                         {"stop_reasons", r.optimizer.stop_reasons},
                         {"best_params", numbers_or_null(r.optimizer.x_best)}});
+    put_unsafe(rep_json.back(), r.unsafe);
+  }
   std::vector<double> constraints;
   for (double g : out.best.constraints) constraints.push_back(g);
   nlohmann::json out_json = {{"scenario", s.name},
@@ -100,6 +111,7 @@ nlohmann::json result_json(const ScenarioModel& model, const ExperimentResult& o
            {{"threads", execution.threads},
             {"remote_slots", execution.remote_slots},
             {"resumes", execution.resumes}}}};
+  put_unsafe(out_json, out.unsafe);
   if (s.robustness.present) {
     // best_fitness above is the nominal rollout's; the optimizer ranked by the aggregate.
     const auto& best = out.repetitions[static_cast<std::size_t>(out.best_rep)].optimizer;

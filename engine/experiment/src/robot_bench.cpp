@@ -148,6 +148,9 @@ std::vector<optimize::BenchmarkRun> cell_runs(const ScenarioModel& model, const 
     o.objective_evaluations = r.at("objective_evaluations").get<long>();
     o.constraint_evaluations = o.evaluations;  // every rollout evaluates the constraints
     o.iterations = r.at("iterations").get<long>();
+    // Counted once, where the cell's evaluations were recorded (result.json).
+    run.unsafe_evaluations = r.at("unsafe_evaluations").get<long>();
+    run.unsafe_violation = number_at(r, "unsafe_violation");
     o.stop_reasons = r.at("stop_reasons").get<std::vector<std::string>>();
     run.trace = std::move(traces[run.rep]);
     const optimize::Evaluation full = problem.evaluate(o.x_best, optimize::EvaluationMode::kFull);
@@ -174,7 +177,8 @@ std::string robot_summary_csv(const std::vector<optimize::BenchmarkSummaryRow>& 
                               const std::vector<optimize::BenchmarkRun>& runs) {
   std::ostringstream out;
   out << "problem,algo,n,feasible_rate,m2_q1,m2_median,m2_q3,m3_q1,m3_median,m3_q3,m4_q1,m4_median,m4_q3,"
-         "objective_evaluations_median,constraint_evaluations_median,wall_s_median\n";
+         "objective_evaluations_median,constraint_evaluations_median,wall_s_median,"
+         "unsafe_fraction_q1,unsafe_fraction_median,unsafe_fraction_q3,unsafe_fraction_pooled\n";
   for (const auto& r : rows) {
     int feasible = 0;
     for (const auto& run : runs) feasible += run.problem == r.problem && run.algo == r.algo && run.result.feasible;
@@ -183,7 +187,8 @@ std::string robot_summary_csv(const std::vector<optimize::BenchmarkSummaryRow>& 
     for (const optimize::Quartiles& q : {r.m2, r.m3, r.m4})
       out << ',' << format_number(q.q1, 10) << ',' << format_number(q.median, 10) << ',' << format_number(q.q3, 10);
     out << ',' << format_number(r.objective_evaluations_median, 10) << ','
-        << format_number(r.constraint_evaluations_median, 10) << ',' << format_number(r.wall_s_median, 10) << '\n';
+        << format_number(r.constraint_evaluations_median, 10) << ',' << format_number(r.wall_s_median, 10)
+        << optimize::unsafe_csv_cells(r) << '\n';
   }
   return out.str();
 }
@@ -193,7 +198,7 @@ std::string robot_summary_table(const std::vector<optimize::BenchmarkSummaryRow>
   std::ostringstream out;
   out << std::left << std::setw(10) << "scenario" << std::setw(22) << "algo" << std::right << std::setw(10)
       << "feasible" << std::setw(11) << "m2 med" << std::setw(8) << "m3 med" << std::setw(12) << "m4 med"
-      << std::setw(12) << "phi best" << '\n';
+      << std::setw(12) << "phi best" << std::setw(9) << "unsafe" << '\n';
   for (const auto& r : rows) {
     int feasible = 0;
     double best_phi = -std::numeric_limits<double>::infinity();
@@ -205,7 +210,7 @@ std::string robot_summary_table(const std::vector<optimize::BenchmarkSummaryRow>
     out << std::left << std::setw(10) << r.problem << std::setw(22) << r.algo << std::right << std::setw(10)
         << (std::to_string(feasible) + "/" + std::to_string(r.n)) << std::setprecision(4) << std::setw(11)
         << r.m2.median << std::setw(8) << r.m3.median << std::setw(12) << r.m4.median << std::setw(12) << best_phi
-        << '\n';
+        << std::setw(8) << std::setprecision(3) << 100.0 * r.unsafe_fraction_pooled << '%' << '\n';
   }
   return out.str();
 }

@@ -132,11 +132,9 @@ RolloutResult Rollout::run_fixed_alpha(const Eigen::VectorXd& alpha, const Rollo
   return simulate(&alpha, options);
 }
 
-void Rollout::sample_constraints(const Eigen::VectorXd& u, std::vector<double>& g, bool& violated) {
-  const ConstraintSpec& c = model_.scenario().constraints;
+void Rollout::sample_constraints(const Eigen::VectorXd& u, bool integral, std::vector<double>& g, bool& violated) {
   if (distances_.size() > 0) world_->check_point_distances(distances_);
   model_.constraints().evaluate(view_.q, view_.qd, u, distances_, sample_.data());
-  const bool integral = c.aggregation == Aggregation::kIntegral;
   for (std::size_t i = 0; i < g.size(); ++i) {
     const double value = sample_[i];
     if (!(value <= 0.0)) violated = true;  // NaN counts as violated
@@ -158,7 +156,7 @@ double Rollout::finish_fitness(bool diverged) const {
 RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const RolloutOptions& options) {
   const Scenario& s = model_.scenario();
   RolloutResult result;
-  const bool integral = s.constraints.aggregation == Aggregation::kIntegral;
+  const bool integral = s.constraints.aggregation == Aggregation::kIntegral && !options.margins;
   result.constraints.assign(sample_.size(), integral ? 0.0 : -std::numeric_limits<double>::infinity());
   std::fill(term_sums_.begin(), term_sums_.end(), 0.0);
   if (options.record_stride > 0) start_series(result.series);
@@ -187,7 +185,7 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
     }
     if (k % c_stride == 0) {
       bool violated = false;
-      sample_constraints(u_, result.constraints, violated);
+      sample_constraints(u_, integral, result.constraints, violated);
       if (violated && options.stop_at_first_violation) {
         result.status = "stopped at first violation at t = " + time_text(t) + " s";
         result.steps = k + 1;

@@ -502,7 +502,26 @@ OptimizerSpec parse_optimizer(const Reader& r, const YAML::Node& node, int n_par
     if (!options.IsMap()) r.fail(options, p + ".options", "expected a mapping");
     for (const auto& item : options) {
       const auto key = r.key_text(item.first, p + ".options");
-      if (!item.second.IsScalar()) r.fail(item.second, p + ".options." + key, "expected a scalar");
+      if (item.second.IsSequence()) {
+        // A list of parameter vectors (e.g. safe_seeds of the safe methods).
+        nlohmann::json rows = nlohmann::json::array();
+        for (std::size_t i = 0; i < item.second.size(); ++i) {
+          const YAML::Node row = item.second[i];
+          const std::string where = p + ".options." + key + "[" + std::to_string(i) + "]";
+          if (!row.IsSequence()) r.fail(row, where, "expected a list of numbers");
+          nlohmann::json values = nlohmann::json::array();
+          for (std::size_t k = 0; k < row.size(); ++k) {
+            double number = 0.0;
+            if (!row[k].IsScalar() || !YAML::convert<double>::decode(row[k], number))
+              r.fail(row[k], where, "expected a number");
+            values.push_back(number);
+          }
+          rows.push_back(std::move(values));
+        }
+        o.options[key] = std::move(rows);
+        continue;
+      }
+      if (!item.second.IsScalar()) r.fail(item.second, p + ".options." + key, "expected a scalar or a list of lists of numbers");
       const std::string value = item.second.Scalar();
       if (value == "true" || value == "false") o.options[key] = value == "true";
       else {

@@ -192,7 +192,15 @@ std::string to_yaml(const Scenario& s) {
     out << YAML::Key << "options" << YAML::Value << YAML::BeginMap;
     for (const auto& [key, value] : s.optimizer.options.items()) {
       out << YAML::Key << key << YAML::Value;
-      if (value.is_boolean()) out << value.get<bool>();
+      if (value.is_array()) {
+        out << YAML::BeginSeq;
+        for (const auto& row : value) {
+          out << YAML::Flow << YAML::BeginSeq;
+          for (const auto& x : row) put_number(out, x.get<double>());
+          out << YAML::EndSeq;
+        }
+        out << YAML::EndSeq;
+      } else if (value.is_boolean()) out << value.get<bool>();
       else if (value.is_number()) out << value.get<double>();
       else out << value.get<std::string>();
     }

@@ -79,6 +79,11 @@ RunResult parse_run_result(const std::string& json_text, const std::string& sour
   r.evaluations = jf::integer(j, "evaluations", source);
   r.objective_evaluations = jf::integer(j, "objective_evaluations", source);
   r.wall_s = jf::number(j, "wall_s", source);
+  r.unsafe_evaluations = jf::integer(j, "unsafe_evaluations", source, -1);
+  r.unsafe_fraction = jf::number(j, "unsafe_fraction", source);
+  r.unsafe_violation = jf::number(j, "unsafe_violation", source);
+  r.rollouts = jf::integer(j, "rollouts", source, -1);
+  r.unsafe_rollouts = jf::integer(j, "unsafe_rollouts", source, -1);
   if (const auto it = j.find("repetitions"); it != j.end() && it->is_array()) {
     jf::for_each_object(*it, source + ": repetitions",
                         [&](const nlohmann::json& e, const std::string& w, std::size_t i) {
@@ -88,6 +93,7 @@ RunResult parse_run_result(const std::string& json_text, const std::string& sour
       rep.best_fitness = jf::number(e, "best_fitness", w);
       rep.violations = jf::integer(e, "violations", w);
       rep.evaluations = jf::integer(e, "evaluations", w);
+      rep.unsafe_evaluations = jf::integer(e, "unsafe_evaluations", w, -1);
       r.repetitions.push_back(rep);
     });
   }

@@ -165,6 +165,10 @@ RunComparison compare_runs(const RunData& a, const RunData& b, const CompareOpti
   c.violations_b = rb.violations;
   c.evaluations_a = ra.evaluations;
   c.evaluations_b = rb.evaluations;
+  c.unsafe_a = ra.unsafe_evaluations;
+  c.unsafe_b = rb.unsafe_evaluations;
+  c.unsafe_fraction_a = ra.unsafe_fraction;
+  c.unsafe_fraction_b = rb.unsafe_fraction;
   c.identical = same_bits(c.fitness_a, c.fitness_b) && c.violations_a == c.violations_b &&
                 c.evaluations_a == c.evaluations_b && ra.constraints.size() == rb.constraints.size();
   for (std::size_t i = 0; i < ra.constraints.size() && i < rb.constraints.size(); ++i) {
@@ -253,7 +257,15 @@ std::string run_markdown(const RunComparison& r) {
      << "| violated constraints | " << r.violations_a << " | " << r.violations_b << " | "
      << (r.violations_b - r.violations_a > 0 ? "+" : "") << r.violations_b - r.violations_a << " |\n"
      << "| evaluations | " << r.evaluations_a << " | " << r.evaluations_b << " | "
-     << (r.evaluations_b - r.evaluations_a > 0 ? "+" : "") << r.evaluations_b - r.evaluations_a << " |\n\n";
+     << (r.evaluations_b - r.evaluations_a > 0 ? "+" : "") << r.evaluations_b - r.evaluations_a << " |\n";
+  auto unsafe = [](long count, double fraction) {
+    return count < 0 ? std::string("not recorded")
+                     : std::to_string(count) + " (" + format_number(100.0 * fraction) + " %)";
+  };
+  md << "| unsafe rollouts while learning | " << unsafe(r.unsafe_a, r.unsafe_fraction_a) << " | "
+     << unsafe(r.unsafe_b, r.unsafe_fraction_b) << " | "
+     << (r.unsafe_a < 0 || r.unsafe_b < 0 ? std::string("") : signed_number(static_cast<double>(r.unsafe_b - r.unsafe_a)))
+     << " |\n\n";
   if (!r.approaches.empty()) {
     md << "Closest approach of the best trajectory to each limit (smallest margin over time; < 0 is beyond it):\n\n"
           "| limit | unit | A | B | B − A |\n|---|---|---|---|---|\n";

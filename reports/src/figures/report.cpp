@@ -168,6 +168,12 @@ std::vector<std::filesystem::path> write_report(const std::filesystem::path& dir
          << "| start fitness φ | " << format_number(r.start_fitness) << " |\n"
          << "| violated constraints | " << r.violations << " |\n"
          << "| evaluations | " << r.evaluations << " |\n"
+         << "| unsafe rollouts (violated or stopped early) | "
+         << (r.unsafe_evaluations < 0 ? std::string("not recorded")
+                                      : std::to_string(r.unsafe_evaluations) + " (" +
+                                            format_number(100.0 * r.unsafe_fraction) + " %, summed violation " +
+                                            format_number(r.unsafe_violation) + ")")
+         << " |\n"
          << "| repetitions | " << r.repetitions.size() << " |\n";
       if (r.robust_rollouts > 1)
         md << "| rollouts per candidate K | " << r.robust_rollouts << " (fitness: " << md_escape(r.robust_fitness)

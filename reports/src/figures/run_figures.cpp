@@ -26,12 +26,14 @@ void note_inputs(ReportFigure& f, const RunData& run, bool result, bool log, boo
 
 ReportFigure convergence(const RunData& run) {
   ReportFigure f{"convergence.png",
-                 "Best feasible fitness and summed constraint violation against evaluations (median and "
-                 "interquartile band over repetitions; paper Fig. 8B).",
-                 Figure(FigureOptions::grid(1200, 900, 2, 1)), {}, {}};
+                 "Best feasible fitness, summed constraint violation and cumulative unsafe rollouts against "
+                 "evaluations (median and interquartile band over repetitions; paper Fig. 8B, plus the unsafe "
+                 "count of docs/SAFE_LEARNING.md).",
+                 Figure(FigureOptions::grid(1200, 1300, 3, 1)), {}, {}};
   f.figure.title(run_title(run, "Convergence"));
   panels::fitness(f.figure.at(0, 0), run, f.numbers);
   panels::violation(f.figure.at(1, 0), run, f.numbers);
+  panels::unsafe(f.figure.at(2, 0), run, f.numbers);
   note_inputs(f, run, false, true, false);
   return f;
 }

@@ -175,19 +175,20 @@ void fitness(Axes& ax, const RunData& run, Numbers& numbers) {
   numbers.emplace_back("repetitions in log.csv", std::to_string(rc.curves.size()));
 }
 
-void violation(Axes& ax, const RunData& run, Numbers& numbers) {
-  ax.title("Summed constraint violation of each iteration's best candidate")
-      .xlabel("evaluations (rollouts)")
-      .ylabel("Σ max(0, g) (constraint units)");
+namespace {
+
+// A log.csv column per repetition against evaluations (its median and
+// interquartile band over the repetitions), as it is, on a common grid.
+void column_band(Axes& ax, const RunData& run, Numbers& numbers, const char* column, Color color, const char* key,
+                 const char* what, const char* missing) {
   const CsvTable* log = log_or_message(ax, run);
   if (!log) return;
-  for (const char* c : {"evaluations", "violation"}) {
+  for (const char* c : {"evaluations", column}) {
     if (!log->has(c)) {
-      ax.message(log->source() + ": no column '" + c + "'");
+      ax.message(log->source() + ": no column '" + c + "'" + missing);
       return;
     }
   }
-  // Per-iteration values, not best-so-far: show them as they are, on the grid.
   const auto& evals = log->column("evaluations");
   RepCurves rc;
   rc.reps = series::reps_in(*log);
@@ -195,10 +196,28 @@ void violation(Axes& ax, const RunData& run, Numbers& numbers) {
   rc.grid = series::linspace(0.0, std::isfinite(hi) && hi > 0 ? hi : 1.0, 240);
   for (int rep : rc.reps) {
     const auto rows = series::rows_of_rep(*log, rep);
-    rc.curves.push_back(series::step_at(series::pick(evals, rows), series::pick(log->column("violation"), rows), rc.grid));
+    rc.curves.push_back(series::step_at(series::pick(evals, rows), series::pick(log->column(column), rows), rc.grid));
   }
   ax.include_y(0.0);
-  median_band(ax, rc, colors::kVermillion, "violation", numbers, "violation of the iteration's best");
+  median_band(ax, rc, color, key, numbers, what);
+}
+
+}  // namespace
+
+void violation(Axes& ax, const RunData& run, Numbers& numbers) {
+  ax.title("Summed constraint violation of each iteration's best candidate")
+      .xlabel("evaluations (rollouts)")
+      .ylabel("Σ max(0, g) (constraint units)");
+  // Per-iteration values, not best-so-far: show them as they are, on the grid.
+  column_band(ax, run, numbers, "violation", colors::kVermillion, "violation", "violation of the iteration's best", "");
+}
+
+void unsafe(Axes& ax, const RunData& run, Numbers& numbers) {
+  ax.title("Cumulative unsafe rollouts (a constraint violated or stopped early)")
+      .xlabel("evaluations (rollouts)")
+      .ylabel("unsafe rollouts so far");
+  column_band(ax, run, numbers, "unsafe_evaluations", colors::kBlue, "unsafe", "cumulative unsafe rollouts",
+              " (a run before unsafe counting)");
 }
 
 void priorities(Axes& ax, const RunData& run, Numbers& numbers) {

@@ -15,6 +15,8 @@ using Numbers = std::vector<std::pair<std::string, std::string>>;
 
 void fitness(Axes& ax, const RunData& run, Numbers& numbers);
 void violation(Axes& ax, const RunData& run, Numbers& numbers);
+/// Cumulative unsafe rollouts against evaluations (log.csv unsafe_evaluations).
+void unsafe(Axes& ax, const RunData& run, Numbers& numbers);
 void priorities(Axes& ax, const RunData& run, Numbers& numbers);
 /// Torque of one joint in N·m with its ±effort limit.
 void torque(Axes& ax, const RunData& run, const std::string& joint, Numbers& numbers);

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <sstream>
 
 namespace safeprio::engine {
 namespace {
@@ -190,7 +191,7 @@ TEST(Experiment, UnknownAlgorithmIsAScenarioError) {
 
 // Repetitions run concurrently; log.csv is written whole repetitions in order.
 TEST(Experiment, ParallelRepetitionsGiveTheSameFilesForOneAndTwoThreads) {
-  for (const std::string algorithm : {"cmaes11-constrained", "cmaes"}) {
+  for (const std::string algorithm : {"cmaes11-constrained", "cmaes", "safe-cmaes", "safe-trust"}) {
     SCOPED_TRACE(algorithm);
     const ScenarioModel model = short_rb1(24, 3, algorithm);
     const fs::path one = fresh_dir("threads1_" + algorithm), two = fresh_dir("threads2_" + algorithm);
@@ -206,10 +207,70 @@ TEST(Experiment, ParallelRepetitionsGiveTheSameFilesForOneAndTwoThreads) {
   }
 }
 
+// The unsafe counts of log.csv and result.json against a count by hand: the
+// (1+1) method has one row per rollout, so a row whose rollout violated a
+// constraint (n_violated > 0) is an unsafe rollout; the cumulative column
+// must count those rows, and result.json must hold each repetition's total.
+TEST(Experiment, UnsafeCountsMatchACountByHand) {
+  const ScenarioModel model = short_rb1(40, 2, "cmaes11-constrained");
+  const fs::path dir = fresh_dir("unsafe_counts");
+  const ExperimentResult r = run_experiment(model, writing_to(dir, 2));
+  std::ifstream in(dir / "log.csv");
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  {
+    std::stringstream cells(line);
+    for (std::string cell; std::getline(cells, cell, ',');) header.push_back(cell);
+  }
+  auto col = [&](const std::string& name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    EXPECT_NE(it, header.end()) << name;
+    return static_cast<std::size_t>(it - header.begin());
+  };
+  const std::size_t c_rep = col("rep"), c_evals = col("evaluations"), c_violated = col("n_violated"),
+                    c_unsafe = col("unsafe_evaluations"), c_fraction = col("unsafe_fraction"),
+                    c_rollouts = col("rollouts"), c_unsafe_rollouts = col("unsafe_rollouts"),
+                    c_violation = col("unsafe_violation");
+  std::vector<long> by_hand(2, 0), rows(2, 0);
+  std::vector<double> summed(2, 0.0);
+  long total_unsafe = 0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    const int rep = std::stoi(cells[c_rep]);
+    ++rows[static_cast<std::size_t>(rep)];
+    const long evals = std::stol(cells[c_evals]);
+    ASSERT_EQ(evals, rows[static_cast<std::size_t>(rep)]);  // one rollout per row
+    if (std::stoi(cells[c_violated]) > 0) {
+      ++by_hand[static_cast<std::size_t>(rep)];
+      summed[static_cast<std::size_t>(rep)] += std::stod(cells[col("violation")]);
+    }
+    EXPECT_EQ(std::stol(cells[c_unsafe]), by_hand[static_cast<std::size_t>(rep)]) << line;
+    EXPECT_EQ(std::stol(cells[c_unsafe_rollouts]), by_hand[static_cast<std::size_t>(rep)]);
+    EXPECT_EQ(std::stol(cells[c_rollouts]), evals);
+    EXPECT_NEAR(std::stod(cells[c_fraction]), static_cast<double>(by_hand[static_cast<std::size_t>(rep)]) / evals, 1e-15);
+    EXPECT_NEAR(std::stod(cells[c_violation]), summed[static_cast<std::size_t>(rep)],
+                1e-9 * (1.0 + summed[static_cast<std::size_t>(rep)]));
+  }
+  const nlohmann::json result = nlohmann::json::parse(std::ifstream(dir / "result.json"));
+  for (int rep = 0; rep < 2; ++rep) {
+    const auto& j = result["repetitions"][static_cast<std::size_t>(rep)];
+    EXPECT_EQ(j["unsafe_evaluations"].get<long>(), by_hand[static_cast<std::size_t>(rep)]);
+    EXPECT_EQ(j["rollouts"].get<long>(), rows[static_cast<std::size_t>(rep)]);
+    EXPECT_EQ(r.repetitions[static_cast<std::size_t>(rep)].unsafe.unsafe, by_hand[static_cast<std::size_t>(rep)]);
+    total_unsafe += by_hand[static_cast<std::size_t>(rep)];
+  }
+  EXPECT_GT(total_unsafe, 0);  // the (1+1) from RB1's start does violate constraints
+  EXPECT_EQ(result["unsafe_evaluations"].get<long>(), total_unsafe);
+  EXPECT_NEAR(result["unsafe_fraction"].get<double>(), static_cast<double>(total_unsafe) / 80.0, 1e-15);
+}
+
 // A run stopped inside the second repetition (and again inside the third)
 // and resumed with another thread count ends with the uninterrupted files.
 TEST(Experiment, StoppedAndResumedRunEqualsAnUninterruptedOne) {
-  for (const std::string algorithm : {"cmaes11-constrained", "cmaes"}) {
+  for (const std::string algorithm : {"cmaes11-constrained", "cmaes", "safe-cmaes", "safe-trust"}) {
     SCOPED_TRACE(algorithm);
     const long budget = 24;
     const ScenarioModel model = short_rb1(budget, 3, algorithm);

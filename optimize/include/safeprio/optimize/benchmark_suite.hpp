@@ -76,6 +76,11 @@ struct BenchmarkRun {
   double f_star = 0.0;
   bool success = false;       ///< is_success(f_best, m2, f*, τ): m2 <= τ and f within 1e-6 relative
   double wall_s = 0.0;        ///< the run's wall time (the only nondeterministic field)
+  /// Evaluations the method executed that were unsafe (Evaluation::unsafe:
+  /// any g_j > 0 or NaN, tolerance 0, not τ), and their summed violation.
+  long unsafe_evaluations = 0;
+  double unsafe_violation = 0.0;
+  double unsafe_fraction() const { return optimize::unsafe_fraction(unsafe_evaluations, result.evaluations); }
   std::vector<TracePoint> trace;  ///< one row per tell(), complete (thinned only when written)
 };
 
@@ -96,6 +101,10 @@ struct BenchmarkSummaryRow {
   int n = 0;
   double success_rate = 0.0;
   Quartiles m1, m2, m3, m4;
+  /// Per-run unsafe fraction of the evaluations, and the pooled one
+  /// (Σ unsafe / Σ evaluations over the runs).
+  Quartiles unsafe_fraction;
+  double unsafe_fraction_pooled = 0.0;
   double objective_evaluations_median = 0.0, constraint_evaluations_median = 0.0, wall_s_median = 0.0;
 };
 std::vector<BenchmarkSummaryRow> summarize(const BenchmarkResults& results);
@@ -107,6 +116,9 @@ std::string reproducing_command(const BenchmarkConfig& config);
 /// results.json content (docs/FORMATS.md); trace rows thinned to <= max_trace_rows.
 nlohmann::json results_to_json(const BenchmarkResults& results, std::size_t max_trace_rows = 500);
 std::string summary_csv(const std::vector<BenchmarkSummaryRow>& rows);
+/// The summary.csv cells of the unsafe fraction (",q1,median,q3,pooled"), the
+/// last columns of both benchmarks' summary.csv.
+std::string unsafe_csv_cells(const BenchmarkSummaryRow& row);
 /// Aligned human-readable table of the summary (medians and success rates).
 std::string summary_table(const std::vector<BenchmarkSummaryRow>& rows);
 

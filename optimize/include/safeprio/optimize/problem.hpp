@@ -31,7 +31,15 @@ enum class EvaluationMode {
   /// rollout that stops at its first violation); the values it leaves are then
   /// lower bounds, with the violated ones > 0.
   kConstraintsFirst,
+  /// As kConstraintsFirst, and every g_j a signed margin: the worst value the
+  /// constraint reached (a rollout reports the max over its samples whatever
+  /// the scenario's aggregation), so that a safe point tells how far it is
+  /// from each limit. For the safe-exploration methods (safe_exploration.hpp).
+  kMargins,
 };
+
+/// kConstraintsFirst or kMargins: the objective only when every constraint holds.
+inline bool constraints_first(EvaluationMode mode) { return mode != EvaluationMode::kFull; }
 
 /// Result of evaluating one point.
 struct Evaluation {
@@ -39,6 +47,11 @@ struct Evaluation {
   std::vector<double> g;            ///< inequality constraints, g_j <= 0 is feasible
   bool objective_evaluated = true;  ///< false when kConstraintsFirst skipped the objective
   std::string status;               ///< empty, or why the point failed (e.g. "diverged")
+  /// Executions behind this evaluation: 1 for a point or a single rollout, the
+  /// rollouts that ran for a robust one (K, fewer after an early stop).
+  int rollouts = 1;
+  /// Of those, how many were unsafe; -1: not recorded, derived from unsafe().
+  int unsafe_rollouts = -1;
 
   /// Summed violation Σ_j max(0, g_j).
   double violation() const;
@@ -46,7 +59,20 @@ struct Evaluation {
   int violated_count(double tol = 0.0) const;
   /// Every g_j <= tol (and no NaN).
   bool feasible(double tol = 0.0) const;
+  /// The execution was unsafe (docs/SAFE_LEARNING.md): a constraint value of
+  /// what actually ran is > 0 or NaN, or it failed or stopped early (a status;
+  /// a rollout stops early only at a violation). The one definition every
+  /// count of unsafe evaluations uses.
+  bool unsafe() const { return !feasible() || !status.empty(); }
+  /// unsafe_rollouts, or unsafe() as 0/1 when it was not recorded.
+  int unsafe_rollout_count() const { return unsafe_rollouts >= 0 ? unsafe_rollouts : (unsafe() ? 1 : 0); }
 };
+
+/// unsafe / total, NaN when nothing was evaluated.
+inline double unsafe_fraction(long unsafe, long total) {
+  return total > 0 ? static_cast<double>(unsafe) / static_cast<double>(total)
+                   : std::numeric_limits<double>::quiet_NaN();
+}
 
 class Problem {
  public:

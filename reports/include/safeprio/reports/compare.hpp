@@ -35,6 +35,10 @@ struct RunComparison {
   double fitness_a = 0, fitness_b = 0;
   long violations_a = 0, violations_b = 0;
   long evaluations_a = 0, evaluations_b = 0;
+  /// Unsafe rollouts of the learning (−1: not recorded) and their fraction
+  /// (docs/SAFE_LEARNING.md); shown, not part of the verdict.
+  long unsafe_a = -1, unsafe_b = -1;
+  double unsafe_fraction_a = 0, unsafe_fraction_b = 0;
   std::vector<Approach> approaches;
   /// result.json constraints that B violates (> 0) and A does not.
   std::vector<std::string> newly_violated;

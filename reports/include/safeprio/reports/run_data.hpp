@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -37,6 +38,7 @@ struct Repetition {
   double best_fitness = 0;
   long violations = 0;
   long evaluations = 0;
+  long unsafe_evaluations = -1;  ///< -1: not recorded (a run before unsafe counting)
 };
 
 /// One of the best solution's K rollouts (result.json robustness.best_rollouts).
@@ -56,6 +58,12 @@ struct RunResult {
   std::vector<std::string> constraint_names;
   long violations = 0, evaluations = 0, objective_evaluations = 0;
   double wall_s = 0;
+  /// Unsafe executions (docs/SAFE_LEARNING.md): evaluations whose rollout
+  /// violated a constraint or stopped early, their fraction and summed
+  /// violation, and per perturbed rollout; -1 / NaN when not recorded.
+  long unsafe_evaluations = -1, rollouts = -1, unsafe_rollouts = -1;
+  double unsafe_fraction = std::numeric_limits<double>::quiet_NaN();
+  double unsafe_violation = std::numeric_limits<double>::quiet_NaN();
   std::vector<Repetition> repetitions;
   std::vector<JointInfo> joints;
   std::vector<std::string> tasks, checkpoints;

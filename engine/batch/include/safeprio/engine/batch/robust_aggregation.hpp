@@ -19,7 +19,9 @@ double aggregate_fitness(std::vector<double> fitness, FitnessAggregation how, do
 /// rollout order; fewer than `rollouts` when an early stop skipped the
 /// rest): every constraint is its worst case over them (NaN if any is NaN),
 /// so the candidate is feasible only when every rollout is; the status is
-/// the first non-empty one, prefixed "rollout k: "; the objective is
+/// the first non-empty one, prefixed "rollout k: "; rollouts and
+/// unsafe_rollouts count the rollouts that ran and the unsafe ones among
+/// them (a violated constraint value or a status); the objective is
 /// −aggregate_fitness, evaluated only when all `rollouts` ran and computed
 /// their fitness and, in constraints-first mode, every one is feasible.
 optimize::Evaluation aggregate_rollouts(const std::vector<RolloutResult>& results, int rollouts,

@@ -29,6 +29,14 @@ struct LogTracker {
   long evaluations = 0;
   long objective_evaluations = 0;
   long iteration = 0;
+  /// Evaluations whose execution was unsafe (optimize::Evaluation::unsafe),
+  /// and the summed violation Σ_j max(0, g_j) of those executions.
+  long unsafe_evaluations = 0;
+  double unsafe_violation = 0.0;
+  /// Rollouts executed (K per robust candidate, fewer after an early stop)
+  /// and the unsafe ones among them; equal to the evaluation counts for K = 1.
+  long rollouts = 0;
+  long unsafe_rollouts = 0;
 };
 
 /// What identifies an experiment: a resume must match every field.

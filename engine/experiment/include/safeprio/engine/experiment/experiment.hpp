@@ -77,12 +77,36 @@ enum class RunDirectoryState {
   kComplete,      ///< result.json and best_rollout.csv, no checkpoint.json
 };
 
+/// The unsafe executions of a run (docs/SAFE_LEARNING.md): evaluations whose
+/// rollout violated a constraint value or stopped early
+/// (optimize::Evaluation::unsafe), their summed violation, and the same per
+/// perturbed rollout of a robust scenario (rollouts = evaluations for K = 1).
+struct UnsafeCounts {
+  long evaluations = 0;
+  long unsafe = 0;
+  double violation = 0.0;
+  long rollouts = 0;
+  long unsafe_rollouts = 0;
+
+  double fraction() const { return optimize::unsafe_fraction(unsafe, evaluations); }
+  double rollout_fraction() const { return optimize::unsafe_fraction(unsafe_rollouts, rollouts); }
+  UnsafeCounts& operator+=(const UnsafeCounts& o) {
+    evaluations += o.evaluations;
+    unsafe += o.unsafe;
+    violation += o.violation;
+    rollouts += o.rollouts;
+    unsafe_rollouts += o.unsafe_rollouts;
+    return *this;
+  }
+};
+
 struct RepetitionResult {
   int rep = 0;
   std::uint64_t seed = 0;
   optimize::OptimizerResult optimizer;
   double best_fitness = std::numeric_limits<double>::quiet_NaN();  ///< φ at optimizer.x_best
   int violations = 0;
+  UnsafeCounts unsafe;  ///< of the optimizer's evaluations (log.csv's last row)
   double wall_s = 0.0;
 };
 
@@ -98,6 +122,7 @@ struct ExperimentResult {
   std::vector<RolloutResult> best_rollouts;
   long evaluations = 0;
   long objective_evaluations = 0;
+  UnsafeCounts unsafe;            ///< summed over the repetitions
   long simulated_steps = 0;
   double wall_s = 0.0;
   nlohmann::json json;            ///< result.json (empty unless kComplete)

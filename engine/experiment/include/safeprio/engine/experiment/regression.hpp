@@ -17,6 +17,7 @@
 
 #include <cstdint>
 #include <iosfwd>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -43,6 +44,9 @@ struct BaselineTolerances {
   double replay_rel_tol = 1e-9;
   /// Optimization passes when φ_best_new ≥ φ_stored − fitness_drop_tol (φ units).
   double fitness_drop_tol = 0.01;
+  /// Optimization also fails when more than this fraction of its rollouts
+  /// were unsafe (docs/SAFE_LEARNING.md); absent: not checked.
+  std::optional<double> max_unsafe_fraction;
 };
 
 /// Who produced a baseline (or a check): program version, git commit, UTC date.
@@ -116,6 +120,9 @@ struct CheckResult {
   int violations = 0;
   bool improved = false;       ///< optimization: difference > 0
   long evaluations = 0;        ///< optimization: evaluations of the new run
+  /// optimization: the new run's unsafe rollouts and their fraction of its evaluations
+  long unsafe_evaluations = 0;
+  double unsafe_fraction = std::numeric_limits<double>::quiet_NaN();
   double wall_s = 0.0;
   std::string status;          ///< the rollout's status ("" or why it ended early)
   std::string reason;          ///< why it failed ("" when passed)

@@ -48,6 +48,9 @@ struct RolloutOptions {
   bool stop_at_first_violation = false;
   /// Record the time series every `record_stride` control steps (0: off).
   int record_stride = 0;
+  /// Aggregate every constraint by its max over the samples (a signed margin),
+  /// whatever constraints.aggregation says (EvaluationMode::kMargins).
+  bool margins = false;
 };
 
 struct RolloutResult {
@@ -93,7 +96,7 @@ class Rollout {
 
  private:
   RolloutResult simulate(const Eigen::VectorXd* fixed_alpha, const RolloutOptions& options);
-  void sample_constraints(const Eigen::VectorXd& u, std::vector<double>& g, bool& violated);
+  void sample_constraints(const Eigen::VectorXd& u, bool integral, std::vector<double>& g, bool& violated);
   double finish_fitness(bool diverged) const;
   void start_series(TimeSeries& series) const;
   void record(TimeSeries& series, const Eigen::VectorXd& u) const;

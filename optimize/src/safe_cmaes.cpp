@@ -1,0 +1,681 @@
+// Safe exploration methods (docs/SAFE_LEARNING.md gives the design, the
+// guarantees and the assumptions):
+//
+//   "safe-cmaes"  the plain Safe CMA-ES (Uchida et al., GECCO 2024): a
+//                 (μ/μ_w, λ)-CMA-ES whose every sample is projected into the
+//                 union of balls around the evaluated safe points, radius
+//                 margin / L, with L the largest gradient norm of a GP mean
+//                 fitted to each safety function in the coordinates of the
+//                 search distribution; the CMA update uses the projected samples.
+//   "safe-trust"  this project's method: the same safety screen on an
+//                 elitist (1+λ)-CMA-ES (success-rule step size, the best safe
+//                 point as parent, as in the (1+1) methods the robot
+//                 benchmarks favour), with (a) a Lipschitz estimate that is
+//                 never below the largest slope observed between evaluated
+//                 points, a lower bound on the true constant, and (b) a trust
+//                 radius that starts small and doubles after every generation
+//                 without an unsafe evaluation (halves after one), the safe
+//                 counterpart of cmaes11-calibrated's step-size calibration.
+//
+// Both evaluate with EvaluationMode::kMargins (each g_j the worst value the
+// constraint reached, so a safe point's margin −g_j is known), start from the
+// feasible x0 plus the known-safe points of option "safe_seeds", ask for
+// several candidates per generation, and keep every random draw a function of
+// (seed, generation, candidate) so results do not depend on threads, and the
+// whole archive in state() so a resume continues bit for bit.
+#include "builtin_optimizers.hpp"
+#include "optimizer_common.hpp"
+#include "safeprio/optimize/cmaes11_calibrated.hpp"
+#include "safeprio/optimize/random.hpp"
+#include "safeprio/optimize/safe_exploration.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+namespace safeprio::optimize {
+
+using nlohmann::json;
+
+namespace {
+
+constexpr const char* kSafeCmaes = "safe-cmaes";
+constexpr const char* kSafeTrust = "safe-trust";
+
+/// Tunables shared by both methods; options keys in brackets.
+struct SafeParams {
+  int lambda = 0;                ///< candidates per generation ["lambda"]
+  double sigma0 = 1.0;           ///< initial σ in units of initial_step ["sigma0"]
+  long window = 0;               ///< most recent points the GPs see, default 10·n ["window"]
+  double initial_radius = 0.1;   ///< radius while no constraint has shown a slope ["initial_radius"]
+  double max_radius = 0.0;       ///< cap on every radius, default √n ["max_radius"]
+  double trust_growth = 2.0;     ///< safe-trust: trust radius × this after a safe generation ["trust_growth"]
+  double trust_shrink = 0.5;     ///< safe-trust: × this after an unsafe one ["trust_shrink"]
+  double ucb_beta = 3.0;         ///< safe-trust: GP upper confidence bound μ + β s ["ucb_beta"]
+  std::vector<Eigen::VectorXd> seeds;  ///< known-safe points besides x0 ["safe_seeds"]
+};
+
+SafeParams safe_params(const OptimizerSettings& s, const std::string& method, bool trust) {
+  std::vector<std::string> known = {"lambda", "sigma0", "window", "initial_radius", "max_radius"};
+  if (trust) known.insert(known.end(), {"trust_growth", "trust_shrink", "ucb_beta"});
+  json numbers = s.options;  // every key but the list of seeds is a number
+  if (numbers.is_object()) numbers.erase("safe_seeds");
+  const detail::Options o(numbers, method, known);
+  const int n = static_cast<int>(s.x0.size());
+  SafeParams p;
+  const int lambda_default =
+      trust ? std::max(4, (4 + static_cast<int>(std::floor(3.0 * std::log(n)))) / 2)
+            : 4 + static_cast<int>(std::floor(3.0 * std::log(n)));
+  p.lambda = static_cast<int>(o.integer("lambda", lambda_default));
+  p.sigma0 = o.number("sigma0", p.sigma0);
+  p.window = o.integer("window", 10L * n);
+  p.initial_radius = o.number("initial_radius", p.initial_radius);
+  p.max_radius = o.number("max_radius", std::sqrt(static_cast<double>(n)));
+  p.trust_growth = o.number("trust_growth", p.trust_growth);
+  p.trust_shrink = o.number("trust_shrink", p.trust_shrink);
+  p.ucb_beta = o.number("ucb_beta", p.ucb_beta);
+  auto fail = [&](const std::string& what) { throw std::invalid_argument(method + " options: " + what); };
+  auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
+  if (p.lambda < 2 || p.lambda > 10000) fail("'lambda' must be an integer in [2, 10000]");
+  if (!positive(p.sigma0)) fail("'sigma0' must be positive and finite");
+  if (p.window < 2 || p.window > 100000) fail("'window' must be an integer in [2, 100000]");
+  if (!positive(p.initial_radius)) fail("'initial_radius' must be positive and finite");
+  if (!positive(p.max_radius)) fail("'max_radius' must be positive and finite");
+  if (!(p.trust_growth >= 1.0 && std::isfinite(p.trust_growth))) fail("'trust_growth' must be finite and >= 1");
+  if (!(p.trust_shrink > 0.0 && p.trust_shrink <= 1.0)) fail("'trust_shrink' must lie in (0, 1]");
+  if (!(p.ucb_beta >= 0.0 && std::isfinite(p.ucb_beta))) fail("'ucb_beta' must be finite and >= 0");
+  if (const auto it = s.options.find("safe_seeds"); it != s.options.end()) {
+    if (!it->is_array()) fail("'safe_seeds' must be an array of parameter vectors");
+    for (std::size_t k = 0; k < it->size(); ++k) {
+      const std::string where = "'safe_seeds'[" + std::to_string(k) + "]";
+      const json& v = (*it)[k];
+      if (!v.is_array() || static_cast<int>(v.size()) != n)
+        fail(where + " must be an array of " + std::to_string(n) + " numbers");
+      Eigen::VectorXd x(n);
+      for (int i = 0; i < n; ++i) {
+        if (!v[static_cast<std::size_t>(i)].is_number()) fail(where + " must be an array of numbers");
+        x[i] = v[static_cast<std::size_t>(i)].get<double>();
+      }
+      if (!x.allFinite() || !s.bounds.contains(x)) fail(where + " lies outside the box");
+      p.seeds.push_back(x);
+    }
+  }
+  return p;
+}
+
+/// One evaluated point of the archive.
+struct Point {
+  Eigen::VectorXd x;
+  Evaluation e;
+  bool safe = false;  ///< !e.unsafe(): every margin known and >= 0
+};
+
+/// The safety screen of one generation: in the distribution's coordinates
+/// u = T⁻¹ (x − c), a GP per constraint over the recent points, its Lipschitz
+/// estimate, and the balls around every safe point.
+struct SafetyModel {
+  Eigen::VectorXd center;
+  Eigen::MatrixXd t, t_inv;
+  Eigen::VectorXd lipschitz;  ///< per constraint; 0: no slope seen (ignored)
+  std::vector<SafeBall> balls;
+  double mean_radius = 0.0;
+  std::vector<GaussianProcess> gps;  ///< one per constraint with a slope
+  std::vector<int> gp_of;            ///< constraint j → its GP, −1: none (constant so far)
+};
+
+// Common part: archive, seeds, screening, bookkeeping, state.
+class SafeSearch : public Optimizer {
+ public:
+  SafeSearch(const OptimizerSettings& settings, std::string name, bool trust)
+      : settings_((detail::validate_settings(settings, name), settings)),
+        name_(std::move(name)),
+        p_(safe_params(settings, name_, trust)),
+        scale_(settings.initial_step) {}
+
+  std::string name() const override { return name_; }
+  EvaluationMode evaluation_mode() const override { return EvaluationMode::kMargins; }
+  bool needs_feasible_start() const override { return true; }
+
+  std::vector<Eigen::VectorXd> ask() override {
+    if (!pending_) {
+      candidates_.clear();
+      const long left = settings_.max_evaluations - counts_.evaluations;
+      if (archive_.empty()) {
+        candidates_.push_back(settings_.x0);
+        for (const auto& s : p_.seeds)
+          if (static_cast<long>(candidates_.size()) < left) candidates_.push_back(s);
+      } else {
+        propose(static_cast<int>(std::min<long>(p_.lambda, left)));
+      }
+      pending_ = true;
+    }
+    return candidates_;
+  }
+
+  void tell(const std::vector<Eigen::VectorXd>& candidates, const std::vector<Evaluation>& evaluations) override {
+    static const std::vector<Eigen::VectorXd> kNothing;
+    detail::validate_tell(name_, pending_ ? candidates_ : kNothing, candidates, evaluations, m());
+    const bool seeding = archive_.empty();
+    if (seeding && (evaluations[0].unsafe() || !evaluations[0].objective_evaluated || !std::isfinite(evaluations[0].f)))
+      throw std::invalid_argument(name_ + ": infeasible start: constraints " + detail::describe_violations(evaluations[0]) +
+                                  " violated at x0; this method needs a feasible start point");
+    pending_ = false;
+    last_unsafe_ = 0;
+    for (std::size_t k = 0; k < candidates.size(); ++k) {
+      Point point{candidates[k], evaluations[k], !evaluations[k].unsafe()};
+      last_unsafe_ += point.safe ? 0 : 1;
+      counts_.add(point.e, m());
+      best_.offer(point.x, point.e);
+      archive_.push_back(std::move(point));
+    }
+    ++iterations_;
+    if (seeding) {
+      start();
+    } else {
+      update(archive_.size() - candidates.size());
+    }
+  }
+
+  std::vector<std::string> stop() const override {
+    std::vector<std::string> reasons;
+    if (counts_.evaluations >= settings_.max_evaluations) reasons.emplace_back("max_evaluations");
+    if (!std::isfinite(sigma_) || sigma_ <= 0.0) reasons.emplace_back("degenerate_sigma");
+    return reasons;
+  }
+  OptimizerResult result() const override { return detail::make_result(best_, counts_, iterations_, stop()); }
+
+  std::vector<std::pair<std::string, double>> diagnostics() const override {
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c_, Eigen::EigenvaluesOnly);
+    const double ratio = std::sqrt(eig.eigenvalues().maxCoeff() / std::max(1e-300, eig.eigenvalues().minCoeff()));
+    return {{"sigma", sigma_},
+            {"axis_ratio", ratio},
+            {"lipschitz_max", last_lipschitz_},
+            {"mean_radius", last_radius_},
+            {"projected", static_cast<double>(last_projected_)},
+            {"unsafe_in_generation", static_cast<double>(last_unsafe_)}};
+  }
+  Eigen::VectorXd standard_deviations() const override {
+    return sigma_ * scale_.cwiseProduct(c_.diagonal().cwiseSqrt());
+  }
+
+  json state() const override {
+    using detail::double_to_json;
+    json archive = json::array();
+    for (const auto& p : archive_)
+      archive.push_back({{"x", detail::vector_to_json(p.x)}, {"e", detail::evaluation_to_json(p.e)}});
+    json candidates = json::array();
+    for (const auto& x : candidates_) candidates.push_back(detail::vector_to_json(x));
+    json out = {{"method", name_},
+                {"n", settings_.x0.size()},
+                {"m", m()},
+                {"archive", archive},
+                {"pending", pending_},
+                {"candidates", candidates},
+                {"sigma", double_to_json(sigma_)},
+                {"c", detail::matrix_to_json(c_)},
+                {"generation", generation_},
+                {"iterations", iterations_},
+                {"counts", counts_.to_json()},
+                {"best", best_.to_json()},
+                {"last", {double_to_json(last_lipschitz_), double_to_json(last_radius_), last_projected_, last_unsafe_}},
+                {"own", own_state()}};
+    return out;
+  }
+
+  void set_state(const json& state) override {
+    auto field = [&](const char* key) -> const json& { return detail::state_field(state, key, name_); };
+    detail::check_state_header(state, name_, settings_.x0.size(), m());
+    const long n = settings_.x0.size();
+    auto vector_n = [&](const json& j, const char* what) {
+      Eigen::VectorXd v = detail::vector_from_json(j);
+      if (v.size() != n) throw std::invalid_argument(name_ + " set_state: '" + what + "' does not match the dimension");
+      return v;
+    };
+    archive_.clear();
+    for (const auto& p : field("archive")) {
+      Point point{vector_n(p.at("x"), "archive"), detail::evaluation_from_json(p.at("e"), name_), false};
+      point.safe = !point.e.unsafe();
+      archive_.push_back(std::move(point));
+    }
+    candidates_.clear();
+    for (const auto& x : field("candidates")) candidates_.push_back(vector_n(x, "candidates"));
+    pending_ = field("pending").get<bool>();
+    sigma_ = detail::double_from_json(field("sigma"));
+    c_ = detail::matrix_from_json(field("c"));
+    if (c_.rows() != n || c_.cols() != n) throw std::invalid_argument(name_ + " set_state: 'c' must be n × n");
+    generation_ = field("generation").get<long>();
+    iterations_ = field("iterations").get<long>();
+    counts_ = detail::EvaluationCounts::from_json(field("counts"));
+    best_.from_json(field("best"));
+    const json& last = field("last");
+    last_lipschitz_ = detail::double_from_json(last.at(0));
+    last_radius_ = detail::double_from_json(last.at(1));
+    last_projected_ = last.at(2).get<int>();
+    last_unsafe_ = last.at(3).get<int>();
+    set_own_state(field("own"));
+  }
+
+ protected:
+  int n() const { return static_cast<int>(settings_.x0.size()); }
+  int m() const { return settings_.constraint_count; }
+
+  /// After the seeds were evaluated: set up the search distribution.
+  virtual void start() = 0;
+  /// Fills candidates_ with `count` screened candidates of generation generation_.
+  virtual void propose(int count) = 0;
+  /// After the candidates from archive_[first] on were evaluated.
+  virtual void update(std::size_t first) = 0;
+  virtual json own_state() const = 0;
+  virtual void set_own_state(const json& state) = 0;
+  /// The Lipschitz estimate also bounds itself below by observed slopes.
+  virtual bool empirical_slopes() const { return false; }
+  /// Cap on the radius of every ball in u-units.
+  virtual double radius_cap() const { return p_.max_radius; }
+
+  /// The best safe evaluated point (the start at least).
+  const Point& best_safe() const {
+    const Point* best = nullptr;
+    for (const auto& p : archive_)
+      if (p.safe && p.e.objective_evaluated && std::isfinite(p.e.f) && (!best || p.e.f < best->e.f)) best = &p;
+    return *best;  // x0 is safe (tell() checks it)
+  }
+
+  /// The screen for x = center + T u; `probes` (u-space) join the archive's
+  /// recent points in the Lipschitz estimate.
+  SafetyModel safety_model(const Eigen::VectorXd& center, const Eigen::MatrixXd& t,
+                           const std::vector<Eigen::VectorXd>& probes) const;
+  /// x (in the box) projected into the model's safe balls, kept in the box;
+  /// `projected` is set when it moved.
+  virtual Eigen::VectorXd screen(const SafetyModel& model, const Eigen::VectorXd& x, bool& projected) const;
+  /// x = center + T u, clamped into the box (against round-off).
+  Eigen::VectorXd from_u(const SafetyModel& model, const Eigen::VectorXd& u) const {
+    const Eigen::VectorXd out = model.center + model.t * u;
+    return out.cwiseMax(settings_.bounds.lower).cwiseMin(settings_.bounds.upper);
+  }
+  /// Draw k of this generation: z ~ N(0, I).
+  Eigen::VectorXd draw(int k) const {
+    Rng rng(candidate_seed(settings_.seed, static_cast<std::uint64_t>(generation_), static_cast<std::uint64_t>(k)));
+    Eigen::VectorXd z(n());
+    rng.fill_normal(z);
+    return z;
+  }
+  /// Fills candidates_ with screened x = mirror(center + T z_k), k < count.
+  void propose_around(const Eigen::VectorXd& center, const Eigen::MatrixXd& t, int count);
+
+  const OptimizerSettings settings_;
+  const std::string name_;
+  const SafeParams p_;
+  const Eigen::VectorXd scale_;  // initial_step: the coordinates' units
+
+  std::vector<Point> archive_;
+  std::vector<Eigen::VectorXd> candidates_;
+  bool pending_ = false;
+  double sigma_ = 1.0;
+  Eigen::MatrixXd c_;  // covariance in scaled coordinates (x / initial_step)
+  long generation_ = 0;
+  long iterations_ = 0;
+  detail::EvaluationCounts counts_;
+  detail::BestTracker best_;
+  double last_lipschitz_ = std::numeric_limits<double>::quiet_NaN();
+  double last_radius_ = std::numeric_limits<double>::quiet_NaN();
+  int last_projected_ = 0;
+  int last_unsafe_ = 0;
+};
+
+SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen::MatrixXd& t,
+                                     const std::vector<Eigen::VectorXd>& probes) const {
+  SafetyModel model;
+  model.center = center;
+  model.t = t;
+  model.t_inv = t.inverse();
+  // The GP data: the most recent `window` points whose margins are all finite.
+  std::vector<const Point*> data;
+  for (auto it = archive_.rbegin(); it != archive_.rend() && static_cast<long>(data.size()) < p_.window; ++it) {
+    bool finite = true;
+    for (double g : it->e.g) finite = finite && std::isfinite(g);
+    if (finite) data.push_back(&*it);
+  }
+  std::reverse(data.begin(), data.end());
+  const Eigen::Index count = static_cast<Eigen::Index>(data.size());
+  Eigen::MatrixXd u(count, n());
+  for (Eigen::Index i = 0; i < count; ++i)
+    u.row(i) = (model.t_inv * (data[static_cast<std::size_t>(i)]->x - center)).transpose();
+  std::vector<Eigen::VectorXd> at = probes;
+  for (Eigen::Index i = 0; i < count; ++i) at.push_back(u.row(i).transpose());
+
+  model.lipschitz = Eigen::VectorXd::Zero(m());
+  model.gp_of.assign(static_cast<std::size_t>(m()), -1);
+  const double root_n = std::sqrt(static_cast<double>(n()));
+  Eigen::VectorXd y(count);
+  GaussianProcess gp, candidate;
+  for (int j = 0; j < m(); ++j) {
+    for (Eigen::Index i = 0; i < count; ++i) y[i] = data[static_cast<std::size_t>(i)]->e.g[static_cast<std::size_t>(j)];
+    if (count < 2) continue;
+    const double mean = y.mean();
+    const double variance = (y.array() - mean).square().mean();
+    if (!(variance > 1e-24 * (1.0 + mean * mean))) continue;  // no slope seen
+    // Length scale by marginal likelihood over a fixed grid (in u-units).
+    double best_ll = -std::numeric_limits<double>::infinity();
+    for (const double factor : {0.5, 1.0, 2.0}) {
+      try {
+        candidate.fit(u, y, {variance, factor * root_n, 1e-8 * variance, mean});
+      } catch (const std::invalid_argument&) {
+        continue;
+      }
+      if (candidate.log_marginal_likelihood() > best_ll) {
+        best_ll = candidate.log_marginal_likelihood();
+        gp = candidate;
+      }
+    }
+    if (!std::isfinite(best_ll)) continue;
+    double l = lipschitz_estimate(gp, at);
+    if (empirical_slopes()) {
+      // Observed slopes between a safe point and any other: lower bounds on
+      // the true constant (a stopped rollout's value is a lower bound on its
+      // margin's violation, so its slope is one too).
+      for (Eigen::Index a = 0; a < count; ++a) {
+        if (!data[static_cast<std::size_t>(a)]->safe) continue;
+        for (Eigen::Index b = 0; b < count; ++b) {
+          if (b == a || (data[static_cast<std::size_t>(b)]->safe && b < a)) continue;
+          const double d = (u.row(a) - u.row(b)).norm();
+          if (!(d > 0.0)) continue;
+          const double rise = data[static_cast<std::size_t>(b)]->safe ? std::abs(y[b] - y[a]) : std::max(0.0, y[b] - y[a]);
+          l = std::max(l, rise / d);
+        }
+      }
+    }
+    model.lipschitz[j] = l;
+    model.gp_of[static_cast<std::size_t>(j)] = static_cast<int>(model.gps.size());
+    model.gps.push_back(gp);
+  }
+  const double cap = radius_cap();
+  const bool any_slope = (model.lipschitz.array() > 0.0).any();
+  double sum = 0.0;
+  for (const auto& p : archive_) {
+    if (!p.safe) continue;
+    double r = any_slope ? cap : std::min(cap, p_.initial_radius);
+    for (int j = 0; j < m(); ++j)
+      if (model.lipschitz[j] > 0.0) r = std::min(r, std::max(0.0, -p.e.g[static_cast<std::size_t>(j)]) / model.lipschitz[j]);
+    model.balls.push_back({model.t_inv * (p.x - center), r});
+    sum += r;
+  }
+  model.mean_radius = sum / static_cast<double>(model.balls.size());
+  return model;
+}
+
+Eigen::VectorXd SafeSearch::screen(const SafetyModel& model, const Eigen::VectorXd& x, bool& projected) const {
+  const Eigen::VectorXd u = model.t_inv * (x - model.center);
+  const Eigen::VectorXd v = project_into_balls(u, model.balls);
+  projected = v != u;
+  if (!projected) return x;
+  return from_u(model, v);  // a convex combination of two points of the box, up to round-off
+}
+
+void SafeSearch::propose_around(const Eigen::VectorXd& center, const Eigen::MatrixXd& t, int count) {
+  std::vector<Eigen::VectorXd> raw, probes;
+  const Eigen::MatrixXd t_inv = t.inverse();
+  for (int k = 0; k < count; ++k) {
+    raw.push_back(mirrored_into_box(center + t * draw(k), settings_.bounds));
+    probes.push_back(t_inv * (raw.back() - center));
+  }
+  const SafetyModel model = safety_model(center, t, probes);
+  last_lipschitz_ = model.lipschitz.size() ? model.lipschitz.maxCoeff() : 0.0;
+  last_radius_ = model.mean_radius;
+  last_projected_ = 0;
+  for (const auto& x : raw) {
+    bool projected = false;
+    candidates_.push_back(screen(model, x, projected));
+    last_projected_ += projected ? 1 : 0;
+  }
+}
+
+// ---- safe-cmaes ----------------------------------------------------------
+
+class SafeCmaes final : public SafeSearch {
+ public:
+  explicit SafeCmaes(const OptimizerSettings& settings) : SafeSearch(settings, kSafeCmaes, false) {
+    const int nn = n(), lambda = p_.lambda;
+    mu_ = lambda / 2;
+    weights_.resize(mu_);
+    for (int i = 0; i < mu_; ++i) weights_[i] = std::log((lambda + 1) / 2.0) - std::log(i + 1.0);
+    weights_ /= weights_.sum();
+    mu_eff_ = 1.0 / weights_.squaredNorm();
+    const double nd = nn;
+    c_sigma_ = (mu_eff_ + 2.0) / (nd + mu_eff_ + 5.0);
+    d_sigma_ = 1.0 + 2.0 * std::max(0.0, std::sqrt((mu_eff_ - 1.0) / (nd + 1.0)) - 1.0) + c_sigma_;
+    c_c_ = (4.0 + mu_eff_ / nd) / (nd + 4.0 + 2.0 * mu_eff_ / nd);
+    c_1_ = 2.0 / ((nd + 1.3) * (nd + 1.3) + mu_eff_);
+    c_mu_ = std::min(1.0 - c_1_, 2.0 * (mu_eff_ - 2.0 + 1.0 / mu_eff_) / ((nd + 2.0) * (nd + 2.0) + mu_eff_));
+    chi_n_ = std::sqrt(nd) * (1.0 - 1.0 / (4.0 * nd) + 1.0 / (21.0 * nd * nd));
+    sigma_ = p_.sigma0;
+    c_ = Eigen::MatrixXd::Identity(nn, nn);
+    mean_ = settings.x0;
+    p_sigma_ = p_c_ = Eigen::VectorXd::Zero(nn);
+  }
+
+  Eigen::VectorXd mean() const override { return mean_; }
+
+ private:
+  void eigen(Eigen::MatrixXd& b, Eigen::VectorXd& d) const {
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c_);
+    b = eig.eigenvectors();
+    d = eig.eigenvalues().cwiseMax(1e-300).cwiseSqrt();
+  }
+  Eigen::MatrixXd transform(const Eigen::MatrixXd& b, const Eigen::VectorXd& d) const {
+    return sigma_ * scale_.asDiagonal() * b * d.asDiagonal();
+  }
+
+  void start() override { mean_ = best_safe().x; }
+
+  void propose(int count) override {
+    Eigen::MatrixXd b;
+    Eigen::VectorXd d;
+    eigen(b, d);
+    propose_around(mean_, transform(b, d), count);
+  }
+
+  void update(std::size_t first) override {
+    Eigen::MatrixXd b;
+    Eigen::VectorXd d;
+    eigen(b, d);
+    const Eigen::MatrixXd t_inv = transform(b, d).inverse();
+    const int lambda = static_cast<int>(archive_.size() - first);
+    std::vector<int> order(static_cast<std::size_t>(lambda));
+    std::iota(order.begin(), order.end(), 0);
+    auto value = [&](int k) -> const Point& { return archive_[first + static_cast<std::size_t>(k)]; };
+    std::stable_sort(order.begin(), order.end(), [&](int a, int c) {
+      const Point& pa = value(a);
+      const Point& pc = value(c);
+      const bool fa = pa.safe && pa.e.objective_evaluated && std::isfinite(pa.e.f);
+      const bool fc = pc.safe && pc.e.objective_evaluated && std::isfinite(pc.e.f);
+      if (fa != fc) return fa;
+      return fa ? pa.e.f < pc.e.f : pa.e.violation() < pc.e.violation();
+    });
+    // The projected samples, as steps z in the distribution's coordinates.
+    const int mu = std::min(mu_, lambda);
+    Eigen::VectorXd w = weights_.head(mu);
+    w /= w.sum();
+    const double mu_eff = 1.0 / w.squaredNorm();
+    Eigen::VectorXd z_w = Eigen::VectorXd::Zero(n()), y_w = Eigen::VectorXd::Zero(n());
+    Eigen::MatrixXd rank_mu = Eigen::MatrixXd::Zero(n(), n());
+    for (int i = 0; i < mu; ++i) {
+      const Eigen::VectorXd z = t_inv * (value(order[static_cast<std::size_t>(i)]).x - mean_);
+      const Eigen::VectorXd y = b * d.asDiagonal() * z;
+      z_w += w[i] * z;
+      y_w += w[i] * y;
+      rank_mu += w[i] * y * y.transpose();
+    }
+    mean_ += sigma_ * scale_.cwiseProduct(y_w);
+    p_sigma_ = (1.0 - c_sigma_) * p_sigma_ + std::sqrt(c_sigma_ * (2.0 - c_sigma_) * mu_eff) * (b * z_w);
+    const double gen = static_cast<double>(generation_ + 1);
+    const bool h_sigma = p_sigma_.norm() / std::sqrt(1.0 - std::pow(1.0 - c_sigma_, 2.0 * gen)) <
+                         (1.4 + 2.0 / (n() + 1.0)) * chi_n_;
+    p_c_ = (1.0 - c_c_) * p_c_ + (h_sigma ? std::sqrt(c_c_ * (2.0 - c_c_) * mu_eff) : 0.0) * y_w;
+    const double delta = h_sigma ? 0.0 : c_c_ * (2.0 - c_c_);
+    c_ = (1.0 - c_1_ - c_mu_ + c_1_ * delta) * c_ + c_1_ * p_c_ * p_c_.transpose() + c_mu_ * rank_mu;
+    c_ = 0.5 * (c_ + c_.transpose()).eval();
+    sigma_ *= std::exp((c_sigma_ / d_sigma_) * (p_sigma_.norm() / chi_n_ - 1.0));
+    mean_ = mean_.cwiseMax(settings_.bounds.lower).cwiseMin(settings_.bounds.upper);
+    ++generation_;
+  }
+
+  json own_state() const override {
+    return {{"mean", detail::vector_to_json(mean_)},
+            {"p_sigma", detail::vector_to_json(p_sigma_)},
+            {"p_c", detail::vector_to_json(p_c_)}};
+  }
+  void set_own_state(const json& s) override {
+    mean_ = detail::vector_from_json(s.at("mean"));
+    p_sigma_ = detail::vector_from_json(s.at("p_sigma"));
+    p_c_ = detail::vector_from_json(s.at("p_c"));
+    if (mean_.size() != n() || p_sigma_.size() != n() || p_c_.size() != n())
+      throw std::invalid_argument(name_ + " set_state: 'own' does not match the dimension");
+  }
+
+  int mu_ = 0;
+  Eigen::VectorXd weights_;
+  double mu_eff_ = 0, c_sigma_ = 0, d_sigma_ = 0, c_c_ = 0, c_1_ = 0, c_mu_ = 0, chi_n_ = 0;
+  Eigen::VectorXd mean_, p_sigma_, p_c_;
+};
+
+// ---- safe-trust ----------------------------------------------------------
+
+class SafeTrust final : public SafeSearch {
+ public:
+  explicit SafeTrust(const OptimizerSettings& settings) : SafeSearch(settings, kSafeTrust, true) {
+    const double nd = n(), lambda = p_.lambda;
+    // (1+λ)-CMA-ES (Igel, Suttorp, Hansen, GECCO 2006) defaults.
+    p_target_ = 1.0 / (5.0 + std::sqrt(lambda) / 2.0);
+    c_p_ = p_target_ * lambda / (2.0 + p_target_ * lambda);
+    d_ = 1.0 + nd / (2.0 * lambda);
+    c_c_ = 2.0 / (nd + 2.0);
+    c_cov_ = 2.0 / (nd * nd + 6.0);
+    sigma_ = p_.sigma0;
+    c_ = Eigen::MatrixXd::Identity(n(), n());
+    p_c_ = Eigen::VectorXd::Zero(n());
+    p_succ_ = p_target_;
+    trust_ = p_.initial_radius;
+  }
+
+  Eigen::VectorXd mean() const override { return best_safe_or_start(); }
+  std::vector<std::pair<std::string, double>> diagnostics() const override {
+    auto d = SafeSearch::diagnostics();
+    d.emplace_back("trust_radius", trust_);
+    return d;
+  }
+
+ private:
+  Eigen::VectorXd best_safe_or_start() const { return archive_.empty() ? settings_.x0 : best_safe().x; }
+  Eigen::MatrixXd transform() const {
+    const Eigen::MatrixXd a = c_.llt().matrixL();
+    return sigma_ * scale_.asDiagonal() * a;
+  }
+  bool empirical_slopes() const override { return true; }
+  double radius_cap() const override { return std::min(trust_, p_.max_radius); }
+
+  /// SafeOpt's test: every constraint's upper confidence bound μ + β s <= 0
+  /// (one without a GP, constant so far, by its value at the best point).
+  bool ucb_safe(const SafetyModel& model, const Eigen::VectorXd& u) const {
+    const Point& best = best_safe();
+    for (int j = 0; j < m(); ++j) {
+      const int k = model.gp_of[static_cast<std::size_t>(j)];
+      if (k < 0) {
+        if (!(best.e.g[static_cast<std::size_t>(j)] <= 0.0)) return false;
+        continue;
+      }
+      const GaussianProcess& gp = model.gps[static_cast<std::size_t>(k)];
+      if (!(gp.mean(u) + p_.ucb_beta * std::sqrt(gp.variance(u)) <= 0.0)) return false;
+    }
+    return true;
+  }
+
+  // The trust region (distance <= trust_ from the nearest safe point, in
+  // u-units), inside it the point itself when a Lipschitz ball or the GP's
+  // upper confidence bound certifies it, else the farthest certified point
+  // on the segment from its ball projection towards it (bisection).
+  Eigen::VectorXd screen(const SafetyModel& model, const Eigen::VectorXd& x, bool& projected) const override {
+    Eigen::VectorXd u = model.t_inv * (x - model.center);
+    std::vector<SafeBall> trust_balls = model.balls;
+    for (auto& b : trust_balls) b.radius = std::min(trust_, p_.max_radius);
+    const Eigen::VectorXd in_trust = project_into_balls(u, trust_balls);
+    projected = in_trust != u;
+    u = in_trust;
+    const Eigen::VectorXd certain = project_into_balls(u, model.balls);
+    if (certain == u || ucb_safe(model, u)) return projected ? from_u(model, u) : x;
+    projected = true;
+    double lo = 0.0, hi = 1.0;  // certain + t (u − certain): t = lo certified
+    for (int step = 0; step < 8; ++step) {
+      const double mid = 0.5 * (lo + hi);
+      if (ucb_safe(model, certain + mid * (u - certain))) lo = mid;
+      else hi = mid;
+    }
+    return from_u(model, certain + lo * (u - certain));
+  }
+
+  void start() override {}
+
+  void propose(int count) override { propose_around(best_safe().x, transform(), count); }
+
+  void update(std::size_t first) override {
+    // The parent of this generation: the best safe point before it.
+    const Point* parent = nullptr;
+    for (std::size_t i = 0; i < first; ++i) {
+      const Point& p = archive_[i];
+      if (p.safe && p.e.objective_evaluated && std::isfinite(p.e.f) && (!parent || p.e.f < parent->e.f)) parent = &p;
+    }
+    const Point* child = nullptr;
+    for (std::size_t i = first; i < archive_.size(); ++i) {
+      const Point& p = archive_[i];
+      if (p.safe && p.e.objective_evaluated && std::isfinite(p.e.f) && p.e.f < parent->e.f &&
+          (!child || p.e.f < child->e.f))
+        child = &p;
+    }
+    const bool success = child != nullptr;
+    p_succ_ = (1.0 - c_p_) * p_succ_ + c_p_ * (success ? 1.0 : 0.0);
+    if (success) {
+      const Eigen::VectorXd y = (child->x - parent->x).cwiseQuotient(scale_) / sigma_;
+      if (p_succ_ < 0.44) {
+        p_c_ = (1.0 - c_c_) * p_c_ + std::sqrt(c_c_ * (2.0 - c_c_)) * y;
+        c_ = (1.0 - c_cov_) * c_ + c_cov_ * p_c_ * p_c_.transpose();
+      } else {
+        p_c_ = (1.0 - c_c_) * p_c_;
+        c_ = (1.0 - c_cov_) * c_ + c_cov_ * (p_c_ * p_c_.transpose() + c_c_ * (2.0 - c_c_) * c_);
+      }
+      c_ = 0.5 * (c_ + c_.transpose()).eval();
+    }
+    sigma_ *= std::exp((p_succ_ - p_target_) / (d_ * (1.0 - p_target_)));
+    trust_ = last_unsafe_ > 0 ? std::max(1e-6, trust_ * p_.trust_shrink) : std::min(p_.max_radius, trust_ * p_.trust_growth);
+    ++generation_;
+  }
+
+  json own_state() const override {
+    using detail::double_to_json;
+    return {{"p_c", detail::vector_to_json(p_c_)}, {"p_succ", double_to_json(p_succ_)}, {"trust", double_to_json(trust_)}};
+  }
+  void set_own_state(const json& s) override {
+    p_c_ = detail::vector_from_json(s.at("p_c"));
+    if (p_c_.size() != n()) throw std::invalid_argument(name_ + " set_state: 'p_c' does not match the dimension");
+    p_succ_ = detail::double_from_json(s.at("p_succ"));
+    trust_ = detail::double_from_json(s.at("trust"));
+  }
+
+  double p_target_ = 0, c_p_ = 0, d_ = 0, c_c_ = 0, c_cov_ = 0;
+  Eigen::VectorXd p_c_;
+  double p_succ_ = 0, trust_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<Optimizer> detail::make_safe_cmaes_optimizer(const OptimizerSettings& settings) {
+  return std::make_unique<SafeCmaes>(settings);
+}
+
+std::unique_ptr<Optimizer> detail::make_safe_trust_optimizer(const OptimizerSettings& settings) {
+  return std::make_unique<SafeTrust>(settings);
+}
+
+}  // namespace safeprio::optimize

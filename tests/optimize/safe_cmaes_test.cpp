@@ -1,0 +1,298 @@
+// The safe-exploration methods (safe-cmaes, safe-trust) and their pieces:
+// GP posterior against a hand-computed case, the Lipschitz estimate on
+// functions of known gradient norm, the projection into the safe balls, no
+// unsafe evaluation on a linear safety function, checkpoint/resume bitwise.
+#include "safeprio/optimize/optimizer.hpp"
+#include "safeprio/optimize/safe_exploration.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+namespace safeprio::optimize {
+namespace {
+
+// ---- GP: 1-D points 0, 1, 2 with values 1, 3, 2; s² = 1, ℓ = 1, no noise.
+// K = [[1, a, b], [a, 1, a], [b, a, 1]] with a = e^{-1/2}, b = e^{-2}; its
+// inverse by cofactors, written out (not through a library solve).
+struct Hand3 {
+  double a = std::exp(-0.5), b = std::exp(-2.0);
+  double inv[3][3];
+  Hand3() {
+    const double det = 1.0 * (1.0 - a * a) - a * (a - a * b) + b * (a * a - b);
+    const double cof[3][3] = {{1.0 - a * a, -(a - a * b), a * a - b},
+                              {-(a - b * a), 1.0 - b * b, -(a - a * b)},
+                              {a * a - b, -(a - b * a), 1.0 - a * a}};
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) inv[i][j] = cof[j][i] / det;
+  }
+  double k(double x, double xi) const { return std::exp(-0.5 * (x - xi) * (x - xi)); }
+  double mean(double x, double prior) const {
+    const double y[3] = {1.0 - prior, 3.0 - prior, 2.0 - prior}, xs[3] = {0, 1, 2};
+    double m = prior;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) m += k(x, xs[i]) * inv[i][j] * y[j];
+    return m;
+  }
+  double variance(double x) const {
+    const double xs[3] = {0, 1, 2};
+    double q = 0.0;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) q += k(x, xs[i]) * inv[i][j] * k(x, xs[j]);
+    return 1.0 - q;
+  }
+};
+
+GaussianProcess fit3(double prior) {
+  Eigen::MatrixXd x(3, 1);
+  x << 0, 1, 2;
+  Eigen::VectorXd y(3);
+  y << 1, 3, 2;
+  GaussianProcess gp;
+  gp.fit(x, y, {1.0, 1.0, 0.0, prior});
+  return gp;
+}
+
+TEST(SafeExploration, GpPosteriorMatchesAHandComputedThreePointCase) {
+  const Hand3 hand;
+  for (const double prior : {0.0, 2.0}) {
+    const GaussianProcess gp = fit3(prior);
+    for (const double x : {-0.7, 0.0, 0.5, 1.0, 1.6, 3.0}) {
+      Eigen::VectorXd p(1);
+      p << x;
+      EXPECT_NEAR(gp.mean(p), hand.mean(x, prior), 1e-12) << x;
+      EXPECT_NEAR(gp.variance(p), hand.variance(x), 1e-12) << x;
+    }
+  }
+  // Interpolation without noise: the data back, with zero variance.
+  const GaussianProcess gp = fit3(0.0);
+  Eigen::VectorXd p(1);
+  p << 1.0;
+  EXPECT_NEAR(gp.mean(p), 3.0, 1e-12);
+  EXPECT_NEAR(gp.variance(p), 0.0, 1e-12);
+}
+
+TEST(SafeExploration, GpMeanGradientMatchesFiniteDifferences) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> normal;
+  Eigen::MatrixXd x(12, 3);
+  Eigen::VectorXd y(12);
+  for (int i = 0; i < 12; ++i) {
+    for (int j = 0; j < 3; ++j) x(i, j) = normal(rng);
+    y[i] = std::sin(x(i, 0)) + x(i, 1) * x(i, 2);
+  }
+  GaussianProcess gp;
+  gp.fit(x, y, {2.0, 1.3, 1e-6, 0.5});
+  const Eigen::Vector3d at(0.2, -0.4, 0.7);
+  const Eigen::VectorXd g = gp.mean_gradient(at);
+  for (int j = 0; j < 3; ++j) {
+    const double h = 1e-6;
+    Eigen::Vector3d up = at, down = at;
+    up[j] += h;
+    down[j] -= h;
+    EXPECT_NEAR(g[j], (gp.mean(up) - gp.mean(down)) / (2 * h), 1e-6);
+  }
+}
+
+TEST(SafeExploration, GpFitRejectsBadInput) {
+  GaussianProcess gp;
+  EXPECT_THROW(gp.fit(Eigen::MatrixXd(0, 2), Eigen::VectorXd(0), {}), std::invalid_argument);
+  EXPECT_THROW(gp.fit(Eigen::MatrixXd::Zero(2, 2), Eigen::VectorXd::Zero(3), {}), std::invalid_argument);
+  EXPECT_THROW(gp.fit(Eigen::MatrixXd::Zero(1, 2), Eigen::VectorXd::Zero(1), {1.0, -1.0, 0.0, 0.0}),
+               std::invalid_argument);
+}
+
+// Dense data on a 2-D grid of [-1, 1]², GP with a length scale of the grid's size.
+GaussianProcess fit_grid(double (*f)(double, double), std::vector<Eigen::VectorXd>& points) {
+  const int side = 9;
+  Eigen::MatrixXd x(side * side, 2);
+  Eigen::VectorXd y(side * side);
+  points.clear();
+  for (int i = 0; i < side; ++i)
+    for (int j = 0; j < side; ++j) {
+      const int r = i * side + j;
+      x(r, 0) = -1.0 + 2.0 * i / (side - 1);
+      x(r, 1) = -1.0 + 2.0 * j / (side - 1);
+      y[r] = f(x(r, 0), x(r, 1));
+      points.push_back(x.row(r).transpose());
+    }
+  const double mean = y.mean();
+  GaussianProcess gp;
+  gp.fit(x, y, {(y.array() - mean).square().mean() + 1.0, 1.0, 1e-10, mean});
+  return gp;
+}
+
+TEST(SafeExploration, LipschitzEstimateOfALinearFunctionIsItsGradientNorm) {
+  std::vector<Eigen::VectorXd> points;
+  const GaussianProcess gp = fit_grid([](double a, double b) { return 3.0 * a - 4.0 * b + 1.0; }, points);
+  // Inside the data the GP mean is the plane; its gradient norm is 5.
+  std::vector<Eigen::VectorXd> inner;
+  for (const auto& p : points)
+    if (p.cwiseAbs().maxCoeff() <= 0.5) inner.push_back(p);
+  EXPECT_NEAR(lipschitz_estimate(gp, inner), 5.0, 0.05 * 5.0);
+  EXPECT_NEAR(lipschitz_estimate(gp, points), 5.0, 0.05 * 5.0);
+  EXPECT_EQ(lipschitz_estimate(gp, {}), 0.0);
+}
+
+TEST(SafeExploration, LipschitzEstimateOfAQuadraticIsItsLargestGradientNorm) {
+  std::vector<Eigen::VectorXd> points;
+  const GaussianProcess gp = fit_grid([](double a, double b) { return a * a + 2.0 * b * b; }, points);
+  // ∇ = (2a, 4b): on [-1/2, 1/2]² the largest norm is ‖(1, 2)‖ = √5.
+  std::vector<Eigen::VectorXd> inner;
+  for (const auto& p : points)
+    if (p.cwiseAbs().maxCoeff() <= 0.5 + 1e-12) inner.push_back(p);
+  EXPECT_NEAR(lipschitz_estimate(gp, inner), std::sqrt(5.0), 0.05 * std::sqrt(5.0));
+  // At the origin alone the gradient vanishes.
+  EXPECT_NEAR(lipschitz_estimate(gp, {Eigen::Vector2d::Zero()}), 0.0, 0.05);
+}
+
+TEST(SafeExploration, ProjectionNeverLeavesTheSafeBalls) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> radius(0.0, 1.5);
+  for (int trial = 0; trial < 500; ++trial) {
+    const int n = 1 + trial % 6;
+    std::vector<SafeBall> balls(static_cast<std::size_t>(1 + trial % 5));
+    for (auto& b : balls) {
+      b.center = Eigen::VectorXd(n);
+      for (int i = 0; i < n; ++i) b.center[i] = 2.0 * normal(rng);
+      b.radius = trial % 7 == 0 ? 0.0 : radius(rng);
+    }
+    Eigen::VectorXd x(n);
+    for (int i = 0; i < n; ++i) x[i] = 3.0 * normal(rng);
+    int index = -1;
+    const Eigen::VectorXd p = project_into_balls(x, balls, &index);
+    ASSERT_GE(index, 0);
+    const SafeBall& in = balls[static_cast<std::size_t>(index)];
+    EXPECT_LE((p - in.center).norm(), in.radius) << trial;
+    // The nearest point of the union: no ball has a closer point.
+    for (const auto& b : balls) {
+      const double d = std::max(0.0, (x - b.center).norm() - b.radius);
+      EXPECT_LE((p - x).norm(), d + 1e-9) << trial;
+    }
+    // A point inside a ball stays where it is.
+    const Eigen::VectorXd inside = in.center + 0.5 * (p - in.center);
+    EXPECT_EQ(project_into_balls(inside, balls), inside);
+  }
+  EXPECT_THROW(project_into_balls(Eigen::VectorXd::Zero(2), {}), std::invalid_argument);
+}
+
+// minimize Σ x_i on [-5, 5]^n subject to g(x) = aᵀx − 1 <= 0 (a linear
+// safety function), from the safe start 0.
+class LinearSafety final : public Problem {
+ public:
+  explicit LinearSafety(int n) : a_(Eigen::VectorXd::LinSpaced(n, -1.0, -0.2)) {}
+  std::string name() const override { return "linear-safety"; }
+  int dimension() const override { return static_cast<int>(a_.size()); }
+  int constraint_count() const override { return 2; }
+  Bounds bounds() const override {
+    return {Eigen::VectorXd::Constant(a_.size(), -5.0), Eigen::VectorXd::Constant(a_.size(), 5.0)};
+  }
+  Evaluation evaluate(const Eigen::VectorXd& x, EvaluationMode) const override {
+    ++evaluations_;
+    Evaluation e;
+    e.g = {a_.dot(x) - 1.0, x[0] - 4.0};
+    e.f = x.sum();
+    return e;
+  }
+  mutable long evaluations_ = 0;
+
+ private:
+  Eigen::VectorXd a_;
+};
+
+OptimizerSettings linear_settings(int n, std::uint64_t seed, long budget) {
+  OptimizerSettings s;
+  const LinearSafety p(n);
+  s.bounds = p.bounds();
+  s.x0 = Eigen::VectorXd::Zero(n);
+  s.initial_step = 0.1 * s.bounds.width();
+  s.constraint_count = 2;
+  s.seed = seed;
+  s.max_evaluations = budget;
+  return s;
+}
+
+TEST(SafeCmaes, NoUnsafeEvaluationInFortyRunsOnALinearSafetyFunction) {
+  for (const std::string method : {"safe-cmaes", "safe-trust"}) {
+    SCOPED_TRACE(method);
+    long unsafe = 0, total = 0;
+    double worst_best = -1e300;
+    for (int run = 0; run < 40; ++run) {
+      const LinearSafety problem(5);
+      // Every evaluation the method executes is counted.
+      auto counting = make_optimizer(method, linear_settings(5, 100 + run, 300));
+      while (counting->stop().empty()) {
+        const auto xs = counting->ask();
+        std::vector<Evaluation> es;
+        for (const auto& x : xs) {
+          es.push_back(problem.evaluate(x, counting->evaluation_mode()));
+          unsafe += es.back().unsafe() ? 1 : 0;
+          ++total;
+        }
+        counting->tell(xs, es);
+      }
+      const OptimizerResult rc = counting->result();
+      EXPECT_TRUE(rc.feasible);
+      worst_best = std::max(worst_best, rc.f_best);
+    }
+    EXPECT_EQ(unsafe, 0) << "of " << total;
+    EXPECT_EQ(total, 40 * 300);
+    // And it learns: from f = 0 at the start well into the negative.
+    EXPECT_LT(worst_best, -1.0);
+  }
+}
+
+TEST(SafeCmaes, CheckpointResumeIsBitwise) {
+  for (const std::string method : {"safe-cmaes", "safe-trust"}) {
+    SCOPED_TRACE(method);
+    const LinearSafety problem(4);
+    const OptimizerSettings s = linear_settings(4, 7, 120);
+    auto whole = make_optimizer(method, s);
+    optimize::run(*whole, problem);
+    auto first = make_optimizer(method, s);
+    for (int gen = 0; gen < 5; ++gen) {
+      const auto xs = first->ask();
+      std::vector<Evaluation> es;
+      for (const auto& x : xs) es.push_back(problem.evaluate(x, first->evaluation_mode()));
+      first->tell(xs, es);
+    }
+    (void)first->ask();  // a pending generation goes into the state too
+    const std::string saved = first->state().dump();
+    auto second = make_optimizer(method, s);
+    second->set_state(nlohmann::json::parse(saved));
+    EXPECT_EQ(second->state().dump(), saved);
+    optimize::run(*second, problem);
+    EXPECT_EQ(second->state().dump(), whole->state().dump());
+    EXPECT_EQ(second->result().x_best, whole->result().x_best);
+  }
+}
+
+TEST(SafeCmaes, AsksForSeveralCandidatesAndRejectsAnUnsafeStart) {
+  const LinearSafety problem(3);
+  OptimizerSettings s = linear_settings(3, 1, 50);
+  s.options = {{"safe_seeds", {{0.1, 0.0, 0.0}, {0.0, 0.2, 0.0}}}};
+  auto o = make_optimizer("safe-trust", s);
+  EXPECT_EQ(o->ask().size(), 3u);  // x0 and the two seeds first
+  std::vector<Evaluation> es;
+  for (const auto& x : o->ask()) es.push_back(problem.evaluate(x, EvaluationMode::kMargins));
+  o->tell(o->ask(), es);
+  EXPECT_GE(o->ask().size(), 2u);
+
+  s.options = {{"safe_seeds", {{9.0, 0.0, 0.0}}}};  // outside the box
+  EXPECT_THROW(make_optimizer("safe-cmaes", s), std::invalid_argument);
+  s.options = {{"lambda", 1}};
+  EXPECT_THROW(make_optimizer("safe-cmaes", s), std::invalid_argument);
+  s.options = {{"no_such_key", 1}};
+  EXPECT_THROW(make_optimizer("safe-trust", s), std::invalid_argument);
+
+  s.options = nlohmann::json::object();
+  s.x0 = Eigen::VectorXd::Constant(3, -3.0);  // aᵀx0 − 1 > 0
+  auto bad = make_optimizer("safe-cmaes", s);
+  const auto start = bad->ask();
+  EXPECT_THROW(bad->tell(start, {problem.evaluate(start[0], EvaluationMode::kMargins)}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace safeprio::optimize
