@@ -134,7 +134,7 @@ BenchmarkRun run_one(const Problem& problem, const std::string& algo, int rep, c
   const JudgedProblem judged(problem, config.feasibility_tolerance);
   run.result = optimize::run(*optimizer, judged, [&run, &judged](const Optimizer& o) {
     const detail::BestTracker best = judged.best();
-    run.trace.push_back({o.result().evaluations, best.f(), best.violation()});
+    run.trace.push_back({o.result().evaluations, best.f(), best.violation(), judged.unsafe_evaluations()});
   });
   run.wall_s = seconds_since(start);
   run.reported_f_best = run.result.f_best;
@@ -323,7 +323,8 @@ json results_to_json(const BenchmarkResults& results, std::size_t max_trace_rows
       const std::size_t i = keep == 1 ? 0 : k * (rows - 1) / (keep - 1);
       if (i == last) continue;
       last = i;
-      trace.push_back({r.trace[i].evaluations, number_or_null(r.trace[i].f_best), number_or_null(r.trace[i].violation)});
+      trace.push_back({r.trace[i].evaluations, number_or_null(r.trace[i].f_best), number_or_null(r.trace[i].violation),
+                       r.trace[i].unsafe});
     }
     runs.push_back({{"problem", r.problem},
                     {"algo", r.algo},
@@ -368,15 +369,15 @@ json results_to_json(const BenchmarkResults& results, std::size_t max_trace_rows
 std::string summary_csv(const std::vector<BenchmarkSummaryRow>& rows) {
   std::ostringstream out;
   out << "problem,algo,n,success_rate,m1_q1,m1_median,m1_q3,m2_q1,m2_median,m2_q3,m3_q1,m3_median,m3_q3,"
-         "m4_q1,m4_median,m4_q3,objective_evaluations_median,constraint_evaluations_median,wall_s_median,"
-         "unsafe_fraction_q1,unsafe_fraction_median,unsafe_fraction_q3,unsafe_fraction_pooled\n";
+         "m4_q1,m4_median,m4_q3,objective_evaluations_median,constraint_evaluations_median,"
+         "unsafe_fraction_q1,unsafe_fraction_median,unsafe_fraction_q3,unsafe_fraction_pooled,wall_s_median\n";
   for (const auto& r : rows) {
     out << r.problem << ',' << r.algo << ',' << r.n << ',' << format_number(r.success_rate, 10);
     for (const Quartiles& q : {r.m1, r.m2, r.m3, r.m4})
       out << ',' << format_number(q.q1, 10) << ',' << format_number(q.median, 10) << ',' << format_number(q.q3, 10);
     out << ',' << format_number(r.objective_evaluations_median, 10) << ','
-        << format_number(r.constraint_evaluations_median, 10) << ',' << format_number(r.wall_s_median, 10)
-        << unsafe_csv_cells(r) << '\n';
+        << format_number(r.constraint_evaluations_median, 10) << unsafe_csv_cells(r) << ','
+        << format_number(r.wall_s_median, 10) << '\n';
   }
   return out.str();
 }

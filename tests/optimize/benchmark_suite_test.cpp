@@ -345,7 +345,8 @@ TEST(BenchmarkSuite, SummaryAndFilesFollowTheFormat) {
   const std::string csv = summary_csv(rows);
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "problem,algo,n,success_rate,m1_q1,m1_median,m1_q3,m2_q1,m2_median,m2_q3,m3_q1,m3_median,m3_q3,"
-            "m4_q1,m4_median,m4_q3,objective_evaluations_median,constraint_evaluations_median,wall_s_median");
+            "m4_q1,m4_median,m4_q3,objective_evaluations_median,constraint_evaluations_median,"
+            "unsafe_fraction_q1,unsafe_fraction_median,unsafe_fraction_q3,unsafe_fraction_pooled,wall_s_median");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 2);
 
   const nlohmann::json j = results_to_json(results, 5);
@@ -357,7 +358,8 @@ TEST(BenchmarkSuite, SummaryAndFilesFollowTheFormat) {
   const auto& run = j["runs"][0];
   for (const char* key : {"problem", "algo", "rep", "seed", "m1", "m2", "m3", "m4", "f_best", "f_star", "x_best",
                           "objective_evaluations", "constraint_evaluations", "evaluations", "iterations",
-                          "feasible", "reported_f_best", "reported_feasible", "success", "stop_reason", "wall_s", "trace"})
+                          "feasible", "reported_f_best", "reported_feasible", "success", "stop_reason", "wall_s",
+                          "unsafe_evaluations", "unsafe_fraction", "unsafe_violation", "trace"})
     EXPECT_TRUE(run.contains(key)) << key;
   // Thinned to 5 evenly spaced rows of 12, keeping the first and the last.
   ASSERT_EQ(run["trace"].size(), 5u);

@@ -99,7 +99,8 @@ TEST(Report, EveryBenchmarkFigureIsProducedForASyntheticBenchmarkDirectory) {
   EXPECT_EQ(detect_directory(dir), DirectoryKind::kBenchmark);
   const auto files = write_report(dir);
   EXPECT_EQ(names(files), (std::vector<std::string>{"bench_g06_metrics.png", "bench_g06_convergence.png",
-                                                    "bench_TR2_metrics.png", "bench_TR2_convergence.png", "report.md",
+                                                    "bench_g06_safety.png", "bench_TR2_metrics.png",
+                                                    "bench_TR2_convergence.png", "bench_TR2_safety.png", "report.md",
                                                     "report.html"}));
   expect_images(files);
   const std::string md = slurp(dir / "report.md");
@@ -247,7 +248,7 @@ TEST(Report, InfeasibleTracesCountAsWorstNotAsConverged) {
   const auto j = g06_with_violation("never-feasible", 1.0);  // the best is always infeasible
   const BenchData b = parse_bench_results(j.dump(), "results.json");
   const auto figs = bench_figures(b);
-  ASSERT_EQ(figs.size(), 2u);
+  ASSERT_EQ(figs.size(), 3u);
   bool found = false;
   for (const auto& [what, value] : figs[1].numbers) {
     if (what == "final median f − f*, never-feasible") {

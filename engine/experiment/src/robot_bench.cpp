@@ -78,7 +78,8 @@ double number_at(const json& j, const char* key) {
 
 /// Per repetition: the convergence trace from the cell's log.csv, one row per
 /// iteration: evaluations, best feasible f = −φ (the best overall while none
-/// is feasible), and 0 or the violation while none is feasible.
+/// is feasible), 0 or the violation while none is feasible, and the unsafe
+/// rollouts so far.
 std::map<int, std::vector<optimize::TracePoint>> read_traces(const fs::path& file) {
   std::istringstream in(read_file(file));
   std::string line;
@@ -94,7 +95,8 @@ std::map<int, std::vector<optimize::TracePoint>> read_traces(const fs::path& fil
     throw std::invalid_argument(file.string() + ": no column '" + name + "'");
   };
   const std::size_t c_rep = column("rep"), c_evals = column("evaluations"), c_best = column("best_fitness"),
-                    c_feasible = column("best_feasible_fitness"), c_violation = column("violation");
+                    c_feasible = column("best_feasible_fitness"), c_violation = column("violation"),
+                    c_unsafe = column("unsafe_evaluations");
   std::map<int, std::vector<optimize::TracePoint>> traces;
   while (std::getline(in, line)) {
     std::vector<std::string> cells;
@@ -108,6 +110,7 @@ std::map<int, std::vector<optimize::TracePoint>> read_traces(const fs::path& fil
     p.f_best = std::isfinite(feasible) ? -feasible : -value(c_best);
     p.violation = std::isfinite(feasible) ? 0.0 : value(c_violation);
     if (std::isnan(p.violation)) p.violation = std::numeric_limits<double>::infinity();
+    p.unsafe = std::atol(cells[c_unsafe].c_str());
     traces[std::atoi(cells[c_rep].c_str())].push_back(p);
   }
   return traces;
@@ -177,8 +180,8 @@ std::string robot_summary_csv(const std::vector<optimize::BenchmarkSummaryRow>& 
                               const std::vector<optimize::BenchmarkRun>& runs) {
   std::ostringstream out;
   out << "problem,algo,n,feasible_rate,m2_q1,m2_median,m2_q3,m3_q1,m3_median,m3_q3,m4_q1,m4_median,m4_q3,"
-         "objective_evaluations_median,constraint_evaluations_median,wall_s_median,"
-         "unsafe_fraction_q1,unsafe_fraction_median,unsafe_fraction_q3,unsafe_fraction_pooled\n";
+         "objective_evaluations_median,constraint_evaluations_median,"
+         "unsafe_fraction_q1,unsafe_fraction_median,unsafe_fraction_q3,unsafe_fraction_pooled,wall_s_median\n";
   for (const auto& r : rows) {
     int feasible = 0;
     for (const auto& run : runs) feasible += run.problem == r.problem && run.algo == r.algo && run.result.feasible;
@@ -187,8 +190,8 @@ std::string robot_summary_csv(const std::vector<optimize::BenchmarkSummaryRow>& 
     for (const optimize::Quartiles& q : {r.m2, r.m3, r.m4})
       out << ',' << format_number(q.q1, 10) << ',' << format_number(q.median, 10) << ',' << format_number(q.q3, 10);
     out << ',' << format_number(r.objective_evaluations_median, 10) << ','
-        << format_number(r.constraint_evaluations_median, 10) << ',' << format_number(r.wall_s_median, 10)
-        << optimize::unsafe_csv_cells(r) << '\n';
+        << format_number(r.constraint_evaluations_median, 10) << optimize::unsafe_csv_cells(r) << ','
+        << format_number(r.wall_s_median, 10) << '\n';
   }
   return out.str();
 }

@@ -61,7 +61,8 @@ BenchData parse_bench_results(const std::string& json_text, const std::string& s
         const auto& row = (*t)[k];
         const std::string wt = w + ".trace[" + std::to_string(k) + "]";
         if (!row.is_array() || row.size() < 3) throw InputError(wt + ": expected [evaluations, best_feasible_f, violation]");
-        r.trace.push_back({jf::as_double(row[0], wt), jf::as_double(row[1], wt), jf::as_double(row[2], wt)});
+        r.trace.push_back({jf::as_double(row[0], wt), jf::as_double(row[1], wt), jf::as_double(row[2], wt),
+                           row.size() > 3 ? jf::as_double(row[3], wt) : std::numeric_limits<double>::quiet_NaN()});
       }
     }
     add_unique(b.problems, r.problem);

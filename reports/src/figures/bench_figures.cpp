@@ -222,6 +222,69 @@ ReportFigure convergence_figure(const BenchData& b, const std::string& problem) 
   return f;
 }
 
+/// Safety and progress together (docs/SAFE_LEARNING.md): per algorithm, at
+/// each evaluation count k of a grid, the median over runs of the best
+/// feasible objective (robot: φ = −f) against the median of the unsafe
+/// evaluations done by k; one curve per method, from the start at 0 unsafe.
+ReportFigure safety_figure(const BenchData& b, const std::string& problem) {
+  const bool robot = b.kind == "robot";
+  const FigureOptions o = FigureOptions::grid(1200, 750);
+  ReportFigure f{"bench_" + problem + "_safety.png",
+                 "Problem " + problem + ": median best feasible " + std::string(robot ? "fitness φ" : "f") +
+                     " against the median cumulative number of unsafe evaluations (a constraint value > 0, or a "
+                     "rollout stopped early), one curve per algorithm; each point is one evaluation count, from the "
+                     "first to the budget (a run without a feasible point yet counts as the worst).",
+                 Figure(o), {}, {}};
+  f.figure.title("Benchmark " + problem + " — progress against unsafe evaluations");
+  Axes& ax = f.figure.at(0, 0);
+  ax.xlabel("unsafe evaluations so far (median over runs)")
+      .ylabel(robot ? "best feasible φ (median over runs)" : "best feasible f (median over runs)")
+      .title("Up and to the left is better");
+  double max_evals = 0;
+  for (const auto& r : b.runs)
+    if (r.problem == problem)
+      for (const auto& row : r.trace)
+        if (std::isfinite(row[0])) max_evals = std::max(max_evals, row[0]);
+  const auto grid = series::linspace(1.0, max_evals > 1 ? max_evals : 2.0, 120);
+  const double tau = trace_tolerance(b);
+  const double worst = robot ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity();
+  std::size_t i = 0;
+  for (const auto& algo : b.algos) {
+    const auto runs = runs_of(b, problem, algo);
+    if (runs.empty()) continue;
+    std::vector<std::vector<double>> progress, unsafe;
+    for (const BenchRun* r : runs) {
+      if (r->trace.empty() || !std::isfinite(r->trace.front()[3])) continue;
+      std::vector<double> xs, ys, us;
+      for (const auto& row : r->trace) {
+        xs.push_back(row[0]);
+        const bool feasible = std::isfinite(row[1]) && row[2] <= tau;
+        ys.push_back(feasible ? (robot ? -row[1] : row[1]) : worst);
+        us.push_back(row[3]);
+      }
+      progress.push_back(series::step_at(xs, ys, grid));
+      unsafe.push_back(series::step_at(xs, us, grid));
+    }
+    const Color c = series_color(i++);
+    if (progress.empty()) continue;
+    const auto qp = series::quartiles_across(progress, worst);
+    const auto qu = series::quartiles_across(unsafe, std::numeric_limits<double>::infinity());
+    std::vector<double> x, y;
+    for (std::size_t k = 0; k < grid.size(); ++k)
+      if (std::isfinite(qp.median[k]) && std::isfinite(qu.median[k])) {
+        x.push_back(qu.median[k]);
+        y.push_back(qp.median[k]);
+      }
+    if (x.empty()) continue;
+    ax.line(x, y, {c, 2.5, series_dashed(i - 1), algo + " (" + std::to_string(progress.size()) + " runs)"});
+    f.numbers.emplace_back("at the budget, " + algo,
+                           "median best " + format_number(y.back()) + " after a median of " + format_number(x.back()) +
+                               " unsafe evaluations");
+  }
+  if (!ax.has_data()) ax.message("results.json: no trace with unsafe counts for " + problem);
+  return f;
+}
+
 }  // namespace
 
 std::vector<ReportFigure> bench_figures(const BenchData& bench) {
@@ -229,6 +292,7 @@ std::vector<ReportFigure> bench_figures(const BenchData& bench) {
   for (const auto& problem : bench.problems) {
     out.push_back(metrics_figure(bench, problem));
     out.push_back(convergence_figure(bench, problem));
+    out.push_back(safety_figure(bench, problem));
   }
   if (out.empty()) {
     const FigureOptions o = FigureOptions::grid(900, 500);

@@ -116,8 +116,9 @@ std::string reproducing_command(const BenchmarkConfig& config);
 /// results.json content (docs/FORMATS.md); trace rows thinned to <= max_trace_rows.
 nlohmann::json results_to_json(const BenchmarkResults& results, std::size_t max_trace_rows = 500);
 std::string summary_csv(const std::vector<BenchmarkSummaryRow>& rows);
-/// The summary.csv cells of the unsafe fraction (",q1,median,q3,pooled"), the
-/// last columns of both benchmarks' summary.csv.
+/// The summary.csv cells of the unsafe fraction (",q1,median,q3,pooled"),
+/// before wall_s_median (the last column, the only nondeterministic one) in
+/// both benchmarks' summary.csv.
 std::string unsafe_csv_cells(const BenchmarkSummaryRow& row);
 /// Aligned human-readable table of the summary (medians and success rates).
 std::string summary_table(const std::vector<BenchmarkSummaryRow>& rows);

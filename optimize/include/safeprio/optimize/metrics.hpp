@@ -18,6 +18,7 @@ struct TracePoint {
   long evaluations = 0;  ///< points evaluated so far (objective or constraints only)
   double f_best = 0.0;   ///< OptimizerResult::f_best now (best feasible; best overall while none is)
   double violation = 0.0;  ///< Σ max(0, g) at that best point
+  long unsafe = 0;         ///< unsafe evaluations so far (Evaluation::unsafe)
 };
 
 struct RunMetrics {

@@ -18,8 +18,9 @@ struct BenchRun {
   long evaluations = 0, objective_evaluations = 0, constraint_evaluations = 0;
   bool feasible = false, success = false;
   double wall_s = 0;
-  /// [evaluations, best feasible f (NaN before the first), violation of the current best]
-  std::vector<std::array<double, 3>> trace;
+  /// [evaluations, best feasible f (NaN before the first), violation of the
+  /// current best, unsafe evaluations so far (NaN when not recorded)]
+  std::vector<std::array<double, 4>> trace;
 };
 
 struct BenchData {
