@@ -92,13 +92,15 @@ inline nlohmann::json run_result_json(const SyntheticRun& cfg) {
 inline std::string log_csv(const SyntheticRun& cfg) {
   std::ostringstream s;
   s << "rep,iteration,evaluations,objective_evaluations,sigma,axis_ratio,fitness,best_fitness,best_feasible_fitness,"
-       "violation,n_violated";
+       "violation,n_violated,unsafe_evaluations,unsafe_fraction,unsafe_violation,rollouts,unsafe_rollouts";
   for (int i = 0; i < cfg.params; ++i) s << ",mean_" << i;
   for (int i = 0; i < cfg.params; ++i) s << ",std_" << i;
   s << "\n";
   Lcg rng{42};
   for (int r = 0; r < cfg.reps; ++r) {
     double best = -1e300, best_feasible = std::nan("");
+    long unsafe = 0;
+    double unsafe_violation = 0.0;
     for (int it = 0; it < cfg.iterations; ++it) {
       const double sigma = 0.3 * std::exp(-0.05 * it) * (1 + 0.1 * r);
       const double fit = -3.0 + 2.5 * (1 - std::exp(-0.1 * it)) + 0.1 * rng.normal() + 0.05 * r;
@@ -108,6 +110,11 @@ inline std::string log_csv(const SyntheticRun& cfg) {
       s << r << "," << it << "," << (it + 1) * 10 << "," << (it + 1) * 10 << "," << num(sigma) << ","
         << num(1.0 + 0.3 * it) << "," << num(fit) << "," << num(best) << "," << num(best_feasible) << ","
         << num(viol) << "," << (viol > 0 ? 1 : 0);
+      // Ten rollouts per row; the row's best violating counts one unsafe.
+      unsafe += viol > 0 ? 1 : 0;
+      unsafe_violation += viol;
+      s << "," << unsafe << "," << num(static_cast<double>(unsafe) / ((it + 1) * 10)) << "," << num(unsafe_violation)
+        << "," << (it + 1) * 10 << "," << unsafe;
       for (int i = 0; i < cfg.params; ++i) s << "," << num(0.5 + 0.3 * std::sin(0.1 * it + i) + 0.01 * r);
       for (int i = 0; i < cfg.params; ++i) s << "," << num(sigma * (1.0 + 0.2 * i));
       s << "\n";
