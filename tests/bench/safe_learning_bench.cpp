@@ -6,6 +6,7 @@
 // and GP window fill as in a run; the timed iterations are those of a run
 // between `Arg` evaluations and the budget 300. Run: build/bin/safe_learning_bench.
 #include "safeprio/engine/batch/batch_evaluator.hpp"
+#include "safeprio/engine/experiment/experiment.hpp"
 #include "safeprio/optimize/optimizer.hpp"
 
 #include <benchmark/benchmark.h>
