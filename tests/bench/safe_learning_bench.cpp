@@ -28,7 +28,7 @@ void evaluate(const Eigen::VectorXd& x, int m, optimize::Evaluation& e) {
   e.g.resize(static_cast<std::size_t>(m));
   for (int j = 0; j < m; ++j) {
     const int i = j % static_cast<int>(x.size());
-    e.g[static_cast<std::size_t>(j)] = 0.05 * std::sin(0.3 * x[i] + j) + 0.02 * (x[i] - 3.0) - 0.2;
+    e.g[static_cast<std::size_t>(j)] = 0.05 * std::sin(0.3 * x[i] + j) + 0.02 * (x[i] - 3.0) - 0.3;
   }
   e.f = (x.array() - 5.0).square().sum();
   e.objective_evaluated = true;
