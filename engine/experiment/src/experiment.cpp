@@ -213,6 +213,9 @@ ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOpti
     if (result.optimizer.x_best.size() != s.parameter_count())
       throw ScenarioError(s.optimizer.algorithm + " returned no evaluated best within a budget of " +
                           std::to_string(s.optimizer.budget) + " evaluations");
+    const LogTracker& t = r.tracker;
+    result.unsafe = {t.evaluations, t.unsafe_evaluations, t.unsafe_violation, t.rollouts, t.unsafe_rollouts};
+    out.unsafe += result.unsafe;
     out.evaluations += result.optimizer.evaluations;
     out.objective_evaluations += result.optimizer.objective_evaluations;
     out.repetitions.push_back(std::move(result));

@@ -142,8 +142,8 @@ RolloutResult Rollout::run_fixed_alpha(const Eigen::VectorXd& alpha, const Rollo
 // (≤ the true distance d) gives a value g' = clearance − b that cannot change
 // the aggregate, g' ≤ min(G, 0) for the aggregate G so far (max: max(G, g')
 // = G; integral: max(0, g') = 0), and the true g ≤ g' cannot either.
-void Rollout::sample_constraints(const Eigen::VectorXd& u, std::vector<double>& g, bool& violated, bool cull) {
-  const ConstraintSpec& c = model_.scenario().constraints;
+void Rollout::sample_constraints(const Eigen::VectorXd& u, bool integral, std::vector<double>& g, bool& violated,
+                                 bool cull) {
   const ConstraintLayout& layout = model_.constraints();
   const int n_points = world_->n_check_points(), n_links = world_->n_link_checks();
   if (n_points > 0 && distances_.cols() > 0) world_->check_point_distances(distances_.topRows(n_points));
@@ -162,7 +162,6 @@ void Rollout::sample_constraints(const Eigen::VectorXd& u, std::vector<double>& 
     world_->self_distances(self_, cull ? &self_skip_from_ : nullptr);
   }
   layout.evaluate(view_.q, view_.qd, u, distances_, sample_.data(), &self_);
-  const bool integral = c.aggregation == Aggregation::kIntegral;
   for (std::size_t i = 0; i < g.size(); ++i) {
     const double value = sample_[i];
     if (!(value <= 0.0)) violated = true;  // NaN counts as violated
@@ -184,7 +183,7 @@ double Rollout::finish_fitness(bool diverged) const {
 RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const RolloutOptions& options) {
   const Scenario& s = model_.scenario();
   RolloutResult result;
-  const bool integral = s.constraints.aggregation == Aggregation::kIntegral;
+  const bool integral = s.constraints.aggregation == Aggregation::kIntegral && !options.margins;
   result.constraints.assign(sample_.size(), integral ? 0.0 : -std::numeric_limits<double>::infinity());
   std::fill(term_sums_.begin(), term_sums_.end(), 0.0);
   if (options.record_stride > 0) start_series(result.series);
@@ -214,7 +213,7 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
     }
     if (k % c_stride == 0) {
       bool violated = false;
-      sample_constraints(u_, result.constraints, violated, options.cull_geometry);
+      sample_constraints(u_, integral, result.constraints, violated, options.cull_geometry);
       if (violated && options.stop_at_first_violation) {
         result.status = "stopped at first violation at t = " + time_text(t) + " s";
         result.steps = k + 1;

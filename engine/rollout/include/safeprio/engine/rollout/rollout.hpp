@@ -56,6 +56,9 @@ struct RolloutOptions {
   /// Called with the world at every state the rollout visits (the start,
   /// then after every control step) for the audit; null: none.
   std::function<void(SimWorld&)>* on_state = nullptr;
+  /// Aggregate every constraint by its max over the samples (a signed margin),
+  /// whatever constraints.aggregation says (EvaluationMode::kMargins).
+  bool margins = false;
 };
 
 struct RolloutResult {
@@ -101,7 +104,8 @@ class Rollout {
 
  private:
   RolloutResult simulate(const Eigen::VectorXd* fixed_alpha, const RolloutOptions& options);
-  void sample_constraints(const Eigen::VectorXd& u, std::vector<double>& g, bool& violated, bool cull);
+  void sample_constraints(const Eigen::VectorXd& u, bool integral, std::vector<double>& g, bool& violated,
+                          bool cull);
   double finish_fitness(bool diverged) const;
   void start_series(TimeSeries& series) const;
   void record(TimeSeries& series, const Eigen::VectorXd& u) const;
