@@ -33,6 +33,7 @@ foreach(lib optimize control engine reports)
   endif()
 endforeach()
 add_subdirectory(cli)
+add_subdirectory(python)
 # `cmake --install`, the CMake package find_package(safeprio) and the .deb (CPack).
 include(SafeprioInstall)
 

@@ -21,6 +21,9 @@ packages=(
   libopenmpi-dev openmpi-bin          # batch evaluation across machines
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-14 libclang-rt-14-dev         # libFuzzer and the sanitizer runtimes (ci/sanitize.sh)
+  python3-dev pybind11-dev python3-numpy  # the Python package (python/, docs/PYTHON.md)
+  python3-pytest                      # its tests (run by ctest)
+  python3-cmaes python3-optuna python3-matplotlib  # its examples (examples/, run by a test)
 )
 
 missing=()

@@ -4,7 +4,7 @@
 // status 2 for both commands.
 #pragma once
 
-#include "safeprio/engine/scenario/scenario.hpp"
+#include "safeprio/engine/scenario/params.hpp"
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
@@ -22,11 +22,7 @@ nlohmann::json read_json_file(const std::string& path);
 /// throws std::invalid_argument "FILE: best_params[i]: ...".
 std::vector<double> best_params_of(const nlohmann::json& result, const std::string& file);
 
-/// `values` as parameters of `scenario`: exactly parameter_count() finite
-/// values inside the box [lower, upper], else std::invalid_argument naming
-/// `source` (a file's "FILE: best_params" or "--params") and the first bad
-/// element.
-Eigen::VectorXd checked_params(const engine::Scenario& scenario, const std::vector<double>& values,
-                               const std::string& source);
+/// The scenario check of parameters (engine/scenario/params.hpp).
+using engine::checked_params;
 
 }  // namespace safeprio::cli

@@ -7,6 +7,8 @@
 #   P/include/safeprio/...                dev
 #   P/lib/cmake/safeprio/                 dev: safeprio::optimize, control,
 #                                         engine (+ engine_<concern>), reports
+#   P/lib/python3/dist-packages/safeprio/ component python (package python3-safeprio;
+#                                         python/CMakeLists.txt: SAFEPRIO_PYTHON_INSTALL_DIR)
 #
 # The executable finds share/safeprio relative to its own location
 # (cli/assets.cpp), so the prefix can be moved. The build tree mirrors that
@@ -60,6 +62,9 @@ set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_DEB_COMPONENT_INSTALL ON)
 set(CPACK_COMPONENTS_ALL runtime dev)
+if(SAFEPRIO_HAVE_PYTHON)
+  list(APPEND CPACK_COMPONENTS_ALL python)
+endif()
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_NAME safeprio)
@@ -78,4 +83,14 @@ if(SAFEPRIO_HAVE_MPI)
   list(APPEND safeprio_dev_depends libopenmpi-dev)
 endif()
 list(JOIN safeprio_dev_depends ", " CPACK_DEBIAN_DEV_PACKAGE_DEPENDS)
+# python3-safeprio: the Python package (python/), for the interpreter it was
+# built against; the bundled assets come with the safeprio package.
+if(SAFEPRIO_HAVE_PYTHON)
+  set(CPACK_DEBIAN_PYTHON_PACKAGE_NAME python3-safeprio)
+  set(CPACK_DEBIAN_PYTHON_PACKAGE_SECTION python)
+  set(CPACK_DEBIAN_PYTHON_PACKAGE_SHLIBDEPS ON)
+  set(CPACK_DEBIAN_PYTHON_PACKAGE_DEPENDS
+      "safeprio (= ${PROJECT_VERSION}), ${SAFEPRIO_PYTHON_DEPENDS}, python3-numpy")
+  set(CPACK_COMPONENT_PYTHON_DESCRIPTION "safeprio's Python package: import safeprio")
+endif()
 include(CPack)

@@ -23,4 +23,10 @@ add_test(NAME install.binary COMMAND bash ${SAFEPRIO_INSTALL_TEST} ${CMAKE_SOURC
 add_test(NAME install.consumer COMMAND bash ${SAFEPRIO_INSTALL_TEST} ${CMAKE_SOURCE_DIR} ${PROJECT_BINARY_DIR} consumer)
 add_test(NAME install.deb COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/deb_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(install.binary PROPERTIES LABELS integration TIMEOUT 300)
+if(SAFEPRIO_HAVE_PYTHON)
+  # The installed Python package beside the installed CLI (python/).
+  add_test(NAME install.python
+           COMMAND bash ${SAFEPRIO_INSTALL_TEST} ${CMAKE_SOURCE_DIR} ${PROJECT_BINARY_DIR} python ${SAFEPRIO_PYTHON_INSTALL_DIR})
+  set_tests_properties(install.python PROPERTIES LABELS integration TIMEOUT 300)
+endif()
 set_tests_properties(install.consumer install.deb PROPERTIES LABELS slow TIMEOUT 900)

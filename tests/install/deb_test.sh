@@ -46,4 +46,26 @@ dpkg-deb -x "$runtime" "$tmp/root"
 "$tmp/root/usr/bin/safeprio" version | tee "$tmp/version.txt"
 grep -qF "data: $tmp/root/usr/share/safeprio" "$tmp/version.txt" || fail "unpacked binary does not find its assets"
 (cd "$tmp" && "$tmp/root/usr/bin/safeprio" regress rb1_start --replay-only) || fail "regress rb1_start from the package"
+
+# python3-safeprio (when the build has the Python package): the module beside
+# the unpacked safeprio package's assets, imported by the system python3.
+python=$(ls "$tmp"/out/python3-safeprio_*.deb 2>/dev/null || true)
+if [ -n "$python" ]; then
+  py_depends=$(dpkg-deb -f "$python" Depends)
+  echo "deb_test: python3-safeprio Depends: $py_depends"
+  for pkg in "safeprio (=" "python3 (>=" "python3 (<<" python3-numpy libstdc++6; do
+    grep -qF "$pkg" <<<"$py_depends" || fail "python3-safeprio does not depend on $pkg"
+  done
+  dpkg-deb -c "$python" | grep -qE " \./usr/lib/python3/dist-packages/safeprio/_safeprio[^ ]*\.so$" ||
+    fail "python3-safeprio lacks the extension module"
+  for f in __init__.py __init__.pyi py.typed; do
+    dpkg-deb -c "$python" | grep -qF " ./usr/lib/python3/dist-packages/safeprio/$f" || fail "python3-safeprio lacks $f"
+  done
+  dpkg-deb -x "$python" "$tmp/root"
+  (cd "$tmp" && PYTHONPATH="$tmp/root/usr/lib/python3/dist-packages" /usr/bin/python3 -c \
+    "import safeprio; assert safeprio.data_dir() == '$tmp/root/usr/share/safeprio', safeprio.data_dir(); print('python3-safeprio', safeprio.__version__, safeprio.Scenario('rb1').parameter_count)") ||
+    fail "import safeprio from the unpacked package"
+else
+  echo "deb_test: no python3-safeprio package (the build has no Python package)"
+fi
 echo "deb_test: ok"

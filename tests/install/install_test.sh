@@ -6,7 +6,10 @@
 #   - build a consumer project against the installed CMake package and run
 #     one rollout through the library (tests/install/consumer).
 #
-#   install_test.sh SOURCE_DIR BUILD_DIR [consumer]
+#   - (python) import the installed Python package with the system python3
+#     and evaluate the RB1 start, bit for bit equal to the installed CLI.
+#
+#   install_test.sh SOURCE_DIR BUILD_DIR [binary|consumer|python [PYTHON_DIR]]
 set -euo pipefail
 src=$(cd "$1" && pwd)
 build=$(cd "$2" && pwd)
@@ -61,6 +64,28 @@ if [ "$mode" = binary ]; then
   fi
   grep -q "SAFEPRIO_DATA_DIR" "$tmp/err.txt" || fail "the error does not say where the assets were looked for"
   echo "install_test: installed binary ran from $p (source tree hidden: $hide)"
+elif [ "$mode" = python ]; then
+  site=$p/${4:-lib/python3/dist-packages}
+  [ -d "$site/safeprio" ] || fail "the Python package is not installed in $site"
+  hidden env PYTHONPATH="$site" /usr/bin/python3 -c "import safeprio, sys; print(safeprio.__version__)" |
+    tee "$tmp/pyversion.txt"
+  hidden "$p/bin/safeprio" --version | grep -qF "safeprio $(cat "$tmp/pyversion.txt")" || fail "versions differ"
+  # The RB1 start through the package, then through the CLI's replay: bitwise.
+  hidden env PYTHONPATH="$site" /usr/bin/python3 - "$tmp/start.json" <<'PY' || fail "evaluate through the package"
+import json, sys
+import safeprio
+scenario = safeprio.Scenario("rb1")
+assert safeprio.data_dir().endswith("/share/safeprio"), safeprio.data_dir()
+phi, g = safeprio.Problem(scenario, threads=2).evaluate(scenario.start)
+with open(sys.argv[1], "w") as f:
+    json.dump({"best_params": list(map(float, scenario.start)), "best_fitness": phi, "constraints": list(map(float, g))}, f)
+print("package: evaluate of the RB1 start:", repr(phi))
+PY
+  params=$(/usr/bin/python3 -c "import json,sys; print(','.join(repr(v) for v in json.load(open(sys.argv[1]))['best_params']))" "$tmp/start.json")
+  hidden "$p/bin/safeprio" simulate rb1 --params "$params" | tee "$tmp/simulate.txt"
+  hidden "$p/bin/safeprio" replay rb1 --result "$tmp/start.json" | tee "$tmp/replay.txt" || fail "replay differs"
+  grep -q "matches the stored result bitwise" "$tmp/replay.txt" || fail "the package's evaluate differs from the CLI"
+  echo "install_test: Python package imported from $site (source tree hidden: $hide)"
 else
   cp -r "$src/tests/install/consumer" "$tmp/consumer"
   hidden cmake -S "$tmp/consumer" -B "$tmp/consumer/build" -G Ninja -DCMAKE_BUILD_TYPE=Release \

@@ -43,25 +43,32 @@ BatchEvaluator::~BatchEvaluator() = default;
 int BatchEvaluator::concurrency() const { return threads_ + (remote_ ? remote_->concurrency() : 0); }
 
 std::vector<optimize::Evaluation> BatchEvaluator::evaluate(const std::vector<Eigen::VectorXd>& candidates,
-                                                           optimize::EvaluationMode mode) const {
+                                                           optimize::EvaluationMode mode,
+                                                           const std::atomic<bool>* cancel) const {
   if (remote_ && remote_->concurrency() > 0) return evaluate_shared(candidates, mode);
   std::vector<optimize::Evaluation> out(candidates.size());
+  std::atomic<bool> skipped{false};
+  const auto one = [&](std::size_t i) {
+    if (cancel != nullptr && cancel->load(std::memory_order_relaxed)) {
+      skipped.store(true, std::memory_order_relaxed);
+      return;
+    }
+    out[i] = problem_.evaluate(candidates[i], mode);
+  };
   if (threads_ == 1 || candidates.size() == 1) {
     // Inside the arena all the same: a robust problem's rollouts run in
     // parallel in it, on this evaluator's threads and no more.
     optimize::ForkJoin edges;
     arena_->arena.execute(edges.task([&] {
-      for (std::size_t i = 0; i < candidates.size(); ++i) out[i] = problem_.evaluate(candidates[i], mode);
+      for (std::size_t i = 0; i < candidates.size(); ++i) one(i);
     }));
     edges.join();
-    return out;
+  } else {
+    optimize::ForkJoin edges;
+    arena_->arena.execute(edges.task([&] { tbb::parallel_for(std::size_t{0}, candidates.size(), edges.task(one)); }));
+    edges.join();
   }
-  optimize::ForkJoin edges;
-  arena_->arena.execute(edges.task([&] {
-    tbb::parallel_for(std::size_t{0}, candidates.size(),
-                      edges.task([&](std::size_t i) { out[i] = problem_.evaluate(candidates[i], mode); }));
-  }));
-  edges.join();
+  if (skipped.load()) throw EvaluationCancelled("evaluation cancelled");
   return out;
 }
 

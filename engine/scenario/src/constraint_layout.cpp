@@ -7,13 +7,19 @@
 namespace safeprio::engine {
 namespace {
 
-const char* prefix_of(ConstraintLayout::Quantity q) {
+// The name prefix and the family (the constraints section's key) of a block.
+struct QuantityNames {
+  const char* prefix;
+  const char* family;
+};
+
+QuantityNames names_of(ConstraintLayout::Quantity q) {
   switch (q) {
-    case ConstraintLayout::Quantity::kJointPosition: return "q";
-    case ConstraintLayout::Quantity::kJointVelocity: return "qd";
-    case ConstraintLayout::Quantity::kTorque: return "tau";
+    case ConstraintLayout::Quantity::kJointPosition: return {"q", "joint_position"};
+    case ConstraintLayout::Quantity::kJointVelocity: return {"qd", "joint_velocity"};
+    case ConstraintLayout::Quantity::kTorque: return {"tau", "torque"};
   }
-  return "?";
+  return {"?", "?"};
 }
 
 }  // namespace
@@ -28,14 +34,16 @@ ConstraintLayout::ConstraintLayout(const ConstraintSpec& spec, const std::vector
   if (spec.joint_velocity) bounds_.push_back({Quantity::kJointVelocity, -velocity, velocity});
   if (spec.torque) bounds_.push_back({Quantity::kTorque, -torque, torque});
   for (const Bounds& b : bounds_) {
-    const std::string prefix = prefix_of(b.quantity);
+    const std::string prefix = names_of(b.quantity).prefix;
     for (const auto& joint : joints) names_.push_back(prefix + "_lower_" + joint);
     for (const auto& joint : joints) names_.push_back(prefix + "_upper_" + joint);
+    families_.resize(names_.size(), names_of(b.quantity).family);
   }
   distance_rows_ = static_cast<int>(check_points.size());
   distance_cols_ = static_cast<int>(obstacles.size());
   for (const auto& point : check_points)
     for (const auto& obstacle : obstacles) names_.push_back("dist_" + point + "__" + obstacle);
+  families_.resize(names_.size(), "distance");
 }
 
 void ConstraintLayout::evaluate(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::VectorXd& u,

@@ -67,6 +67,24 @@ TEST(BatchEvaluator, OneAndTwoThreadsGiveBitwiseIdenticalEvaluations) {
   EXPECT_EQ(two.concurrency(), 2);  // no remote slots
 }
 
+TEST(BatchEvaluator, CancelStopsStartingCandidates) {
+  const auto model = short_rb2();
+  const RolloutProblem problem(*model);
+  const auto candidates = random_candidates(4, 15);
+  for (int threads : {1, 2}) {
+    const BatchEvaluator batch(problem, threads);
+    const long before = problem.simulated_steps();
+    const std::atomic<bool> cancelled{true};
+    EXPECT_THROW(batch.evaluate(candidates, optimize::EvaluationMode::kFull, &cancelled), EvaluationCancelled);
+    EXPECT_EQ(problem.simulated_steps(), before) << "no candidate starts once cancelled";
+    // A flag that stays false changes nothing.
+    const std::atomic<bool> running{false};
+    const auto a = batch.evaluate(candidates, optimize::EvaluationMode::kFull, &running);
+    const auto b = batch.evaluate(candidates, optimize::EvaluationMode::kFull);
+    for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].g, b[i].g) << i;
+  }
+}
+
 TEST(BatchEvaluator, ThreadCountZeroMeansEveryCore) {
   EXPECT_EQ(resolve_thread_count(3), 3);
   EXPECT_EQ(resolve_thread_count(0), static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));

@@ -21,6 +21,11 @@ TEST(ConstraintLayout, NamesAndValuesAgreeOnAHandMadeCase) {
       "qd_upper_a",  "qd_upper_b",  "tau_lower_a", "tau_lower_b", "tau_upper_a",         "tau_upper_b",
       "dist_tip__wall", "dist_elbow__wall"};
   EXPECT_EQ(layout.names(), expected_names);
+  const std::vector<std::string> expected_families = {
+      "joint_position", "joint_position", "joint_position", "joint_position", "joint_velocity",
+      "joint_velocity", "joint_velocity", "joint_velocity", "torque",         "torque",
+      "torque",         "torque",         "distance",       "distance"};
+  EXPECT_EQ(layout.families(), expected_families);
   ASSERT_EQ(layout.size(), 14);
   EXPECT_EQ(layout.distance_rows(), 2);
   EXPECT_EQ(layout.distance_cols(), 1);

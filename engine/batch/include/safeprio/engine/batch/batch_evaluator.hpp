@@ -4,8 +4,10 @@
 #include "safeprio/engine/batch/remote_evaluator.hpp"
 #include "safeprio/engine/batch/rollout_problem.hpp"
 
+#include <atomic>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <vector>
 
 namespace safeprio::engine {
@@ -16,6 +18,13 @@ int max_thread_count();
 /// `threads` capped at max_thread_count(), or the hardware concurrency (at
 /// least 1) when threads < 1.
 int resolve_thread_count(int threads);
+
+/// BatchEvaluator::evaluate stopped by its `cancel` flag before every
+/// candidate was evaluated.
+class EvaluationCancelled : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 /// Evaluates a batch of candidates on a fixed number of threads (oneTBB),
 /// and optionally on remote worker slots as well. Results are in candidate
@@ -37,8 +46,13 @@ class BatchEvaluator {
   /// experiment runs this many repetitions concurrently, so that batches of
   /// one candidate still keep every slot busy.
   int concurrency() const;
+  /// The candidates' evaluations, in candidate order. `cancel` (local
+  /// threads only): once it reads true, no further candidate starts, the
+  /// running ones finish and EvaluationCancelled is thrown, so a caller
+  /// stops within about one candidate's time.
   std::vector<optimize::Evaluation> evaluate(const std::vector<Eigen::VectorXd>& candidates,
-                                             optimize::EvaluationMode mode) const;
+                                             optimize::EvaluationMode mode,
+                                             const std::atomic<bool>* cancel = nullptr) const;
   /// Runs `work` inside this evaluator's thread arena, so that parallel work it
   /// starts (e.g. repetitions, each calling evaluate()) shares the same
   /// `threads()` threads instead of oversubscribing the machine. With remote

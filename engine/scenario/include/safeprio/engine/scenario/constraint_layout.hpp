@@ -29,6 +29,10 @@ class ConstraintLayout {
 
   int size() const { return static_cast<int>(names_.size()); }
   const std::vector<std::string>& names() const { return names_; }
+  /// Per constraint, the family it belongs to: the constraints section's key
+  /// that asked for it ("joint_position", "joint_velocity", "torque") or
+  /// "distance" (a check point and an obstacle).
+  const std::vector<std::string>& families() const { return families_; }
   /// Rows × columns of the distance matrix `evaluate` expects (check points × obstacles).
   int distance_rows() const { return distance_rows_; }
   int distance_cols() const { return distance_cols_; }
@@ -48,6 +52,7 @@ class ConstraintLayout {
   int distance_rows_ = 0, distance_cols_ = 0;
   double clearance_m_ = 0.0;
   std::vector<std::string> names_;
+  std::vector<std::string> families_;
 };
 
 }  // namespace safeprio::engine

@@ -1,0 +1,61 @@
+#!/usr/bin/env python3
+"""Overhead of safeprio.Problem.evaluate over the C++ batch evaluator (docs/PYTHON.md).
+
+Evaluates the same 64 RB1 points (the start plus N(0, 2.8^2) noise, clipped
+to the box, numpy seed 7) on 2 threads through the Python package and
+through build/bin/batch_points_bench (BatchEvaluator::evaluate), alternating
+the two ROUNDS times, and prints the median wall times and their ratio.
+
+    PYTHONPATH=build/python python3 python/bench/overhead.py --bench build/bin/batch_points_bench
+"""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import tempfile
+import time
+
+import numpy as np
+
+import safeprio
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--bench", required=True, help="build/bin/batch_points_bench")
+    parser.add_argument("--points", type=int, default=64)
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--rounds", type=int, default=5)
+    args = parser.parse_args()
+
+    scenario = safeprio.Scenario("rb1")
+    rng = np.random.default_rng(7)
+    X = np.clip(scenario.start + 2.8 * rng.standard_normal((args.points, scenario.parameter_count)),
+                scenario.lower, scenario.upper)
+    problem = safeprio.Problem(scenario, threads=args.threads)
+    problem.evaluate(X[: args.threads])  # create the workers, as the C++ benchmark does
+    with tempfile.TemporaryDirectory() as tmp:
+        points = os.path.join(tmp, "points.csv")
+        np.savetxt(points, X, delimiter=",", fmt="%.17g")
+        env = dict(os.environ, SAFEPRIO_BENCH_POINTS=points, SAFEPRIO_BENCH_SCENARIO=scenario.source_file)
+        py_s, cpp_s = [], []
+        for _ in range(args.rounds):
+            t0 = time.perf_counter()
+            problem.evaluate(X)
+            py_s.append(time.perf_counter() - t0)
+            done = subprocess.run([args.bench, f"--benchmark_filter=BM_BatchPoints/{args.threads}/",
+                                   "--benchmark_min_time=0.01", "--benchmark_format=json"],
+                                  env=env, capture_output=True, text=True, check=True)
+            run = json.loads(done.stdout)["benchmarks"][0]
+            assert run["points"] == args.points
+            cpp_s.append(run["real_time"] / 1000.0 if run["time_unit"] == "ms" else run["real_time"])
+    py, cpp = statistics.median(py_s), statistics.median(cpp_s)
+    print(f"{args.points} RB1 points on {args.threads} threads, median of {args.rounds}: "
+          f"Problem.evaluate {py:.3f} s, BatchEvaluator::evaluate {cpp:.3f} s, ratio {py / cpp:.4f}")
+    print("python:", " ".join(f"{t:.3f}" for t in py_s))
+    print("c++:   ", " ".join(f"{t:.3f}" for t in cpp_s))
+
+
+if __name__ == "__main__":
+    main()
