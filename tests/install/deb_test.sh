@@ -56,10 +56,11 @@ if [ -n "$python" ]; then
   for pkg in "safeprio (=" "python3 (>=" "python3 (<<" python3-numpy libstdc++6; do
     grep -qF "$pkg" <<<"$py_depends" || fail "python3-safeprio does not depend on $pkg"
   done
-  dpkg-deb -c "$python" | grep -qE " \./usr/lib/python3/dist-packages/safeprio/_safeprio[^ ]*\.so$" ||
+  dpkg-deb -c "$python" >"$tmp/python.txt"
+  grep -qE " \./usr/lib/python3/dist-packages/safeprio/_safeprio[^ ]*\.so$" "$tmp/python.txt" ||
     fail "python3-safeprio lacks the extension module"
   for f in __init__.py __init__.pyi py.typed; do
-    dpkg-deb -c "$python" | grep -qF " ./usr/lib/python3/dist-packages/safeprio/$f" || fail "python3-safeprio lacks $f"
+    grep -qF " ./usr/lib/python3/dist-packages/safeprio/$f" "$tmp/python.txt" || fail "python3-safeprio lacks $f"
   done
   dpkg-deb -x "$python" "$tmp/root"
   (cd "$tmp" && PYTHONPATH="$tmp/root/usr/lib/python3/dist-packages" /usr/bin/python3 -c \
