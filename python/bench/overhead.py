@@ -4,13 +4,15 @@
 Evaluates the same 64 RB1 points (the start plus N(0, 2.8^2) noise, clipped
 to the box, numpy seed 7) on 2 threads through the Python package and
 through build/bin/batch_points_bench (BatchEvaluator::evaluate), alternating
-the two ROUNDS times, and prints the median wall times and their ratio.
+the two ROUNDS times, and prints the median wall times and process CPU times
+(every thread) and their ratios.
 
     PYTHONPATH=build/python python3 python/bench/overhead.py --bench build/bin/batch_points_bench
 """
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import tempfile
@@ -39,22 +41,32 @@ def main():
         points = os.path.join(tmp, "points.csv")
         np.savetxt(points, X, delimiter=",", fmt="%.17g")
         env = dict(os.environ, SAFEPRIO_BENCH_POINTS=points, SAFEPRIO_BENCH_SCENARIO=scenario.source_file)
-        py_s, cpp_s = [], []
+        py_s, cpp_s, py_cpu, cpp_cpu = [], [], [], []
         for _ in range(args.rounds):
+            c0 = cpu_s()
             t0 = time.perf_counter()
             problem.evaluate(X)
             py_s.append(time.perf_counter() - t0)
+            py_cpu.append(cpu_s() - c0)
             done = subprocess.run([args.bench, f"--benchmark_filter=BM_BatchPoints/{args.threads}/",
                                    "--benchmark_min_time=0.01", "--benchmark_format=json"],
                                   env=env, capture_output=True, text=True, check=True)
             run = json.loads(done.stdout)["benchmarks"][0]
             assert run["points"] == args.points
             cpp_s.append(run["real_time"] / 1000.0 if run["time_unit"] == "ms" else run["real_time"])
-    py, cpp = statistics.median(py_s), statistics.median(cpp_s)
-    print(f"{args.points} RB1 points on {args.threads} threads, median of {args.rounds}: "
-          f"Problem.evaluate {py:.3f} s, BatchEvaluator::evaluate {cpp:.3f} s, ratio {py / cpp:.4f}")
-    print("python:", " ".join(f"{t:.3f}" for t in py_s))
-    print("c++:   ", " ".join(f"{t:.3f}" for t in cpp_s))
+            cpp_cpu.append(run["process_cpu_s"])
+    for what, a, b in (("wall", py_s, cpp_s), ("cpu", py_cpu, cpp_cpu)):
+        py, cpp = statistics.median(a), statistics.median(b)
+        print(f"{what}: {args.points} RB1 points on {args.threads} threads, median of {args.rounds}: "
+              f"Problem.evaluate {py:.3f} s, BatchEvaluator::evaluate {cpp:.3f} s, ratio {py / cpp:.4f}")
+        print("  python:", " ".join(f"{t:.3f}" for t in a))
+        print("  c++:   ", " ".join(f"{t:.3f}" for t in b))
+
+
+def cpu_s():
+    """CPU time of this process, every thread (s)."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
 
 
 if __name__ == "__main__":

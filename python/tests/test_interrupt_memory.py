@@ -65,3 +65,18 @@ def test_no_resident_memory_growth_over_10000_evaluate_calls(tmp_path):
         phi, G = problem.evaluate(X)
     grown = rss_bytes() - before
     assert grown < 1 << 20, f"resident memory grew by {grown} bytes over 10000 calls"
+
+
+def test_evaluate_releases_the_gil(rb1):
+    """Python code runs on another thread while evaluate works (it could not, were the GIL held)."""
+    import threading
+    problem = safeprio.Problem(rb1, threads=1)
+    X = np.tile(rb1.start, (3, 1))
+    done = threading.Event()
+    worker = threading.Thread(target=lambda: (problem.evaluate(X), done.set()))
+    count = 0
+    worker.start()
+    while not done.is_set():
+        count += 1
+    worker.join()
+    assert count > 100000, count
