@@ -9,6 +9,7 @@ trial is the scenario's feasible start.
     python3 examples/optuna_rb1.py --budget 300
 """
 import argparse
+import warnings
 
 import numpy as np
 import optuna
@@ -38,6 +39,8 @@ def main():
         return trial.user_attrs["constraints"]
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    # constraints_func is marked experimental in Optuna 3.1.
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
     sampler = optuna.samplers.TPESampler(seed=args.seed, constraints_func=constraints)
     study = optuna.create_study(direction="maximize", sampler=sampler)
     study.enqueue_trial(dict(zip(names, map(float, scenario.start))))

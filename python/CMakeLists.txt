@@ -88,6 +88,7 @@ install(FILES ${safeprio_python_files} DESTINATION ${SAFEPRIO_PYTHON_INSTALL_DIR
 # integration), against the CLI of the same build; the tests marked
 # @pytest.mark.slow of every file run as python.slow (label slow).
 if(SAFEPRIO_BUILD_TESTS)
+  enable_testing()  # this directory comes before the top level's tests/
   safeprio_python_imports(pytest safeprio_have_pytest)
   if(NOT safeprio_have_pytest)
     message(STATUS "safeprio: Python tests NOT registered: no pytest for ${Python3_EXECUTABLE} (Debian python3-pytest)")
