@@ -13,6 +13,12 @@ if(NOT SAFEPRIO_BUILD_PYTHON)
   return()
 endif()
 
+if(NOT SAFEPRIO_SANITIZE STREQUAL "OFF")
+  # A sanitized extension cannot be loaded by an uninstrumented interpreter.
+  message(STATUS "safeprio: Python package NOT built: SAFEPRIO_SANITIZE=${SAFEPRIO_SANITIZE}")
+  set(SAFEPRIO_HAVE_PYTHON OFF PARENT_SCOPE)
+  return()
+endif()
 if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the package is built for")
 endif()
