@@ -7,13 +7,19 @@
 namespace safeprio::engine {
 namespace {
 
-const char* prefix_of(ConstraintLayout::Quantity q) {
+// The name prefix and the family (the constraints section's key) of a block.
+struct QuantityNames {
+  const char* prefix;
+  const char* family;
+};
+
+QuantityNames names_of(ConstraintLayout::Quantity q) {
   switch (q) {
-    case ConstraintLayout::Quantity::kJointPosition: return "q";
-    case ConstraintLayout::Quantity::kJointVelocity: return "qd";
-    case ConstraintLayout::Quantity::kTorque: return "tau";
+    case ConstraintLayout::Quantity::kJointPosition: return {"q", "joint_position"};
+    case ConstraintLayout::Quantity::kJointVelocity: return {"qd", "joint_velocity"};
+    case ConstraintLayout::Quantity::kTorque: return {"tau", "torque"};
   }
-  return "?";
+  return {"?", "?"};
 }
 
 }  // namespace
@@ -32,9 +38,10 @@ ConstraintLayout::ConstraintLayout(const ConstraintSpec& spec, const std::vector
   if (spec.joint_velocity) bounds_.push_back({Quantity::kJointVelocity, -velocity, velocity});
   if (spec.torque) bounds_.push_back({Quantity::kTorque, -torque, torque});
   for (const Bounds& b : bounds_) {
-    const std::string prefix = prefix_of(b.quantity);
+    const std::string prefix = names_of(b.quantity).prefix;
     for (const auto& joint : joints) names_.push_back(prefix + "_lower_" + joint);
     for (const auto& joint : joints) names_.push_back(prefix + "_upper_" + joint);
+    families_.resize(names_.size(), names_of(b.quantity).family);
   }
   first_distance_ = static_cast<int>(names_.size());
   distance_rows_ = static_cast<int>(check_points.size() + links.size());
@@ -44,11 +51,14 @@ ConstraintLayout::ConstraintLayout(const ConstraintSpec& spec, const std::vector
     row_clearance_m_(static_cast<Eigen::Index>(i)) = spec.clearance_m;
     for (const auto& obstacle : obstacles) names_.push_back("dist_" + check_points[i] + "__" + obstacle);
   }
+  families_.resize(names_.size(), "distance");
   for (std::size_t i = 0; i < links.size(); ++i) {
     row_clearance_m_(static_cast<Eigen::Index>(check_points.size() + i)) = link_clearances_m[i];
     for (const auto& obstacle : obstacles) names_.push_back("dist_link_" + links[i] + "__" + obstacle);
   }
+  families_.resize(names_.size(), "link_distance");
   for (const auto& pair : self_pairs) names_.push_back("dist_self_" + pair);
+  families_.resize(names_.size(), "self_distance");
 }
 
 void ConstraintLayout::evaluate(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::VectorXd& u,

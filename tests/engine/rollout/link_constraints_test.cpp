@@ -59,6 +59,13 @@ TEST(LinkConstraints, ObstacleDistanceWithoutCheckPointsConstrainsEveryLink) {
   EXPECT_EQ(m.link_labels(), (std::vector<std::string>{"l_upper", "l_fore", "r_upper", "r_fore"}));
   EXPECT_TRUE(m.unchecked_links().empty());
   EXPECT_EQ(m.constraints().row_clearances_m()(0), 0.02);
+  // Each link-obstacle constraint is of the family link_distance, and only those.
+  const auto& families = m.constraints().families();
+  ASSERT_EQ(families.size(), m.constraint_names().size());
+  EXPECT_EQ(std::count(families.begin(), families.end(), "link_distance"), 4);
+  for (std::size_t i = 0; i < families.size(); ++i)
+    EXPECT_EQ(families[i] == "link_distance", m.constraint_names()[i].rfind("dist_link_", 0) == 0)
+        << m.constraint_names()[i];
   Rollout r(m);
   EXPECT_FALSE(r.run_fixed_alpha(Eigen::VectorXd::Ones(1)).feasible());
 }
@@ -109,6 +116,8 @@ TEST(SelfCollision, PairsExcludeParentChildContactAtStartAndTheListed) {
       model_of(test::two_arms_scenario("[0, -90, 0, 90]", obstacle, "    links: none\n    self_collision: true\n"));
   EXPECT_EQ(m.self_labels(), (std::vector<std::string>{"torso__l_fore", "torso__r_fore", "l_upper__r_upper",
                                                       "l_upper__r_fore", "l_fore__r_upper", "l_fore__r_fore"}));
+  const auto& families = m.constraints().families();
+  EXPECT_EQ(std::vector<std::string>(families.end() - 6, families.end()), std::vector<std::string>(6, "self_distance"));
   const ScenarioModel listed = model_of(test::two_arms_scenario(
       "[0, -90, 0, 90]", obstacle, "    links: none\n    self_collision: {exclude: [[r_tip, l_fore]]}\n"));
   EXPECT_EQ(listed.self_labels().size(), 5u);

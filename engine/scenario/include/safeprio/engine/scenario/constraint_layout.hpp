@@ -32,6 +32,11 @@ class ConstraintLayout {
 
   int size() const { return static_cast<int>(names_.size()); }
   const std::vector<std::string>& names() const { return names_; }
+  /// Per constraint, the family it belongs to: the constraints section's key
+  /// that asked for it ("joint_position", "joint_velocity", "torque"),
+  /// "distance" (a check point and an obstacle), "link_distance" (a link's
+  /// geometry and an obstacle) or "self_distance" (two links of the robot).
+  const std::vector<std::string>& families() const { return families_; }
   /// Rows × columns of the distance matrix `evaluate` expects ((check
   /// points, then links) × obstacles).
   int distance_rows() const { return distance_rows_; }
@@ -60,6 +65,7 @@ class ConstraintLayout {
   Eigen::VectorXd row_clearance_m_;
   double self_clearance_m_ = 0.0;
   std::vector<std::string> names_;
+  std::vector<std::string> families_;
 };
 
 }  // namespace safeprio::engine
