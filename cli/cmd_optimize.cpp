@@ -88,6 +88,7 @@ int run_optimize(const OptimizeOptions& o, const engine::ScenarioModel& model, c
   options.resume = o.resume.has_value();
   options.force = o.force;
   options.remote = remote;
+  options.stop_file = true;
   const engine::ExperimentResult result = [&] {
     const engine::InterruptScope scope;
     options.interrupt = &scope.received();
@@ -99,11 +100,15 @@ int run_optimize(const OptimizeOptions& o, const engine::ScenarioModel& model, c
     std::cout << out << ": the run is already complete (result.json, no checkpoint.json): nothing to resume\n";
   } else if (result.status != engine::RunStatus::kComplete) {
     const bool stopped = result.status == engine::RunStatus::kStopped;
-    std::cerr << (stopped ? "stopped after " + std::to_string(result.session_evaluations) + " evaluations (--stop-after)"
-                          : "interrupted by signal " + std::to_string(result.interrupt_signal))
+    const bool stop_file = result.status == engine::RunStatus::kStopRequested;
+    std::cerr << (stopped     ? "stopped after " + std::to_string(result.session_evaluations) + " evaluations (--stop-after)"
+                  : stop_file ? "stopped after " + std::to_string(result.session_evaluations) +
+                                    " evaluations by the stop file " +
+                                    (std::filesystem::path(out) / engine::kStopFileName).string() + " (removed)"
+                              : "interrupted by signal " + std::to_string(result.interrupt_signal))
               << "; checkpoint written to " << result.checkpoint_file
               << "\nresume with the same command and --resume " << out << "\n";
-    return stopped ? kStoppedExitCode : 128 + result.interrupt_signal;
+    return stopped || stop_file ? kStoppedExitCode : 128 + result.interrupt_signal;
   } else {
     std::cout << s.name << " with " << s.optimizer.algorithm << ": start fitness " << result.start.fitness
               << ", best fitness " << result.best.fitness << ", " << result.best.violated_count() << " of "

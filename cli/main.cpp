@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <exception>
+#include <new>
 #include <iostream>
 
 namespace safeprio::cli {
@@ -61,6 +62,12 @@ int main(int argc, char** argv) {
     // The files written before are intact (optimize/file_output.hpp).
     std::cerr << "safeprio: error: " << e.what() << '\n';
     return kWriteFailed;
+  } catch (const std::bad_alloc&) {
+    // Every reader bounds what it allocates (sizes, counts, YAML nodes); this
+    // is the last resort, worded for the user rather than the allocator.
+    std::cerr << "safeprio: error: out of memory: the input asks for more memory than this machine can give "
+                 "(a file that expands far beyond its size, or a size or count set too high)\n";
+    return kBadInput;
   } catch (const std::exception& e) {
     std::cerr << "safeprio: error: " << e.what() << '\n';
     return kBadInput;

@@ -5,8 +5,9 @@
 //   listed fragment occurs in the output,
 // - leave the earlier outputs of its folder as they were (same files, same
 //   bytes, nothing added).
-// Kinds (the case's folder): scenario, urdf, mesh, cli, checkpoint, baseline,
-// result. Checkpoint cases replace (or merge-patch, *.patch.json) the
+// Kinds (the case's folder): scenario, urdf, mesh, meshlink, cli, checkpoint,
+// baseline, result. Meshlink cases are URDFs with a fault in a mesh of a link
+// no constraint uses, run through `optimize` on valid/two_link_scenario.yaml. Checkpoint cases replace (or merge-patch, *.patch.json) the
 // checkpoint of a genuinely stopped run and resume it; baseline cases
 // merge-patch the bundled rb1 baseline.
 #include "common/command_run.hpp"
@@ -16,6 +17,7 @@
 #include <unistd.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -153,6 +155,14 @@ TEST_P(BadInputCorpus, ExitsWithAMessageNamingFileAndKeyAndTouchesNoEarlierOutpu
     }
     case_file = baseline;
     if (command == "-") command = "regress {case} --replay-only --out {work}/regress";
+  } else if (c.kind() == "meshlink") {
+    // A valid scenario on the case's URDF: the fault is in a mesh of a link
+    // that no constraint uses, and must be refused all the same.
+    std::string text = read(kCorpus / "valid" / "two_link_scenario.yaml");
+    replace_all(text, "{urdf}", case_file.string());
+    replace_all(text, "{meshes}", (kCorpus / "mesh").string());
+    write(work / "scenario.yaml", text);
+    if (command == "-") command = "optimize {work}/scenario.yaml --quiet --no-report --budget 2 --out {work}/run";
   } else if (command == "-") {
     if (c.kind() == "scenario") command = "optimize {case} --quiet --no-report --budget 2 --out {work}/run";
     else if (c.kind() == "urdf") command = "model {case}";
@@ -176,6 +186,7 @@ TEST_P(BadInputCorpus, ExitsWithAMessageNamingFileAndKeyAndTouchesNoEarlierOutpu
         << "the message does not name the file:\n" << r.output;
   }
   EXPECT_EQ(r.output.find("terminate called"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("bad_alloc"), std::string::npos) << "a raw allocator message:\n" << r.output;
   // Under ASan/UBSan (ci/sanitize.sh) a finding is a failure of its own.
   for (const char* report : {"ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "runtime error:"})
     EXPECT_EQ(r.output.find(report), std::string::npos) << r.output;
@@ -202,6 +213,70 @@ TEST(BadInputCorpusSize, HoldsAtLeastSixtyCasesOverEveryKind) {
   for (const char* kind : {"scenario", "urdf", "mesh", "cli", "checkpoint", "baseline", "result"})
     EXPECT_GE(per_kind[kind], 5) << kind;
 }
+
+// Every seed of the fuzz suite (tests/fuzz/corpus/<target>/) through the
+// command that reads that kind of file: whatever the verdict (0, 1 or 2),
+// the output has no raw allocator message and no uncaught exception. The
+// corpus cases above check the same on their error paths.
+class FuzzSeeds : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(FuzzSeeds, ReachTheCommandsWithoutARawAllocatorMessage) {
+  const fs::path seed = fs::path(SAFEPRIO_SOURCE_DIR) / "tests" / "fuzz" / "corpus" / GetParam();
+  const std::string target = fs::path(GetParam()).parent_path().string();
+  const fs::path work = root() / "fuzz_seeds" / (target + "_" + seed.filename().string());
+  fs::remove_all(work);
+  fs::create_directories(work);
+  std::string command;
+  if (target == "scenario") {
+    command = "start " + seed.string() + " --budget 1 --threads 1 --out " + (work / "start.yaml").string();
+  } else if (target == "urdf") {
+    command = "model " + seed.string();
+  } else if (target == "mesh") {
+    // As fuzz_mesh: the first byte picks the file type, the rest is the file.
+    const std::string bytes = read(seed);
+    ASSERT_FALSE(bytes.empty());
+    static const char* const kExtensions[] = {".stl", ".obj", ".dae"};
+    const std::string mesh = "seed" + std::string(kExtensions[static_cast<unsigned char>(bytes[0]) % 3]);
+    write(work / mesh, bytes.substr(1));
+    std::string urdf = read(kCorpus / "valid" / "two_link.urdf");
+    replace_all(urdf, "<geometry><box size=\"0.05 0.05 0.5\"/></geometry>",
+                "<geometry><mesh filename=\"" + mesh + "\"/></geometry>");
+    write(work / "seed.urdf", urdf);
+    command = "model " + (work / "seed.urdf").string();
+  } else if (target == "checkpoint") {
+    fs::copy(stopped_run(), work / "run", fs::copy_options::recursive);
+    write(work / "run" / "checkpoint.json", read(seed));
+    command = "optimize " + valid_scenario().string() + " --quiet --no-report --budget 8 --resume " + (work / "run").string();
+  } else if (target == "baseline") {
+    command = "regress " + seed.string() + " --replay-only --out " + (work / "regress").string();
+  } else {
+    FAIL() << "no command for fuzz target " << target;
+  }
+  const test::CommandRun r = test::run_safeprio(command);
+  EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1 || r.exit_code == 2 || r.exit_code == 75)
+      << "safeprio " << command << "\n" << r.output;
+  EXPECT_EQ(r.output.find("bad_alloc"), std::string::npos) << "safeprio " << command << "\n" << r.output;
+  EXPECT_EQ(r.output.find("terminate called"), std::string::npos) << r.output;
+}
+
+std::vector<std::string> fuzz_seeds() {
+  std::vector<std::string> seeds;
+  const fs::path corpus = fs::path(SAFEPRIO_SOURCE_DIR) / "tests" / "fuzz" / "corpus";
+  for (const auto& target : fs::directory_iterator(corpus))
+    for (const auto& file : fs::directory_iterator(target.path()))
+      seeds.push_back(target.path().filename().string() + "/" + file.path().filename().string());
+  std::sort(seeds.begin(), seeds.end());
+  return seeds;
+}
+
+std::string seed_name(const ::testing::TestParamInfo<std::string>& info) {
+  std::string name = info.param;
+  for (char& ch : name)
+    if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+  return name;
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, FuzzSeeds, ::testing::ValuesIn(fuzz_seeds()), seed_name);
 
 // A scenario far larger than any real one (51 MB) is refused by its size,
 // before the YAML parser spends minutes and gigabytes on it.

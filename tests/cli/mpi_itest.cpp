@@ -177,6 +177,34 @@ TEST_F(MpiOptimize, RanksWithDifferentScenariosRefuseToStart) {
   EXPECT_FALSE(fs::exists(dir)) << "no rank may start the run";
 }
 
+// A 2-rank run of short RB1 (`episode_s` episodes, two repetitions of 100
+// evaluations) stopped by the shell command `stop` once its first checkpoint
+// is written ($pid is mpirun's process), then resumed under MPI: it must end
+// with the files of an uninterrupted plain run. Returns the stopped run's
+// output (with "exit=STATUS").
+std::string stop_and_resume(const std::string& name, const std::string& episode_s, const std::string& stop) {
+  const fs::path scenario = write_scenario(name + "_rb1.yaml", testing::short_rb("rb1", episode_s));
+  const std::string args = " optimize " + scenario.string() + " --budget 100 --reps 2 --seed 7 --quiet --no-report ";
+  const fs::path whole = out_dir(name + "_whole"), split = out_dir(name + "_split");
+  EXPECT_EQ(run(std::string(SAFEPRIO_EXE) + args + "--threads 1 --out " + whole.string()).exit_code, 0);
+
+  const std::string start = mpirun(2) + SAFEPRIO_EXE + args + "--mpi --threads 1 --checkpoint-every 10 --out " +
+                            split.string();
+  const CommandRun stopped = run("sh -c '" + start + " & pid=$!; while [ ! -f " + (split / "checkpoint.json").string() +
+                                 " ]; do sleep 0.01; done; " + stop + "; wait $pid; echo exit=$?'");
+  EXPECT_FALSE(fs::exists(split / "result.json")) << stopped.output;
+  if (fs::exists(split / "result.json")) return stopped.output;
+
+  const CommandRun resumed = run(mpirun(2) + SAFEPRIO_EXE + args + "--mpi --threads 1 --resume " + split.string());
+  EXPECT_EQ(resumed.exit_code, 0) << resumed.output;
+  if (resumed.exit_code != 0) return stopped.output;
+  EXPECT_EQ(result_without_timing(split), result_without_timing(whole));
+  EXPECT_EQ(read(split / "log.csv"), read(whole / "log.csv"));
+  EXPECT_EQ(read(split / "best_rollout.csv"), read(whole / "best_rollout.csv"));
+  EXPECT_EQ(nlohmann::json::parse(read(split / "result.json"))["execution"]["resumes"], 1);
+  return stopped.output;
+}
+
 // Ctrl-C on mpirun reaches every rank as SIGTERM: the workers keep serving
 // until rank 0 has checkpointed at its next iteration boundary, and the run
 // resumed under MPI ends with the files of an uninterrupted plain run.
@@ -184,26 +212,23 @@ TEST_F(MpiOptimize, RanksWithDifferentScenariosRefuseToStart) {
 // a run interrupted 0.05 s after its first checkpoint stopped 2.0 s after the
 // kill), so the run must outlast that: 10 s episodes make it about 5 s long.
 TEST_F(MpiOptimize, InterruptedRunCheckpointsAndResumesToThePlainRunsFiles) {
-  const fs::path scenario = write_scenario("sigint_rb1.yaml", testing::short_rb("rb1", "10"));
-  const std::string args = " optimize " + scenario.string() + " --budget 100 --reps 2 --seed 7 --quiet --no-report ";
-  const fs::path whole = out_dir("sigint_whole"), split = out_dir("sigint_split");
-  ASSERT_EQ(run(std::string(SAFEPRIO_EXE) + args + "--threads 1 --out " + whole.string()).exit_code, 0);
+  const std::string output = stop_and_resume("sigint", "10", "kill -INT $pid");
+  EXPECT_NE(output.find("interrupted by signal 15; checkpoint written to"), std::string::npos) << output;
+}
 
-  const std::string start = mpirun(2) + SAFEPRIO_EXE + args + "--mpi --threads 1 --checkpoint-every 10 --out " +
-                            split.string();
-  const CommandRun interrupted =
-      run("sh -c '" + start + " & pid=$!; while [ ! -f " + (split / "checkpoint.json").string() +
-          " ]; do sleep 0.02; done; kill -INT $pid; wait $pid; echo exit=$?'");
-  EXPECT_NE(interrupted.output.find("interrupted by signal 15; checkpoint written to"), std::string::npos)
-      << interrupted.output;
-  ASSERT_FALSE(fs::exists(split / "result.json")) << interrupted.output;
-
-  const CommandRun resumed = run(mpirun(2) + SAFEPRIO_EXE + args + "--mpi --threads 1 --resume " + split.string());
-  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
-  EXPECT_EQ(result_without_timing(split), result_without_timing(whole));
-  EXPECT_EQ(read(split / "log.csv"), read(whole / "log.csv"));
-  EXPECT_EQ(read(split / "best_rollout.csv"), read(whole / "best_rollout.csv"));
-  EXPECT_EQ(nlohmann::json::parse(read(split / "result.json"))["execution"]["resumes"], 1);
+// The stop file needs no signal, so mpirun's delay does not apply: a run of
+// 2 s episodes (about 1 s long, which Ctrl-C under mpirun would not stop)
+// stops at its next iteration boundary after RUN/STOP appears, removes the
+// file, exits 75, and resumes to the files of an uninterrupted plain run.
+TEST_F(MpiOptimize, StopFileStopsTheRunAtOnceAndItResumesToThePlainRunsFiles) {
+  const fs::path stop = fs::path(SAFEPRIO_BINARY_DIR) / "test-output" / "mpi" / "stopfile_split" / "STOP";
+  const std::string output = stop_and_resume("stopfile", "2", "touch " + stop.string());
+  EXPECT_NE(output.find("evaluations by the stop file " + stop.string() + " (removed)"), std::string::npos) << output;
+  EXPECT_NE(output.find("exit=75"), std::string::npos) << output;
+  EXPECT_FALSE(fs::exists(stop));
+  const auto at = output.find("stopped after ");
+  ASSERT_NE(at, std::string::npos) << output;
+  EXPECT_LT(std::stol(output.substr(at + 14)), 150) << "the stop came late:\n" << output;
 }
 
 TEST(MpiCli, PlainRunNeedsNoMpirunAndPrintsNoMpiWarnings) {

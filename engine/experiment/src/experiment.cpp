@@ -191,6 +191,8 @@ ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOpti
   scheduling.checkpoint_every = options.checkpoint_every;
   scheduling.stop_after = options.stop_after;
   scheduling.interrupt = options.interrupt;
+  const std::filesystem::path stop_file = std::filesystem::path(options.out_dir) / kStopFileName;
+  if (writing && options.stop_file) scheduling.stop_file = stop_file.string();
   RepetitionScheduler scheduler(s, batch, std::move(reps), std::move(restored.repetitions),
                                 directory ? &*directory : nullptr, progress, totals, scheduling);
   out.status = scheduler.run();
@@ -198,6 +200,11 @@ ExperimentResult run_experiment(const ScenarioModel& model, const ExperimentOpti
   out.checkpoint_file = directory ? directory->checkpoint_file() : std::string();
   if (out.status != RunStatus::kComplete) {
     if (out.status == RunStatus::kInterrupted && options.interrupt) out.interrupt_signal = options.interrupt->load();
+    // Honoured: the next session must not stop at once.
+    std::error_code error;
+    if (out.status == RunStatus::kStopRequested && !std::filesystem::remove(stop_file, error) && error)
+      throw std::runtime_error(stop_file.string() + ": cannot remove the stop file after honouring it: " +
+                               error.message());
     return out;
   }
 

@@ -7,6 +7,7 @@
 #include <oneapi/tbb/task_group.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <stdexcept>
 
 namespace safeprio::engine {
@@ -38,6 +39,10 @@ RepetitionScheduler::RepetitionScheduler(const Scenario& scenario, const BatchEv
 
 bool RepetitionScheduler::stop_requested() {
   if (options_.interrupt && options_.interrupt->load() != 0) request_stop(RunStatus::kInterrupted);
+  // One stat() per iteration boundary: nothing beside a batch of rollouts.
+  std::error_code error;
+  if (!options_.stop_file.empty() && std::filesystem::exists(options_.stop_file, error))
+    request_stop(RunStatus::kStopRequested);
   return stop_cause_.load() != static_cast<int>(RunStatus::kComplete);
 }
 

@@ -62,6 +62,7 @@ struct SchedulerOptions {
   long checkpoint_every = 0;
   long stop_after = 0;                          ///< ExperimentOptions::stop_after
   const std::atomic<int>* interrupt = nullptr;  ///< ExperimentOptions::interrupt
+  std::string stop_file;                        ///< polled like interrupt (empty: none)
 };
 
 class RepetitionScheduler {

@@ -10,6 +10,8 @@
 #include <Eigen/Geometry>
 
 #include <algorithm>
+#include <cctype>
+#include <cstdint>
 #include <array>
 #include <filesystem>
 #include <fstream>
@@ -62,11 +64,39 @@ void check_collada(const std::string& path, std::uintmax_t size) {
   check_collada_sizes(text, path);
 }
 
+// A binary STL states its triangle count in bytes 80..83 and is then exactly
+// needs 84 + 50 × count bytes: a count the file is too short for (2^32 − 1
+// claimed, a file cut short) is named here rather than left to the importer's
+// "cannot determine the storage representation". Longer files are the
+// importer's to judge (some exporters pad), as are files that begin with
+// "solid" (maybe ASCII).
+void check_binary_stl(const std::string& path, std::uintmax_t size) {
+  std::string extension = std::filesystem::path(path).extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension != ".stl" || size < 84) return;
+  std::ifstream in(path, std::ios::binary);
+  std::array<unsigned char, 84> head{};
+  if (!in.read(reinterpret_cast<char*>(head.data()), head.size())) return;
+  if (std::string(head.begin(), head.begin() + 5) == "solid") return;
+  const std::uint64_t count = std::uint64_t{head[80]} | std::uint64_t{head[81]} << 8 | std::uint64_t{head[82]} << 16 |
+                              std::uint64_t{head[83]} << 24;
+  const std::uint64_t expected = 84 + 50 * count;
+  if (expected > size)
+    throw std::invalid_argument("mesh file '" + path + "' is a binary STL that claims " + std::to_string(count) +
+                                " triangles (" + std::to_string(expected) + " bytes) but has only " +
+                                std::to_string(size) + " bytes: cut short, or not an STL file");
+}
+
 }  // namespace
 
 MeshVertices load_mesh(const std::string& path, const Eigen::Vector3d& scale) {
-  if (!std::filesystem::is_regular_file(path)) {
-    throw std::invalid_argument("mesh file '" + path + "' does not exist");
+  std::error_code status_error;
+  const auto status = std::filesystem::status(path, status_error);
+  if (std::filesystem::is_directory(status))
+    throw std::invalid_argument("mesh file '" + path + "' is a directory, not a mesh file");
+  if (!std::filesystem::is_regular_file(status)) {
+    throw std::invalid_argument("mesh file '" + path + "' does not exist" +
+                                (std::filesystem::exists(status) ? std::string(" as a regular file") : std::string()));
   }
   // Far above any robot link's mesh (the bundled ones are below 1 MB): a
   // wrong file is refused before the importer spends memory on it.
@@ -78,6 +108,7 @@ MeshVertices load_mesh(const std::string& path, const Eigen::Vector3d& scale) {
     throw std::invalid_argument("mesh file '" + path + "' has " + std::to_string(size) + " bytes; at most " +
                                 std::to_string(kMostBytes) + " are read");
   check_collada(path, size);
+  check_binary_stl(path, size);
   Assimp::Importer importer;
   // Only vertex positions matter for convex hulls: no normals, no UVs.
   importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TEXCOORDS |
@@ -96,6 +127,7 @@ MeshVertices load_mesh(const std::string& path, const Eigen::Vector3d& scale) {
   MeshVertices out;
   collect_node(*scene, *scene->mRootNode, aiMatrix4x4(), scale, out);
   if (out.vertices_m.empty()) throw std::invalid_argument("mesh file '" + path + "' has no vertices");
+  if (out.triangles == 0) throw std::invalid_argument("mesh file '" + path + "' has no faces (0 triangles)");
   for (const auto& v : out.vertices_m) {
     if (!v.allFinite()) throw std::invalid_argument("mesh file '" + path + "' has a non-finite vertex");
   }

@@ -244,6 +244,7 @@ class Loader {
     part.via = via;
     part.mass = link_mass(link, in_body, body, part.unphysical);
     if (options_.load_collision) part.shapes = link_shapes(link, in_body);
+    check_unused_meshes(link);
     // The incoming joint's origin is this link's origin.
     if (clearance >= 0) {
       report_.clearances[static_cast<std::size_t>(clearance)].child_distance_m =
@@ -561,11 +562,48 @@ class Loader {
     return out;
   }
 
-  void mesh_shape(const urdf::Mesh& mesh, const std::string& where, CollisionShape& shape) {
+  // One URDF, one verdict: every mesh the file names is read and checked,
+  // whether or not this load needs it (the rollouts simulate no geometry, a
+  // report draws it, `safeprio model` measures it), so that a broken file is
+  // refused by every command alike. Collision meshes not loaded as shapes
+  // and all visual meshes are read (vertices, triangles, finiteness) but not
+  // kept; each file once per load.
+  void check_unused_meshes(const urdf::Link& link) {
+    auto check = [this, &link](const urdf::Geometry* geometry, const char* element) {
+      if (geometry == nullptr || geometry->type != urdf::Geometry::MESH) return;
+      const auto& mesh = static_cast<const urdf::Mesh&>(*geometry);
+      const std::string where = "link '" + link.name + "' <" + element + ">";
+      const auto [context, path, scale] = mesh_file(mesh, where);
+      if (!checked_meshes_.insert(path).second) return;
+      try {
+        (void)load_mesh(path, scale);
+      } catch (const std::invalid_argument& e) {
+        fail(context + ": " + e.what());
+      }
+    };
+    if (!options_.load_collision)
+      for (const auto& collision : link.collision_array)
+        if (collision) check(collision->geometry.get(), "collision");
+    for (const auto& visual : link.visual_array)
+      if (visual) check(visual->geometry.get(), "visual");
+  }
+
+  struct MeshFile {
+    std::string context, path;
+    Eigen::Vector3d scale;
+  };
+  // The mesh element's file, resolved, and its checked scale.
+  MeshFile mesh_file(const urdf::Mesh& mesh, const std::string& where) const {
     const std::string context = where + " <mesh filename=\"" + mesh.filename + "\">";
     const std::string path = resolve_mesh_uri(mesh.filename, base_dir_, options_, label_ + ": " + context);
     const Eigen::Vector3d scale = to_eigen(mesh.scale);
     if (!scale.allFinite() || (scale.array() == 0.0).any()) fail(context + ": scale must be finite and non-zero");
+    return {context, path, scale};
+  }
+
+  void mesh_shape(const urdf::Mesh& mesh, const std::string& where, CollisionShape& shape) {
+    const auto [context, path, scale] = mesh_file(mesh, where);
+    checked_meshes_.insert(path);
     std::ostringstream key;
     key << path << '|' << scale.x() << ',' << scale.y() << ',' << scale.z();
     auto cached = hull_cache_.find(key.str());
@@ -660,6 +698,7 @@ class Loader {
   std::vector<int> rank_;     // DFS index → final index
   std::vector<LockedJoint> locked_;
   std::map<std::string, CachedHull> hull_cache_;
+  std::set<std::string> checked_meshes_;
   LoadReport report_;
 };
 
@@ -795,6 +834,12 @@ std::string resolve_mesh_uri(const std::string& uri, const std::string& base_dir
                      "); give --package " + package + "=DIR or set SAFEPRIO_PACKAGE_PATH, ROS_PACKAGE_PATH or "
                      "AMENT_PREFIX_PATH");
   }
+  // A package's files are below its folder: a path that climbs out of it
+  // (package://NAME/../../../etc/passwd) names some other file.
+  const fs::path inside = fs::path(relative).lexically_normal();
+  if (inside.is_absolute() || (!inside.empty() && *inside.begin() == ".."))
+    throw ModelError(context + ": URI '" + uri + "' leaves its package '" + package + "' (" + root +
+                     "): expected a path inside the package folder");
   return (fs::path(root) / relative).string();
 }
 

@@ -28,6 +28,12 @@ constexpr long kMostInteger = std::numeric_limits<int>::max();
 // up to 5 tasks), low enough that a wrong file is refused at once instead of
 // costing minutes and gigabytes in the YAML parser.
 constexpr std::uintmax_t kMostScenarioBytes = 4u << 20;
+// YAML nodes as a reader sees them: an alias (*name) counts as many nodes as
+// its anchor's subtree, each time it is used. A chain of aliases that doubles
+// at every step (an "alias bomb") fits in a few hundred bytes and expands to
+// billions of nodes; the bundled scenarios have fewer than 1000, and the
+// largest valid one (100000 parameters in optimizer.start) about 100000.
+constexpr std::size_t kMostYamlNodes = 1000000;
 constexpr std::size_t kMostTasks = 1000;
 constexpr std::size_t kMostObstacles = 10000;
 constexpr std::size_t kMostPoints = 10000;
@@ -562,6 +568,34 @@ RobustnessSpec parse_robustness(const Reader& r, const YAML::Node& node) {
 }
 
 // The line of every key and list item below `node`, by key path.
+// Walks the document as the reader will, aliases expanded, and stops at the
+// node that exceeds kMostYamlNodes: the walk costs at most that many steps
+// however far the aliases would expand.
+void check_node_count(const Reader& r, const YAML::Node& node, std::vector<std::string>& path, std::size_t& count) {
+  if (++count > kMostYamlNodes) {
+    std::string key;
+    for (const auto& part : path) key += (key.empty() || part.front() == '[' ? "" : ".") + part;
+    r.fail(node, key,
+           "the document expands to more than " + std::to_string(kMostYamlNodes) +
+               " YAML nodes (an alias counts once per use: nested aliases multiply); a scenario may have at most " +
+               std::to_string(kMostYamlNodes));
+  }
+  if (node.IsMap()) {
+    for (const auto& item : node) {
+      path.push_back(item.first.IsScalar() ? item.first.Scalar() : std::string("?"));
+      check_node_count(r, item.first, path, count);
+      check_node_count(r, item.second, path, count);
+      path.pop_back();
+    }
+  } else if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      path.push_back("[" + std::to_string(i) + "]");
+      check_node_count(r, node[i], path, count);
+      path.pop_back();
+    }
+  }
+}
+
 void record_lines(const YAML::Node& node, const std::string& path, std::map<std::string, int>& lines) {
   if (node.IsMap()) {
     for (const auto& item : node) {
@@ -670,6 +704,11 @@ Scenario parse_scenario(const std::string& yaml, const std::string& label, const
     throw ScenarioError(label + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
   }
   if (!root.IsMap()) throw ScenarioError(label + ": expected a YAML mapping at the top level");
+  {
+    std::vector<std::string> path;
+    std::size_t count = 0;
+    check_node_count(r, root, path, count);
+  }
   r.check_section(root, "", "");
   Scenario s;
   s.source_file = label;

@@ -290,6 +290,32 @@ TEST(Experiment, InterruptFlagCheckpointsAndResumes) {
   EXPECT_EQ(run_files(whole), run_files(split));
 }
 
+// The stop file: present before the first iteration, it stops the run there
+// (no evaluation), is removed, and the resumed run ends with the files of an
+// uninterrupted one. Without ExperimentOptions::stop_file it is ignored.
+TEST(Experiment, StopFileCheckpointsIsRemovedAndResumes) {
+  const ScenarioModel model = short_rb1(10, 2);
+  const fs::path whole = fresh_dir("stopfile_whole"), split = fresh_dir("stopfile_split");
+  ExperimentOptions plain = writing_to(whole, 1);
+  fs::create_directories(whole);
+  std::ofstream(whole / kStopFileName) << "";
+  ASSERT_EQ(run_experiment(model, plain).status, RunStatus::kComplete);  // not asked to poll it
+  fs::remove(whole / kStopFileName);
+
+  ExperimentOptions options = writing_to(split, 2);
+  options.stop_file = true;
+  fs::create_directories(split);
+  std::ofstream(split / kStopFileName) << "";
+  const ExperimentResult stopped = run_experiment(model, options);
+  EXPECT_EQ(stopped.status, RunStatus::kStopRequested);
+  EXPECT_EQ(stopped.session_evaluations, 0);
+  EXPECT_FALSE(fs::exists(split / kStopFileName));
+  EXPECT_TRUE(fs::exists(split / "checkpoint.json"));
+  options.resume = true;
+  EXPECT_EQ(run_experiment(model, options).status, RunStatus::kComplete);
+  EXPECT_EQ(run_files(whole), run_files(split));
+}
+
 void expect_checkpoint_error(const ScenarioModel& model, const fs::path& dir, const std::vector<std::string>& needles) {
   ExperimentOptions options = writing_to(dir, 1);
   options.resume = true;

@@ -25,6 +25,9 @@ namespace safeprio::engine {
 /// constraints (the seed is set per repetition).
 optimize::OptimizerSettings optimizer_settings(const Scenario& scenario, int constraint_count);
 
+/// The stop file of a run directory (ExperimentOptions::stop_file).
+inline constexpr const char* kStopFileName = "STOP";
+
 struct ExperimentOptions {
   int threads = 1;            ///< shared by the repetitions and each one's candidates; < 1: all cores
   std::string out_dir;        ///< empty: write nothing
@@ -50,6 +53,11 @@ struct ExperimentOptions {
   /// Polled at every iteration boundary; non-zero (a signal number) stops the
   /// run like stop_after, with RunStatus::kInterrupted.
   const std::atomic<int>* interrupt = nullptr;
+  /// Also poll out_dir/STOP (kStopFileName) at every iteration boundary: once
+  /// the file exists the run checkpoints, removes it and returns
+  /// RunStatus::kStopRequested. A stop request that needs no signal: under
+  /// mpirun, whose forwarding of Ctrl-C can lag by seconds (docs/MPI.md).
+  bool stop_file = false;
   /// Evaluation slots in other processes (engine/batch/mpi_cluster.hpp) that share
   /// every batch with the local threads; results do not depend on them.
   const RemoteEvaluator* remote = nullptr;
@@ -59,6 +67,7 @@ enum class RunStatus {
   kComplete,     ///< every repetition finished; the run directory is complete
   kStopped,      ///< options.stop_after reached; checkpoint written
   kInterrupted,  ///< options.interrupt set; checkpoint written
+  kStopRequested,  ///< options.stop_file: out_dir/STOP appeared; checkpoint written, STOP removed
   kAlreadyComplete,  ///< options.resume of a complete run directory: nothing was done
 };
 
