@@ -296,5 +296,23 @@ TEST(BadInputLimits, AHugeScenarioIsRefusedByItsSize) {
   fs::remove(dir / "huge.yaml");
 }
 
+// A baseline far larger than any real one (17 MB of white space after a
+// valid one) is refused by its size before the JSON parser builds it.
+TEST(BadInputLimits, AHugeBaselineIsRefusedByItsSize) {
+  const fs::path dir = root() / "limits_baseline";
+  fs::remove_all(dir);
+  std::string text = read(fs::path(SAFEPRIO_SOURCE_DIR) / "assets" / "baselines" / "rb1.json");
+  text += std::string(17u << 20, ' ');
+  write(dir / "huge.json", text);
+  const test::CommandRun r = test::run_safeprio("regress " + (dir / "huge.json").string() + " --replay-only --out " +
+                                                (dir / "regress").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("huge.json: " + std::to_string(text.size()) +
+                          " bytes; a baseline file may have at most 16777216 bytes"),
+            std::string::npos)
+      << r.output;
+  fs::remove(dir / "huge.json");
+}
+
 }  // namespace
 }  // namespace safeprio::cli

@@ -218,11 +218,15 @@ TEST(ReportCli, IcubRunShowsTheRobotThroughTheScenariosPackages) {
   const std::string relative = fs::relative(icub, dir).string();
   for (const auto& [name, packages] : {std::pair<std::string, std::string>{"with_packages", relative}, {"bare", "none"}}) {
     const fs::path run_dir = dir / name;
+    // Every command reads the robot's meshes (docs/ROBOTS.md): the bare run
+    // finds them through the environment, which the reports below lack.
+    if (name == "bare") ::setenv("SAFEPRIO_PACKAGE_PATH", ("iCub=" + icub.string()).c_str(), 1);
     ASSERT_EQ(run("optimize \"" + scenario(name + ".yaml", packages) + "\" --budget 2 --threads 1 --quiet --no-report --out \"" +
                       run_dir.string() + "\"",
                   run_dir.string() + ".optimize.log"),
               0)
         << slurp(run_dir.string() + ".optimize.log");
+    ::unsetenv("SAFEPRIO_PACKAGE_PATH");
   }
   ASSERT_EQ(run("report \"" + (dir / "with_packages").string() + "\"", dir / "with.report.log"), 0);
   EXPECT_THAT(slurp(dir / "with_packages" / "report.md"), ::testing::Not(HasSubstr("robot meshes unavailable")));

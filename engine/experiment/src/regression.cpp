@@ -233,6 +233,13 @@ Baseline read_baseline(const std::string& path) {
   std::error_code error;
   if (!fs::is_regular_file(path, error))
     throw BaselineError(path + ": cannot open baseline file (" + (error ? error.message() : "no such file") + ")");
+  // Far above any real baseline (the bundled ones are below 3 kB; 100000
+  // parameters with their constraints are about 4 MB): a wrong file is
+  // refused before the JSON parser builds it.
+  constexpr std::uintmax_t kMostBaselineBytes = 16u << 20;
+  if (const std::uintmax_t size = fs::file_size(path, error); !error && size > kMostBaselineBytes)
+    throw BaselineError(path + ": " + std::to_string(size) + " bytes; a baseline file may have at most " +
+                        std::to_string(kMostBaselineBytes) + " bytes");
   std::ifstream in(path);
   if (!in) throw BaselineError(path + ": cannot open baseline file");
   json j;

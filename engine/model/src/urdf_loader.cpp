@@ -598,6 +598,9 @@ class Loader {
     const std::string path = resolve_mesh_uri(mesh.filename, base_dir_, options_, label_ + ": " + context);
     const Eigen::Vector3d scale = to_eigen(mesh.scale);
     if (!scale.allFinite() || (scale.array() == 0.0).any()) fail(context + ": scale must be finite and non-zero");
+    std::error_code error;
+    if (!fs::exists(path, error) && !error)
+      throw ModelError(label_ + ": " + context + ": mesh file '" + path + "' does not exist", {}, true);
     return {context, path, scale};
   }
 
@@ -832,7 +835,8 @@ std::string resolve_mesh_uri(const std::string& uri, const std::string& base_dir
   if (root.empty()) {
     throw ModelError(context + ": package '" + package + "' of URI '" + uri + "' is not known (searched " + searched +
                      "); give --package " + package + "=DIR or set SAFEPRIO_PACKAGE_PATH, ROS_PACKAGE_PATH or "
-                     "AMENT_PREFIX_PATH");
+                     "AMENT_PREFIX_PATH",
+                     {}, true);
   }
   // A package's files are below its folder: a path that climbs out of it
   // (package://NAME/../../../etc/passwd) names some other file.
@@ -887,7 +891,7 @@ RobotModel load_urdf_string(const std::string& xml, const std::string& label, co
 
 RobotModel load_urdf(const std::string& path, const LoadOptions& options) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw ModelError(path + ": cannot open the URDF file");
+  if (!in) throw ModelError(path + ": cannot open the URDF file", {}, !fs::exists(path));
   // Far above any robot's description (the iCub's is about 0.2 MB).
   constexpr std::uintmax_t kMaxBytes = 64u << 20;
   std::error_code error;

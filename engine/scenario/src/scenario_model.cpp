@@ -48,6 +48,7 @@ RobotModel load_scenario_robot(const Scenario& s, const RobotFiles& files) {
     loaded.emplace(load_urdf(s.robot.urdf, options));
   } catch (const ModelError& e) {
     const std::string key = e.option().empty() ? "robot" : "robot." + e.option();
+    if (e.missing()) throw RobotFilesMissing(s.error_prefix(key) + e.what());
     throw ScenarioError(s.error_prefix(key) + e.what());
   } catch (const std::invalid_argument& e) {
     throw ScenarioError(s.error_prefix("robot") + e.what());

@@ -8,6 +8,8 @@
 #include "safeprio/engine/scenario/scenario_model.hpp"
 #endif
 
+#include <optional>
+
 namespace safeprio::reports {
 
 #ifdef SAFEPRIO_REPORTS_HAVE_ENGINE
@@ -81,10 +83,19 @@ std::unique_ptr<RobotGeometry> robot_geometry_for(const RunData& run, std::strin
   engine::RobotFiles files;
   files.load_collision = true;
   files.packages = packages;
+  // A scenario or robot whose files are not all on this machine is drawn
+  // without; a robot whose files are wrong gets the verdict of every other
+  // command (ScenarioError: exit 2).
+  std::optional<engine::Scenario> scenario;
   try {
-    const engine::Scenario scenario = engine::load_scenario((run.dir / "config.yaml").string());
-    return std::make_unique<ModelGeometry>(engine::load_scenario_robot(scenario, files));
+    scenario.emplace(engine::load_scenario((run.dir / "config.yaml").string()));
   } catch (const std::exception& e) {
+    why_not = std::string("robot meshes unavailable: ") + e.what();
+    return nullptr;
+  }
+  try {
+    return std::make_unique<ModelGeometry>(engine::load_scenario_robot(*scenario, files));
+  } catch (const engine::RobotFilesMissing& e) {
     why_not = std::string("robot meshes unavailable: ") + e.what();
     return nullptr;
   }

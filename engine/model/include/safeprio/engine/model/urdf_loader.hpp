@@ -18,14 +18,18 @@ namespace safeprio::engine {
 /// Bad robot description (file, element, expectation in the message).
 class ModelError : public std::invalid_argument {
  public:
-  explicit ModelError(const std::string& what, std::string option = {})
-      : std::invalid_argument(what), option_(std::move(option)) {}
+  explicit ModelError(const std::string& what, std::string option = {}, bool missing = false)
+      : std::invalid_argument(what), option_(std::move(option)), missing_(missing) {}
   /// The LoadOptions entry at fault ("actuated_joints[2]",
   /// "locked_joints.NAME"), empty when the fault is in the file.
   const std::string& option() const { return option_; }
+  /// The description names a file this machine does not have (the URDF, a
+  /// mesh, or a package not found), rather than a file that is wrong.
+  bool missing() const { return missing_; }
 
  private:
   std::string option_;
+  bool missing_ = false;
 };
 
 /// What to do with an inertia tensor that is not physical (not positive

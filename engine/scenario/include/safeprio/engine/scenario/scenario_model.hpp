@@ -24,10 +24,18 @@ struct RobotFiles {
   std::map<std::string, std::string> packages;
 };
 
+/// The robot's files are not all on this machine (the URDF, a mesh, or a
+/// package not found): load_scenario_robot's refusal when nothing it read was
+/// wrong. A reader that only draws the robot may go on without it.
+class RobotFilesMissing : public ScenarioError {
+ public:
+  using ScenarioError::ScenarioError;
+};
+
 /// The scenario's robot exactly as the rollouts use it: the URDF with the
 /// scenario's joints and packages, its named points and its base pose
 /// (robot.world_frame resolved at q0, see resolve_base). Throws ScenarioError
-/// ("FILE:LINE: KEY.PATH: reason").
+/// ("FILE:LINE: KEY.PATH: reason"), RobotFilesMissing when a file is absent.
 RobotModel load_scenario_robot(const Scenario& scenario, const RobotFiles& files = {});
 
 /// The pose of the root link in the world: robot.base · (pose of
