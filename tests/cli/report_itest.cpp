@@ -65,9 +65,10 @@ TEST(ReportCli, BenchAnalyticDirectory) {
             0)
       << slurp(dir.string() + ".bench.log");
   ASSERT_EQ(run("report \"" + dir.string() + "\"", dir.string() + ".report.log"), 0) << slurp(dir.string() + ".report.log");
-  expect_pngs(dir, {"bench_TR2_metrics.png", "bench_TR2_convergence.png", "bench_g06_metrics.png",
-                    "bench_g06_convergence.png"});
-  EXPECT_THAT(slurp(dir.string() + ".report.log"), HasSubstr("benchmark report: 6 files"));
+  // Per problem: metrics, convergence, and safety (best feasible value against unsafe evaluations).
+  expect_pngs(dir, {"bench_TR2_metrics.png", "bench_TR2_convergence.png", "bench_TR2_safety.png",
+                    "bench_g06_metrics.png", "bench_g06_convergence.png", "bench_g06_safety.png"});
+  EXPECT_THAT(slurp(dir.string() + ".report.log"), HasSubstr("benchmark report: 8 files"));
 }
 
 TEST(ReportCli, OptimizeRunDirectory) {
