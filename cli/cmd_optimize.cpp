@@ -4,6 +4,7 @@
 #include "audit_file.hpp"
 #include "command.hpp"
 #include "options.hpp"
+#include "params.hpp"
 #include "safeprio/engine/batch/mpi_run.hpp"
 #include "safeprio/engine/experiment/checkpoint.hpp"
 #include "safeprio/engine/experiment/experiment.hpp"
@@ -124,12 +125,22 @@ int run_optimize(const OptimizeOptions& o, const engine::ScenarioModel& model, c
               << model.constraint_count() << " constraints violated, " << result.evaluations << " evaluations, "
               << result.wall_s << " s\n";
   }
-  if (result.status == engine::RunStatus::kComplete && !o.no_audit) {
-    // The whole-geometry audit of the best (docs/GEOMETRY.md), whatever the
-    // scenario constrains: the report flags a best that touches.
+  // The whole-geometry audit of the best (docs/GEOMETRY.md), whatever the
+  // scenario constrains: the report flags a best that touches. It is written
+  // after result.json, so a run killed between the two is completed by its
+  // resume: an already complete run without audit.json is audited from the
+  // best_params of its result.json.
+  const bool complete_unaudited = result.status == engine::RunStatus::kAlreadyComplete &&
+                                  !std::filesystem::exists(std::filesystem::path(out) / "audit.json");
+  if ((result.status == engine::RunStatus::kComplete || complete_unaudited) && !o.no_audit) {
     // A robot whose collision geometry cannot be loaded (a mesh package
     // the rollouts never needed) leaves the run unaudited, not failed.
-    const std::vector<double> best(result.best_params.data(), result.best_params.data() + result.best_params.size());
+    const Eigen::VectorXd params =
+        result.status == engine::RunStatus::kComplete
+            ? result.best_params
+            : checked_params(s, best_params_of(read_json_file(out + "/result.json"), out + "/result.json"),
+                             out + "/result.json: best_params");
+    const std::vector<double> best(params.data(), params.data() + params.size());
     std::optional<nlohmann::json> audit;
     try {
       audit = audit_document(s, {{"best", best}}, out + "/result.json");

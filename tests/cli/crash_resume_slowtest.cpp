@@ -149,6 +149,27 @@ TEST(CrashResume, OneRepetitionKilledAtRandomInstantsResumesToTheSameFiles) {
   EXPECT_EQ(f.equal, 16);
 }
 
+// result.json is written before audit.json: a kill between the two leaves a
+// complete run without its audit, which the resume writes, byte for byte.
+TEST(CrashResume, AKillBetweenResultAndAuditIsCompletedByTheResume) {
+  const fs::path root = output_root() / "audit_gap";
+  fs::remove_all(root);
+  const std::string command = command_for("audit_gap.yaml", "--budget 8 --reps 1 --threads 1");
+  const fs::path dir = root / "run";
+  const safeprio::test::CommandRun first = safeprio::test::run_safeprio(command + " --out " + dir.string());
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  const auto expected = directory_bytes(dir);
+  ASSERT_EQ(expected.count("audit.json"), 1u);
+  fs::remove(dir / "audit.json");
+  const safeprio::test::CommandRun resumed = safeprio::test::run_safeprio(command + " --resume " + dir.string());
+  EXPECT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_TRUE(directory_bytes(dir) == expected) << resumed.output;
+  // A complete, audited run is left as it is.
+  const safeprio::test::CommandRun again = safeprio::test::run_safeprio(command + " --resume " + dir.string());
+  EXPECT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_TRUE(directory_bytes(dir) == expected);
+}
+
 TEST(CrashResume, SeveralRepetitionsKilledAtRandomInstantsResumeToTheSameFiles) {
   const CrashFigures f = kill_and_resume(
       "three_reps", command_for("three_reps.yaml", "--algo cmaes --budget 24 --reps 3 --threads 2"), 16, 31);
