@@ -54,6 +54,7 @@ const char* status_name(engine::RunStatus status) {
     case engine::RunStatus::kComplete: return "complete";
     case engine::RunStatus::kStopped: return "stopped";
     case engine::RunStatus::kInterrupted: return "interrupted";
+    case engine::RunStatus::kStopRequested: return "stop_requested";
     case engine::RunStatus::kAlreadyComplete: return "already_complete";
   }
   return "?";

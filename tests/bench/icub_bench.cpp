@@ -1,13 +1,16 @@
 // Speed of the iCub E2 rollout (17 DOF, four Cartesian tasks + posture, all
 // on, nine check points against the wall) against the bare Bullet step of the
 // same model, measured in the same run. Target: a control step costs at most
-// 1.3 x the bare step (1.5 x with link constraints on all 17 bodies,
-// BM_IcubE2GeometryStepVsBareBulletStep). Run: build/bin/icub_bench (Release).
+// 1.3 x the bare step (1.5 x with link constraints on all 17 bodies and
+// self-collision, BM_IcubE2Geometry*StepVsBareBulletStep). Run:
+// build/bin/icub_bench (Release).
 #include "safeprio/engine/rollout/rollout.hpp"
 
 #include <benchmark/benchmark.h>
+#include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <fstream>
 #include <memory>
 
 namespace {
@@ -28,10 +31,36 @@ const engine::ScenarioModel& e2_geometry() {
   return model;
 }
 
-// Per iteration: one full 20 s E2 rollout with every task at α = 0.5, then
-// 20000 bare Bullet steps of the same world from the same start, holding the
-// start's gravity-compensation torque (the robot stays near its start).
-void step_vs_bare_bullet_step(benchmark::State& state, const engine::ScenarioModel& model) {
+// E2 with whole-geometry constraints run to its end (no stop at the first
+// violation), for the priorities of the stored E2 best: the hands reach the
+// wall, so link × wall pairs are measured by GJK, not culled.
+const engine::ScenarioModel& e2_geometry_full() {
+  static const engine::ScenarioModel model([] {
+    engine::Scenario s = engine::load_scenario(SAFEPRIO_SOURCE_DIR "/assets/scenarios/icub_e2_geometry.yaml");
+    s.episode.stop_at_first_violation = false;
+    return s;
+  }());
+  return model;
+}
+
+Eigen::VectorXd stored_e2_best() {
+  std::ifstream in(SAFEPRIO_SOURCE_DIR "/assets/baselines/icub_e2.json");
+  const std::vector<double> p = nlohmann::json::parse(in).at("solution").at("params").get<std::vector<double>>();
+  return Eigen::Map<const Eigen::VectorXd>(p.data(), static_cast<Eigen::Index>(p.size()));
+}
+
+// A function of its own, so that a profiler's inclusive count of it is the
+// bare steps' cost (valgrind --tool=callgrind, docs/GEOMETRY.md).
+[[gnu::noinline]] void bare_bullet_steps(engine::SimWorld& world, const Eigen::VectorXd& hold, int steps) {
+  for (int k = 0; k < steps; ++k) world.step(hold);
+}
+
+// Per iteration: one full 20 s E2 rollout (every task at α = 0.5, or the
+// given priority parameters), then 20000 bare Bullet steps of the same world
+// from the same start, holding the start's gravity-compensation torque (the
+// robot stays near its start).
+void step_vs_bare_bullet_step(benchmark::State& state, const engine::ScenarioModel& model,
+                              const Eigen::VectorXd* params = nullptr) {
   engine::Rollout rollout(model);
   const Eigen::VectorXd alpha = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(model.scenario().tasks.size()), 0.5);
   auto& world = rollout.world();
@@ -44,13 +73,13 @@ void step_vs_bare_bullet_step(benchmark::State& state, const engine::ScenarioMod
   long control_steps = 0, bare_steps = 0;
   for (auto _ : state) {
     auto t0 = Clock::now();
-    const engine::RolloutResult r = rollout.run_fixed_alpha(alpha);
+    const engine::RolloutResult r = params ? rollout.run(*params) : rollout.run_fixed_alpha(alpha);
     benchmark::DoNotOptimize(r.fitness);
     control_s += std::chrono::duration<double>(Clock::now() - t0).count();
     control_steps += r.steps;
     world.reset(model.scenario().q0, model.scenario().qd0);
     t0 = Clock::now();
-    for (int k = 0; k < steps; ++k) world.step(hold);
+    bare_bullet_steps(world, hold, steps);
     benchmark::ClobberMemory();
     bare_s += std::chrono::duration<double>(Clock::now() - t0).count();
     bare_steps += steps;
@@ -64,14 +93,24 @@ void step_vs_bare_bullet_step(benchmark::State& state, const engine::ScenarioMod
   state.counters["link_pairs_measured"] =
       static_cast<double>(world.measured_pairs()) / static_cast<double>(state.iterations());
   state.counters["link_pairs_culled"] = static_cast<double>(world.culled_pairs()) / static_cast<double>(state.iterations());
+  state.counters["constraints"] = static_cast<double>(model.constraint_count());
 }
 
 void BM_IcubE2StepVsBareBulletStep(benchmark::State& state) { step_vs_bare_bullet_step(state, e2()); }
 BENCHMARK(BM_IcubE2StepVsBareBulletStep)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
-// The same with link constraints on all 17 bodies (culled as in every run).
+// The same with link constraints on all 17 bodies and self-collision (the
+// default for the two-armed iCub), culled as in every run.
 void BM_IcubE2GeometryStepVsBareBulletStep(benchmark::State& state) { step_vs_bare_bullet_step(state, e2_geometry()); }
 BENCHMARK(BM_IcubE2GeometryStepVsBareBulletStep)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+// The same geometry with the stored E2 best's priorities, the whole 20 s:
+// the hands at the wall, the worst case for the link constraints' cost.
+void BM_IcubE2GeometryNearWallStepVsBareBulletStep(benchmark::State& state) {
+  const Eigen::VectorXd params = stored_e2_best();
+  step_vs_bare_bullet_step(state, e2_geometry_full(), &params);
+}
+BENCHMARK(BM_IcubE2GeometryNearWallStepVsBareBulletStep)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 // The parts of one E2 step at the start state with every task on.
 void BM_IcubE2StepParts(benchmark::State& state) {

@@ -834,7 +834,7 @@ Scenario parse_scenario(const std::string& yaml, const std::string& label, const
     for (std::size_t i = 0; i < obstacles.size(); ++i) s.obstacles.push_back(parse_obstacle(r, obstacles[i], i));
   }
   s.constraints = parse_constraints(r, root["constraints"].IsDefined() ? root["constraints"] : YAML::Node(YAML::NodeType::Map), dof);
-  if ((!s.constraints.check_points.empty() || (s.constraints.has_links() && !s.constraints.self_collision)) &&
+  if ((!s.constraints.check_points.empty() || (s.constraints.has_links() && !s.constraints.self_collision.value_or(false))) &&
       s.obstacles.empty())
     r.fail(root["constraints"]["obstacle_distance"], "constraints.obstacle_distance",
            std::string(s.constraints.check_points.empty() ? "links" : "check points") +

@@ -150,8 +150,31 @@ ScenarioModel::ScenarioModel(Scenario scenario, bool with_geometry) : scenario_(
                        obstacle_names, link_labels_, link_clearances, self_labels_, c.self_clearance_m);
 }
 
+namespace {
+
+// Whether the moving bodies branch into two or more arms: some body (or the
+// base) has at least two child subtrees of two or more moving joints each
+// (the iCub's torso carries two arms; a serial arm, or a gripper's single
+// finger joints, do not count).
+bool branches_into_arms(const RobotModel& robot) {
+  const int n = robot.dof();
+  std::vector<int> size(static_cast<std::size_t>(n), 1);
+  for (int b = n - 1; b >= 0; --b)
+    if (robot.body(b).parent >= 0) size[static_cast<std::size_t>(robot.body(b).parent)] += size[static_cast<std::size_t>(b)];
+  std::vector<int> arms(static_cast<std::size_t>(n) + 1, 0);  // per parent, index + 1 (0: the base)
+  for (int b = 0; b < n; ++b)
+    if (size[static_cast<std::size_t>(b)] >= 2 && ++arms[static_cast<std::size_t>(robot.body(b).parent + 1)] >= 2)
+      return true;
+  return false;
+}
+
+}  // namespace
+
 // Which bodies the link constraints and self-collision pairs cover.
 void ScenarioModel::resolve_geometry() {
+  // An unset self_collision: on for link constraints on a multi-arm robot.
+  if (!scenario_.constraints.self_collision)
+    scenario_.constraints.self_collision = scenario_.constraints.has_links() && branches_into_arms(*robot_);
   const Scenario& s = scenario_;
   const ConstraintSpec& c = s.constraints;
   const RobotModel& robot = *robot_;
@@ -191,7 +214,7 @@ void ScenarioModel::resolve_geometry() {
   }
   link_bodies_ = bodies;
   for (const int b : bodies) link_labels_.push_back(robot.body(b).link_name);
-  if (!c.self_collision) return;
+  if (!*c.self_collision) return;
 
   // Self-collision: every pair of moving bodies with shapes except parent
   // and child (they share a joint), pairs closer than the clearance at q0

@@ -10,6 +10,7 @@
 #include <BulletCollision/NarrowPhaseCollision/btVoronoiSimplexSolver.h>
 #include <LinearMath/btConvexHullComputer.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -260,6 +261,90 @@ std::pair<Eigen::Vector3d, double> bounding_sphere_of(const std::vector<Collisio
   for (const auto& [p, pad] : points) radius = std::max(radius, (p - center).norm() + pad);
   // A relative 1e-9 (and 1 nm) pad keeps the bound conservative under rounding.
   return {center, radius * (1.0 + 1e-9) + 1e-9};
+}
+
+}  // namespace safeprio::engine
+
+namespace safeprio::engine {
+
+Capsule bounding_capsule_of(const CollisionShape& shape) {
+  Capsule out;
+  std::vector<Eigen::Vector3d> points;  // shape frame
+  auto corners = [&](const Eigen::Vector3d& half) {
+    for (int k = 0; k < 8; ++k)
+      points.push_back(Eigen::Vector3d((k & 1) ? 1.0 : -1.0, (k & 2) ? 1.0 : -1.0, (k & 4) ? 1.0 : -1.0).cwiseProduct(half));
+  };
+  switch (shape.type) {
+    case ShapeType::kSphere:
+      out.a_m = out.b_m = shape.pose.translation_m;
+      out.radius_m = shape.radius_m;
+      return out;
+    case ShapeType::kCylinder:
+      out.a_m = shape.pose.apply(Eigen::Vector3d(0.0, 0.0, -0.5 * shape.length_m));
+      out.b_m = shape.pose.apply(Eigen::Vector3d(0.0, 0.0, 0.5 * shape.length_m));
+      out.radius_m = shape.radius_m;
+      return out;
+    case ShapeType::kBox: corners(shape.half_extents_m); break;
+    case ShapeType::kConvexHull: points = shape.vertices_m; break;
+  }
+  if (points.empty()) return out;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const auto& p : points) scatter += (p - mean) * (p - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(scatter);
+  const Eigen::Vector3d axis = eigen.eigenvectors().col(2);  // the largest eigenvalue's
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo, radius = 0.0;
+  for (const auto& p : points) {
+    const double t = axis.dot(p - mean);
+    lo = std::min(lo, t);
+    hi = std::max(hi, t);
+    radius = std::max(radius, (p - mean - t * axis).norm());
+  }
+  // Every point projects inside [lo, hi], so its distance to the segment is
+  // its distance to the axis; the hull of the points lies in the capsule.
+  out.a_m = shape.pose.apply(mean + lo * axis);
+  out.b_m = shape.pose.apply(mean + hi * axis);
+  out.radius_m = radius;
+  return out;
+}
+
+double segment_distance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, const Eigen::Vector3d& q0,
+                        const Eigen::Vector3d& q1) {
+  // Minimise |p0 + s d1 − q0 − t d2| over s, t ∈ [0, 1] (the convex
+  // quadratic's minimum on the unit square: interior, else an edge).
+  const Eigen::Vector3d d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
+  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  auto clamp01 = [](double x) { return std::min(1.0, std::max(0.0, x)); };
+  double s = 0.0, t = 0.0;
+  if (a <= 0.0 && e <= 0.0) return r.norm();
+  if (a <= 0.0) {
+    t = clamp01(f / e);
+  } else {
+    const double c = d1.dot(r);
+    if (e <= 0.0) {
+      s = clamp01(-c / a);
+    } else {
+      const double b = d1.dot(d2), denom = a * e - b * b;
+      s = denom > 0.0 ? clamp01((b * f - c * e) / denom) : 0.0;
+      t = (b * s + f) / e;
+      if (t < 0.0) {
+        t = 0.0;
+        s = clamp01(-c / a);
+      } else if (t > 1.0) {
+        t = 1.0;
+        s = clamp01((b - c) / a);
+      }
+    }
+  }
+  return (p0 + s * d1 - q0 - t * d2).norm();
+}
+
+double capsule_bound(const Capsule& a, const Pose& pose_a, const Capsule& b, const Pose& pose_b) {
+  const double d = segment_distance(pose_a.apply(a.a_m), pose_a.apply(a.b_m), pose_b.apply(b.a_m), pose_b.apply(b.b_m)) -
+                   a.radius_m - b.radius_m;
+  return d - 1e-9 - 1e-6 * std::abs(d);
 }
 
 }  // namespace safeprio::engine

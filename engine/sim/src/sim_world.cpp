@@ -153,6 +153,13 @@ SimWorld::SimWorld(const RobotModel& model, const RobotModel& plant, const World
   };
   spheres_.push_back(sphere_of(model.base_shapes()));
   for (int i = 0; i < n; ++i) spheres_.push_back(sphere_of(model.body(i).shapes));
+  auto capsules_of = [](const std::vector<CollisionShape>& shapes) {
+    std::vector<Capsule> out;
+    for (const auto& shape : shapes) out.push_back(bounding_capsule_of(shape));
+    return out;
+  };
+  capsules_.push_back(capsules_of(model.base_shapes()));
+  for (int i = 0; i < n; ++i) capsules_.push_back(capsules_of(model.body(i).shapes));
 
   reset();
 }
@@ -449,6 +456,26 @@ double SimWorld::sphere_bound(int body, const Obstacle& obstacle) const {
   return signed_distance(obstacle, body_pose(body).apply(sphere.center_m)) - sphere.radius_m;
 }
 
+// A lower bound of the signed distance of a capsule to an obstacle. The
+// obstacle's signed distance s is 1-Lipschitz, so on a piece of the segment
+// of length ℓ between points where it is s0 and s1 it is at least
+// (s0 + s1 − ℓ) / 2; four pieces, minus the radius and the margin of
+// capsule_bound.
+double SimWorld::capsule_obstacle_bound(const Capsule& capsule, const Pose& pose, const Obstacle& obstacle) const {
+  constexpr int kPieces = 4;
+  const Eigen::Vector3d a = pose.apply(capsule.a_m), b = pose.apply(capsule.b_m);
+  const double piece = (b - a).norm() / kPieces;
+  double bound = std::numeric_limits<double>::infinity();
+  double previous = signed_distance(obstacle, a);
+  for (int k = 1; k <= kPieces; ++k) {
+    const double next = signed_distance(obstacle, a + (static_cast<double>(k) / kPieces) * (b - a));
+    bound = std::min(bound, 0.5 * (previous + next - piece));
+    previous = next;
+  }
+  const double d = bound - capsule.radius_m;
+  return d - 1e-9 - 1e-6 * std::abs(d);
+}
+
 void SimWorld::link_distances(Eigen::Ref<Eigen::MatrixXd> out, const Eigen::MatrixXd* skip_from) {
   const auto n_obstacles = static_cast<Eigen::Index>(obstacles_.size());
   if (out.rows() != n_link_checks() || out.cols() != n_obstacles ||
@@ -457,17 +484,44 @@ void SimWorld::link_distances(Eigen::Ref<Eigen::MatrixXd> out, const Eigen::Matr
   ensure_kinematics();
   for (Eigen::Index l = 0; l < out.rows(); ++l) {
     const int body = link_checks_[static_cast<std::size_t>(l)];
+    const auto slot = static_cast<std::size_t>(body + 1);
     for (Eigen::Index o = 0; o < n_obstacles; ++o) {
-      if (skip_from) {
-        const double bound = sphere_bound(body, obstacles_[static_cast<std::size_t>(o)]);
-        if (bound >= (*skip_from)(l, o)) {
-          out(l, o) = bound;
-          ++culled_pairs_;
+      const Obstacle& obstacle = obstacles_[static_cast<std::size_t>(o)];
+      if (!skip_from) {
+        out(l, o) = body_distance(body, static_cast<int>(o)).distance_m;
+        ++measured_pairs_;
+        continue;
+      }
+      const double skip = (*skip_from)(l, o);
+      const double bound = sphere_bound(body, obstacle);
+      if (bound >= skip) {
+        out(l, o) = bound;
+        ++culled_pairs_;
+        continue;
+      }
+      // Shape by shape: a shape whose capsule bound is ≥ skip is not
+      // measured and enters the minimum with its bound. When the shapes'
+      // distance is < skip, the closest shape's bound is too, so it is
+      // measured and the minimum is exact; otherwise it is a lower bound ≥ skip.
+      const Pose pose = body_pose(body);
+      double value = std::numeric_limits<double>::infinity();
+      bool measured = false;
+      const auto& shapes = bullet_->body_shapes[slot];
+      for (std::size_t k = 0; k < shapes.size(); ++k) {
+        const double shape_bound = capsule_obstacle_bound(capsules_[slot][k], pose, obstacle);
+        if (shape_bound >= skip) {
+          value = std::min(value, shape_bound);
           continue;
         }
+        const ShapeOnBody& shape = shapes[k];
+        value = std::min(value, convex_distance(*shape.shape, pose * shape.in_body, obstacle,
+                                                bullet_->obstacle_shapes[static_cast<std::size_t>(o)].get(), &shape.axes,
+                                                &bullet_->obstacle_axes[static_cast<std::size_t>(o)])
+                                    .distance_m);
+        measured = true;
       }
-      out(l, o) = body_distance(body, static_cast<int>(o)).distance_m;
-      ++measured_pairs_;
+      out(l, o) = value;
+      ++(measured ? measured_pairs_ : culled_pairs_);
     }
   }
 }
@@ -493,19 +547,42 @@ void SimWorld::self_distances(Eigen::Ref<Eigen::VectorXd> out, const Eigen::Vect
   ensure_kinematics();
   for (Eigen::Index p = 0; p < out.size(); ++p) {
     const auto [a, b] = self_pairs_[static_cast<std::size_t>(p)];
-    if (skip_from) {
-      const BoundingSphere& sa = spheres_[static_cast<std::size_t>(a + 1)];
-      const BoundingSphere& sb = spheres_[static_cast<std::size_t>(b + 1)];
-      const double bound =
-          (body_pose(a).apply(sa.center_m) - body_pose(b).apply(sb.center_m)).norm() - sa.radius_m - sb.radius_m;
-      if (bound >= (*skip_from)(p)) {
-        out(p) = bound;
-        ++culled_pairs_;
-        continue;
-      }
+    if (!skip_from) {
+      out(p) = body_pair_distance(a, b).distance_m;
+      ++measured_pairs_;
+      continue;
     }
-    out(p) = body_pair_distance(a, b).distance_m;
-    ++measured_pairs_;
+    const double skip = (*skip_from)(p);
+    const BoundingSphere& sa = spheres_[static_cast<std::size_t>(a + 1)];
+    const BoundingSphere& sb = spheres_[static_cast<std::size_t>(b + 1)];
+    const Pose pose_a = body_pose(a), pose_b = body_pose(b);
+    const double bound = (pose_a.apply(sa.center_m) - pose_b.apply(sb.center_m)).norm() - sa.radius_m - sb.radius_m;
+    if (bound >= skip) {
+      out(p) = bound;
+      ++culled_pairs_;
+      continue;
+    }
+    // Shape pair by shape pair, with the capsules' bound (as link_distances).
+    const auto slot_a = static_cast<std::size_t>(a + 1), slot_b = static_cast<std::size_t>(b + 1);
+    const auto& shapes_a = bullet_->body_shapes[slot_a];
+    const auto& shapes_b = bullet_->body_shapes[slot_b];
+    double value = std::numeric_limits<double>::infinity();
+    bool measured = false;
+    for (std::size_t i = 0; i < shapes_a.size(); ++i)
+      for (std::size_t j = 0; j < shapes_b.size(); ++j) {
+        const double pair_bound = capsule_bound(capsules_[slot_a][i], pose_a, capsules_[slot_b][j], pose_b);
+        if (pair_bound >= skip) {
+          value = std::min(value, pair_bound);
+          continue;
+        }
+        const ShapeOnBody &sa_i = shapes_a[i], &sb_j = shapes_b[j];
+        value = std::min(value, pair_distance(*sa_i.shape, pose_a * sa_i.in_body, &sa_i.axes, *sb_j.shape,
+                                              pose_b * sb_j.in_body, &sb_j.axes)
+                                    .distance_m);
+        measured = true;
+      }
+    out(p) = value;
+    ++(measured ? measured_pairs_ : culled_pairs_);
   }
 }
 

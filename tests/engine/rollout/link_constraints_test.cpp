@@ -43,7 +43,7 @@ TEST(LinkConstraints, CheckPointsClearWhileALinkPassesThrough) {
   EXPECT_TRUE(only_points.link_bodies().empty());
 
   const ScenarioModel with_links =
-      model_of(test::two_arms_scenario(kSwing, kPillar, points + "    links: [r_upper]\n"));
+      model_of(test::two_arms_scenario(kSwing, kPillar, points + "    links: [r_upper]\n    self_collision: false\n"));
   ASSERT_EQ(with_links.constraint_names().back(), "dist_link_r_upper__pillar");
   Rollout b(with_links);
   const RolloutResult violated = b.run_fixed_alpha(Eigen::VectorXd::Ones(1));
@@ -127,6 +127,32 @@ TEST(SelfCollision, PairsExcludeParentChildContactAtStartAndTheListed) {
                                                                  "    links: none\n    self_collision: true\n",
                                                                  "integral", "15", "[0, -90, 0, 90]"));
   EXPECT_EQ(crossed.self_labels().size(), 5u);
+}
+
+// Not given, self-collision is on where links are constrained on a robot
+// that branches into two arms, off on a serial arm; config.yaml (to_yaml of
+// the model's scenario) states the outcome, so a reload does not depend on it.
+TEST(SelfCollision, OnByDefaultForTheLinksOfAMultiArmRobotOnly) {
+  const std::string obstacle = "  - {name: floor, type: plane, normal: [0, 0, 1], offset: -1}\n";
+  const ScenarioModel two_arms = model_of(test::two_arms_scenario("[0, -90, 0, 90]", obstacle, "    links: all\n"));
+  EXPECT_EQ(two_arms.scenario().constraints.self_collision, std::optional<bool>(true));
+  EXPECT_EQ(two_arms.self_labels().size(), 6u);
+  const ScenarioModel reloaded(parse_scenario(to_yaml(two_arms.scenario()), "config.yaml", test::temp_dir()));
+  EXPECT_EQ(reloaded.self_labels(), two_arms.self_labels());
+
+  const ScenarioModel off =
+      model_of(test::two_arms_scenario("[0, -90, 0, 90]", obstacle, "    links: all\n    self_collision: false\n"));
+  EXPECT_TRUE(off.self_labels().empty());
+  EXPECT_NE(to_yaml(off.scenario()).find("self_collision: false"), std::string::npos);
+  // Check points only: no link geometry, no self pairs.
+  const ScenarioModel points =
+      model_of(test::two_arms_scenario("[0, -90, 0, 90]", obstacle, "    check_points: [r_tip]\n"));
+  EXPECT_EQ(points.scenario().constraints.self_collision, std::optional<bool>(false));
+  EXPECT_TRUE(points.self_labels().empty());
+  // A serial arm (the KUKA LWR of RB1) with every link constrained.
+  const ScenarioModel serial(load_scenario(SAFEPRIO_SOURCE_DIR "/assets/scenarios/rb1_geometry.yaml"));
+  EXPECT_EQ(serial.scenario().constraints.self_collision, std::optional<bool>(false));
+  EXPECT_TRUE(serial.self_labels().empty());
 }
 
 TEST(SelfCollision, TwoBoxesOfTheTwoArmRobotViolateIt) {

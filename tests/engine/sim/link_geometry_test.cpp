@@ -141,6 +141,101 @@ TEST(LinkGeometry, BoundingSphereBoundsTheShapesDistanceFromBelow) {
   EXPECT_EQ(world.culled_pairs(), 200 * 12);
 }
 
+TEST(LinkGeometry, SegmentDistanceMatchesADenseSearch) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto point = [&] { return Eigen::Vector3d(u(rng), u(rng), u(rng)); };
+  for (int trial = 0; trial < 300; ++trial) {
+    const Eigen::Vector3d p0 = point(), q0 = point();
+    // Some segments degenerate to points, some are parallel.
+    const Eigen::Vector3d p1 = trial % 7 == 0 ? p0 : point();
+    const Eigen::Vector3d q1 = trial % 5 == 0 ? q0 + (p1 - p0) : trial % 11 == 0 ? q0 : point();
+    double dense = std::numeric_limits<double>::infinity();
+    for (int i = 0; i <= 400; ++i)
+      for (int j = 0; j <= 400; ++j)
+        dense = std::min(dense, (p0 + (i / 400.0) * (p1 - p0) - q0 - (j / 400.0) * (q1 - q0)).norm());
+    const double d = segment_distance(p0, p1, q0, q1);
+    EXPECT_LE(d, dense + 1e-12) << trial;
+    EXPECT_GE(d, dense - 0.01) << trial;  // the grid's spacing bounds its error
+  }
+}
+
+TEST(LinkGeometry, CapsuleHoldsTheShapeAndBoundsItsDistanceFromBelow) {
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto hull = [&] {
+    CollisionShape s;
+    s.type = ShapeType::kConvexHull;
+    const Eigen::Vector3d scale(0.15, 0.03, 0.04);  // an elongated link
+    for (int k = 0; k < 40; ++k) s.vertices_m.push_back(Eigen::Vector3d(u(rng), u(rng), u(rng)).cwiseProduct(scale));
+    s.pose = Pose{Eigen::AngleAxisd(u(rng) * M_PI, Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized())
+                      .toRotationMatrix(),
+                  Eigen::Vector3d(u(rng), u(rng), u(rng)) * 0.05};
+    return s;
+  };
+  auto random_pose = [&] {
+    return Pose{Eigen::AngleAxisd(u(rng) * M_PI, Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix(),
+                Eigen::Vector3d(u(rng), u(rng), u(rng)) * 0.3};
+  };
+  for (int trial = 0; trial < 100; ++trial) {
+    const CollisionShape a = hull(), b = hull();
+    const Capsule ca = bounding_capsule_of(a), cb = bounding_capsule_of(b);
+    for (const auto& v : a.vertices_m)
+      EXPECT_LE(segment_distance(a.pose.apply(v), a.pose.apply(v), ca.a_m, ca.b_m), ca.radius_m + 1e-12);
+    // Tighter than the bounding sphere for an elongated shape.
+    EXPECT_LT(ca.radius_m, bounding_sphere_of({a}).second);
+    const auto sa = make_bullet_shape(a), sb = make_bullet_shape(b);
+    const Pose pa = random_pose(), pb = random_pose();
+    const double exact = pair_distance(*sa, pa * a.pose, nullptr, *sb, pb * b.pose, nullptr).distance_m;
+    EXPECT_LE(capsule_bound(ca, pa, cb, pb), std::max(exact, 0.0)) << trial;
+  }
+  // A cylinder's capsule is its axis and radius; a sphere's is its centre.
+  CollisionShape cylinder;
+  cylinder.type = ShapeType::kCylinder;
+  cylinder.radius_m = 0.02;
+  cylinder.length_m = 0.3;
+  const Capsule cc = bounding_capsule_of(cylinder);
+  EXPECT_EQ(cc.radius_m, 0.02);
+  EXPECT_NEAR((cc.b_m - cc.a_m).norm(), 0.3, 1e-15);
+}
+
+// Culling against any threshold: a pair whose distance is below it comes
+// out exactly (bitwise), any other with a lower bound at or above it.
+TEST(LinkGeometry, CullingIsExactBelowTheThresholdAndALowerBoundAbove) {
+  const RobotModel model = two_arms();
+  SimWorld world(model);
+  world.add_box("wall", Pose{Eigen::Matrix3d::Identity(), {0.2, -0.5, 0.0}}, {0.5, 0.05, 0.5});
+  world.add_sphere("ball", {0.5, 0.1, 0.05}, 0.1);
+  world.add_plane("floor", {0, 0, 1}, -0.03);
+  for (int b = 0; b < 4; ++b) world.add_link_check(b);
+  world.add_self_pair(kLeftFore, 2);
+  world.add_self_pair(kLeftFore, 3);
+  world.add_self_pair(0, 3);
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> angle(-2.5, 2.5), threshold(-0.05, 0.6);
+  Eigen::MatrixXd exact(4, 3), culled(4, 3), skip(4, 3);
+  Eigen::VectorXd self_exact(3), self_culled(3), self_skip(3);
+  for (int trial = 0; trial < 300; ++trial) {
+    world.reset(q4(angle(rng), angle(rng), angle(rng), angle(rng)), Eigen::VectorXd::Zero(4));
+    for (int l = 0; l < 4; ++l)
+      for (int o = 0; o < 3; ++o) skip(l, o) = threshold(rng);
+    for (int p = 0; p < 3; ++p) self_skip(p) = threshold(rng);
+    world.link_distances(exact);
+    world.link_distances(culled, &skip);
+    world.self_distances(self_exact);
+    world.self_distances(self_culled, &self_skip);
+    for (int l = 0; l < 4; ++l)
+      for (int o = 0; o < 3; ++o) {
+        if (exact(l, o) < skip(l, o)) EXPECT_EQ(culled(l, o), exact(l, o)) << trial << " " << l << " " << o;
+        else EXPECT_TRUE(culled(l, o) >= skip(l, o) && culled(l, o) <= exact(l, o)) << trial << " " << l << " " << o;
+      }
+    for (int p = 0; p < 3; ++p) {
+      if (self_exact(p) < self_skip(p)) EXPECT_EQ(self_culled(p), self_exact(p)) << trial << " " << p;
+      else EXPECT_TRUE(self_culled(p) >= self_skip(p) && self_culled(p) <= self_exact(p)) << trial << " " << p;
+    }
+  }
+}
+
 TEST(LinkGeometry, BodiesWithoutShapesAreRefused) {
   const RobotModel model = load_urdf(test::lwr_urdf(), LoadOptions{});
   LoadOptions bare;

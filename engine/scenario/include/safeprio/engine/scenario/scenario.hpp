@@ -20,6 +20,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -116,11 +117,14 @@ struct ConstraintSpec {
   std::map<std::string, double> link_clearance_m;
   /// Self-collision: shapes of every pair of moving bodies except parent and
   /// child, pairs closer than self_clearance_m at q0, and `self_exclude`.
-  bool self_collision = false;
+  /// Unset (not given): ScenarioModel turns it on where links are
+  /// constrained on a robot whose tree branches into two or more arms
+  /// (docs/GEOMETRY.md), off otherwise; its scenario() holds the outcome.
+  std::optional<bool> self_collision;
   double self_clearance_m = 0.005;
   std::vector<std::pair<std::string, std::string>> self_exclude;  ///< link names
   bool has_links() const { return all_links || !links.empty(); }
-  bool has_geometry() const { return has_links() || self_collision; }
+  bool has_geometry() const { return has_links() || self_collision.value_or(false); }
 };
 
 enum class FitnessTermType { kTracking, kEffort };

@@ -66,6 +66,28 @@ DistanceResult pair_distance(const btConvexShape& a, const Pose& pose_a, const P
 DistanceResult shapes_distance(const std::vector<CollisionShape>& a, const Pose& pose_a,
                                const std::vector<CollisionShape>& b, const Pose& pose_b);
 
+/// A capsule (the points within `radius_m` of the segment a–b) that holds a
+/// collision shape, in the body frame: the segment runs along the shape
+/// points' principal axis between their extreme projections, the radius is
+/// their largest distance from that axis (for a sphere a = b, for a cylinder
+/// its axis). Tighter than a sphere around an elongated link, and its
+/// distance to another capsule is a closed form: a cheap lower bound of the
+/// shapes' distance for culling (docs/GEOMETRY.md).
+struct Capsule {
+  Eigen::Vector3d a_m = Eigen::Vector3d::Zero(), b_m = Eigen::Vector3d::Zero();
+  double radius_m = 0.0;
+};
+Capsule bounding_capsule_of(const CollisionShape& shape);
+
+/// The distance between the segments p0–p1 and q0–q1 (either may be a point).
+double segment_distance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, const Eigen::Vector3d& q0,
+                        const Eigen::Vector3d& q1);
+
+/// A lower bound of the distance between two capsules placed in the world
+/// (segment distance − both radii), minus a margin (1e-9 m + 1e-6 of the
+/// value) that keeps it below the GJK figure of the shapes they hold.
+double capsule_bound(const Capsule& a, const Pose& pose_a, const Capsule& b, const Pose& pose_b);
+
 /// The smallest sphere centred at the midpoint of the shapes' bounding box
 /// that holds them all (body frame): {centre, radius}; radius −1 when empty.
 std::pair<Eigen::Vector3d, double> bounding_sphere_of(const std::vector<CollisionShape>& shapes);

@@ -208,11 +208,13 @@ class SimWorld final : public control::InverseDynamics {
   bool center_of_mass_ = false;
   std::vector<CheckPoint> check_points_;
   std::vector<BoundingSphere> spheres_;  // index 0: the base, i + 1: body i
+  std::vector<std::vector<Capsule>> capsules_;  // per shape, as BulletWorld::body_shapes
   std::vector<int> link_checks_;
   std::vector<std::pair<int, int>> self_pairs_;
   long measured_pairs_ = 0, culled_pairs_ = 0;
   Pose body_pose(int body) const;  // needs ensure_kinematics() first
   double sphere_bound(int body, const Obstacle& obstacle) const;
+  double capsule_obstacle_bound(const Capsule& capsule, const Pose& pose, const Obstacle& obstacle) const;
 };
 
 }  // namespace safeprio::engine
