@@ -1,9 +1,12 @@
 // `safeprio validate SCENARIO --result RESULT.json --samples N`: re-evaluates a
 // stored solution on N fresh perturbations of the scenario's robustness
 // section (engine/experiment/validation.hpp) and writes DIR/validation.json
-// and DIR/validation.png (docs/ROBUSTNESS.md). Exit 1 when the safe fraction
-// is below --threshold, 2 on bad input, 74 when a file cannot be written.
+// and DIR/validation.png (docs/ROBUSTNESS.md), with the whole-geometry audit
+// of the nominal rollout (docs/GEOMETRY.md) under "audit". Exit 1 when the
+// safe fraction is below --threshold or the nominal geometry touches an
+// obstacle, 2 on bad input, 74 when a file cannot be written.
 #include "assets.hpp"
+#include "audit_file.hpp"
 #include "command.hpp"
 #include "options.hpp"
 #include "safeprio/engine/experiment/validation.hpp"
@@ -46,6 +49,17 @@ int run_validate(const ValidateOptions& o) {
   json["scenario_file"] = s.source_file;
   json["result"] = o.result;
   json["threshold"] = o.threshold;
+  // The whole geometry of the nominal rollout, whatever the scenario
+  // constrains: perturbed samples are judged by the scenario's constraints,
+  // the nominal motion also by every link's shapes.
+  std::optional<nlohmann::json> audit;
+  try {
+    audit = audit_document(s, {{"best", std::vector<double>(params.data(), params.data() + params.size())}}, o.result);
+    json["audit"] = (*audit)["audits"][0];
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "audit: not run (the robot's collision geometry did not load): " << e.what() << "\n";
+  }
+  const bool touches = audit && (*audit)["touching"].get<int>() > 0;
   const std::filesystem::path dir(o.out);
   std::error_code error;
   std::filesystem::create_directories(dir, error);
@@ -71,10 +85,18 @@ int run_validate(const ValidateOptions& o) {
             << "fitness: nominal " << summary.nominal_fitness << (summary.nominal_safe ? " (safe)" : " (unsafe)")
             << ", perturbed median " << f["median"] << ", q05 " << f["q05"] << ", min " << f["min"] << "\n"
             << "worst constraint: " << json["worst_constraint"].get<std::string>() << "\n"
+            << (!audit     ? std::string("geometry: not audited\n")
+                : touches ? "UNSAFE GEOMETRY: the nominal rollout touches an obstacle (" +
+                                json["audit"]["summary"].get<std::string>() + ")\n"
+                          : "geometry: clear (nominal rollout, every link)\n")
             << "wrote " << (dir / "validation.json").string() << ", " << (dir / "validation.png").string() << "\n";
   if (summary.safe_fraction() < o.threshold) {
     std::cerr << "validate: safe fraction " << summary.safe_fraction() << " is below the threshold " << o.threshold
               << "\n";
+    return kCheckFailed;
+  }
+  if (touches) {
+    std::cerr << "validate: the nominal rollout's geometry touches an obstacle (audit in validation.json)\n";
     return kCheckFailed;
   }
   return kSuccess;

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -18,12 +19,7 @@ namespace fs = std::filesystem;
 using safeprio::test::CommandRun;
 CommandRun run_cli(const std::string& args) { return safeprio::test::run_safeprio(args); }
 
-fs::path test_dir(const std::string& name) {
-  const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test-output" / "cli" / "validate" / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path test_dir(const std::string& name) { return safeprio::test::cli_test_dir("validate", name); }
 
 fs::path write_scenario(const fs::path& dir, const std::string& file, const std::string& text) {
   return testing::write_scenario_file(dir / file, text);
@@ -58,6 +54,9 @@ TEST(ValidateCli, WritesTheSummaryAndFigureAndGatesOnTheThreshold) {
     int safe = 0;
     for (const auto& s : j["per_sample"]) safe += s["safe"].get<bool>() ? 1 : 0;
     EXPECT_EQ(j["safe"], safe);
+    // The nominal rollout's whole geometry: the KUKA stays 4 cm from the wall.
+    EXPECT_EQ(j["audit"]["touches"], false) << j["audit"].dump();
+    EXPECT_NE(r.output.find("geometry: clear"), std::string::npos) << r.output;
     EXPECT_DOUBLE_EQ(j["safe_fraction"].get<double>(), safe / 12.0);
     j.erase("result");
     summaries.push_back(j);
@@ -86,6 +85,28 @@ TEST(ValidateCli, WritesTheSummaryAndFigureAndGatesOnTheThreshold) {
                   .exit_code,
               0);
   }
+}
+
+// The stored E1 best is safe at the paper's check points, but its right
+// hand enters the wall by 3 mm at t = 2.8 s (docs/GEOMETRY.md): validate
+// says so and exits 1, whatever the perturbed samples give.
+TEST(ValidateCli, ANominalRolloutWhoseGeometryTouchesFails) {
+  const fs::path dir = test_dir("touch");
+  // The bundled scenario, the whole 20 s (the priority profile's RBF
+  // centres scale with the duration).
+  const std::string scenario = "icub_e1_robust";
+  const nlohmann::json baseline = read_json(SAFEPRIO_SOURCE_DIR "/assets/baselines/icub_e1.json");
+  const fs::path result = dir / "result.json";
+  std::ofstream(result) << nlohmann::json{{"best_params", baseline["solution"]["params"]}}.dump();
+  const CommandRun r = run_cli("validate " + scenario + " --result " + result.string() +
+                               " --samples 2 --out " + (dir / "validation").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("UNSAFE GEOMETRY"), std::string::npos) << r.output;
+  const nlohmann::json j = read_json(dir / "validation" / "validation.json");
+  EXPECT_EQ(j["audit"]["touches"], true);
+  double closest = 1.0;
+  for (const auto& pair : j["audit"]["obstacles"]) closest = std::min(closest, pair["distance_m"].get<double>());
+  EXPECT_LT(closest, 0.0) << j["audit"].dump();
 }
 
 TEST(ValidateCli, BadInputExitsTwoAndAnUnwritableOutputSeventyFour) {

@@ -64,4 +64,14 @@ inline SplitRun run_split(const std::string& command, const std::filesystem::pat
 inline CommandRun run_safeprio(const std::string& args) { return run_command(std::string(SAFEPRIO_EXE) + " " + args); }
 #endif
 
+#ifdef SAFEPRIO_BINARY_DIR
+/// An empty folder build/test-output/cli/COMMAND/NAME for one CLI test.
+inline std::filesystem::path cli_test_dir(const std::string& command, const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::path(SAFEPRIO_BINARY_DIR) / "test-output" / "cli" / command / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+#endif
+
 }  // namespace safeprio::test
