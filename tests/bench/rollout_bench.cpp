@@ -66,6 +66,12 @@ void BM_RolloutAllTasksRb2(benchmark::State& state) { full_rollout(state, "rb2",
 BENCHMARK(BM_RolloutStartRb2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RolloutAllTasksRb2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// A function of its own, so that a profiler's inclusive count of it is the
+// bare steps' cost (valgrind --tool=callgrind).
+[[gnu::noinline]] void bare_bullet_steps(engine::SimWorld& world, const Eigen::VectorXd& hold, int steps) {
+  for (int k = 0; k < steps; ++k) world.step(hold);
+}
+
 // Per iteration: one full 20 s RB1 rollout at the scenario's start (what
 // BM_RolloutStartRb1 times), then as many bare Bullet steps of the same world
 // from the same start, holding the start's gravity-compensation torque (the
@@ -91,7 +97,7 @@ void BM_Rb1RolloutVsBareBulletStep(benchmark::State& state) {
     control_steps += r.steps;
     world.reset(model->scenario().q0, model->scenario().qd0);
     t0 = Clock::now();
-    for (int k = 0; k < r.steps; ++k) world.step(hold);
+    bare_bullet_steps(world, hold, r.steps);
     benchmark::ClobberMemory();
     bare_s += std::chrono::duration<double>(Clock::now() - t0).count();
     bare_steps += r.steps;

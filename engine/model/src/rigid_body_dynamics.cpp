@@ -34,7 +34,7 @@ SAFEPRIO_KERNEL void newton_euler(const RobotModel& model, DynamicsWorkspace& ws
                                   const Eigen::VectorXd* qdd, Eigen::VectorXd& tau) {
   const int n = model.dof();
   auto& bodies = ws.bodies;
-  BodyState base;  // the fixed base: at rest, at its pose (all accelerations zero)
+  BodyState& base = ws.base;  // the fixed base: at rest, at its pose (all accelerations zero)
   base.origin_m = model.base_pose().translation_m;
   for (int i = 0; i < n; ++i) {
     BodyState& s = bodies[static_cast<std::size_t>(i)];
@@ -113,7 +113,7 @@ SAFEPRIO_KERNEL void forward_kinematics(const RobotModel& model, DynamicsWorkspa
   ws.qd = qd;
   ws.base_pose = model.base_pose();
   // The fixed base as the parent of the root bodies: at rest, at its pose.
-  BodyState base;
+  BodyState& base = ws.base;
   base.rotation = model.base_pose().rotation;
   base.origin_m = model.base_pose().translation_m;
   const int n = model.dof();

@@ -58,6 +58,10 @@ struct DynamicsWorkspace {
   std::vector<double> sin_q, cos_q;  ///< forward_kinematics' scratch
   Eigen::VectorXd q, qd;  ///< the state forward_kinematics last saw
   Pose base_pose;         ///< the model's base pose forward_kinematics last saw
+  /// The fixed base as the root bodies' parent: at rest (its velocities and
+  /// accelerations stay zero), at the pose the recursions set. Kept here so
+  /// that no step builds it.
+  BodyState base;
 };
 
 /// Poses, velocities and velocity-product accelerations of every body.
