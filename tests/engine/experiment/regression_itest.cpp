@@ -132,9 +132,10 @@ TEST(RegressCli, BundledBaselinesReplayOnThisBuild) {
   const std::string dir = SAFEPRIO_SOURCE_DIR "/assets/baselines/";
   const fs::path out = fresh_dir("cli_bundled");
   const CommandRun r = run_safeprio("regress " + dir + "rb1.json " + dir + "rb1_start.json " + dir + "rb2.json " + dir +
-                                    "rb2_start.json --replay-only --out " + out.string());
+                                    "rb2_start.json " + dir + "icub_e1_geometry.json " + dir +
+                                    "icub_e2_geometry.json --replay-only --out " + out.string());
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_TRUE(contains(r.output, "4 checks: 4 passed, 0 failed")) << r.output;
+  EXPECT_TRUE(contains(r.output, "6 checks: 6 passed, 0 failed")) << r.output;
   EXPECT_EQ(read_json(out / "regression.json")["passed"], true);
 }
 
