@@ -51,17 +51,32 @@ struct SafeParams {
   int lambda = 0;                ///< candidates per generation ["lambda"]
   double sigma0 = 1.0;           ///< initial σ in units of initial_step ["sigma0"]
   long window = 0;               ///< most recent points the GPs see, default 10·n ["window"]
-  double initial_radius = 0.1;   ///< radius while no constraint has shown a slope ["initial_radius"]
+  double initial_radius = 0.1;   ///< radius while no constraint has shown a slope, safe-trust 0.01 ["initial_radius"]
   double max_radius = 0.0;       ///< cap on every radius, default √n ["max_radius"]
   double trust_growth = 2.0;     ///< safe-trust: trust radius × this after a safe generation ["trust_growth"]
   double trust_shrink = 0.5;     ///< safe-trust: × this after an unsafe one ["trust_shrink"]
-  double ucb_beta = 3.0;         ///< safe-trust: GP upper confidence bound μ + β s ["ucb_beta"]
+  double unsafe_probability = 0.01;  ///< safe-trust: δ, the GP's chance of an unsafe evaluation in a run ["unsafe_probability"]
+  double ucb_beta = 0.0;  ///< safe-trust: β of the bound μ + β κ s, default Φ⁻¹(1 − δ / (max_evaluations · m)) ["ucb_beta"]
   std::vector<Eigen::VectorXd> seeds;  ///< known-safe points besides x0 ["safe_seeds"]
 };
 
+/// The upper-tail quantile of the standard normal: β with 1 − Φ(β) = tail,
+/// tail in (0, 1/2], by bisection on erfc(β/√2)/2 = tail (to round-off;
+/// called once per run; the tail is passed as such so that a tiny one does
+/// not round away in 1 − tail).
+double normal_upper_quantile(double tail) {
+  double lo = 0.0, hi = 40.0;
+  for (int i = 0; i < 200 && hi - lo > 1e-14; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    if (0.5 * std::erfc(mid / std::sqrt(2.0)) > tail) lo = mid;
+    else hi = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
 SafeParams safe_params(const OptimizerSettings& s, const std::string& method, bool trust) {
   std::vector<std::string> known = {"lambda", "sigma0", "window", "initial_radius", "max_radius"};
-  if (trust) known.insert(known.end(), {"trust_growth", "trust_shrink", "ucb_beta"});
+  if (trust) known.insert(known.end(), {"trust_growth", "trust_shrink", "unsafe_probability", "ucb_beta"});
   json numbers = s.options;  // every key but the list of seeds is a number
   if (numbers.is_object()) numbers.erase("safe_seeds");
   const detail::Options o(numbers, method, known);
@@ -73,11 +88,15 @@ SafeParams safe_params(const OptimizerSettings& s, const std::string& method, bo
   p.lambda = static_cast<int>(o.integer("lambda", lambda_default));
   p.sigma0 = o.number("sigma0", p.sigma0);
   p.window = o.integer("window", 10L * n);
-  p.initial_radius = o.number("initial_radius", p.initial_radius);
+  p.initial_radius = o.number("initial_radius", trust ? 0.01 : p.initial_radius);
   p.max_radius = o.number("max_radius", std::sqrt(static_cast<double>(n)));
   p.trust_growth = o.number("trust_growth", p.trust_growth);
   p.trust_shrink = o.number("trust_shrink", p.trust_shrink);
-  p.ucb_beta = o.number("ucb_beta", p.ucb_beta);
+  p.unsafe_probability = o.number("unsafe_probability", p.unsafe_probability);
+  if (!(p.unsafe_probability > 0.0 && p.unsafe_probability < 1.0))
+    throw std::invalid_argument(method + " options: 'unsafe_probability' must lie in (0, 1)");
+  p.ucb_beta = o.number("ucb_beta", normal_upper_quantile(p.unsafe_probability / (static_cast<double>(std::max(1L, s.max_evaluations)) *
+                                                              std::max(1, s.constraint_count))));
   auto fail = [&](const std::string& what) { throw std::invalid_argument(method + " options: " + what); };
   auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
   if (p.lambda < 2 || p.lambda > 10000) fail("'lambda' must be an integer in [2, 10000]");
@@ -123,7 +142,10 @@ struct SafetyModel {
   Eigen::VectorXd lipschitz;  ///< per constraint; 0: no slope seen (ignored)
   std::vector<SafeBall> balls;
   double mean_radius = 0.0;
+  std::vector<std::shared_ptr<const GpCorrelation>> correlations;  ///< one per length scale, shared by the GPs
   std::vector<GaussianProcess> gps;  ///< one per constraint with a slope
+  std::vector<int> gp_correlation;   ///< GP → its entry of `correlations`
+  std::vector<double> gp_inflation;  ///< GP → κ >= 1, its leave-one-out calibration of s (safe-trust)
   std::vector<int> gp_of;            ///< constraint j → its GP, −1: none (constant so far)
 };
 
@@ -273,6 +295,9 @@ class SafeSearch : public Optimizer {
   virtual void set_own_state(const json& state) = 0;
   /// The Lipschitz estimate also bounds itself below by observed slopes.
   virtual bool empirical_slopes() const { return false; }
+  /// GP prior mean and signal variance by maximum likelihood (else the data's
+  /// mean and variance, the baseline's choice).
+  virtual bool maximum_likelihood_gp() const { return false; }
   /// Cap on the radius of every ball in u-units.
   virtual double radius_cap() const { return p_.max_radius; }
 
@@ -303,8 +328,10 @@ class SafeSearch : public Optimizer {
     rng.fill_normal(z);
     return z;
   }
-  /// Fills candidates_ with screened x = mirror(center + T z_k), k < count.
-  void propose_around(const Eigen::VectorXd& center, const Eigen::MatrixXd& t, int count);
+  /// Fills candidates_ with screened x = mirror(center + T z_k), k < count;
+  /// the safety model's coordinates are u = M⁻¹ (x − center).
+  void propose_around(const Eigen::VectorXd& center, const Eigen::MatrixXd& t, const Eigen::MatrixXd& model_t,
+                      int count);
 
   const OptimizerSettings settings_;
   const std::string name_;
@@ -350,6 +377,17 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
   model.lipschitz = Eigen::VectorXd::Zero(m());
   model.gp_of.assign(static_cast<std::size_t>(m()), -1);
   const double root_n = std::sqrt(static_cast<double>(n()));
+  // Length scales (u-units) tried by marginal likelihood; the correlation
+  // matrix depends on the points only, so one factorization per length
+  // scale serves every constraint.
+  if (count >= 2)
+    for (const double factor : {0.5, 1.0, 2.0}) {
+      try {
+        model.correlations.push_back(std::make_shared<const GpCorrelation>(u, factor * root_n, 1e-8));
+      } catch (const std::invalid_argument&) {
+      }
+    }
+  std::vector<Eigen::VectorXd> inverse_diagonals(model.correlations.size());
   Eigen::VectorXd y(count);
   GaussianProcess gp, candidate;
   for (int j = 0; j < m(); ++j) {
@@ -358,16 +396,20 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
     const double mean = y.mean();
     const double variance = (y.array() - mean).square().mean();
     if (!(variance > 1e-24 * (1.0 + mean * mean))) continue;  // no slope seen
-    // Length scale by marginal likelihood over a fixed grid (in u-units).
     double best_ll = -std::numeric_limits<double>::infinity();
-    for (const double factor : {0.5, 1.0, 2.0}) {
+    int best_correlation = -1;
+    for (std::size_t c = 0; c < model.correlations.size(); ++c) {
       try {
-        candidate.fit(u, y, {variance, factor * root_n, 1e-8 * variance, mean});
+        if (maximum_likelihood_gp())
+          candidate.fit_max_likelihood(model.correlations[c], y);
+        else
+          candidate.fit(model.correlations[c], y, variance, mean);
       } catch (const std::invalid_argument&) {
         continue;
       }
       if (candidate.log_marginal_likelihood() > best_ll) {
         best_ll = candidate.log_marginal_likelihood();
+        best_correlation = static_cast<int>(c);
         gp = candidate;
       }
     }
@@ -391,6 +433,18 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
     model.lipschitz[j] = l;
     model.gp_of[static_cast<std::size_t>(j)] = static_cast<int>(model.gps.size());
     model.gps.push_back(gp);
+    model.gp_correlation.push_back(best_correlation);
+    double inflation = 1.0;
+    if (maximum_likelihood_gp()) {
+      // Leave-one-out coverage: the bound μ + β κ s must have covered every
+      // data point predicted from the others, κ = max(1, max_i |z_i| / β)
+      // with z_i the standardized LOO residuals.
+      auto& diagonal = inverse_diagonals[static_cast<std::size_t>(best_correlation)];
+      if (diagonal.size() == 0) diagonal = model.correlations[static_cast<std::size_t>(best_correlation)]->inverse_diagonal();
+      const Eigen::VectorXd z = gp.loo_standardized_residuals(diagonal);
+      if (p_.ucb_beta > 0.0) inflation = std::max(1.0, z.cwiseAbs().maxCoeff() / p_.ucb_beta);
+    }
+    model.gp_inflation.push_back(inflation);
   }
   const double cap = radius_cap();
   const bool any_slope = (model.lipschitz.array() > 0.0).any();
@@ -415,14 +469,15 @@ Eigen::VectorXd SafeSearch::screen(const SafetyModel& model, const Eigen::Vector
   return from_u(model, v);  // a convex combination of two points of the box, up to round-off
 }
 
-void SafeSearch::propose_around(const Eigen::VectorXd& center, const Eigen::MatrixXd& t, int count) {
+void SafeSearch::propose_around(const Eigen::VectorXd& center, const Eigen::MatrixXd& t,
+                                const Eigen::MatrixXd& model_t, int count) {
   std::vector<Eigen::VectorXd> raw, probes;
-  const Eigen::MatrixXd t_inv = t.inverse();
+  const Eigen::MatrixXd t_inv = model_t.inverse();
   for (int k = 0; k < count; ++k) {
     raw.push_back(mirrored_into_box(center + t * draw(k), settings_.bounds));
     probes.push_back(t_inv * (raw.back() - center));
   }
-  const SafetyModel model = safety_model(center, t, probes);
+  const SafetyModel model = safety_model(center, model_t, probes);
   last_lipschitz_ = model.lipschitz.size() ? model.lipschitz.maxCoeff() : 0.0;
   last_radius_ = model.mean_radius;
   last_projected_ = 0;
@@ -475,7 +530,8 @@ class SafeCmaes final : public SafeSearch {
     Eigen::MatrixXd b;
     Eigen::VectorXd d;
     eigen(b, d);
-    propose_around(mean_, transform(b, d), count);
+    const Eigen::MatrixXd t = transform(b, d);
+    propose_around(mean_, t, t, count);
   }
 
   void update(std::size_t first) override {
@@ -570,17 +626,16 @@ class SafeTrust final : public SafeSearch {
 
  private:
   Eigen::VectorXd best_safe_or_start() const { return archive_.empty() ? settings_.x0 : best_safe().x; }
-  Eigen::MatrixXd transform() const {
-    const Eigen::MatrixXd a = c_.llt().matrixL();
-    return sigma_ * scale_.asDiagonal() * a;
-  }
   bool empirical_slopes() const override { return true; }
+  bool maximum_likelihood_gp() const override { return true; }
   double radius_cap() const override { return std::min(trust_, p_.max_radius); }
 
   /// SafeOpt's test: every constraint's upper confidence bound μ + β s <= 0
   /// (one without a GP, constant so far, by its value at the best point).
   bool ucb_safe(const SafetyModel& model, const Eigen::VectorXd& u) const {
     const Point& best = best_safe();
+    std::vector<Eigen::VectorXd> r(model.correlations.size());
+    std::vector<double> explained(model.correlations.size(), -1.0);
     for (int j = 0; j < m(); ++j) {
       const int k = model.gp_of[static_cast<std::size_t>(j)];
       if (k < 0) {
@@ -588,15 +643,24 @@ class SafeTrust final : public SafeSearch {
         continue;
       }
       const GaussianProcess& gp = model.gps[static_cast<std::size_t>(k)];
-      if (!(gp.mean(u) + p_.ucb_beta * std::sqrt(gp.variance(u)) <= 0.0)) return false;
+      const auto c = static_cast<std::size_t>(model.gp_correlation[static_cast<std::size_t>(k)]);
+      if (explained[c] < 0.0) {
+        r[c] = model.correlations[c]->column(u);
+        explained[c] = model.correlations[c]->explained(r[c]);
+      }
+      const double spread = model.gp_inflation[static_cast<std::size_t>(k)] * std::sqrt(gp.variance_of(explained[c]));
+      if (!(gp.mean_of(r[c]) + p_.ucb_beta * spread <= 0.0)) return false;
     }
     return true;
   }
 
   // The trust region (distance <= trust_ from the nearest safe point, in
-  // u-units), inside it the point itself when a Lipschitz ball or the GP's
-  // upper confidence bound certifies it, else the farthest certified point
-  // on the segment from its ball projection towards it (bisection).
+  // u-units), inside it the point itself when a Lipschitz ball certifies it,
+  // else the farthest point of the segment from its ball projection towards
+  // it up to which the GP's upper confidence bound certifies the whole
+  // segment (checked at kSegmentChecks equally spaced points, the last
+  // interval refined by bisection): the certified region grows connected
+  // from the balls and never jumps over a point the GP bound rejects.
   Eigen::VectorXd screen(const SafetyModel& model, const Eigen::VectorXd& x, bool& projected) const override {
     Eigen::VectorXd u = model.t_inv * (x - model.center);
     std::vector<SafeBall> trust_balls = model.balls;
@@ -605,10 +669,22 @@ class SafeTrust final : public SafeSearch {
     projected = in_trust != u;
     u = in_trust;
     const Eigen::VectorXd certain = project_into_balls(u, model.balls);
-    if (certain == u || ucb_safe(model, u)) return projected ? from_u(model, u) : x;
+    if (certain == u) return projected ? from_u(model, u) : x;
+    constexpr int kSegmentChecks = 8, kBisections = 5;
+    double lo = 0.0, hi = 1.0;  // certain + t (u − certain): [0, lo] certified
+    bool whole = true;
+    for (int k = 1; k <= kSegmentChecks; ++k) {
+      const double t = static_cast<double>(k) / kSegmentChecks;
+      if (!ucb_safe(model, certain + t * (u - certain))) {
+        hi = t;
+        whole = false;
+        break;
+      }
+      lo = t;
+    }
+    if (whole) return projected ? from_u(model, u) : x;
     projected = true;
-    double lo = 0.0, hi = 1.0;  // certain + t (u − certain): t = lo certified
-    for (int step = 0; step < 8; ++step) {
+    for (int step = 0; step < kBisections; ++step) {
       const double mid = 0.5 * (lo + hi);
       if (ucb_safe(model, certain + mid * (u - certain))) lo = mid;
       else hi = mid;
@@ -618,7 +694,16 @@ class SafeTrust final : public SafeSearch {
 
   void start() override {}
 
-  void propose(int count) override { propose_around(best_safe().x, transform(), count); }
+  // The samples are drawn with T = σ S A (S = diag(initial_step), A Aᵀ = C);
+  // the safety model lives in the coordinates of the shape alone,
+  // M = S A / det(A)^{1/n}: σ, which the success rule drives up while the
+  // screen shortens the steps, must not rescale the balls, the trust radius
+  // or the GPs' length scales.
+  void propose(int count) override {
+    const Eigen::MatrixXd a = c_.llt().matrixL();
+    const double volume = std::exp(a.diagonal().array().log().sum() / n());
+    propose_around(best_safe().x, sigma_ * scale_.asDiagonal() * a, scale_.asDiagonal() * a / volume, count);
+  }
 
   void update(std::size_t first) override {
     // The parent of this generation: the best safe point before it.
@@ -648,6 +733,9 @@ class SafeTrust final : public SafeSearch {
       c_ = 0.5 * (c_ + c_.transpose()).eval();
     }
     sigma_ *= std::exp((p_succ_ - p_target_) / (d_ * (1.0 - p_target_)));
+    // A sample's length is about σ √n in the model's units; beyond twice the
+    // largest trust radius every sample would be cut back, so σ stops there.
+    sigma_ = std::min(sigma_, 2.0 * p_.max_radius / std::sqrt(static_cast<double>(n())));
     trust_ = last_unsafe_ > 0 ? std::max(1e-6, trust_ * p_.trust_shrink) : std::min(p_.max_radius, trust_ * p_.trust_growth);
     ++generation_;
   }

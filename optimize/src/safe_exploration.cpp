@@ -7,57 +7,104 @@
 
 namespace safeprio::optimize {
 
+GpCorrelation::GpCorrelation(const Eigen::MatrixXd& points, double length_scale, double noise_ratio)
+    : points_(points), length_scale_(length_scale), noise_ratio_(noise_ratio) {
+  if (points.rows() == 0) throw std::invalid_argument("GaussianProcess::fit: no point");
+  if (!(length_scale > 0.0 && std::isfinite(length_scale)) || !(noise_ratio >= 0.0 && std::isfinite(noise_ratio)))
+    throw std::invalid_argument("GaussianProcess::fit: hyperparameters must be finite, variance and length scale > 0");
+  const Eigen::Index n = points.rows();
+  Eigen::MatrixXd r(n, n);
+  const double inv = 0.5 / (length_scale * length_scale);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    r(i, i) = 1.0 + noise_ratio;
+    for (Eigen::Index j = 0; j < i; ++j) r(i, j) = r(j, i) = std::exp(-(points.row(i) - points.row(j)).squaredNorm() * inv);
+  }
+  llt_.compute(r);
+  if (llt_.info() != Eigen::Success)
+    throw std::invalid_argument("GaussianProcess::fit: the kernel matrix is not positive definite");
+  const Eigen::MatrixXd l = llt_.matrixL();
+  half_log_det_ = l.diagonal().array().log().sum();
+}
+
+Eigen::VectorXd GpCorrelation::column(const Eigen::VectorXd& x) const {
+  Eigen::VectorXd r(points_.rows());
+  const double inv = 0.5 / (length_scale_ * length_scale_);
+  for (Eigen::Index i = 0; i < points_.rows(); ++i) r[i] = std::exp(-(points_.row(i).transpose() - x).squaredNorm() * inv);
+  return r;
+}
+
+double GpCorrelation::explained(const Eigen::VectorXd& r) const {
+  // rᵀ R̃⁻¹ r = ‖L⁻¹ r‖² with R̃ = L Lᵀ.
+  return llt_.matrixL().solve(r).squaredNorm();
+}
+
+Eigen::VectorXd GpCorrelation::inverse_diagonal() const {
+  // R̃⁻¹ = L⁻ᵀ L⁻¹: its diagonal is the column-wise squared norms of L⁻¹.
+  const Eigen::Index n = points_.rows();
+  const Eigen::MatrixXd l_inv = llt_.matrixL().solve(Eigen::MatrixXd::Identity(n, n));
+  return l_inv.colwise().squaredNorm().transpose();
+}
+
 void GaussianProcess::fit(const Eigen::MatrixXd& points, const Eigen::VectorXd& values, const GpHyperparameters& h) {
   if (points.rows() == 0) throw std::invalid_argument("GaussianProcess::fit: no point");
-  if (values.size() != points.rows())
-    throw std::invalid_argument("GaussianProcess::fit: " + std::to_string(points.rows()) + " points but " +
-                                std::to_string(values.size()) + " values");
   auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
   if (!positive(h.signal_variance) || !positive(h.length_scale) || !(h.noise_variance >= 0.0) ||
       !std::isfinite(h.noise_variance) || !std::isfinite(h.prior_mean))
     throw std::invalid_argument("GaussianProcess::fit: hyperparameters must be finite, variance and length scale > 0");
-  points_ = points;
-  hyper_ = h;
-  const Eigen::Index n = points.rows();
-  Eigen::MatrixXd k(n, n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    k(i, i) = h.signal_variance + h.noise_variance;
-    for (Eigen::Index j = 0; j < i; ++j) {
-      const double d2 = (points.row(i) - points.row(j)).squaredNorm();
-      k(i, j) = k(j, i) = h.signal_variance * std::exp(-0.5 * d2 / (h.length_scale * h.length_scale));
-    }
-  }
-  llt_.compute(k);
-  if (llt_.info() != Eigen::Success)
-    throw std::invalid_argument("GaussianProcess::fit: the kernel matrix is not positive definite");
-  const Eigen::VectorXd centred = values.array() - h.prior_mean;
-  alpha_ = llt_.solve(centred);
-  const Eigen::MatrixXd l = llt_.matrixL();
-  log_likelihood_ = -0.5 * centred.dot(alpha_) - l.diagonal().array().log().sum() -
-                    0.5 * static_cast<double>(n) * std::log(2.0 * std::numbers::pi);
+  fit(std::make_shared<const GpCorrelation>(points, h.length_scale, h.noise_variance / h.signal_variance), values,
+      h.signal_variance, h.prior_mean);
 }
 
-Eigen::VectorXd GaussianProcess::kernel_column(const Eigen::VectorXd& x) const {
-  Eigen::VectorXd k(points_.rows());
-  const double inv = 1.0 / (hyper_.length_scale * hyper_.length_scale);
-  for (Eigen::Index i = 0; i < points_.rows(); ++i)
-    k[i] = hyper_.signal_variance * std::exp(-0.5 * (points_.row(i).transpose() - x).squaredNorm() * inv);
-  return k;
+void GaussianProcess::fit(std::shared_ptr<const GpCorrelation> correlation, const Eigen::VectorXd& values,
+                          double signal_variance, double prior_mean) {
+  if (!(signal_variance > 0.0 && std::isfinite(signal_variance)) || !std::isfinite(prior_mean))
+    throw std::invalid_argument("GaussianProcess::fit: hyperparameters must be finite, variance and length scale > 0");
+  set(std::move(correlation), values, signal_variance, prior_mean);
 }
 
-double GaussianProcess::mean(const Eigen::VectorXd& x) const { return hyper_.prior_mean + kernel_column(x).dot(alpha_); }
+void GaussianProcess::fit_max_likelihood(std::shared_ptr<const GpCorrelation> correlation,
+                                         const Eigen::VectorXd& values) {
+  if (values.size() != correlation->points().rows())
+    throw std::invalid_argument("GaussianProcess::fit: " + std::to_string(correlation->points().rows()) +
+                                " points but " + std::to_string(values.size()) + " values");
+  const Eigen::VectorXd ones_solved = correlation->solve(Eigen::VectorXd::Ones(values.size()));
+  const double prior_mean = ones_solved.dot(values) / ones_solved.sum();
+  const Eigen::VectorXd centred = values.array() - prior_mean;
+  const double variance = centred.dot(correlation->solve(centred)) / static_cast<double>(values.size());
+  if (!(variance > 0.0 && std::isfinite(variance)))
+    throw std::invalid_argument("GaussianProcess::fit_max_likelihood: the values do not vary");
+  set(std::move(correlation), values, variance, prior_mean);
+}
 
-double GaussianProcess::variance(const Eigen::VectorXd& x) const {
-  const Eigen::VectorXd k = kernel_column(x);
-  return std::max(0.0, hyper_.signal_variance - k.dot(llt_.solve(k)));
+void GaussianProcess::set(std::shared_ptr<const GpCorrelation> correlation, const Eigen::VectorXd& values,
+                          double signal_variance, double prior_mean) {
+  const Eigen::Index n = correlation->points().rows();
+  if (values.size() != n)
+    throw std::invalid_argument("GaussianProcess::fit: " + std::to_string(n) + " points but " +
+                                std::to_string(values.size()) + " values");
+  correlation_ = std::move(correlation);
+  hyper_ = {signal_variance, correlation_->length_scale(), correlation_->noise_ratio() * signal_variance, prior_mean};
+  const Eigen::VectorXd centred = values.array() - prior_mean;
+  beta_ = correlation_->solve(centred);
+  // K = s² R̃: log p(y) = −(y − m)ᵀR̃⁻¹(y − m) / (2 s²) − ½ log det R̃ − (n/2) log s² − (n/2) log 2π.
+  const double nd = static_cast<double>(n);
+  log_likelihood_ = -0.5 * centred.dot(beta_) / signal_variance - correlation_->half_log_det() -
+                    0.5 * nd * std::log(signal_variance) - 0.5 * nd * std::log(2.0 * std::numbers::pi);
 }
 
 Eigen::VectorXd GaussianProcess::mean_gradient(const Eigen::VectorXd& x) const {
-  // ∂k(x, x_i)/∂x = k(x, x_i) (x_i − x) / ℓ².
-  const Eigen::VectorXd k = kernel_column(x);
+  // ∂r(x, x_i)/∂x = r(x, x_i) (x_i − x) / ℓ²; μ = m + rᵀβ.
+  const Eigen::VectorXd r = correlation_->column(x);
+  const Eigen::MatrixXd& points = correlation_->points();
   Eigen::VectorXd g = Eigen::VectorXd::Zero(x.size());
-  for (Eigen::Index i = 0; i < points_.rows(); ++i) g += (alpha_[i] * k[i]) * (points_.row(i).transpose() - x);
+  for (Eigen::Index i = 0; i < points.rows(); ++i) g += (beta_[i] * r[i]) * (points.row(i).transpose() - x);
   return g / (hyper_.length_scale * hyper_.length_scale);
+}
+
+Eigen::VectorXd GaussianProcess::loo_standardized_residuals(const Eigen::VectorXd& inverse_diagonal) const {
+  // K = s² R̃: residual_i = [K⁻¹(y − m)]_i / [K⁻¹]_ii = β_i / [R̃⁻¹]_ii, its
+  // variance 1 / [K⁻¹]_ii = s² / [R̃⁻¹]_ii; their ratio β_i / √(s² [R̃⁻¹]_ii).
+  return beta_.array() / (hyper_.signal_variance * inverse_diagonal.array()).sqrt();
 }
 
 double lipschitz_estimate(const GaussianProcess& gp, const std::vector<Eigen::VectorXd>& points) {

@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
+#include <numbers>
 #include <random>
 
 namespace safeprio::optimize {
@@ -71,6 +73,86 @@ TEST(SafeExploration, GpPosteriorMatchesAHandComputedThreePointCase) {
   p << 1.0;
   EXPECT_NEAR(gp.mean(p), 3.0, 1e-12);
   EXPECT_NEAR(gp.variance(p), 0.0, 1e-12);
+}
+
+// Maximum likelihood on the same three points: m̂ = 1ᵀK⁻¹y / 1ᵀK⁻¹1 and
+// ŝ² = (y − m̂)ᵀK⁻¹(y − m̂) / 3 with the hand inverse of the correlation
+// matrix, the profile log likelihood, and no other variance does better.
+TEST(SafeExploration, GpMaximumLikelihoodMatchesTheHandComputedClosedForms) {
+  const Hand3 hand;
+  const double y[3] = {1, 3, 2};
+  double one_inv_one = 0.0, one_inv_y = 0.0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      one_inv_one += hand.inv[i][j];
+      one_inv_y += hand.inv[i][j] * y[j];
+    }
+  const double m = one_inv_y / one_inv_one;
+  double q = 0.0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) q += (y[i] - m) * hand.inv[i][j] * (y[j] - m);
+  const double s2 = q / 3.0;
+  const double det = 1.0 * (1.0 - hand.a * hand.a) - hand.a * (hand.a - hand.a * hand.b) +
+                     hand.b * (hand.a * hand.a - hand.b);
+  const double ll = -1.5 - 0.5 * std::log(det) - 1.5 * std::log(s2) - 1.5 * std::log(2.0 * std::numbers::pi);
+
+  Eigen::MatrixXd x(3, 1);
+  x << 0, 1, 2;
+  const Eigen::Vector3d values(1, 3, 2);
+  auto correlation = std::make_shared<const GpCorrelation>(x, 1.0, 0.0);
+  GaussianProcess gp;
+  gp.fit_max_likelihood(correlation, values);
+  EXPECT_NEAR(gp.hyperparameters().prior_mean, m, 1e-12);
+  EXPECT_NEAR(gp.hyperparameters().signal_variance, s2, 1e-12);
+  EXPECT_NEAR(gp.log_marginal_likelihood(), ll, 1e-12);
+  for (const double xi : {-0.7, 0.5, 1.6, 3.0}) {
+    Eigen::VectorXd p(1);
+    p << xi;
+    EXPECT_NEAR(gp.mean(p), hand.mean(xi, m), 1e-12) << xi;
+    EXPECT_NEAR(gp.variance(p), s2 * hand.variance(xi), 1e-12) << xi;
+  }
+  for (const double factor : {0.5, 0.9, 1.1, 2.0}) {
+    GaussianProcess other;
+    other.fit(x, values, {factor * s2, 1.0, 0.0, m});
+    EXPECT_LT(other.log_marginal_likelihood(), gp.log_marginal_likelihood()) << factor;
+    other.fit(x, values, {s2, 1.0, 0.0, m + factor - 1.0});
+    EXPECT_LT(other.log_marginal_likelihood(), gp.log_marginal_likelihood()) << factor;
+  }
+  EXPECT_THROW(gp.fit_max_likelihood(correlation, Eigen::Vector3d(2, 2, 2)), std::invalid_argument);
+  EXPECT_THROW(gp.fit_max_likelihood(correlation, Eigen::Vector2d(2, 1)), std::invalid_argument);
+}
+
+// The closed-form leave-one-out residuals against refitting without the point.
+TEST(SafeExploration, GpLeaveOneOutResidualsMatchRefitsWithoutThePoint) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> normal;
+  const int count = 7;
+  Eigen::MatrixXd x(count, 2);
+  Eigen::VectorXd y(count);
+  for (int i = 0; i < count; ++i) {
+    x(i, 0) = normal(rng);
+    x(i, 1) = normal(rng);
+    y[i] = std::sin(2.0 * x(i, 0)) + x(i, 1);
+  }
+  auto correlation = std::make_shared<const GpCorrelation>(x, 0.8, 1e-3);
+  GaussianProcess gp;
+  gp.fit_max_likelihood(correlation, y);
+  const Eigen::VectorXd z = gp.loo_standardized_residuals(correlation->inverse_diagonal());
+  const GpHyperparameters h = gp.hyperparameters();
+  for (int i = 0; i < count; ++i) {
+    Eigen::MatrixXd xo(count - 1, 2);
+    Eigen::VectorXd yo(count - 1);
+    for (int k = 0, r = 0; k < count; ++k)
+      if (k != i) {
+        xo.row(r) = x.row(k);
+        yo[r++] = y[k];
+      }
+    GaussianProcess without;
+    without.fit(xo, yo, h);
+    const Eigen::VectorXd at = x.row(i).transpose();
+    const double expected = (y[i] - without.mean(at)) / std::sqrt(without.variance(at) + h.noise_variance);
+    EXPECT_NEAR(z[i], expected, 1e-8 * (1.0 + std::abs(expected))) << i;
+  }
 }
 
 TEST(SafeExploration, GpMeanGradientMatchesFiniteDifferences) {
@@ -214,12 +296,11 @@ OptimizerSettings linear_settings(int n, std::uint64_t seed, long budget) {
   return s;
 }
 
-// safe-cmaes only: safe-trust's GP upper-confidence steps are not safe here
-// (about 4 % of its evaluations are unsafe: near the boundary the GP's
-// posterior spread is tiny and its small mean errors cross the threshold;
-// docs/SAFE_LEARNING.md, an open defect).
+// Both methods: safe-cmaes by its Lipschitz balls, safe-trust by the balls and
+// its calibrated GP bound (docs/SAFE_LEARNING.md; before the GPs' prior mean
+// and variance were fitted by maximum likelihood, 468 of 12 000 were unsafe).
 TEST(SafeCmaes, NoUnsafeEvaluationInFortyRunsOnALinearSafetyFunction) {
-  for (const std::string method : {"safe-cmaes"}) {
+  for (const std::string method : {"safe-cmaes", "safe-trust"}) {
     SCOPED_TRACE(method);
     long unsafe = 0, total = 0;
     double worst_best = -1e300;
@@ -290,6 +371,12 @@ TEST(SafeCmaes, AsksForSeveralCandidatesAndRejectsAnUnsafeStart) {
   EXPECT_THROW(make_optimizer("safe-cmaes", s), std::invalid_argument);
   s.options = {{"no_such_key", 1}};
   EXPECT_THROW(make_optimizer("safe-trust", s), std::invalid_argument);
+  for (const double delta : {0.0, 1.0, -0.1}) {
+    s.options = {{"unsafe_probability", delta}};
+    EXPECT_THROW(make_optimizer("safe-trust", s), std::invalid_argument) << delta;
+  }
+  s.options = {{"unsafe_probability", 0.05}};
+  EXPECT_NO_THROW(make_optimizer("safe-trust", s));
 
   s.options = nlohmann::json::object();
   s.x0 = Eigen::VectorXd::Constant(3, -3.0);  // aᵀx0 − 1 > 0

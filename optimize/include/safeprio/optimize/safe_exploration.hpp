@@ -12,6 +12,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include <algorithm>
+#include <memory>
 #include <vector>
 
 namespace safeprio::optimize {
@@ -26,6 +28,37 @@ struct GpHyperparameters {
   double prior_mean = 0.0;
 };
 
+/// The part of a GP that depends on the inputs only: the Cholesky factor of
+/// the correlation matrix R̃ = R + δ I, R_ab = exp(−‖a − b‖² / (2ℓ²)),
+/// δ = noise variance / signal variance. Several outputs observed at the same
+/// points with the same ℓ and δ share it (one factorization for all the
+/// safety functions of a generation).
+class GpCorrelation {
+ public:
+  /// Throws std::invalid_argument for no point, ℓ <= 0, δ < 0 or a matrix
+  /// that is not positive definite.
+  GpCorrelation(const Eigen::MatrixXd& points, double length_scale, double noise_ratio);
+  const Eigen::MatrixXd& points() const { return points_; }
+  double length_scale() const { return length_scale_; }
+  double noise_ratio() const { return noise_ratio_; }
+  /// r(x): the correlations of x with the points.
+  Eigen::VectorXd column(const Eigen::VectorXd& x) const;
+  /// r(x)ᵀ R̃⁻¹ r(x), the share of the prior variance the data explain at x.
+  double explained(const Eigen::VectorXd& r) const;
+  Eigen::VectorXd solve(const Eigen::VectorXd& v) const { return llt_.solve(v); }
+  /// diag(R̃⁻¹), for leave-one-out predictions.
+  Eigen::VectorXd inverse_diagonal() const;
+  /// ½ log det R̃.
+  double half_log_det() const { return half_log_det_; }
+
+ private:
+  Eigen::MatrixXd points_;
+  double length_scale_ = 1.0;
+  double noise_ratio_ = 0.0;
+  Eigen::LLT<Eigen::MatrixXd> llt_;
+  double half_log_det_ = 0.0;
+};
+
 /// GP regression (Rasmussen & Williams 2006, Alg. 2.1): posterior mean
 /// μ(x) = m + k(x)ᵀ (K + s_n² I)⁻¹ (y − m), posterior variance of the latent
 /// function k(x, x) − k(x)ᵀ (K + s_n² I)⁻¹ k(x), and the mean's gradient.
@@ -35,19 +68,41 @@ class GaussianProcess {
   /// std::invalid_argument for no point, mismatching sizes or a
   /// non-positive or non-finite hyperparameter.
   void fit(const Eigen::MatrixXd& points, const Eigen::VectorXd& values, const GpHyperparameters& hyper);
-  double mean(const Eigen::VectorXd& x) const;
-  double variance(const Eigen::VectorXd& x) const;
+  /// The same on a shared correlation (its δ is the noise ratio).
+  void fit(std::shared_ptr<const GpCorrelation> correlation, const Eigen::VectorXd& values, double signal_variance,
+           double prior_mean);
+  /// Maximum likelihood for the prior mean and the signal variance at the
+  /// correlation's ℓ and δ (closed forms, Rasmussen & Williams 2006 §2.7 and
+  /// §5.4): m̂ = 1ᵀR̃⁻¹y / 1ᵀR̃⁻¹1, ŝ² = (y − m̂)ᵀR̃⁻¹(y − m̂) / n; the log
+  /// likelihood is the profile one at (m̂, ŝ²). Throws std::invalid_argument
+  /// for mismatching sizes or values that do not vary (ŝ² = 0).
+  void fit_max_likelihood(std::shared_ptr<const GpCorrelation> correlation, const Eigen::VectorXd& values);
+  double mean(const Eigen::VectorXd& x) const { return mean_of(correlation_->column(x)); }
+  double variance(const Eigen::VectorXd& x) const {
+    return variance_of(correlation_->explained(correlation_->column(x)));
+  }
+  /// μ and σ² from the correlation column r(x) and rᵀR̃⁻¹r (computed once
+  /// for all the GPs sharing a correlation).
+  double mean_of(const Eigen::VectorXd& r) const { return hyper_.prior_mean + r.dot(beta_); }
+  double variance_of(double explained) const { return hyper_.signal_variance * std::max(0.0, 1.0 - explained); }
   Eigen::VectorXd mean_gradient(const Eigen::VectorXd& x) const;
+  /// The leave-one-out residuals y_i − μ_{−i}(x_i) over their predicted
+  /// standard deviations (Rasmussen & Williams 2006 eq. 5.12, closed forms
+  /// from R̃⁻¹); `inverse_diagonal` is the correlation's diag(R̃⁻¹). For a
+  /// calibrated GP their mean square is about 1.
+  Eigen::VectorXd loo_standardized_residuals(const Eigen::VectorXd& inverse_diagonal) const;
   /// log p(y | points, hyper), for choosing the length scale.
   double log_marginal_likelihood() const { return log_likelihood_; }
-  int size() const { return static_cast<int>(points_.rows()); }
+  int size() const { return correlation_ ? static_cast<int>(correlation_->points().rows()) : 0; }
+  const GpHyperparameters& hyperparameters() const { return hyper_; }
+  const GpCorrelation* correlation() const { return correlation_.get(); }
 
  private:
-  Eigen::VectorXd kernel_column(const Eigen::VectorXd& x) const;
+  void set(std::shared_ptr<const GpCorrelation> correlation, const Eigen::VectorXd& values, double signal_variance,
+           double prior_mean);
 
-  Eigen::MatrixXd points_;
-  Eigen::VectorXd alpha_;  // (K + s_n² I)⁻¹ (y − m)
-  Eigen::LLT<Eigen::MatrixXd> llt_;
+  std::shared_ptr<const GpCorrelation> correlation_;
+  Eigen::VectorXd beta_;  // R̃⁻¹ (y − m)
   GpHyperparameters hyper_;
   double log_likelihood_ = 0.0;
 };
