@@ -55,6 +55,7 @@ struct SafeParams {
   double max_radius = 0.0;       ///< cap on every radius, default √n ["max_radius"]
   double trust_growth = 2.0;     ///< safe-trust: trust radius × this after a safe generation ["trust_growth"]
   double trust_shrink = 0.5;     ///< safe-trust: × this after an unsafe one ["trust_shrink"]
+  bool gp_bound = false;  ///< safe-trust: the GP bound may extend the balls (1) or not (0, default) ["gp_bound"]
   double unsafe_probability = 0.01;  ///< safe-trust: δ, the GP's chance of an unsafe evaluation in a run ["unsafe_probability"]
   double ucb_beta = 0.0;  ///< safe-trust: β of the bound μ + β κ s, default Φ⁻¹(1 − δ / (max_evaluations · m)) ["ucb_beta"]
   std::vector<Eigen::VectorXd> seeds;  ///< known-safe points besides x0 ["safe_seeds"]
@@ -76,7 +77,7 @@ double normal_upper_quantile(double tail) {
 
 SafeParams safe_params(const OptimizerSettings& s, const std::string& method, bool trust) {
   std::vector<std::string> known = {"lambda", "sigma0", "window", "initial_radius", "max_radius"};
-  if (trust) known.insert(known.end(), {"trust_growth", "trust_shrink", "unsafe_probability", "ucb_beta"});
+  if (trust) known.insert(known.end(), {"trust_growth", "trust_shrink", "gp_bound", "unsafe_probability", "ucb_beta"});
   json numbers = s.options;  // every key but the list of seeds is a number
   if (numbers.is_object()) numbers.erase("safe_seeds");
   const detail::Options o(numbers, method, known);
@@ -92,6 +93,9 @@ SafeParams safe_params(const OptimizerSettings& s, const std::string& method, bo
   p.max_radius = o.number("max_radius", std::sqrt(static_cast<double>(n)));
   p.trust_growth = o.number("trust_growth", p.trust_growth);
   p.trust_shrink = o.number("trust_shrink", p.trust_shrink);
+  const double gp_bound = o.number("gp_bound", 0.0);
+  if (gp_bound != 0.0 && gp_bound != 1.0) throw std::invalid_argument(method + " options: 'gp_bound' must be 0 or 1");
+  p.gp_bound = gp_bound == 1.0;
   p.unsafe_probability = o.number("unsafe_probability", p.unsafe_probability);
   if (!(p.unsafe_probability > 0.0 && p.unsafe_probability < 1.0))
     throw std::invalid_argument(method + " options: 'unsafe_probability' must lie in (0, 1)");
@@ -388,6 +392,13 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
       }
     }
   std::vector<Eigen::VectorXd> inverse_diagonals(model.correlations.size());
+  // Pairwise distances of the data, for the observed slopes of every constraint.
+  Eigen::MatrixXd distances;
+  if (empirical_slopes()) {
+    distances.resize(count, count);
+    for (Eigen::Index a = 0; a < count; ++a)
+      for (Eigen::Index b = 0; b < count; ++b) distances(a, b) = (u.row(a) - u.row(b)).norm();
+  }
   Eigen::VectorXd y(count);
   GaussianProcess gp, candidate;
   for (int j = 0; j < m(); ++j) {
@@ -423,7 +434,7 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
         if (!data[static_cast<std::size_t>(a)]->safe) continue;
         for (Eigen::Index b = 0; b < count; ++b) {
           if (b == a || (data[static_cast<std::size_t>(b)]->safe && b < a)) continue;
-          const double d = (u.row(a) - u.row(b)).norm();
+          const double d = distances(a, b);
           if (!(d > 0.0)) continue;
           const double rise = data[static_cast<std::size_t>(b)]->safe ? std::abs(y[b] - y[a]) : std::max(0.0, y[b] - y[a]);
           l = std::max(l, rise / d);
@@ -435,7 +446,7 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
     model.gps.push_back(gp);
     model.gp_correlation.push_back(best_correlation);
     double inflation = 1.0;
-    if (maximum_likelihood_gp()) {
+    if (maximum_likelihood_gp() && p_.gp_bound) {
       // Leave-one-out coverage: the bound μ + β κ s must have covered every
       // data point predicted from the others, κ = max(1, max_i |z_i| / β)
       // with z_i the standardized LOO residuals.
@@ -670,6 +681,10 @@ class SafeTrust final : public SafeSearch {
     u = in_trust;
     const Eigen::VectorXd certain = project_into_balls(u, model.balls);
     if (certain == u) return projected ? from_u(model, u) : x;
+    if (!p_.gp_bound) {
+      projected = true;
+      return from_u(model, certain);
+    }
     constexpr int kSegmentChecks = 8, kBisections = 5;
     double lo = 0.0, hi = 1.0;  // certain + t (u − certain): [0, lo] certified
     bool whole = true;

@@ -296,18 +296,28 @@ OptimizerSettings linear_settings(int n, std::uint64_t seed, long budget) {
   return s;
 }
 
-// Both methods: safe-cmaes by its Lipschitz balls, safe-trust by the balls and
-// its calibrated GP bound (docs/SAFE_LEARNING.md; before the GPs' prior mean
-// and variance were fitted by maximum likelihood, 468 of 12 000 were unsafe).
+// The methods and modes the run-level tests cover.
+std::vector<std::pair<std::string, nlohmann::json>> method_variants() {
+  return {{"safe-cmaes", nlohmann::json::object()},
+          {"safe-trust", nlohmann::json::object()},
+          {"safe-trust", {{"gp_bound", 1}}}};
+}
+
+// Both methods: safe-cmaes by its Lipschitz balls, safe-trust by its balls
+// alone (the default) and with its calibrated GP bound (gp_bound: 1;
+// docs/SAFE_LEARNING.md; before the GPs' prior mean and variance were fitted
+// by maximum likelihood, 468 of 12 000 were unsafe).
 TEST(SafeCmaes, NoUnsafeEvaluationInFortyRunsOnALinearSafetyFunction) {
-  for (const std::string method : {"safe-cmaes", "safe-trust"}) {
-    SCOPED_TRACE(method);
+  for (const auto& [method, options] : method_variants()) {
+    SCOPED_TRACE(method + " " + options.dump());
     long unsafe = 0, total = 0;
     double worst_best = -1e300;
     for (int run = 0; run < 40; ++run) {
       const LinearSafety problem(5);
       // Every evaluation the method executes is counted.
-      auto counting = make_optimizer(method, linear_settings(5, 100 + run, 300));
+      OptimizerSettings settings = linear_settings(5, 100 + run, 300);
+      settings.options = options;
+      auto counting = make_optimizer(method, settings);
       while (counting->stop().empty()) {
         const auto xs = counting->ask();
         std::vector<Evaluation> es;
@@ -330,10 +340,11 @@ TEST(SafeCmaes, NoUnsafeEvaluationInFortyRunsOnALinearSafetyFunction) {
 }
 
 TEST(SafeCmaes, CheckpointResumeIsBitwise) {
-  for (const std::string method : {"safe-cmaes", "safe-trust"}) {
-    SCOPED_TRACE(method);
+  for (const auto& [method, options] : method_variants()) {
+    SCOPED_TRACE(method + " " + options.dump());
     const LinearSafety problem(4);
-    const OptimizerSettings s = linear_settings(4, 7, 120);
+    OptimizerSettings s = linear_settings(4, 7, 120);
+    s.options = options;
     auto whole = make_optimizer(method, s);
     optimize::run(*whole, problem);
     auto first = make_optimizer(method, s);
@@ -377,6 +388,8 @@ TEST(SafeCmaes, AsksForSeveralCandidatesAndRejectsAnUnsafeStart) {
   }
   s.options = {{"unsafe_probability", 0.05}};
   EXPECT_NO_THROW(make_optimizer("safe-trust", s));
+  s.options = {{"gp_bound", 0.5}};
+  EXPECT_THROW(make_optimizer("safe-trust", s), std::invalid_argument);
 
   s.options = nlohmann::json::object();
   s.x0 = Eigen::VectorXd::Constant(3, -3.0);  // aᵀx0 − 1 > 0
