@@ -48,6 +48,11 @@ Rollout::Rollout(const ScenarioModel& model) : Rollout(model, Perturbation{}) {}
 
 Rollout::Rollout(const ScenarioModel& model, const Perturbation& perturbation) : model_(model) {
   const Scenario& s = model.scenario();
+  if (s.robot.base_type == BaseType::kFloating)
+    throw ScenarioError(s.error_prefix("robot.base.type") +
+                        "'floating': rollouts run a fixed base only for now; the free base exists in the engine's "
+                        "dynamics and simulation, the contact-consistent controller does not yet "
+                        "(docs/notes/floating-base-design.md)");
   WorldOptions world_options;
   world_options.dt_s = s.episode.dt_s;
   world_options.joint_damping_Nms = perturbation.joint_damping_Nms;

@@ -286,7 +286,16 @@ RobotSpec parse_robot(const Reader& r, const YAML::Node& node) {
   robot.world_frame = r.text(node, path, "world_frame", "");
   if (const auto base = node["base"]; base.IsDefined()) {
     const std::string b = "robot.base";
+    if (base.IsScalar()) {  // the short form `base: floating` (or fixed): the type, at the identity pose
+      const std::string spelled = r.text(base, b);
+      const auto type = schema::parse(schema::kBaseTypes, spelled);
+      if (!type)
+        r.fail(base, b, "expected " + schema::choices(schema::kBaseTypes) +
+                            " or a mapping {type, xyz, rpy_deg | quaternion_xyzw}, got '" + spelled + "'");
+      robot.base_type = *type;
+    } else {
     r.check_section(base, b, "robot.base");
+    robot.base_type = r.choice(base, b, "type", schema::kBaseTypes, BaseType::kFixed);
     if (base["xyz"].IsDefined()) robot.base.xyz_m = r.vector(base["xyz"], b + ".xyz", 3);
     const YAML::Node rpy = base["rpy_deg"], quaternion = base["quaternion_xyzw"];
     if (rpy.IsDefined() && quaternion.IsDefined())
@@ -300,6 +309,7 @@ RobotSpec parse_robot(const Reader& r, const YAML::Node& node) {
       if (std::abs(robot.base.quaternion_xyzw.norm() - 1.0) > 1e-6)
         r.fail(quaternion, b + ".quaternion_xyzw",
                "expected a unit quaternion [x, y, z, w], got norm " + std::to_string(robot.base.quaternion_xyzw.norm()));
+    }
     }
   }
   if (const auto points = node["points"]; points.IsDefined()) {

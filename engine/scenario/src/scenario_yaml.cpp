@@ -55,8 +55,11 @@ std::string to_yaml(const Scenario& s) {
     out << YAML::EndSeq;
   }
   if (!s.robot.world_frame.empty()) out << YAML::Key << "world_frame" << YAML::Value << s.robot.world_frame;
-  if (!s.robot.base.is_identity()) {
-    out << YAML::Key << "base" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "xyz" << YAML::Value;
+  if (!s.robot.base.is_identity() || s.robot.base_type != BaseType::kFixed) {
+    out << YAML::Key << "base" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    if (s.robot.base_type != BaseType::kFixed)
+      out << YAML::Key << "type" << YAML::Value << schema::spell(schema::kBaseTypes, s.robot.base_type);
+    out << YAML::Key << "xyz" << YAML::Value;
     put(out, s.robot.base.xyz_m);
     out << YAML::Key << "quaternion_xyzw" << YAML::Value;
     put(out, s.robot.base.quaternion_xyzw);

@@ -10,7 +10,7 @@ const std::vector<Section>& sections() {
       {"", {"name", "robot", "initial_state", "tasks", "priorities", "obstacles", "constraints", "fitness", "episode",
             "optimizer", "robustness", "repetitions", "seed"}, {}},
       {"robot", {"urdf", "packages", "actuated_joints", "locked_joints", "points", "inertia", "world_frame", "base"}, {}},
-      {"robot.base", {"xyz", "quaternion_xyzw", "rpy_deg"}, {"rpy_deg"}},
+      {"robot.base", {"type", "xyz", "quaternion_xyzw", "rpy_deg"}, {"rpy_deg"}},
       {"robot.points[]", {"name", "link", "offset"}, {}},
       {"initial_state", {"q", "q_deg", "qd", "qd_deg"}, {"q_deg", "qd_deg"}},
       {"tasks[]", {"name", "type", "frame", "target", "target_deg", "kp", "kd", "lambda", "metric", "pinv_tolerance"},

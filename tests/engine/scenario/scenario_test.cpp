@@ -1,5 +1,6 @@
 #include "safeprio/engine/scenario/scenario.hpp"
 #include "safeprio/engine/scenario/scenario_model.hpp"
+#include "safeprio/engine/rollout/rollout.hpp"
 
 #include "engine/scenario_support.hpp"
 
@@ -43,6 +44,30 @@ TEST(Scenario, Rb2HasItsOwnElbowGainsSecondWallAndVelocityLimits) {
   EXPECT_EQ(s.obstacles.size(), 2u);
   EXPECT_TRUE(s.constraints.joint_velocity);
   EXPECT_DOUBLE_EQ(s.constraints.velocity_limits(3), 2.26);
+}
+
+TEST(Scenario, BaseTypeIsFixedByDefaultFloatingOnRequestAndNothingElse) {
+  EXPECT_EQ(load_scenario(testing::scenario_path("rb1")).robot.base_type, BaseType::kFixed);
+  const std::string robot = "  urdf: ../robots/kuka_lwr4/kuka_lwr4.urdf\n";
+  const Scenario mapped = parse_text(
+      edited("rb1", robot, robot + "  base: {type: floating, xyz: [0, 0, 0.5], rpy_deg: [0, 0, 90]}\n"));
+  EXPECT_EQ(mapped.robot.base_type, BaseType::kFloating);
+  EXPECT_EQ(mapped.robot.base.xyz_m, Eigen::Vector3d(0, 0, 0.5));
+  const Scenario short_form = parse_text(edited("rb1", robot, robot + "  base: floating\n"));
+  EXPECT_EQ(short_form.robot.base_type, BaseType::kFloating);
+  EXPECT_TRUE(short_form.robot.base.is_identity());
+  EXPECT_EQ(parse_text(edited("rb1", robot, robot + "  base: {type: fixed}\n")).robot.base_type, BaseType::kFixed);
+  EXPECT_THAT(error_of([&] { parse_text(edited("rb1", robot, robot + "  base: {type: free}\n"), "bad.yaml"); }),
+              AllOf(HasSubstr("bad.yaml"), HasSubstr("robot.base.type"), HasSubstr("expected fixed or floating"),
+                    HasSubstr("'free'")));
+  EXPECT_THAT(error_of([&] { parse_text(edited("rb1", robot, robot + "  base: loose\n"), "bad.yaml"); }),
+              AllOf(HasSubstr("robot.base"), HasSubstr("expected fixed or floating"), HasSubstr("'loose'")));
+  // The writer keeps the type.
+  EXPECT_EQ(parse_scenario(to_yaml(short_form), "config.yaml", "/").robot.base_type, BaseType::kFloating);
+  // A rollout refuses the free base (no contact-consistent controller in it yet).
+  const ScenarioModel resolved(mapped);
+  EXPECT_THAT(error_of([&] { Rollout rollout(resolved); }),
+              AllOf(HasSubstr("robot.base.type"), HasSubstr("floating")));
 }
 
 TEST(Scenario, EffectiveYamlParsesBackToTheSameScenario) {

@@ -31,7 +31,7 @@ robot:
   points:
     - {name: tip, link: link_6, offset: [0, 0, 0.1]}
   world_frame: link_1
-  base: {xyz: [0.5, -0.25, 0.125], quaternion_xyzw: [0, 0, 0.6, 0.8]}
+  base: {type: floating, xyz: [0.5, -0.25, 0.125], quaternion_xyzw: [0, 0, 0.6, 0.8]}
 initial_state:
   q: [0, 1.5, 0, -1.5, 0, 1.5]
   qd: [0, 0, 0, 0, 0, 0.125]
@@ -201,6 +201,8 @@ TEST(ScenarioSchema, WriterEmitsEveryKeyAndIsAFixedPointOfTheParser) {
   EXPECT_EQ(second.robot.world_frame, "link_1");
   EXPECT_EQ(second.robot.base.xyz_m, first.robot.base.xyz_m);
   EXPECT_EQ(second.robot.base.quaternion_xyzw, first.robot.base.quaternion_xyzw);
+  EXPECT_EQ(first.robot.base_type, BaseType::kFloating);
+  EXPECT_EQ(second.robot.base_type, BaseType::kFloating);
   EXPECT_EQ(second.tasks[0].kd, first.tasks[0].kd);
   EXPECT_EQ(second.tasks[0].torque.metric, first.tasks[0].torque.metric);
   EXPECT_EQ(second.tasks[0].torque.lambda, 0.001);
@@ -259,6 +261,8 @@ TEST(ScenarioSchema, DegreeKeysAreWrittenInRadians) {
 }
 
 TEST(ScenarioSchema, EverySpellingParsesBackToItsValue) {
+  for (const auto& s : schema::kBaseTypes) EXPECT_EQ(schema::parse(schema::kBaseTypes, s.text), s.value);
+  EXPECT_EQ(schema::choices(schema::kBaseTypes), "fixed or floating");
   for (const auto& s : schema::kTaskTypes) EXPECT_EQ(schema::parse(schema::kTaskTypes, s.text), s.value);
   for (const auto& s : schema::kObstacleTypes) EXPECT_EQ(schema::parse(schema::kObstacleTypes, s.text), s.value);
   for (const auto& s : schema::kAggregations) EXPECT_EQ(schema::parse(schema::kAggregations, s.text), s.value);

@@ -10,6 +10,12 @@
 //   point kinematics: x, ẋ, 3 × n position Jacobian, J̇ q̇ of points fixed on bodies
 //   frame orientation and centre-of-mass kinematics: the same for R / ω and c
 // The root link sits at model.base_pose() in the world.
+//
+// Floating base (the `_floating` variants, docs/ENGINE.md "Floating base"):
+// the root link is a free body at a BaseState, generalized velocities
+// ν = (v_b, ω_b, q̇) ∈ R^(6+n) (the root link origin's velocity and the
+// angular velocity, world axes, then the joints), and the same recursions
+// run with the moving base as the root bodies' parent.
 #pragma once
 
 #include "safeprio/engine/model/robot_model.hpp"
@@ -50,6 +56,14 @@ struct JointKinematics {
   Eigen::Vector3d axis_in_parent;           ///< R_ip a
 };
 
+/// A free base's state: the root link's pose in the world, the velocity of
+/// its origin and its angular velocity (world axes).
+struct BaseState {
+  Pose pose;
+  Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();
+  Eigen::Vector3d omega_radps = Eigen::Vector3d::Zero();
+};
+
 /// Per-worker scratch for one model.
 struct DynamicsWorkspace {
   explicit DynamicsWorkspace(const RobotModel& model);
@@ -58,6 +72,9 @@ struct DynamicsWorkspace {
   std::vector<double> sin_q, cos_q;  ///< forward_kinematics' scratch
   Eigen::VectorXd q, qd;  ///< the state forward_kinematics last saw
   Pose base_pose;         ///< the model's base pose forward_kinematics last saw
+  BodyState base;         ///< the free base (forward_kinematics_floating)
+  Eigen::Matrix<double, 6, Eigen::Dynamic> base_rows;        ///< mass_matrix_floating's scratch
+  Eigen::Matrix<double, 3, Eigen::Dynamic> point_jacobian;   ///< the _floating kinematics' scratch
 };
 
 /// Poses, velocities and velocity-product accelerations of every body.
@@ -100,5 +117,51 @@ void center_of_mass_kinematics(const RobotModel& model, const DynamicsWorkspace&
 
 /// Kinetic plus gravitational potential energy (J), potential zero at the world origin.
 double total_energy(const RobotModel& model, const DynamicsWorkspace& ws, const Eigen::Vector3d& gravity_mps2);
+
+// --- Floating base. forward_kinematics_floating must run first; every other
+// _floating routine reads its cache. Sizes: ν, ν̇, h, τ have dim 6 + dof; M is
+// (6 + dof)²; Jacobians are 3 × (6 + dof). No allocation.
+
+/// Poses, velocities and velocity-product accelerations with the base at `base`.
+void forward_kinematics_floating(const RobotModel& model, DynamicsWorkspace& ws, const BaseState& base,
+                                 const Eigen::VectorXd& q, const Eigen::VectorXd& qd);
+
+/// M(q) of the free-floating tree: the base block is the whole robot's
+/// spatial inertia about the base origin, (linear, angular) order.
+void mass_matrix_floating(const RobotModel& model, DynamicsWorkspace& ws, Eigen::MatrixXd& mass);
+
+/// h(q, ν) = RNEA(q, ν, 0): rows 0–2 the force, rows 3–5 the moment about the
+/// base origin (world axes) the base would need, then the joint torques.
+void bias_forces_floating(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::Vector3d& gravity_mps2,
+                          Eigen::VectorXd& bias);
+
+/// M(q) ν̇ + h(q, ν) in one Newton–Euler pass.
+void inverse_dynamics_floating(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::Vector3d& gravity_mps2,
+                               const Eigen::VectorXd& nu_dot, Eigen::VectorXd& tau);
+
+/// A point's position, velocity, Jacobian [I, −[x − o_b]×, J_q] and J̇ ν.
+void point_kinematics_floating(const RobotModel& model, DynamicsWorkspace& ws, const BodyPoint& point,
+                               Eigen::Vector3d& position_m, Eigen::Vector3d& velocity_mps,
+                               Eigen::Matrix<double, 3, Eigen::Dynamic>& jacobian, Eigen::Vector3d& jdot_nu_mps2);
+
+/// A frame's orientation, angular velocity, Jacobian [0, I, J_ω] and J̇ ν.
+void frame_orientation_kinematics_floating(const RobotModel& model, DynamicsWorkspace& ws, int body,
+                                           const Eigen::Matrix3d& in_body, Eigen::Matrix3d& rotation,
+                                           Eigen::Vector3d& angular_velocity_radps,
+                                           Eigen::Matrix<double, 3, Eigen::Dynamic>& jacobian,
+                                           Eigen::Vector3d& jdot_nu_radps2);
+
+/// The centre of mass of base and bodies, ċ, its Jacobian and J̇ ν.
+void center_of_mass_kinematics_floating(const RobotModel& model, DynamicsWorkspace& ws, Eigen::Vector3d& position_m,
+                                        Eigen::Vector3d& velocity_mps,
+                                        Eigen::Matrix<double, 3, Eigen::Dynamic>& jacobian,
+                                        Eigen::Vector3d& jdot_nu_mps2);
+
+/// Kinetic plus potential energy of base and bodies (J).
+double total_energy_floating(const RobotModel& model, const DynamicsWorkspace& ws, const Eigen::Vector3d& gravity_mps2);
+
+/// Total linear momentum (N s) and angular momentum about the world origin (N m s).
+void momentum_floating(const RobotModel& model, const DynamicsWorkspace& ws, Eigen::Vector3d& linear_Ns,
+                       Eigen::Vector3d& angular_Nms);
 
 }  // namespace safeprio::engine

@@ -52,6 +52,10 @@ struct PoseSpec {
   static PoseSpec from(const Pose& pose);
 };
 
+/// robot.base.type: bolted to the world at `base` (the paper's experiments)
+/// or a free 6-DOF body starting there (docs/SCENARIOS.md).
+enum class BaseType { kFixed, kFloating };
+
 struct RobotSpec {
   std::string urdf;                                ///< absolute path
   std::map<std::string, std::string> packages;     ///< package name → absolute dir
@@ -64,6 +68,7 @@ struct RobotSpec {
   /// it: its scenario() holds the root's pose in `base` and no world_frame.
   std::string world_frame;
   PoseSpec base;  ///< pose of world_frame (default: the root link) in the world
+  BaseType base_type = BaseType::kFixed;
 };
 
 enum class TaskType { kCartesianPosition, kPosture, kCartesianOrientation, kCenterOfMass };

@@ -25,6 +25,7 @@ struct Spelling {
 
 inline constexpr Spelling<InertiaPolicy> kInertiaPolicies[] = {
     {InertiaPolicy::kStrict, "strict"}, {InertiaPolicy::kRepair, "repair"}, {InertiaPolicy::kWarn, "warn"}};
+inline constexpr Spelling<BaseType> kBaseTypes[] = {{BaseType::kFixed, "fixed"}, {BaseType::kFloating, "floating"}};
 inline constexpr Spelling<TaskType> kTaskTypes[] = {{TaskType::kCartesianPosition, "cartesian_position"},
                                                     {TaskType::kPosture, "posture"},
                                                     {TaskType::kCartesianOrientation, "cartesian_orientation"},
