@@ -3,11 +3,15 @@
 #include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
 #include <BulletCollision/CollisionDispatch/btCollisionDispatcher.h>
 #include <BulletCollision/CollisionDispatch/btDefaultCollisionConfiguration.h>
+#include <BulletCollision/CollisionShapes/btBoxShape.h>
+#include <BulletCollision/CollisionShapes/btCompoundShape.h>
 #include <BulletCollision/CollisionShapes/btConvexShape.h>
+#include <BulletCollision/NarrowPhaseCollision/btPersistentManifold.h>
 #include <BulletCollision/CollisionShapes/btStaticPlaneShape.h>
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 #include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+#include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
 
 #include <Eigen/Eigenvalues>
 
@@ -71,9 +75,21 @@ struct SimWorld::BulletWorld {
   std::vector<PolytopeAxes> obstacle_axes;                       // per obstacle (boxes: their faces)
   std::vector<std::unique_ptr<btCollisionShape>> obstacle_world_shapes;
   std::vector<std::unique_ptr<btCollisionObject>> obstacle_objects;
+  // Floating base: the root link's COM frame (Bullet's base frame), the
+  // ground and the feet's colliders, and the scratch of the collider update.
+  PrincipalFrame base_frame;
+  std::unique_ptr<btBoxShape> ground_shape;
+  std::unique_ptr<btCollisionObject> ground;
+  std::vector<std::unique_ptr<btBoxShape>> foot_boxes;
+  std::vector<std::unique_ptr<btCompoundShape>> foot_shapes;
+  std::vector<std::unique_ptr<btMultiBodyLinkCollider>> foot_colliders;
+  btAlignedObjectArray<btQuaternion> scratch_q;
+  btAlignedObjectArray<btVector3> scratch_x;
 
   ~BulletWorld() {
     for (auto& object : obstacle_objects) world.removeCollisionObject(object.get());
+    for (auto& collider : foot_colliders) world.removeCollisionObject(collider.get());
+    if (ground) world.removeCollisionObject(ground.get());
     if (body) world.removeMultiBody(body.get());
   }
 };
@@ -86,7 +102,9 @@ SimWorld::SimWorld(const RobotModel& model, const RobotModel& plant, const World
       bullet_(std::make_unique<BulletWorld>()),
       workspace_(model),
       q_(Eigen::VectorXd::Zero(model.dof())),
-      qd_(Eigen::VectorXd::Zero(model.dof())) {
+      qd_(Eigen::VectorXd::Zero(model.dof())),
+      foot_linear_(3, 6 + model.dof()),
+      foot_angular_(3, 6 + model.dof()) {
   if (!(options.dt_s > 0.0)) throw std::invalid_argument("world options: dt_s must be positive");
   const int n = model.dof();
   if (plant.dof() != n) throw std::invalid_argument("SimWorld: the plant and the model have different joint counts");
@@ -104,16 +122,31 @@ SimWorld::SimWorld(const RobotModel& model, const RobotModel& plant, const World
   plant_friction_ = options.joint_damping_Nms.size() != 0 || options.joint_friction_Nm.size() != 0;
   BulletWorld& b = *bullet_;
   const MassProperties& base = plant.base_mass();
-  // A fixed base's mass never enters the dynamics; Bullet only needs it positive.
-  b.body = std::make_unique<btMultiBody>(n, base.mass_kg > 0.0 ? base.mass_kg : 1.0, btVector3(1, 1, 1), true, false);
-  b.body->setBaseWorldTransform(to_bt(model.base_pose()));  // gravity stays along the world's axes
+  if (options.floating_base) {
+    // Bullet's base frame is the root link's COM frame with principal axes,
+    // its velocity the COM's (converted in read_state_from_bullet).
+    if (!(base.mass_kg > 0.0))
+      throw std::invalid_argument("SimWorld: a floating base needs a root link with mass (model '" + plant.name() +
+                                  "')");
+    options_.use_world_pipeline = true;
+    b.base_frame = principal_frame(base);
+    b.body = std::make_unique<btMultiBody>(n, base.mass_kg, to_bt(b.base_frame.moments), false, false);
+  } else {
+    // A fixed base's mass never enters the dynamics; Bullet only needs it positive.
+    b.body = std::make_unique<btMultiBody>(n, base.mass_kg > 0.0 ? base.mass_kg : 1.0, btVector3(1, 1, 1), true, false);
+    b.body->setBaseWorldTransform(to_bt(model.base_pose()));  // gravity stays along the world's axes
+  }
+  base_.pose = model.base_pose();
   b.link_frames.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
     const Body& body = plant.body(i);
     const PrincipalFrame frame = principal_frame(body.mass);
     b.link_frames.push_back(frame);
-    // Parent frame in Bullet: the base frame (= world) or the parent's COM frame.
-    const Pose parent_com = body.parent < 0 ? Pose{} : b.link_frames[static_cast<std::size_t>(body.parent)].in_body;
+    // Parent frame in Bullet: the base frame (the root link's frame when
+    // fixed, its COM frame when floating) or the parent's COM frame.
+    const Pose parent_com = body.parent >= 0            ? b.link_frames[static_cast<std::size_t>(body.parent)].in_body
+                            : options.floating_base ? b.base_frame.in_body
+                                                    : Pose{};
     const Eigen::Matrix3d& rc = frame.in_body.rotation;
     const Eigen::Matrix3d parent_to_this = rc.transpose() * body.rotation_in_parent.transpose() * parent_com.rotation;
     const Eigen::Vector3d pivot_in_parent =
@@ -138,6 +171,16 @@ SimWorld::SimWorld(const RobotModel& model, const RobotModel& plant, const World
   b.body->setCanSleep(false);
   b.world.addMultiBody(b.body.get());
   b.world.setGravity(to_bt(options.gravity_mps2));
+  // Friction along both tangent directions (Bullet's default constrains one).
+  // Warm starting from the whole previous impulse (Bullet's default: 85 %),
+  // and more solver iterations than Bullet's 10, which leave standing feet
+  // creeping at about 1e-4 m/s (docs/ENGINE.md "Floating base").
+  if (options.floating_base) {
+    btContactSolverInfo& solver = b.world.getSolverInfo();
+    solver.m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS;
+    solver.m_warmstartingFactor = 1.0;
+    solver.m_numIterations = options.contact_iterations;
+  }
   prepare_direct_step(b);
 
   b.body_shapes.resize(static_cast<std::size_t>(n) + 1);
@@ -279,6 +322,12 @@ void SimWorld::reset() {
   reset(q_, qd_);
 }
 
+void SimWorld::reset(const BaseState& base, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+  if (!floating_base()) throw std::invalid_argument("reset: a base state needs WorldOptions::floating_base");
+  base_ = base;
+  reset(q, qd);
+}
+
 void SimWorld::set_state(const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
   if (q.size() != dof() || qd.size() != dof()) throw std::invalid_argument("set_state: q and qd must have dim dof");
   btMultiBody& body = *bullet_->body;
@@ -287,7 +336,24 @@ void SimWorld::set_state(const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
     body.setJointPos(i, q[i]);
     body.setJointVel(i, qd[i]);
   }
+  if (floating_base()) write_base_to_bullet();
   read_state_from_bullet();
+}
+
+// Bullet's base is the root link's COM frame: pose T_root · T_com, velocity
+// of the COM v_b + ω × R c. The colliders follow the new state.
+void SimWorld::write_base_to_bullet() {
+  BulletWorld& b = *bullet_;
+  btMultiBody& body = *b.body;
+  body.setBaseWorldTransform(to_bt(base_.pose * b.base_frame.in_body));
+  const Eigen::Vector3d r = base_.pose.rotation * b.base_frame.in_body.translation_m;
+  body.setBaseVel(to_bt(Eigen::Vector3d(base_.velocity_mps + base_.omega_radps.cross(r))));
+  body.setBaseOmega(to_bt(base_.omega_radps));
+  body.forwardKinematics(b.scratch_q, b.scratch_x);
+  body.updateCollisionObjectWorldTransforms(b.scratch_q, b.scratch_x);
+  for (Foot& foot : feet_) foot.wrench = ContactWrench{};
+  // Contacts of the old state would warm-start the new one.
+  for (int m = 0; m < b.dispatcher.getNumManifolds(); ++m) b.dispatcher.getManifoldByIndexInternal(m)->clearManifold();
 }
 
 bool SimWorld::state_finite() const { return q_.allFinite() && qd_.allFinite(); }
@@ -314,6 +380,7 @@ void SimWorld::step(const Eigen::VectorXd& tau) {
   }
   time_s_ += options_.dt_s;
   read_state_from_bullet();
+  if (!feet_.empty()) measure_contacts();
 }
 
 void SimWorld::read_state_from_bullet() {
@@ -322,13 +389,149 @@ void SimWorld::read_state_from_bullet() {
     q_[i] = body.getJointPos(i);
     qd_[i] = body.getJointVel(i);
   }
+  if (floating_base()) {
+    const Pose com = Pose{from_bt(btMatrix3x3(body.getWorldToBaseRot().inverse())), from_bt(body.getBasePos())};
+    base_.pose = com * bullet_->base_frame.in_body.inverse();
+    base_.omega_radps = from_bt(body.getBaseOmega());
+    base_.velocity_mps = from_bt(body.getBaseVel()) - base_.omega_radps.cross(com.translation_m - base_.pose.translation_m);
+  }
   kinematics_valid_ = false;
 }
 
 void SimWorld::ensure_kinematics() {
   if (kinematics_valid_) return;
-  forward_kinematics(model_, workspace_, q_, qd_);
+  if (floating_base()) forward_kinematics_floating(model_, workspace_, base_, q_, qd_);
+  else forward_kinematics(model_, workspace_, q_, qd_);
   kinematics_valid_ = true;
+}
+
+void SimWorld::add_ground(double friction, double height_m) {
+  BulletWorld& b = *bullet_;
+  if (!floating_base()) throw std::invalid_argument("add_ground: the ground needs WorldOptions::floating_base");
+  if (b.ground) throw std::invalid_argument("add_ground: the world has a ground already");
+  if (!(friction >= 0.0) || !std::isfinite(height_m)) throw std::invalid_argument("add_ground: expected friction >= 0");
+  // A slab 100 m wide, its top face the ground: box against box, Bullet's
+  // box–box detector clips the whole face contact (up to 4 points of a sole)
+  // in one step, where a btStaticPlaneShape gives one new point per step.
+  b.ground_shape = std::make_unique<btBoxShape>(btVector3(50.0, 50.0, 0.5));
+  b.ground_shape->setMargin(0.0);
+  b.ground = std::make_unique<btCollisionObject>();
+  b.ground->setCollisionShape(b.ground_shape.get());
+  b.ground->setWorldTransform(btTransform(btMatrix3x3::getIdentity(), btVector3(0.0, 0.0, height_m - 0.5)));
+  b.ground->setCollisionFlags(b.ground->getCollisionFlags() | btCollisionObject::CF_STATIC_OBJECT);
+  // Bullet multiplies the two bodies' coefficients (btManifoldResult): the
+  // feet carry 1, so the contact's μ is the ground's.
+  b.ground->setFriction(friction);
+  b.ground->setRestitution(0.0);
+  b.world.addCollisionObject(b.ground.get(), btBroadphaseProxy::StaticFilter,
+                             btBroadphaseProxy::AllFilter ^ btBroadphaseProxy::StaticFilter);
+}
+
+int SimWorld::add_foot(const std::string& contact_frame, const Eigen::Vector3d& half_extents_m) {
+  BulletWorld& b = *bullet_;
+  if (!floating_base()) throw std::invalid_argument("add_foot: feet need WorldOptions::floating_base");
+  if (!((half_extents_m.array() > 0.0).all()) || !half_extents_m.allFinite())
+    throw std::invalid_argument("add_foot: " + contact_frame + ": half extents must be positive");
+  const LinkFrame& link = model_.links()[static_cast<std::size_t>(model_.link_index(contact_frame))];
+  if (link.body < 0) throw std::invalid_argument("add_foot: " + contact_frame + " is on the base, not on a leg");
+  for (const Foot& foot : feet_)
+    if (foot.frame.body == link.body) throw std::invalid_argument("add_foot: " + contact_frame + ": that body has a foot");
+  const int j = link.body;
+  // The box in the body frame: centred half a thickness above the frame.
+  const Pose box_in_body = link.in_body * Pose{Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, half_extents_m.z())};
+  const Pose box_in_com = b.link_frames[static_cast<std::size_t>(j)].in_body.inverse() * box_in_body;
+  auto box = std::make_unique<btBoxShape>(to_bt(half_extents_m));
+  box->setMargin(0.0);
+  auto compound = std::make_unique<btCompoundShape>();
+  compound->addChildShape(to_bt(box_in_com), box.get());
+  auto collider = std::make_unique<btMultiBodyLinkCollider>(b.body.get(), j);
+  collider->setCollisionShape(compound.get());
+  collider->setFriction(1.0);
+  collider->setRestitution(0.0);
+  b.world.addCollisionObject(collider.get(), btBroadphaseProxy::DefaultFilter, btBroadphaseProxy::AllFilter);
+  b.body->getLink(j).m_collider = collider.get();
+  b.foot_boxes.push_back(std::move(box));
+  b.foot_shapes.push_back(std::move(compound));
+  b.foot_colliders.push_back(std::move(collider));
+  feet_.push_back(Foot{BodyPoint{j, link.in_body.translation_m}, link.in_body.rotation, ContactWrench{}});
+  write_base_to_bullet();  // place the new collider
+  return n_feet() - 1;
+}
+
+void SimWorld::floating_dynamics(Eigen::MatrixXd& mass, Eigen::VectorXd& bias, Eigen::MatrixXd& contact_jacobian,
+                                 Eigen::VectorXd& contact_jdot_nu) {
+  const int size = 6 + dof();
+  if (!floating_base() || mass.rows() != size || mass.cols() != size || bias.size() != size ||
+      contact_jacobian.rows() != 6 * n_feet() || contact_jacobian.cols() != size ||
+      contact_jdot_nu.size() != 6 * n_feet())
+    throw std::invalid_argument("floating_dynamics: a floating-base world; M (6+n)², h 6+n, J_c 6 feet x (6+n)");
+  ensure_kinematics();
+  mass_matrix_floating(model_, workspace_, mass);
+  bias_forces_floating(model_, workspace_, options_.gravity_mps2, bias);
+  Eigen::Vector3d x, v, a;
+  Eigen::Matrix3d rotation;
+  for (int f = 0; f < n_feet(); ++f) {
+    const Foot& foot = feet_[static_cast<std::size_t>(f)];
+    point_kinematics_floating(model_, workspace_, foot.frame, x, v, foot_linear_, a);
+    contact_jacobian.middleRows<3>(6 * f) = foot_linear_;
+    contact_jdot_nu.segment<3>(6 * f) = a;
+    frame_orientation_kinematics_floating(model_, workspace_, foot.frame.body, foot.in_body, rotation, v, foot_angular_,
+                                          a);
+    contact_jacobian.middleRows<3>(6 * f + 3) = foot_angular_;
+    contact_jdot_nu.segment<3>(6 * f + 3) = a;
+  }
+}
+
+// Over the manifolds between a foot's collider and the ground: the normal
+// impulse along the point's normal and the two friction impulses along their
+// directions, each acting on body A of the manifold (btMultiBodyConstraintSolver);
+// the impulses' sum over dt is the force, their moments about the contact
+// frame the moment, the normal-force-weighted mean point the CoP.
+void SimWorld::measure_contacts() {
+  BulletWorld& b = *bullet_;
+  ensure_kinematics();
+  const double dt = options_.dt_s;
+  for (std::size_t f = 0; f < feet_.size(); ++f) {
+    Foot& foot = feet_[f];
+    ContactWrench& w = foot.wrench;
+    w = ContactWrench{};
+    const BodyState& s = workspace_.bodies[static_cast<std::size_t>(foot.frame.body)];
+    const Eigen::Vector3d origin = s.origin_m + s.rotation * foot.frame.offset_m;
+    const Eigen::Matrix3d axes = s.rotation * foot.in_body;
+    const btCollisionObject* collider = b.foot_colliders[f].get();
+    Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
+    double normal_sum = 0.0;
+    const int n_manifolds = b.dispatcher.getNumManifolds();
+    for (int m = 0; m < n_manifolds; ++m) {
+      const btPersistentManifold* manifold = b.dispatcher.getManifoldByIndexInternal(m);
+      const bool foot_is_a = manifold->getBody0() == collider && manifold->getBody1() == b.ground.get();
+      const bool foot_is_b = manifold->getBody1() == collider && manifold->getBody0() == b.ground.get();
+      if (!foot_is_a && !foot_is_b) continue;
+      const double sign = foot_is_a ? 1.0 : -1.0;
+      for (int k = 0; k < manifold->getNumContacts(); ++k) {
+        const btManifoldPoint& pt = manifold->getContactPoint(k);
+        const Eigen::Vector3d impulse = from_bt(pt.m_normalWorldOnB * pt.m_appliedImpulse +
+                                                pt.m_lateralFrictionDir1 * pt.m_appliedImpulseLateral1 +
+                                                pt.m_lateralFrictionDir2 * pt.m_appliedImpulseLateral2);
+        if (impulse.isZero(0.0)) continue;
+        const Eigen::Vector3d force = sign * impulse / dt;
+        const Eigen::Vector3d at = from_bt(foot_is_a ? pt.getPositionWorldOnB() : pt.getPositionWorldOnA());
+        w.force_N += force;
+        w.moment_Nm += (at - origin).cross(force);
+        const double fn = sign * pt.m_appliedImpulse / dt;
+        weighted += fn * at;
+        normal_sum += fn;
+        ++w.points;
+      }
+    }
+    const Eigen::Vector3d local = axes.transpose() * w.force_N;
+    w.normal_N = local.z();
+    w.tangential_N = local.head<2>().norm();
+    if (normal_sum != 0.0) {
+      w.cop_world_m = weighted / normal_sum;
+      w.cop_m = (axes.transpose() * (w.cop_world_m - origin)).head<2>();
+    }
+  }
 }
 
 const DynamicsWorkspace& SimWorld::kinematics() {
@@ -343,6 +546,8 @@ control::DynamicsView SimWorld::make_view() const {
 }
 
 void SimWorld::update_view(control::DynamicsView& view, const control::ViewRequest& request) {
+  if (floating_base())
+    throw std::logic_error("update_view: the controller's view of a floating base is not built yet");
   if (view.dof() != dof() || view.frames.size() != frames_.size() || view.mass_matrix.rows() != dof() ||
       view.orientations.size() != orientations_.size() || view.has_center_of_mass != center_of_mass_) {
     throw std::invalid_argument("update_view: the view was not made by make_view() after the last request_frame()");
@@ -397,7 +602,7 @@ DistanceResult SimWorld::check_point_distance(int check_point, int obstacle) {
 }
 
 Pose SimWorld::body_pose(int body) const {
-  if (body < 0) return model_.base_pose();
+  if (body < 0) return floating_base() ? workspace_.base_pose : model_.base_pose();
   const BodyState& state = workspace_.bodies[static_cast<std::size_t>(body)];
   return Pose{state.rotation, state.origin_m};
 }

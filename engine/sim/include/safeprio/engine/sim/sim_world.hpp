@@ -64,6 +64,28 @@ struct WorldOptions {
   Eigen::VectorXd joint_damping_Nms;
   Eigen::VectorXd joint_friction_Nm;
   double friction_velocity_radps = 0.05;
+  /// A free 6-DOF base (the root link a free body, docs/ENGINE.md "Floating
+  /// base") instead of the root bolted at model.base_pose(). Such a world
+  /// always steps through the world pipeline (contacts need the solver).
+  bool floating_base = false;
+  /// Iterations of Bullet's contact solver in a floating-base world (its
+  /// default, 10, lets standing feet creep; docs/ENGINE.md "Floating base").
+  int contact_iterations = 50;
+};
+
+/// What the ground did to one foot during the last step: the sum of the
+/// contact solver's impulses over the manifold points between the sole and
+/// the ground, divided by dt.
+struct ContactWrench {
+  Eigen::Vector3d force_N = Eigen::Vector3d::Zero();       ///< world axes
+  Eigen::Vector3d moment_Nm = Eigen::Vector3d::Zero();     ///< about the contact frame's origin, world axes
+  double normal_N = 0.0;      ///< along the contact frame's z axis
+  double tangential_N = 0.0;  ///< ‖force in the contact frame's x–y plane‖
+  /// Centre of pressure in the contact frame (x, y; the normal-force-weighted
+  /// mean of the contact points); zero when normal_N is 0.
+  Eigen::Vector2d cop_m = Eigen::Vector2d::Zero();
+  Eigen::Vector3d cop_world_m = Eigen::Vector3d::Zero();
+  int points = 0;             ///< manifold points that carried an impulse
 };
 
 class SimWorld final : public control::InverseDynamics {
@@ -89,6 +111,31 @@ class SimWorld final : public control::InverseDynamics {
   int add_sphere(const std::string& name, const Eigen::Vector3d& center_m, double radius_m);
   int add_plane(const std::string& name, const Eigen::Vector3d& normal, double offset_m);
   const std::vector<Obstacle>& obstacles() const { return obstacles_; }
+
+  // --- Floating base and contacts (WorldOptions::floating_base).
+  bool floating_base() const { return options_.floating_base; }
+  /// The root link's pose and twist (a fixed base: model.base_pose(), at rest).
+  const BaseState& base() const { return base_; }
+  /// Time 0, the given base and joint state (floating base only).
+  void reset(const BaseState& base, const Eigen::VectorXd& q, const Eigen::VectorXd& qd);
+  /// A static ground plane z = height_m with Coulomb friction μ (restitution
+  /// 0); a floating-base world only, at most one.
+  void add_ground(double friction, double height_m = 0.0);
+  /// A foot: a box collider of the given half extents on the body of
+  /// `contact_frame`, lying on the frame's x–y plane (the frame at the centre
+  /// of the box's lower face, z into the box). Returns its index for
+  /// foot_wrench; a floating-base world only.
+  int add_foot(const std::string& contact_frame, const Eigen::Vector3d& half_extents_m);
+  int n_feet() const { return static_cast<int>(feet_.size()); }
+  /// The ground's wrench on foot `foot` during the last step.
+  const ContactWrench& foot_wrench(int foot) const { return feet_.at(static_cast<std::size_t>(foot)).wrench; }
+
+  /// Floating base, at the current state: M ((6+n)²), h = RNEA(q, ν, 0)
+  /// (6+n), and the feet's contact rows stacked 6 per foot (the contact
+  /// frame origin's linear rows, then the foot's angular rows): J_c
+  /// (6 n_feet() × (6+n)) and J̇_c ν. Sizes must match; no allocation.
+  void floating_dynamics(Eigen::MatrixXd& mass, Eigen::VectorXd& bias, Eigen::MatrixXd& contact_jacobian,
+                         Eigen::VectorXd& contact_jdot_nu);
 
   // --- Task frames: view.frames[i] belongs to the i-th request.
   int request_frame(const std::string& link_or_point);
@@ -188,6 +235,8 @@ class SimWorld final : public control::InverseDynamics {
   static void prepare_direct_step(BulletWorld& b);
   void step_multibody_directly();
   void read_state_from_bullet();
+  void write_base_to_bullet();
+  void measure_contacts();
   void ensure_kinematics();
 
   const RobotModel& model_;
@@ -197,7 +246,15 @@ class SimWorld final : public control::InverseDynamics {
   DynamicsWorkspace workspace_;
   bool kinematics_valid_ = false;
   Eigen::VectorXd q_, qd_;
+  BaseState base_;
   double time_s_ = 0.0;
+  struct Foot {
+    BodyPoint frame;                    // the contact frame's origin on its body
+    Eigen::Matrix3d in_body = Eigen::Matrix3d::Identity();  // its axes in the body frame
+    ContactWrench wrench;
+  };
+  std::vector<Foot> feet_;
+  Eigen::Matrix<double, 3, Eigen::Dynamic> foot_linear_, foot_angular_;  // floating_dynamics' scratch
   std::vector<Obstacle> obstacles_;
   std::vector<BodyPoint> frames_;
   struct OrientationFrame {

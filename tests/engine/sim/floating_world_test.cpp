@@ -1,0 +1,208 @@
+// A SimWorld with a free base (WorldOptions::floating_base): Bullet's free
+// multibody against the engine's own floating-base dynamics, the base state
+// round trip, momentum in zero gravity, and the whole-body iCub standing on
+// a ground with friction: the feet's measured wrenches carry its weight
+// and their centre of pressure is the CoM's ground projection.
+#include "safeprio/engine/sim/sim_world.hpp"
+
+#include "safeprio/control/projected_inverse_dynamics.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "engine/floating_support.hpp"
+
+namespace safeprio::engine {
+namespace {
+
+WorldOptions floating_options(double dt_s, const Eigen::Vector3d& gravity) {
+  WorldOptions options;
+  options.floating_base = true;
+  options.dt_s = dt_s;
+  options.gravity_mps2 = gravity;
+  return options;
+}
+
+Eigen::VectorXd nu_of(const BaseState& base, const Eigen::VectorXd& qd) {
+  Eigen::VectorXd nu(6 + qd.size());
+  nu << base.velocity_mps, base.omega_radps, qd;
+  return nu;
+}
+
+TEST(FloatingWorld, BaseStateRoundTripsThroughBullet) {
+  const RobotModel model = test::icub_whole_body();
+  SimWorld world(model, floating_options(1e-3, Eigen::Vector3d(0, 0, -9.81)));
+  std::mt19937 rng(3);
+  const BaseState base = test::random_base(rng, 1.0);
+  const Eigen::VectorXd q = test::random_vector(rng, model.dof(), 0.5), qd = test::random_vector(rng, model.dof(), 1.0);
+  world.reset(base, q, qd);
+  EXPECT_LT((world.base().pose.rotation - base.pose.rotation).cwiseAbs().maxCoeff(), 1e-14);
+  EXPECT_LT((world.base().pose.translation_m - base.pose.translation_m).norm(), 1e-14);
+  EXPECT_LT((world.base().velocity_mps - base.velocity_mps).norm(), 1e-14);
+  EXPECT_LT((world.base().omega_radps - base.omega_radps).norm(), 1e-14);
+  EXPECT_EQ(world.q(), q);
+  // A fixed-base world has no base state to set.
+  SimWorld fixed(model);
+  EXPECT_THROW(fixed.reset(base, q, qd), std::invalid_argument);
+  EXPECT_THROW(fixed.add_ground(1.0), std::invalid_argument);
+}
+
+// Bullet's acceleration of the free tree (one step of dt = 1 µs, no contact)
+// is the engine's ν̇ = M⁻¹ (Sᵀ τ − h), up to the O(dt) of reading the base
+// velocity at the stepped pose.
+TEST(FloatingWorld, BulletsAccelerationIsTheEnginesForwardDynamics) {
+  const RobotModel model = test::icub_whole_body();
+  const int n = model.dof();
+  const Eigen::Vector3d g(0, 0, -9.81);
+  const double dt = 1e-6;
+  SimWorld world(model, floating_options(dt, g));
+  DynamicsWorkspace ws(model);
+  std::mt19937 rng(8);
+  for (int trial = 0; trial < 10; ++trial) {
+    const BaseState base = test::random_base(rng, 1.0);
+    const Eigen::VectorXd q = test::random_vector(rng, n, 1.0), qd = test::random_vector(rng, n, 1.0);
+    const Eigen::VectorXd tau = test::random_vector(rng, n, 3.0);
+    const Eigen::VectorXd expected = test::floating_forward_dynamics(model, ws, base, q, qd, tau, g);
+    world.reset(base, q, qd);
+    world.step(tau);
+    const Eigen::VectorXd measured = (nu_of(world.base(), world.qd()) - nu_of(base, qd)) / dt;
+    EXPECT_LT((measured - expected).cwiseAbs().maxCoeff(), 1e-4 * (1.0 + expected.cwiseAbs().maxCoeff()))
+        << "trial " << trial << "\nBullet " << measured.head(8).transpose() << "\nengine "
+        << expected.head(8).transpose();
+  }
+}
+
+// Zero gravity, no torque: the total momentum stays what it was (Bullet's
+// semi-implicit step conserves it to O(dt) per unit time; at dt = 0.1 ms
+// over 0.2 s that is ≤ 1e-4 of the initial value here).
+TEST(FloatingWorld, FreeFloatingInZeroGravityKeepsMomentum) {
+  const RobotModel model = test::icub_whole_body();
+  const int n = model.dof();
+  SimWorld world(model, floating_options(1e-4, Eigen::Vector3d::Zero()));
+  std::mt19937 rng(21);
+  BaseState base = test::random_base(rng, 0.5);
+  world.reset(base, test::random_vector(rng, n, 0.5), test::random_vector(rng, n, 0.5));
+  Eigen::Vector3d p0, l0, p, l;
+  momentum_floating(model, world.kinematics(), p0, l0);
+  ASSERT_GT(p0.norm(), 0.1);
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
+  double worst_p = 0.0, worst_l = 0.0;
+  for (int k = 0; k < 2000; ++k) {
+    world.step(zero);
+    momentum_floating(model, world.kinematics(), p, l);
+    worst_p = std::max(worst_p, (p - p0).norm());
+    worst_l = std::max(worst_l, (l - l0).norm());
+  }
+  EXPECT_LT(worst_p, 1e-4 * p0.norm()) << "linear momentum " << p0.transpose();
+  EXPECT_LT(worst_l, 1e-4 * l0.norm()) << "angular momentum " << l0.transpose();
+  // The same motion without the base's freedom would not conserve it: the
+  // test sees the base move.
+  EXPECT_GT((world.base().pose.translation_m - base.pose.translation_m).norm(), 1e-3);
+}
+
+// The iCub's sole plates (assets/robots/icub/README.md): 0.1989 × 0.098 ×
+// 0.0105 m, lower face centred on r_sole_contact / l_sole_contact.
+const Eigen::Vector3d kSoleHalfExtents(0.1989 / 2, 0.098 / 2, 0.0105 / 2);
+
+// The iCub standing on the ground with both soles flat, every joint at 0,
+// held by the contact-consistent torque τ = (P Sᵀ)⁺ P (M ν̇* + h) with
+// ν̇* = ν̇_c + N_c y (y: a joint-space PD, ω = 10 rad/s, ζ = 1, on the joint
+// block; `pd` false: ν̇* = ν̇_c alone, gravity compensation).
+struct Standing {
+  RobotModel model = test::icub_whole_body();
+  int n = model.dof();
+  SimWorld world{model, floating_options(1e-3, Eigen::Vector3d(0, 0, -9.81))};
+  int right = -1, left = -1;
+  Eigen::VectorXd q0 = Eigen::VectorXd::Zero(n);
+  control::ProjectedInverseDynamics controller{n, 12};
+  Eigen::MatrixXd mass{6 + n, 6 + n}, jc{12, 6 + n};
+  Eigen::VectorXd bias{6 + n}, jdot_nu{12}, nu_dot{6 + n}, tau{n};
+  bool pd = true;
+
+  Standing() {
+    world.add_ground(1.0);
+    right = world.add_foot("r_sole_contact", kSoleHalfExtents);
+    left = world.add_foot("l_sole_contact", kSoleHalfExtents);
+    // The soles 0.630 m below the waist at q = 0: the base at that height
+    // puts their lower faces on the ground.
+    DynamicsWorkspace ws(model);
+    BaseState base;
+    forward_kinematics_floating(model, ws, base, q0, q0);
+    base.pose.translation_m.z() = -point_position(ws, model.point("r_sole_contact")).z();
+    world.reset(base, q0, q0);
+  }
+  void step() {
+    world.floating_dynamics(mass, bias, jc, jdot_nu);
+    ASSERT_TRUE(controller.set_contacts(jc, jdot_nu));
+    nu_dot = controller.constraint_acceleration();
+    if (pd) {
+      Eigen::VectorXd y = Eigen::VectorXd::Zero(6 + n);
+      y.tail(n) = 100.0 * (q0 - world.q()) - 20.0 * world.qd();
+      nu_dot += controller.projector() * y;
+    }
+    ASSERT_TRUE(controller.torques(mass, bias, nu_dot, tau));
+    world.step(tau);
+  }
+};
+
+TEST(FloatingWorld, AtRestTheFeetCarryTheWeightAndTheCopIsTheComProjection) {
+  Standing s;
+  for (int k = 0; k < 3000; ++k) ASSERT_NO_FATAL_FAILURE(s.step());  // settle
+  const double weight = s.model.total_mass_kg() * 9.81;
+  double worst_force = 0.0, worst_cop = 0.0, worst_tangential = 0.0;
+  for (int k = 0; k < 500; ++k) {
+    ASSERT_NO_FATAL_FAILURE(s.step());
+    const ContactWrench& r = s.world.foot_wrench(s.right);
+    const ContactWrench& l = s.world.foot_wrench(s.left);
+    ASSERT_GT(r.normal_N, 0.0);
+    ASSERT_GT(l.normal_N, 0.0);
+    const double total = r.normal_N + l.normal_N;
+    worst_force = std::max(worst_force, std::abs(total - weight) / weight);
+    worst_tangential = std::max(worst_tangential, (r.force_N + l.force_N).head<2>().norm());
+    const Eigen::Vector3d cop = (r.normal_N * r.cop_world_m + l.normal_N * l.cop_world_m) / total;
+    Eigen::Vector3d c, cd, a;
+    Eigen::Matrix<double, 3, Eigen::Dynamic> jc(3, 6 + s.model.dof());
+    DynamicsWorkspace ws = s.world.kinematics();
+    center_of_mass_kinematics_floating(s.model, ws, c, cd, jc, a);
+    worst_cop = std::max(worst_cop, (cop - c).head<2>().norm());
+  }
+  EXPECT_LT(worst_force, 1e-6);
+  EXPECT_LT(worst_tangential, 1e-6 * weight);
+  // Measured 1.2e-6 m with 50 contact iterations (8e-5 m with Bullet's 10):
+  // the contact solver's residual lets the robot creep at ~1e-6 m/s, and a
+  // moving robot's CoP is off its CoM projection by L̇ / (m g).
+  EXPECT_LT(worst_cop, 2e-6);
+}
+
+// The contact-consistent torque on the standing iCub at a random moving
+// state: ν̇_c keeps the feet (J_c ν̇_c + J̇_c ν = 0), the torques and the
+// wrench λ they leave to the feet satisfy the dynamics M ν̇* + h = Sᵀ τ + J_cᵀ λ
+// for ν̇* = ν̇_c + N_c z, and a blended ν̇* stays contact-consistent.
+TEST(FloatingWorld, ProjectedInverseDynamicsSatisfiesTheConstrainedDynamics) {
+  Standing s;
+  std::mt19937 rng(4);
+  const int n = s.n;
+  BaseState base = s.world.base();
+  base.velocity_mps = test::random_vector(rng, 3, 0.2);
+  base.omega_radps = test::random_vector(rng, 3, 0.2);
+  s.world.reset(base, test::random_vector(rng, n, 0.3), test::random_vector(rng, n, 0.5));
+  s.world.floating_dynamics(s.mass, s.bias, s.jc, s.jdot_nu);
+  ASSERT_TRUE(s.controller.set_contacts(s.jc, s.jdot_nu));
+  const Eigen::VectorXd& nu_dot_c = s.controller.constraint_acceleration();
+  EXPECT_LT((s.jc * nu_dot_c + s.jdot_nu).norm(), 1e-10 * (1.0 + s.jdot_nu.norm()));
+  const Eigen::VectorXd nu_dot = nu_dot_c + s.controller.projector() * test::random_vector(rng, 6 + n, 2.0);
+  EXPECT_LT((s.jc * nu_dot + s.jdot_nu).norm(), 1e-9 * (1.0 + s.jdot_nu.norm()));
+  ASSERT_TRUE(s.controller.torques(s.mass, s.bias, nu_dot, s.tau));
+  Eigen::VectorXd generalized = s.jc.transpose() * s.controller.contact_wrench();
+  generalized.tail(n) += s.tau;
+  const Eigen::VectorXd lhs = s.mass * nu_dot + s.bias;
+  EXPECT_LT((lhs - generalized).cwiseAbs().maxCoeff(), 1e-9 * (1.0 + lhs.cwiseAbs().maxCoeff()));
+  // The base rows carry no torque: the base is driven through the feet only.
+  EXPECT_LT((lhs.head<6>() - (s.jc.transpose() * s.controller.contact_wrench()).head<6>()).norm(),
+            1e-9 * (1.0 + lhs.norm()));
+}
+
+}  // namespace
+}  // namespace safeprio::engine
