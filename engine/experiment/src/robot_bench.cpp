@@ -59,7 +59,8 @@ bool cell_complete(const fs::path& dir) {
 }
 
 /// A finished cell kept by a resume must be this benchmark's: the same
-/// effective scenario (config.yaml) and program version.
+/// effective scenario (config.yaml, as the model resolved it: e.g. its
+/// self-collision default) and program version.
 void require_same_cell(const fs::path& dir, const Scenario& s, const std::string& version) {
   const std::string config = read_file(dir / "config.yaml");
   if (config != to_yaml(s))
@@ -343,7 +344,7 @@ RobotBenchOutcome run_robot_bench(const RobotBenchConfig& config, const RobotBen
       const bool complete = options.resume && cell_complete(dir);
       progress.cell(i, cells.size(), cell_name(s) + (complete ? " (finished earlier)" : ""), done, done_here);
       if (complete) {
-        require_same_cell(dir, s, options.version);
+        require_same_cell(dir, models.back()->scenario(), options.version);  // as the cell wrote it
       } else {
         ExperimentOptions e;
         e.threads = options.threads;

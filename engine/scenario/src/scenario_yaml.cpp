@@ -166,7 +166,8 @@ std::string to_yaml(const Scenario& s) {
       for (const auto& [name, value] : c.link_clearance_m) out << YAML::Key << name << YAML::Value << value;
       out << YAML::EndMap;
     }
-    if (c.self_collision == false) out << YAML::Key << "self_collision" << YAML::Value << false;
+    // false is stated only where the default could be on (links constrained).
+    if (c.self_collision == false && c.has_links()) out << YAML::Key << "self_collision" << YAML::Value << false;
     if (c.self_collision == true) {
       out << YAML::Key << "self_collision" << YAML::Value << YAML::BeginMap;
       out << YAML::Key << "clearance" << YAML::Value << c.self_clearance_m;
