@@ -3,6 +3,7 @@
 #include "safeprio/engine/scenario/schema.hpp"
 
 #include <Eigen/Geometry>
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -34,6 +35,10 @@ constexpr std::uintmax_t kMostScenarioBytes = 4u << 20;
 // billions of nodes; the bundled scenarios have fewer than 1000, and the
 // largest valid one (100000 parameters in optimizer.start) about 100000.
 constexpr std::size_t kMostYamlNodes = 1000000;
+// Nesting depth of maps and lists. The deepest valid key of a scenario is
+// about 6 levels down; an anchor used inside its own subtree (`a: &x [*x]`)
+// nests without end, and each level costs the walks below a stack frame.
+constexpr std::size_t kMostYamlDepth = 64;
 constexpr std::size_t kMostTasks = 1000;
 constexpr std::size_t kMostObstacles = 10000;
 constexpr std::size_t kMostPoints = 10000;
@@ -650,15 +655,26 @@ RobustnessSpec parse_robustness(const Reader& r, const YAML::Node& node) {
 // Walks the document as the reader will, aliases expanded, and stops at the
 // node that exceeds kMostYamlNodes: the walk costs at most that many steps
 // however far the aliases would expand.
+// It also stops at the node nested deeper than kMostYamlDepth, so that no walk
+// of the document (this one, record_lines, the section readers) can exhaust
+// the stack, whatever an anchor refers to.
 void check_node_count(const Reader& r, const YAML::Node& node, std::vector<std::string>& path, std::size_t& count) {
-  if (++count > kMostYamlNodes) {
+  const auto key_path = [&path] {
     std::string key;
     for (const auto& part : path) key += (key.empty() || part.front() == '[' ? "" : ".") + part;
-    r.fail(node, key,
+    return key;
+  };
+  if (++count > kMostYamlNodes)
+    r.fail(node, key_path(),
            "the document expands to more than " + std::to_string(kMostYamlNodes) +
                " YAML nodes (an alias counts once per use: nested aliases multiply); a scenario may have at most " +
                std::to_string(kMostYamlNodes));
-  }
+  if (path.size() > kMostYamlDepth)
+    r.fail(node, key_path(),
+           "maps and lists nested more than " + std::to_string(kMostYamlDepth) +
+               " levels deep (an anchor used inside its own value, as in `a: &x [*x]`, nests without end); a "
+               "scenario may nest at most " +
+               std::to_string(kMostYamlDepth));
   if (node.IsMap()) {
     for (const auto& item : node) {
       path.push_back(item.first.IsScalar() ? item.first.Scalar() : std::string("?"));
@@ -779,6 +795,11 @@ Scenario parse_scenario(const std::string& yaml, const std::string& label, const
   YAML::Node root;
   try {
     root = YAML::Load(yaml);
+  } catch (const YAML::DeepRecursion& e) {
+    // yaml-cpp's parser stops at its own depth limit with the message "bad file".
+    throw ScenarioError(label + ":" + std::to_string(e.mark.line + 1) + ": maps and lists nested " +
+                        std::to_string(e.depth()) + " levels deep or more; a scenario may nest at most " +
+                        std::to_string(kMostYamlDepth));
   } catch (const YAML::Exception& e) {
     throw ScenarioError(label + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
   }
