@@ -54,10 +54,37 @@ void PriorityProfile::basis(double t_s, Eigen::Ref<Eigen::VectorXd> weights) con
   weights /= sum;
 }
 
-void PriorityProfile::evaluate(double t_s, Eigen::Ref<Eigen::VectorXd> alpha) {
-  basis(t_s, basis_);
+void PriorityProfile::blend(Eigen::Ref<Eigen::VectorXd> alpha) const {
   const int n_r = rbf_count();
   for (int i = 0; i < n_tasks_; ++i) alpha(i) = authors_sigmoid(params_.segment(i * n_r, n_r).dot(basis_));
+}
+
+void PriorityProfile::evaluate(double t_s, Eigen::Ref<Eigen::VectorXd> alpha) {
+  basis(t_s, basis_);
+  blend(alpha);
+}
+
+void PriorityProfile::set_time_grid(int steps, double dt_s) {
+  if (steps < 0 || !(dt_s > 0.0) || !std::isfinite(dt_s))
+    throw std::invalid_argument("priority profile: the time grid needs steps >= 0 and dt > 0");
+  grid_dt_s_ = dt_s;
+  if (static_cast<long>(steps) * rbf_count() > kMostGridValues) {
+    grid_basis_.resize(0, 0);
+    return;
+  }
+  grid_basis_.resize(rbf_count(), steps);
+  for (int k = 0; k < steps; ++k) basis(k * dt_s, grid_basis_.col(k));
+}
+
+void PriorityProfile::evaluate_step(int k, Eigen::Ref<Eigen::VectorXd> alpha) {
+  if (k >= 0 && k < grid_basis_.cols()) {
+    // A copy into the scratch vector keeps the dot product's operands (and so
+    // its summation order) those of evaluate.
+    basis_ = grid_basis_.col(k);
+    blend(alpha);
+  } else {
+    evaluate(k * grid_dt_s_, alpha);
+  }
 }
 
 }  // namespace safeprio::control

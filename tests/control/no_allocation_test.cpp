@@ -65,6 +65,7 @@ TEST(NoAllocation, ControlStepOfSevenDofArmWithEveryMetric) {
         MultiTaskController controller(kDof, std::move(tasks), {s, s, s, s, s});
         PriorityProfile profile(5, 5, 20.0);
         profile.set_parameters(Eigen::VectorXd::LinSpaced(25, -14, 14));
+        profile.set_time_grid(50, 1e-3);  // the last 50 steps fall back to evaluate
         Eigen::VectorXd alpha(5), u(kDof);
 
         g_allocations = 0;
@@ -73,6 +74,7 @@ TEST(NoAllocation, ControlStepOfSevenDofArmWithEveryMetric) {
         for (int step = 0; step < 100; ++step) {
           view.time_s = step * 1e-3;
           profile.evaluate(view.time_s, alpha);
+          profile.evaluate_step(step, alpha);
           ok = controller.compute(view, alpha, u) && ok;
         }
         g_counting = false;

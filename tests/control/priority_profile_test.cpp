@@ -67,6 +67,42 @@ TEST(PriorityProfile, BasisStaysNormalizedFarFromEveryCentre) {
   EXPECT_NEAR(w(1), 0.5, 1e-12);
 }
 
+// The cached grid must give evaluate's bits at every step, cached or not, and
+// outside the grid (a longer rollout) fall back to the same computation.
+TEST(PriorityProfile, TimeGridGivesTheBitsOfEvaluateAtEveryStep) {
+  const double dt = 0.001;
+  const int steps = 5000;
+  for (const int n_rbf : {5, 7}) {
+    for (const bool cached : {true, false}) {
+      PriorityProfile direct(3, n_rbf, steps * dt);
+      PriorityProfile gridded(3, n_rbf, steps * dt);
+      Eigen::VectorXd params(3 * n_rbf);
+      for (int i = 0; i < params.size(); ++i) params(i) = 12.0 * std::sin(1.7 * i + 0.3);
+      direct.set_parameters(params);
+      gridded.set_parameters(params);
+      // Not cached: a grid of more values than the cache holds.
+      gridded.set_time_grid(cached ? steps : static_cast<int>(PriorityProfile::kMostGridValues / n_rbf) + 1, dt);
+      Eigen::VectorXd a(3), b(3);
+      int differing = 0;
+      for (int k = -2; k < steps + 3; ++k) {
+        direct.evaluate(k * dt, a);
+        gridded.evaluate_step(k, b);
+        for (int i = 0; i < 3; ++i) differing += a(i) != b(i) ? 1 : 0;
+      }
+      EXPECT_EQ(differing, 0) << n_rbf << " RBFs, cached " << cached;
+      // The grid holds the basis, not the parameters: new parameters apply at once.
+      gridded.set_parameters(-params);
+      direct.set_parameters(-params);
+      direct.evaluate(1234 * dt, a);
+      gridded.evaluate_step(1234, b);
+      EXPECT_EQ(a, b);
+    }
+  }
+  PriorityProfile profile(1, 5, 5.0);
+  EXPECT_THROW(profile.set_time_grid(10, 0.0), std::invalid_argument);
+  EXPECT_THROW(profile.set_time_grid(-1, 0.001), std::invalid_argument);
+}
+
 TEST(PriorityProfile, RejectsBadInput) {
   EXPECT_THROW(PriorityProfile(0, 5, 20.0), std::invalid_argument);
   EXPECT_THROW(PriorityProfile(1, 0, 20.0), std::invalid_argument);

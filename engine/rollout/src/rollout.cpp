@@ -107,6 +107,7 @@ Rollout::Rollout(const ScenarioModel& model, const Perturbation& perturbation) :
   controller_ = std::make_unique<control::MultiTaskController>(dof, std::move(tasks), std::move(settings));
   profile_ = std::make_unique<control::PriorityProfile>(static_cast<int>(s.tasks.size()), s.priorities.rbf_per_task,
                                                         s.episode.duration_s, s.priorities.width_s);
+  profile_->set_time_grid(s.episode.steps(), s.episode.dt_s);
   view_ = world_->make_view();
   view_request_ = controller_->view_request(/*view_has_inverse_dynamics=*/true);
   alpha_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(s.tasks.size()));
@@ -207,7 +208,7 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
     const double t = k * dt;
     view_.time_s = t;
     if (fixed_alpha) alpha_ = *fixed_alpha;
-    else profile_->evaluate(t, alpha_);
+    else profile_->evaluate_step(k, alpha_);  // α(t), t = k·dt
     if (!controller_->compute(view_, alpha_, u_)) {
       failure = "the inertia matrix is not positive definite";
       break;

@@ -40,12 +40,27 @@ class PriorityProfile {
   /// α_i(t) for every task (dim task_count()). No allocation.
   void evaluate(double t_s, Eigen::Ref<Eigen::VectorXd> alpha);
 
+  /// Fixes the time grid t_k = k·dt, k < steps, of the controller's steps and
+  /// precomputes the basis there when steps·n_r ≤ kMostGridValues (else
+  /// evaluate_step computes it as evaluate does). The basis does not depend
+  /// on the parameters, so one grid serves every rollout of a scenario.
+  void set_time_grid(int steps, double dt_s);
+  /// α_i(k·dt): the same bits as evaluate(k·dt), at the cost of one dot
+  /// product and one sigmoid per task when the grid is cached. No allocation.
+  void evaluate_step(int k, Eigen::Ref<Eigen::VectorXd> alpha);
+  /// Cache bound, in basis values: 2 MB, e.g. 5 s at 1 ms with 50 RBFs.
+  static constexpr long kMostGridValues = 1L << 18;
+
  private:
   int n_tasks_;
   double width_s_;
   Eigen::VectorXd centres_s_;
   Eigen::VectorXd params_;
   Eigen::VectorXd basis_;  ///< scratch for evaluate
+  double grid_dt_s_ = 0.0;
+  Eigen::MatrixXd grid_basis_;  ///< column k: basis(k·dt); empty when not cached
+
+  void blend(Eigen::Ref<Eigen::VectorXd> alpha) const;
 };
 
 }  // namespace safeprio::control
