@@ -15,10 +15,13 @@
 #   ci/sanitize.sh tsan     gcc, TSan (BUILD-tsan): the tests that run threads
 #                           (TBB batches, the MPI slot queue, parallel repetitions)
 #
-# .ci/run runs `corpus` and `fuzz` with FUZZ_RUNS=ci: a fixed seed and a fixed
-# number of executions replay the same inputs on any machine, so CI passes or
-# fails on the code alone (a time budget runs more inputs on a faster machine
-# and once failed CI on an input the local run never reached); ci/nightly.sh runs
+# .ci/run runs `fuzz` with FUZZ_RUNS=ci: a fixed seed and a fixed number of
+# executions, so a faster machine does not run more inputs than a slower one
+# (a time budget once failed CI on an input the local run never reached). The
+# inputs are still not the same on every machine: libFuzzer orders equal-size
+# seed files as the file system lists them, and its coverage feedback sees
+# address-dependent paths; a CI finding that a local run misses is a real one
+# all the same (its input is in the log's crash file). ci/nightly.sh runs
 # `asan`, `tsan` and `fuzz` (60 s). Any sanitizer finding fails the stage:
 # UBSan halts on the first report, ASan reports leaks, TSan halts on the
 # first race. ci/lsan.supp and ci/tsan.supp name the only suppressed reports
