@@ -4,6 +4,7 @@
 
 #include "safeprio/engine/model/rigid_body_dynamics.hpp"
 #include "safeprio/engine/model/robot_model.hpp"
+#include "safeprio/engine/model/urdf_loader.hpp"
 #include "safeprio/engine/sim/sim_world.hpp"
 
 #include <gtest/gtest.h>
@@ -18,6 +19,26 @@
 #include "engine/engine_test_support.hpp"
 
 namespace safeprio::engine::test {
+
+/// The upper body's 17 joints in the authored models' order: torso pitch,
+/// roll and yaw, then the right arm's seven and the left arm's.
+inline std::vector<std::string> upper_body_joints() {
+  std::vector<std::string> out{"torso_pitch", "torso_roll", "torso_yaw"};
+  for (const char* side : {"r_", "l_"})
+    for (const char* j :
+         {"shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_prosup", "wrist_pitch", "wrist_yaw"})
+      out.push_back(std::string(side) + j);
+  return out;
+}
+
+/// `urdf` loaded with exactly `joints` actuated (every other joint locked at 0).
+inline RobotModel load_with_joints(const std::string& urdf, const std::vector<std::string>& joints,
+                                   bool collision = true) {
+  LoadOptions options;
+  options.actuated_joints = joints;
+  options.load_collision = collision;
+  return load_urdf(urdf, options);
+}
 
 /// q uniform within every joint's position limits.
 inline Eigen::VectorXd random_in_limits(const RobotModel& model, std::mt19937& rng) {

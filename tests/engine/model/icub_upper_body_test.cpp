@@ -24,21 +24,9 @@ std::string icub_urdf() {
   return std::string(SAFEPRIO_SOURCE_DIR) + "/assets/robots/icub_upper_body/icub_upper_body.urdf";
 }
 
-std::vector<std::string> joints() {
-  std::vector<std::string> out{"torso_pitch", "torso_roll", "torso_yaw"};
-  for (const char* side : {"r_", "l_"})
-    for (const char* j :
-         {"shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_prosup", "wrist_pitch", "wrist_yaw"})
-      out.push_back(std::string(side) + j);
-  return out;
-}
+std::vector<std::string> joints() { return test::upper_body_joints(); }
 
-RobotModel ours(bool collision = true) {
-  LoadOptions options;
-  options.actuated_joints = joints();
-  options.load_collision = collision;
-  return load_urdf(icub_urdf(), options);
-}
+RobotModel ours(bool collision = true) { return test::load_with_joints(icub_urdf(), joints(), collision); }
 
 // The paper's q*: torso 0, right arm [0 30 0 45 0 0 0], left [-20 30 0 45 0 0 0] deg.
 Eigen::VectorXd posture() {

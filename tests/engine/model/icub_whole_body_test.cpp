@@ -25,22 +25,13 @@ std::string icub_urdf() { return std::string(SAFEPRIO_SOURCE_DIR) + "/assets/rob
 const char* const kLegJoints[] = {"hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_pitch", "ankle_roll"};
 
 std::vector<std::string> joints() {
-  std::vector<std::string> out{"torso_pitch", "torso_roll", "torso_yaw"};
-  for (const char* side : {"r_", "l_"})
-    for (const char* j :
-         {"shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_prosup", "wrist_pitch", "wrist_yaw"})
-      out.push_back(std::string(side) + j);
+  std::vector<std::string> out = test::upper_body_joints();
   for (const char* side : {"r_", "l_"})
     for (const char* j : kLegJoints) out.push_back(std::string(side) + j);
   return out;
 }
 
-RobotModel ours(bool collision = true) {
-  LoadOptions options;
-  options.actuated_joints = joints();
-  options.load_collision = collision;
-  return load_urdf(icub_urdf(), options);
-}
+RobotModel ours(bool collision = true) { return test::load_with_joints(icub_urdf(), joints(), collision); }
 
 TEST(IcubWholeBody, TwentyNineJointsWithTheDescriptionsLegLimits) {
   const RobotModel all = load_urdf(icub_urdf());  // no selection: every joint of the file
