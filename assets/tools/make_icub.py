@@ -116,46 +116,11 @@ SHAPES.update({"l" + link[1:]: mirror(shapes) for link, shapes in RIGHT_LEG_SHAP
 
 def point(link, p):
     """A literal point, or the origin of a child joint / frame of `link`."""
-    if not isinstance(p, str):
-        return p
-    for joint, _child, parent, xyz, *_ in upper.JOINTS + RIGHT_LEG + LEFT_LEG:
-        if joint == p and parent == link:
-            return xyz
-    for name, parent, xyz, _rpy in upper.FRAMES + FRAMES:
-        if name == p and parent == link:
-            return xyz
-    raise KeyError(f"{p} is not a child joint or frame of {link}")
-
-
-def shape_triangles(link, shape):
-    if shape[0] == "cyl":
-        return upper.cylinder(point(link, shape[1]), point(link, shape[2]), shape[3])
-    if shape[0] == "box":
-        return upper.box(point(link, shape[1]), shape[2])
-    return upper.sphere(point(link, shape[1]), shape[2])
+    return upper.point(link, p, upper.JOINTS + RIGHT_LEG + LEFT_LEG, upper.FRAMES + FRAMES)
 
 
 def geometry(link):
-    """One mesh per primitive (each its own convex hull), as visual and collision."""
-    lines = []
-    for i, shape in enumerate(SHAPES.get(link, [])):
-        name = f"{link}_{i}.stl"
-        (OUT / "meshes" / name).write_bytes(upper.stl(shape_triangles(link, shape)))
-        lines += [f'    <visual><geometry><mesh filename="meshes/{name}"/></geometry></visual>',
-                  f'    <collision><geometry><mesh filename="meshes/{name}"/></geometry></collision>']
-    return lines
-
-
-def joint_lines(joint, child, parent, xyz, rpy, axis, mass, com, inertia, limits, effort, velocity):
-    lower, upper_limit = limits
-    return [f'  <joint name="{joint}" type="revolute">',
-            f'    <parent link="{parent}"/><child link="{child}"/>',
-            f'    <origin xyz="{upper.v3(xyz)}" rpy="{upper.v3(rpy)}"/>',
-            f'    <axis xyz="{upper.v3(upper.unit(axis))}"/>',
-            f'    <limit lower="{fmt(lower)}" upper="{fmt(upper_limit)}" velocity="{fmt(velocity)}" '
-            f'effort="{fmt(effort)}"/>',
-            '  </joint>',
-            f'  <link name="{child}">'] + upper.inertial(mass, com, inertia) + geometry(child) + ['  </link>']
+    return upper.geometry(link, SHAPES, point, OUT)
 
 
 def main():
@@ -167,19 +132,10 @@ def main():
              '<robot name="icub">',
              '  <link name="root_link">'] + upper.inertial(upper.BASE[0], upper.BASE[1:4], upper.BASE[4:]) + \
         geometry("root_link") + ['  </link>']
-    for row in upper.JOINTS:
-        joint = row[0]
-        key = joint[2:] if joint[:2] in ("r_", "l_") else joint
-        limits = tuple(math.radians(x) for x in upper.LIMITS_DEG[key])
-        lines += joint_lines(*row, limits, upper.EFFORT_NM[key], upper.VELOCITY_RADPS)
+    lines += upper.arm_and_torso_lines(geometry)
     for row in RIGHT_LEG + LEFT_LEG:
-        lines += joint_lines(*row)
-    for name, parent, xyz, rpy in upper.FRAMES + FRAMES:
-        lines += [f'  <joint name="{name}_joint" type="fixed">',
-                  f'    <parent link="{parent}"/><child link="{name}"/>',
-                  f'    <origin xyz="{upper.v3(xyz)}" rpy="{upper.v3(rpy)}"/>',
-                  '  </joint>',
-                  f'  <link name="{name}"/>']
+        lines += upper.revolute_lines(*row, geometry(row[1]))
+    lines += upper.frame_lines(upper.FRAMES + FRAMES)
     lines += ['</robot>', '']
     (OUT / "icub.urdf").write_text("\n".join(lines))
 

@@ -130,14 +130,15 @@ SHAPES = {
 SIDES = 20
 
 
-def point(link, p):
-    """A literal point, or the origin of a child joint / frame of `link`."""
+def point(link, p, joints=None, frames=None):
+    """A literal point, or the origin of a child joint / frame of `link` (in
+    `joints` and `frames`, by default this body's)."""
     if not isinstance(p, str):
         return p
-    for joint, _child, parent, xyz, *_ in JOINTS:
+    for joint, _child, parent, xyz, *_ in JOINTS if joints is None else joints:
         if joint == p and parent == link:
             return xyz
-    for name, parent, xyz, _rpy in FRAMES:
+    for name, parent, xyz, _rpy in FRAMES if frames is None else frames:
         if name == p and parent == link:
             return xyz
     raise KeyError(f"{p} is not a child joint or frame of {link}")
@@ -205,12 +206,13 @@ def stl(triangles):
     return binary_stl(triangles, b"safeprio generated primitive")
 
 
-def shape_triangles(link, shape):
+def shape_triangles(link, shape, at=point):
+    """The triangles of one primitive of `link`; `at(link, p)` resolves its points."""
     if shape[0] == "cyl":
-        return cylinder(point(link, shape[1]), point(link, shape[2]), shape[3])
+        return cylinder(at(link, shape[1]), at(link, shape[2]), shape[3])
     if shape[0] == "box":
-        return box(point(link, shape[1]), shape[2])
-    return sphere(point(link, shape[1]), shape[2])
+        return box(at(link, shape[1]), shape[2])
+    return sphere(at(link, shape[1]), shape[2])
 
 
 def v3(x):
@@ -227,14 +229,51 @@ def inertial(mass, com, inertia):
             '    </inertial>']
 
 
-def geometry(link):
-    """One mesh per primitive (each its own convex hull), as visual and collision."""
+def geometry(link, shapes=None, at=point, out=OUT):
+    """One mesh per primitive (each its own convex hull), as visual and collision,
+    written to out/meshes."""
     lines = []
-    for i, shape in enumerate(SHAPES.get(link, [])):
+    for i, shape in enumerate((SHAPES if shapes is None else shapes).get(link, [])):
         name = f"{link}_{i}.stl"
-        (OUT / "meshes" / name).write_bytes(stl(shape_triangles(link, shape)))
+        (out / "meshes" / name).write_bytes(stl(shape_triangles(link, shape, at)))
         lines += [f'    <visual><geometry><mesh filename="meshes/{name}"/></geometry></visual>',
                   f'    <collision><geometry><mesh filename="meshes/{name}"/></geometry></collision>']
+    return lines
+
+
+def revolute_lines(joint, child, parent, xyz, rpy, axis, mass, com, inertia, limits, effort, velocity, geometry_lines):
+    """A revolute joint and its child link (inertial and geometry)."""
+    lower, upper = limits
+    return [f'  <joint name="{joint}" type="revolute">',
+            f'    <parent link="{parent}"/><child link="{child}"/>',
+            f'    <origin xyz="{v3(xyz)}" rpy="{v3(rpy)}"/>',
+            f'    <axis xyz="{v3(unit(axis))}"/>',
+            f'    <limit lower="{fmt(lower)}" upper="{fmt(upper)}" velocity="{fmt(velocity)}" '
+            f'effort="{fmt(effort)}"/>',
+            '  </joint>',
+            f'  <link name="{child}">'] + inertial(mass, com, inertia) + geometry_lines + ['  </link>']
+
+
+def arm_and_torso_lines(geometry_of):
+    """The upper body's revolute joints with the paper's limits, each with its link."""
+    lines = []
+    for row in JOINTS:
+        joint = row[0]
+        key = joint[2:] if joint[:2] in ("r_", "l_") else joint
+        limits = tuple(math.radians(x) for x in LIMITS_DEG[key])
+        lines += revolute_lines(*row, limits, EFFORT_NM[key], VELOCITY_RADPS, geometry_of(row[1]))
+    return lines
+
+
+def frame_lines(frames):
+    """Fixed frames: a massless link on a fixed joint each."""
+    lines = []
+    for name, parent, xyz, rpy in frames:
+        lines += [f'  <joint name="{name}_joint" type="fixed">',
+                  f'    <parent link="{parent}"/><child link="{name}"/>',
+                  f'    <origin xyz="{v3(xyz)}" rpy="{v3(rpy)}"/>',
+                  '  </joint>',
+                  f'  <link name="{name}"/>']
     return lines
 
 
@@ -247,23 +286,7 @@ def main():
              '<robot name="icub_upper_body">',
              '  <link name="root_link">'] + inertial(BASE[0], BASE[1:4], BASE[4:]) + geometry("root_link") + \
             ['  </link>']
-    for joint, child, parent, xyz, rpy, axis, mass, com, inertia in JOINTS:
-        key = joint[2:] if joint[:2] in ("r_", "l_") else joint
-        lower, upper = (math.radians(x) for x in LIMITS_DEG[key])
-        lines += [f'  <joint name="{joint}" type="revolute">',
-                  f'    <parent link="{parent}"/><child link="{child}"/>',
-                  f'    <origin xyz="{v3(xyz)}" rpy="{v3(rpy)}"/>',
-                  f'    <axis xyz="{v3(unit(axis))}"/>',
-                  f'    <limit lower="{fmt(lower)}" upper="{fmt(upper)}" velocity="{fmt(VELOCITY_RADPS)}" '
-                  f'effort="{fmt(EFFORT_NM[key])}"/>',
-                  '  </joint>',
-                  f'  <link name="{child}">'] + inertial(mass, com, inertia) + geometry(child) + ['  </link>']
-    for name, parent, xyz, rpy in FRAMES:
-        lines += [f'  <joint name="{name}_joint" type="fixed">',
-                  f'    <parent link="{parent}"/><child link="{name}"/>',
-                  f'    <origin xyz="{v3(xyz)}" rpy="{v3(rpy)}"/>',
-                  '  </joint>',
-                  f'  <link name="{name}"/>']
+    lines += arm_and_torso_lines(geometry) + frame_lines(FRAMES)
     lines += ['</robot>', '']
     (OUT / "icub_upper_body.urdf").write_text("\n".join(lines))
 
