@@ -94,7 +94,7 @@ Eigen::Matrix3d point_mass_inertia(double mass, const Eigen::Vector3d& r) {
 
 SAFEPRIO_KERNEL void newton_euler(const RobotModel& model, DynamicsWorkspace& ws, const Eigen::Vector3d& gravity,
                                   const Eigen::VectorXd* qdd, Eigen::VectorXd& tau) {
-  BodyState base;  // the fixed base: at rest, at its pose (all accelerations zero)
+  BodyState& base = ws.fixed_base;  // at rest, at its pose (all accelerations zero); the pass only reads it
   base.origin_m = model.base_pose().translation_m;
   newton_euler_pass(model, ws, gravity, qdd, tau, base, 0);
 }
@@ -207,7 +207,7 @@ SAFEPRIO_KERNEL void forward_kinematics(const RobotModel& model, DynamicsWorkspa
   ws.qd = qd;
   ws.base_pose = model.base_pose();
   // The fixed base as the parent of the root bodies: at rest, at its pose.
-  BodyState base;
+  BodyState& base = ws.fixed_base;
   base.rotation = model.base_pose().rotation;
   base.origin_m = model.base_pose().translation_m;
   forward_kinematics_pass(model, ws, base, q, qd);

@@ -73,6 +73,11 @@ struct DynamicsWorkspace {
   Eigen::VectorXd q, qd;  ///< the state forward_kinematics last saw
   Pose base_pose;         ///< the model's base pose forward_kinematics last saw
   BodyState base;         ///< the free base (forward_kinematics_floating)
+  /// The fixed base, the root bodies' parent in forward_kinematics and
+  /// newton_euler: at rest (its velocities and accelerations stay zero), at
+  /// the pose they copy into it. A member, not a local, so that a step does
+  /// not construct and zero a BodyState twice.
+  BodyState fixed_base;
   Eigen::Matrix<double, 6, Eigen::Dynamic> base_rows;        ///< mass_matrix_floating's scratch
   Eigen::Matrix<double, 3, Eigen::Dynamic> point_jacobian;   ///< the _floating kinematics' scratch
 };
