@@ -15,6 +15,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -432,6 +433,31 @@ void SimWorld::add_ground(double friction, double height_m) {
   b.ground->setRestitution(0.0);
   b.world.addCollisionObject(b.ground.get(), btBroadphaseProxy::StaticFilter,
                              btBroadphaseProxy::AllFilter ^ btBroadphaseProxy::StaticFilter);
+  has_ground_ = true;
+  ground_height_m_ = height_m;
+}
+
+BaseState SimWorld::seat_on_ground(const Pose& pose, const Eigen::VectorXd& q) {
+  if (!has_ground_ || feet_.empty()) throw std::invalid_argument("seat_on_ground: needs a ground and a foot");
+  if (q.size() != dof()) throw std::invalid_argument("seat_on_ground: q must have dim dof");
+  BaseState base;
+  base.pose = pose;
+  DynamicsWorkspace ws(model_);
+  forward_kinematics_floating(model_, ws, base, q, Eigen::VectorXd::Zero(dof()));
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const Foot& foot : feet_) {
+    const BodyState& s = ws.bodies[static_cast<std::size_t>(foot.frame.body)];
+    const Eigen::Matrix3d axes = s.rotation * foot.in_body;
+    const Eigen::Vector3d origin = s.origin_m + s.rotation * foot.frame.offset_m;
+    for (const double x : {-1.0, 1.0})
+      for (const double y : {-1.0, 1.0}) {
+        const Eigen::Vector3d corner =
+            origin + axes * Eigen::Vector3d(x * foot.half_extents_m.x(), y * foot.half_extents_m.y(), 0.0);
+        lowest = std::min(lowest, corner.z());
+      }
+  }
+  base.pose.translation_m.z() += ground_height_m_ - kSeatDepth_m - lowest;
+  return base;
 }
 
 int SimWorld::add_foot(const std::string& contact_frame, const Eigen::Vector3d& half_extents_m) {
@@ -460,7 +486,7 @@ int SimWorld::add_foot(const std::string& contact_frame, const Eigen::Vector3d& 
   b.foot_boxes.push_back(std::move(box));
   b.foot_shapes.push_back(std::move(compound));
   b.foot_colliders.push_back(std::move(collider));
-  feet_.push_back(Foot{BodyPoint{j, link.in_body.translation_m}, link.in_body.rotation, ContactWrench{}});
+  feet_.push_back(Foot{BodyPoint{j, link.in_body.translation_m}, link.in_body.rotation, half_extents_m, ContactWrench{}});
   write_base_to_bullet();  // place the new collider
   return n_feet() - 1;
 }

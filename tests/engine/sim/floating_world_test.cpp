@@ -5,25 +5,16 @@
 // and their centre of pressure is the CoM's ground projection.
 #include "safeprio/engine/sim/sim_world.hpp"
 
-#include "safeprio/control/projected_inverse_dynamics.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <algorithm>
 #include <random>
 
-#include "engine/floating_support.hpp"
+#include "engine/standing_support.hpp"
 
 namespace safeprio::engine {
 namespace {
-
-WorldOptions floating_options(double dt_s, const Eigen::Vector3d& gravity) {
-  WorldOptions options;
-  options.floating_base = true;
-  options.dt_s = dt_s;
-  options.gravity_mps2 = gravity;
-  return options;
-}
 
 Eigen::VectorXd nu_of(const BaseState& base, const Eigen::VectorXd& qd) {
   Eigen::VectorXd nu(6 + qd.size());
@@ -33,7 +24,7 @@ Eigen::VectorXd nu_of(const BaseState& base, const Eigen::VectorXd& qd) {
 
 TEST(FloatingWorld, BaseStateRoundTripsThroughBullet) {
   const RobotModel model = test::icub_whole_body();
-  SimWorld world(model, floating_options(1e-3, Eigen::Vector3d(0, 0, -9.81)));
+  SimWorld world(model, test::floating_options(1e-3, Eigen::Vector3d(0, 0, -9.81)));
   std::mt19937 rng(3);
   const BaseState base = test::random_base(rng, 1.0);
   const Eigen::VectorXd q = test::random_vector(rng, model.dof(), 0.5), qd = test::random_vector(rng, model.dof(), 1.0);
@@ -57,7 +48,7 @@ TEST(FloatingWorld, BulletsAccelerationIsTheEnginesForwardDynamics) {
   const int n = model.dof();
   const Eigen::Vector3d g(0, 0, -9.81);
   const double dt = 1e-6;
-  SimWorld world(model, floating_options(dt, g));
+  SimWorld world(model, test::floating_options(dt, g));
   DynamicsWorkspace ws(model);
   std::mt19937 rng(8);
   for (int trial = 0; trial < 10; ++trial) {
@@ -80,7 +71,7 @@ TEST(FloatingWorld, BulletsAccelerationIsTheEnginesForwardDynamics) {
 TEST(FloatingWorld, FreeFloatingInZeroGravityKeepsMomentum) {
   const RobotModel model = test::icub_whole_body();
   const int n = model.dof();
-  SimWorld world(model, floating_options(1e-4, Eigen::Vector3d::Zero()));
+  SimWorld world(model, test::floating_options(1e-4, Eigen::Vector3d::Zero()));
   std::mt19937 rng(21);
   BaseState base = test::random_base(rng, 0.5);
   world.reset(base, test::random_vector(rng, n, 0.5), test::random_vector(rng, n, 0.5));
@@ -102,53 +93,8 @@ TEST(FloatingWorld, FreeFloatingInZeroGravityKeepsMomentum) {
   EXPECT_GT((world.base().pose.translation_m - base.pose.translation_m).norm(), 1e-3);
 }
 
-// The iCub's sole plates (assets/robots/icub/README.md): 0.1989 × 0.098 ×
-// 0.0105 m, lower face centred on r_sole_contact / l_sole_contact.
-const Eigen::Vector3d kSoleHalfExtents(0.1989 / 2, 0.098 / 2, 0.0105 / 2);
-
-// The iCub standing on the ground with both soles flat, every joint at 0,
-// held by the contact-consistent torque τ = (P Sᵀ)⁺ P (M ν̇* + h) with
-// ν̇* = ν̇_c + N_c y (y: a joint-space PD, ω = 10 rad/s, ζ = 1, on the joint
-// block; `pd` false: ν̇* = ν̇_c alone, gravity compensation).
-struct Standing {
-  RobotModel model = test::icub_whole_body();
-  int n = model.dof();
-  SimWorld world{model, floating_options(1e-3, Eigen::Vector3d(0, 0, -9.81))};
-  int right = -1, left = -1;
-  Eigen::VectorXd q0 = Eigen::VectorXd::Zero(n);
-  control::ProjectedInverseDynamics controller{n, 12};
-  Eigen::MatrixXd mass{6 + n, 6 + n}, jc{12, 6 + n};
-  Eigen::VectorXd bias{6 + n}, jdot_nu{12}, nu_dot{6 + n}, tau{n};
-  bool pd = true;
-
-  Standing() {
-    world.add_ground(1.0);
-    right = world.add_foot("r_sole_contact", kSoleHalfExtents);
-    left = world.add_foot("l_sole_contact", kSoleHalfExtents);
-    // The soles 0.630 m below the waist at q = 0: the base at that height
-    // puts their lower faces on the ground.
-    DynamicsWorkspace ws(model);
-    BaseState base;
-    forward_kinematics_floating(model, ws, base, q0, q0);
-    base.pose.translation_m.z() = -point_position(ws, model.point("r_sole_contact")).z();
-    world.reset(base, q0, q0);
-  }
-  void step() {
-    world.floating_dynamics(mass, bias, jc, jdot_nu);
-    ASSERT_TRUE(controller.set_contacts(jc, jdot_nu));
-    nu_dot = controller.constraint_acceleration();
-    if (pd) {
-      Eigen::VectorXd y = Eigen::VectorXd::Zero(6 + n);
-      y.tail(n) = 100.0 * (q0 - world.q()) - 20.0 * world.qd();
-      nu_dot += controller.projector() * y;
-    }
-    ASSERT_TRUE(controller.torques(mass, bias, nu_dot, tau));
-    world.step(tau);
-  }
-};
-
 TEST(FloatingWorld, AtRestTheFeetCarryTheWeightAndTheCopIsTheComProjection) {
-  Standing s;
+  test::Standing s;
   for (int k = 0; k < 3000; ++k) ASSERT_NO_FATAL_FAILURE(s.step());  // settle
   const double weight = s.model.total_mass_kg() * 9.81;
   double worst_force = 0.0, worst_cop = 0.0, worst_tangential = 0.0;
@@ -181,7 +127,7 @@ TEST(FloatingWorld, AtRestTheFeetCarryTheWeightAndTheCopIsTheComProjection) {
 // wrench λ they leave to the feet satisfy the dynamics M ν̇* + h = Sᵀ τ + J_cᵀ λ
 // for ν̇* = ν̇_c + N_c z, and a blended ν̇* stays contact-consistent.
 TEST(FloatingWorld, ProjectedInverseDynamicsSatisfiesTheConstrainedDynamics) {
-  Standing s;
+  test::Standing s;
   std::mt19937 rng(4);
   const int n = s.n;
   BaseState base = s.world.base();
@@ -202,6 +148,45 @@ TEST(FloatingWorld, ProjectedInverseDynamicsSatisfiesTheConstrainedDynamics) {
   // The base rows carry no torque: the base is driven through the feet only.
   EXPECT_LT((lhs.head<6>() - (s.jc.transpose() * s.controller.contact_wrench()).head<6>()).norm(),
             1e-9 * (1.0 + lhs.norm()));
+}
+
+}  // namespace
+}  // namespace safeprio::engine
+
+namespace safeprio::engine {
+namespace {
+
+// seat_on_ground puts the lowest sole corner kSeatDepth_m below the ground,
+// whatever the legs' posture, and Bullet's box–box detector then finds
+// every corner of a flat sole on the first step.
+TEST(FloatingWorld, SeatedSolesTouchWithAllFourCornersOnTheFirstStep) {
+  test::Standing s;
+  s.world.step(Eigen::VectorXd::Zero(s.n));
+  EXPECT_EQ(s.world.foot_wrench(s.right).points, 4);
+  EXPECT_EQ(s.world.foot_wrench(s.left).points, 4);
+  // A bent posture, the ground raised: the lowest corner is the seat depth below it.
+  SimWorld world(s.model, test::floating_options(1e-3, Eigen::Vector3d(0, 0, -9.81)));
+  world.add_ground(1.0, 0.25);
+  const int right = world.add_foot("r_sole_contact", test::kSoleHalfExtents);
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(s.n);
+  q[s.model.joint_index("r_ankle_pitch")] = 0.3;
+  q[s.model.joint_index("r_ankle_roll")] = -0.2;
+  const BaseState base = world.seat_on_ground(Pose{}, q);
+  world.reset(base, q, q);
+  const DynamicsWorkspace& ws = world.kinematics();
+  const BodyState& foot = ws.bodies[static_cast<std::size_t>(s.model.point("r_sole_contact").body)];
+  const LinkFrame& frame = s.model.links()[static_cast<std::size_t>(s.model.link_index("r_sole_contact"))];
+  double lowest = 1e9;
+  for (const double x : {-1.0, 1.0})
+    for (const double y : {-1.0, 1.0}) {
+      const Eigen::Vector3d corner = foot.origin_m + foot.rotation * (frame.in_body.translation_m +
+                                     frame.in_body.rotation * Eigen::Vector3d(x * test::kSoleHalfExtents.x(),
+                                                                              y * test::kSoleHalfExtents.y(), 0.0));
+      lowest = std::min(lowest, corner.z());
+    }
+  EXPECT_NEAR(lowest, 0.25 - SimWorld::kSeatDepth_m, 1e-12);
+  EXPECT_EQ(right, 0);
+  EXPECT_THROW(s.world.seat_on_ground(Pose{}, Eigen::VectorXd::Zero(3)), std::invalid_argument);
 }
 
 }  // namespace

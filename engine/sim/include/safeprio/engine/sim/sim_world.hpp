@@ -127,6 +127,19 @@ class SimWorld final : public control::InverseDynamics {
   /// foot_wrench; a floating-base world only.
   int add_foot(const std::string& contact_frame, const Eigen::Vector3d& half_extents_m);
   int n_feet() const { return static_cast<int>(feet_.size()); }
+  bool has_ground() const { return has_ground_; }
+  double ground_height_m() const { return ground_height_m_; }
+  /// How deep seat_on_ground sinks the lowest sole corner into the ground.
+  /// Bullet's box–box detector keeps only corners of depth ≥ 0, so soles
+  /// placed exactly on the ground lose about half their corners to
+  /// round-off on the first step and the robot starts with a jolt
+  /// (docs/ENGINE.md "Floating base").
+  static constexpr double kSeatDepth_m = 1e-9;
+  /// A base at rest with the orientation and x, y of `pose` and the height
+  /// that puts the lowest corner of the soles' lower faces (over every foot,
+  /// at joint positions q) kSeatDepth_m below the ground. Needs a ground and
+  /// at least one foot; setup time (allocates).
+  BaseState seat_on_ground(const Pose& pose, const Eigen::VectorXd& q);
   /// The ground's wrench on foot `foot` during the last step.
   const ContactWrench& foot_wrench(int foot) const { return feet_.at(static_cast<std::size_t>(foot)).wrench; }
 
@@ -251,9 +264,12 @@ class SimWorld final : public control::InverseDynamics {
   struct Foot {
     BodyPoint frame;                    // the contact frame's origin on its body
     Eigen::Matrix3d in_body = Eigen::Matrix3d::Identity();  // its axes in the body frame
+    Eigen::Vector3d half_extents_m = Eigen::Vector3d::Zero();
     ContactWrench wrench;
   };
   std::vector<Foot> feet_;
+  bool has_ground_ = false;
+  double ground_height_m_ = 0.0;
   Eigen::Matrix<double, 3, Eigen::Dynamic> foot_linear_, foot_angular_;  // floating_dynamics' scratch
   std::vector<Obstacle> obstacles_;
   std::vector<BodyPoint> frames_;
