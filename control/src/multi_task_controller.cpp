@@ -6,7 +6,7 @@
 namespace safeprio::control {
 
 MultiTaskController::MultiTaskController(int dof, std::vector<std::unique_ptr<Task>> tasks,
-                                         std::vector<TaskTorqueSettings> settings)
+                                         std::vector<TaskTorqueSettings> settings, int contact_rows)
     : dof_(dof),
       tasks_(std::move(tasks)),
       qdd_(Eigen::VectorXd::Zero(dof > 0 ? dof : 1)),
@@ -16,29 +16,75 @@ MultiTaskController::MultiTaskController(int dof, std::vector<std::unique_ptr<Ta
   if (settings.size() != tasks_.size())
     throw std::invalid_argument("controller: " + std::to_string(tasks_.size()) + " tasks but " +
                                 std::to_string(settings.size()) + " torque settings");
+  // A floating base's tasks act on ν = (v_b, ω_b, q̇): 6 + dof columns.
+  const int columns = contact_rows >= 0 ? 6 + dof : dof;
+  if (contact_rows >= 0) floating_ = std::make_unique<Floating>(dof, contact_rows);
   solvers_.reserve(tasks_.size());
   for (std::size_t i = 0; i < tasks_.size(); ++i) {
     if (!tasks_[i]) throw std::invalid_argument("controller: task " + std::to_string(i) + " is null");
     const int m = tasks_[i]->dimension();
-    solvers_.emplace_back(m, dof, settings[i]);
+    if (floating_ && settings[i].metric != Metric::kAuthors)
+      throw std::invalid_argument("controller: task '" + tasks_[i]->name() + "': a floating base takes the authors' "
+                                  "metric only (the contact-consistent blend is one of accelerations)");
+    solvers_.emplace_back(m, columns, settings[i]);
+    if (floating_) {
+      floating_->projected.emplace_back(Eigen::MatrixXd::Zero(m, columns));
+      floating_->rhs.emplace_back(Eigen::VectorXd::Zero(m));
+    }
     any_needs_factor_ = any_needs_factor_ || solvers_.back().needs_factor();
     all_act_through_mass_matrix_ = all_act_through_mass_matrix_ && solvers_.back().acts_through_mass_matrix();
     // Identity tasks keep A = I from here on (compute() writes the same).
-    a_.emplace_back(Eigen::MatrixXd::Zero(m, dof));
-    if (tasks_[i]->jacobian_is_identity()) a_.back().setIdentity();
+    a_.emplace_back(Eigen::MatrixXd::Zero(m, columns));
+    if (tasks_[i]->jacobian_is_identity() && !floating_) a_.back().setIdentity();
     b_.emplace_back(Eigen::VectorXd::Zero(m));
     task_torques_.emplace_back(Eigen::VectorXd::Zero(dof));
-    task_accelerations_.emplace_back(Eigen::VectorXd::Zero(dof));
+    task_accelerations_.emplace_back(Eigen::VectorXd::Zero(columns));
   }
 }
 
 ViewRequest MultiTaskController::view_request(bool view_has_inverse_dynamics) const {
-  if (view_has_inverse_dynamics && all_act_through_mass_matrix_) return {false, false};
+  if (view_has_inverse_dynamics && all_act_through_mass_matrix_ && !floating_) return {false, false};
   return {};
+}
+
+const Eigen::VectorXd& MultiTaskController::floating_acceleration() const {
+  if (!floating_) throw std::logic_error("floating_acceleration: not a floating-base controller");
+  return floating_->nu_dot;
+}
+
+const ProjectedInverseDynamics& MultiTaskController::contacts() const {
+  if (!floating_) throw std::logic_error("contacts: not a floating-base controller");
+  return floating_->contacts;
+}
+
+// docs/ENGINE.md "Floating base: the multi-task controller".
+bool MultiTaskController::compute_floating(const DynamicsView& view, const Eigen::VectorXd& alpha,
+                                           Eigen::Ref<Eigen::VectorXd> u) {
+  Floating& f = *floating_;
+  eigen_assert(view.floating_base && view.dof() == dof_ && view.contact_rows() == f.contacts.contact_rows());
+  if (!f.contacts.set_contacts(view.contact_jacobian, view.contact_jdot_nu)) return false;
+  const Eigen::MatrixXd& projector = f.contacts.projector();
+  const Eigen::VectorXd& nu_dot_c = f.contacts.constraint_acceleration();
+  f.nu_dot = nu_dot_c;
+  for (std::size_t i = 0; i < tasks_.size(); ++i) {
+    const double a = alpha(static_cast<Eigen::Index>(i));
+    task_accelerations_[i].setZero();
+    if (a == 0.0) continue;  // y_i stays 0
+    tasks_[i]->compute(view, a_[i], b_[i]);
+    f.projected[i].noalias() = a_[i] * projector;
+    f.rhs[i] = b_[i];
+    f.rhs[i].noalias() -= a_[i] * nu_dot_c;
+    solvers_[i].solve_acceleration(f.projected[i], f.rhs[i], false, task_accelerations_[i]);
+    f.nu_dot += a * task_accelerations_[i];
+  }
+  if (!f.contacts.torques(view.mass_matrix, view.bias, f.nu_dot, f.tau)) return false;
+  u = f.tau;
+  return true;
 }
 
 bool MultiTaskController::compute(const DynamicsView& view, const Eigen::VectorXd& alpha,
                                   Eigen::Ref<Eigen::VectorXd> u) {
+  if (floating_) return compute_floating(view, alpha, u);
   if (view.dynamics && all_act_through_mass_matrix_) {
     qdd_.setZero();
     if (!task_torques_zero_) {  // this path leaves every u_i zero

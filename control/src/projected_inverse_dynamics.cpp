@@ -11,13 +11,15 @@ ProjectedInverseDynamics::ProjectedInverseDynamics(int joints, int contact_rows)
       gram_(contact_rows, contact_rows),
       projector_(6 + joints, 6 + joints),
       jc_pinv_t_(contact_rows, 6 + joints),
-      pjj_(joints, joints),
+      kkt_(contact_rows + 6, contact_rows + 6),
       gram_llt_(contact_rows),
-      pjj_eigen_(joints),
+      kkt_rank_(contact_rows + 6, contact_rows + 6),
+      kkt_lu_(contact_rows + 6),
       nu_dot_c_(6 + joints),
       rhs_(6 + joints),
       projected_(6 + joints),
-      joint_rhs_(joints),
+      kkt_rhs_(contact_rows + 6),
+      kkt_solution_(contact_rows + 6),
       residual_(6 + joints),
       lambda_(contact_rows),
       small_(contact_rows) {
@@ -38,8 +40,18 @@ bool ProjectedInverseDynamics::set_contacts(const Eigen::MatrixXd& contact_jacob
   gram_llt_.solveInPlace(jc_pinv_t_);
   projector_.setIdentity();
   projector_.noalias() -= jc_pinv_t_.transpose() * jc_;
-  small_ = contact_jdot_nu;
-  nu_dot_c_.noalias() = -(jc_pinv_t_.transpose() * small_);
+  small_ = -contact_jdot_nu;
+  nu_dot_c_.noalias() = jc_pinv_t_.transpose() * small_;
+  // The torques' KKT matrix depends on J_c only: factor it here.
+  const auto base = jc_.leftCols<6>();
+  const auto joints = jc_.rightCols(n_);
+  kkt_.setZero();
+  kkt_.topLeftCorner(k_, k_).noalias() = joints * joints.transpose();
+  kkt_.topRightCorner(k_, 6) = base;
+  kkt_.bottomLeftCorner(6, k_) = base.transpose();
+  kkt_rank_.compute(kkt_);
+  kkt_invertible_ = kkt_rank_.isInvertible();
+  if (kkt_invertible_) kkt_lu_.compute(kkt_);
   return true;
 }
 
@@ -50,20 +62,16 @@ bool ProjectedInverseDynamics::torques(const Eigen::MatrixXd& mass, const Eigen:
     throw std::invalid_argument("ProjectedInverseDynamics::torques: sizes must be 6 + n (tau: n)");
   rhs_ = bias;
   rhs_.noalias() += mass * nu_dot_star;
-  projected_.noalias() = projector_ * rhs_;
-  // τ = P_jj⁺ (P b)_j, the pseudo-inverse by P_jj's eigendecomposition.
-  pjj_ = projector_.bottomRightCorner(n_, n_);
-  pjj_eigen_.compute(pjj_);
-  if (pjj_eigen_.info() != Eigen::Success) return false;
-  joint_rhs_.noalias() = pjj_eigen_.eigenvectors().transpose() * projected_.tail(n_);
-  for (int i = 0; i < n_; ++i) {
-    const double e = pjj_eigen_.eigenvalues()[i];
-    joint_rhs_[i] = e > 1e-9 ? joint_rhs_[i] / e : 0.0;
-  }
-  tau.noalias() = pjj_eigen_.eigenvectors() * joint_rhs_;
+  if (!kkt_invertible_) return false;
+  // min ‖b_j − J_jᵀ λ‖² subject to J_bᵀ λ = b_b (header): τ = b_j − J_jᵀ λ.
+  kkt_rhs_.head(k_).noalias() = jc_.rightCols(n_) * rhs_.tail(n_);
+  kkt_rhs_.tail<6>() = rhs_.head<6>();
+  kkt_solution_ = kkt_lu_.solve(kkt_rhs_);
+  lambda_ = kkt_solution_.head(k_);
+  tau = rhs_.tail(n_);
+  tau.noalias() -= jc_.rightCols(n_).transpose() * lambda_;
   residual_ = rhs_;
   residual_.tail(n_) -= tau;
-  lambda_.noalias() = jc_pinv_t_ * residual_;
   projected_.noalias() = projector_ * residual_;  // what the torques leave unmet
   return projected_.norm() <= 1e-9 * (1.0 + rhs_.norm());
 }

@@ -112,7 +112,9 @@ PostureTask::PostureTask(std::string name, const Eigen::VectorXd& target_rad, co
 
 void PostureTask::compute(const DynamicsView& view, Eigen::Ref<Eigen::MatrixXd> A,
                           Eigen::Ref<Eigen::VectorXd> b) const {
-  A.setIdentity();
+  // A = I, or [0 I] on a floating base (the joint columns of ν).
+  A.setZero();
+  A.rightCols(view.dof()).setIdentity();
   compute_rhs(view, b);
 }
 

@@ -575,15 +575,21 @@ const DynamicsWorkspace& SimWorld::kinematics() {
 btMultiBody& SimWorld::bullet_body() { return *bullet_->body; }
 
 control::DynamicsView SimWorld::make_view() const {
-  return control::DynamicsView(dof(), n_frames(), n_orientations(), center_of_mass_);
+  return control::DynamicsView(dof(), n_frames(), n_orientations(), center_of_mass_,
+                               floating_base() ? 6 * n_feet() : -1);
 }
 
 void SimWorld::update_view(control::DynamicsView& view, const control::ViewRequest& request) {
-  if (floating_base())
-    throw std::logic_error("update_view: the controller's view of a floating base is not built yet");
-  if (view.dof() != dof() || view.frames.size() != frames_.size() || view.mass_matrix.rows() != dof() ||
-      view.orientations.size() != orientations_.size() || view.has_center_of_mass != center_of_mass_) {
-    throw std::invalid_argument("update_view: the view was not made by make_view() after the last request_frame()");
+  if (view.dof() != dof() || view.frames.size() != frames_.size() ||
+      view.mass_matrix.rows() != view.velocity_dim() || view.floating_base != floating_base() ||
+      view.orientations.size() != orientations_.size() || view.has_center_of_mass != center_of_mass_ ||
+      (floating_base() && view.contact_rows() != 6 * n_feet())) {
+    throw std::invalid_argument(
+        "update_view: the view was not made by make_view() after the last request_frame() or add_foot()");
+  }
+  if (floating_base()) {
+    update_floating_view(view);
+    return;
   }
   ensure_kinematics();
   view.time_s = time_s_;
@@ -592,20 +598,54 @@ void SimWorld::update_view(control::DynamicsView& view, const control::ViewReque
   view.dynamics = this;
   if (request.mass_matrix) mass_matrix(model_, workspace_, view.mass_matrix);
   if (request.bias) bias_forces(model_, workspace_, options_.gravity_mps2, view.bias);
+  fill_frames(view);
+}
+
+// The requested frames, orientations and centre of mass, with the fixed
+// base's n-column or the floating base's (6 + n)-column Jacobians.
+void SimWorld::fill_frames(control::DynamicsView& view) {
+  const bool floating = floating_base();
   for (std::size_t k = 0; k < frames_.size(); ++k) {
-    control::FrameState& frame = view.frames[k];
-    point_kinematics(model_, workspace_, frames_[k], frame.position_m, frame.velocity_mps, frame.jacobian,
-                     frame.jdot_qdot_mps2);
+    control::FrameState& f = view.frames[k];
+    if (floating)
+      point_kinematics_floating(model_, workspace_, frames_[k], f.position_m, f.velocity_mps, f.jacobian,
+                                f.jdot_qdot_mps2);
+    else
+      point_kinematics(model_, workspace_, frames_[k], f.position_m, f.velocity_mps, f.jacobian, f.jdot_qdot_mps2);
   }
   for (std::size_t k = 0; k < orientations_.size(); ++k) {
     control::OrientationState& o = view.orientations[k];
-    frame_orientation_kinematics(model_, workspace_, orientations_[k].body, orientations_[k].in_body, o.rotation,
-                                 o.angular_velocity_radps, o.jacobian, o.jdot_qdot_radps2);
+    const OrientationFrame& frame = orientations_[k];
+    if (floating)
+      frame_orientation_kinematics_floating(model_, workspace_, frame.body, frame.in_body, o.rotation,
+                                            o.angular_velocity_radps, o.jacobian, o.jdot_qdot_radps2);
+    else
+      frame_orientation_kinematics(model_, workspace_, frame.body, frame.in_body, o.rotation, o.angular_velocity_radps,
+                                   o.jacobian, o.jdot_qdot_radps2);
   }
-  if (center_of_mass_) {
-    control::FrameState& c = view.center_of_mass;
+  if (!center_of_mass_) return;
+  control::FrameState& c = view.center_of_mass;
+  if (floating)
+    center_of_mass_kinematics_floating(model_, workspace_, c.position_m, c.velocity_mps, c.jacobian, c.jdot_qdot_mps2);
+  else
     center_of_mass_kinematics(model_, workspace_, c.position_m, c.velocity_mps, c.jacobian, c.jdot_qdot_mps2);
-  }
+}
+
+// Everything a floating-base controller reads: the base state, M and h
+// (always: the contact-consistent torque needs both), every frame with its
+// 3 × (6 + n) Jacobian, and the feet's contact rows. No InverseDynamics:
+// the fixed-base shortcut does not apply.
+void SimWorld::update_floating_view(control::DynamicsView& view) {
+  floating_dynamics(view.mass_matrix, view.bias, view.contact_jacobian, view.contact_jdot_nu);
+  view.time_s = time_s_;
+  view.q = q_;
+  view.qd = qd_;
+  view.dynamics = nullptr;
+  view.base_rotation = base_.pose.rotation;
+  view.base_position_m = base_.pose.translation_m;
+  view.base_velocity_mps = base_.velocity_mps;
+  view.base_omega_radps = base_.omega_radps;
+  fill_frames(view);
 }
 
 void SimWorld::inverse_dynamics(const Eigen::VectorXd& qdd, Eigen::VectorXd& tau) {

@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/SVD>
+
 #include <cmath>
 #include <algorithm>
 #include <random>
@@ -145,6 +147,13 @@ TEST(FloatingWorld, ProjectedInverseDynamicsSatisfiesTheConstrainedDynamics) {
   generalized.tail(n) += s.tau;
   const Eigen::VectorXd lhs = s.mass * nu_dot + s.bias;
   EXPECT_LT((lhs - generalized).cwiseAbs().maxCoeff(), 1e-9 * (1.0 + lhs.cwiseAbs().maxCoeff()));
+  // τ is the minimum-norm solution (P Sᵀ)⁺ P b, here by an SVD of P Sᵀ.
+  Eigen::MatrixXd pst = s.controller.projector().rightCols(n);
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(pst, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  svd.setThreshold(1e-9);
+  EXPECT_EQ(svd.rank(), 6 + n - 12);
+  const Eigen::VectorXd tau_svd = svd.solve(s.controller.projector() * lhs);
+  EXPECT_LT((s.tau - tau_svd).cwiseAbs().maxCoeff(), 1e-9 * (1.0 + tau_svd.cwiseAbs().maxCoeff()));
   // The base rows carry no torque: the base is driven through the feet only.
   EXPECT_LT((lhs.head<6>() - (s.jc.transpose() * s.controller.contact_wrench()).head<6>()).norm(),
             1e-9 * (1.0 + lhs.norm()));

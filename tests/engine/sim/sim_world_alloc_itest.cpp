@@ -1,6 +1,7 @@
 // The per-step path (step, update_view, check-point distances, a GJK body
 // distance, a whole rollout) performs no heap allocation; every malloc of the
 // measured code is counted (common/malloc_counter.hpp).
+#include "safeprio/control/multi_task_controller.hpp"
 #include "safeprio/engine/rollout/rollout.hpp"
 #include "safeprio/engine/scenario/scenario_model.hpp"
 #include "safeprio/engine/sim/sim_world.hpp"
@@ -9,11 +10,14 @@
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <memory>
+#include <vector>
 #include <string>
 
 #include "common/malloc_counter.hpp"
 #include "engine/engine_test_support.hpp"
 #include "engine/scenario_support.hpp"
+#include "engine/standing_support.hpp"
 
 namespace safeprio::engine {
 namespace {
@@ -80,6 +84,44 @@ TEST(SimWorldAllocations, StepViewAndDistancesDoNotAllocate) {
   g_counting = false;
   EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_TRUE(std::isfinite(sink));
+}
+
+// A floating base: the view (M, h, J_c, full-width Jacobians), the
+// contact-consistent controller with a hand, the posture and the CoM on,
+// and Bullet's step with both soles in contact (collision detection, the
+// contact solver, the measured wrenches).
+TEST(SimWorldAllocations, AFloatingStepWithItsControllerDoesNotAllocate) {
+  if (!SAFEPRIO_COUNT_ALLOCATIONS) GTEST_SKIP() << "sanitizer build: malloc is the sanitizer's";
+  test::Standing s;
+  std::vector<std::unique_ptr<control::Task>> tasks;
+  const int hand = s.world.request_frame("r_hand_dh_frame");
+  s.world.request_center_of_mass();
+  const Eigen::Vector3d gain = Eigen::Vector3d::Constant(10.0);
+  tasks.push_back(std::make_unique<control::CartesianPositionTask>("hand", hand, Eigen::Vector3d(-0.2, 0.1, 0.1), gain,
+                                                                   gain));
+  tasks.push_back(std::make_unique<control::PostureTask>("posture", s.q0, Eigen::VectorXd::Constant(s.n, 10.0),
+                                                         Eigen::VectorXd::Constant(s.n, 6.0)));
+  tasks.push_back(std::make_unique<control::CenterOfMassTask>("com", Eigen::Vector3d(0, 0, 0.5), gain, gain));
+  control::MultiTaskController controller(s.n, std::move(tasks), std::vector<control::TaskTorqueSettings>(3), 12);
+  auto view = s.world.make_view();
+  const Eigen::VectorXd alpha = Eigen::Vector3d(0.5, 0.2, 0.5);
+  Eigen::VectorXd tau = Eigen::VectorXd::Zero(s.n);
+  for (int k = 0; k < 5; ++k) {  // Bullet sizes its pools on the first steps
+    s.world.update_view(view);
+    ASSERT_TRUE(controller.compute(view, alpha, tau));
+    s.world.step(tau);
+  }
+  g_allocations = 0;
+  g_counting = true;
+  for (int k = 0; k < 500; ++k) {
+    s.world.update_view(view);
+    controller.compute(view, alpha, tau);
+    s.world.step(tau);
+  }
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_GT(s.world.foot_wrench(0).normal_N, 0.0);
+  EXPECT_TRUE(s.world.state_finite());
 }
 
 // A whole episode (priorities, controller with every task on, constraint and

@@ -46,6 +46,14 @@ struct ViewRequest {
 };
 
 /// Joint-space dynamics M(q) q̈ + f(q, q̇) = τ and the requested frames.
+///
+/// A floating-base view (resize with contact_rows ≥ 0) describes a free
+/// root link held by contacts: the generalized velocity is
+/// ν = (v_b, ω_b, q̇) of dim velocity_dim() = 6 + dof (v_b the root
+/// origin's velocity, ω_b its angular velocity, world axes), M, h and every
+/// Jacobian have 6 + dof rows or columns, and the contacts' rows J_c,
+/// J̇_c ν are given: M ν̇ + h = Sᵀ τ + J_cᵀ λ, J_c ν̇ + J̇_c ν = 0
+/// (docs/ENGINE.md "Floating base").
 struct DynamicsView {
   double time_s = 0.0;
   Eigen::VectorXd q;            ///< joint positions, dim dof [rad or m]
@@ -63,15 +71,28 @@ struct DynamicsView {
   /// filler offers none). Valid until the state changes.
   InverseDynamics* dynamics = nullptr;
 
+  // --- Floating base only.
+  bool floating_base = false;
+  Eigen::Matrix3d base_rotation = Eigen::Matrix3d::Identity();  ///< root link axes → world
+  Eigen::Vector3d base_position_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d base_velocity_mps = Eigen::Vector3d::Zero();   ///< v_b
+  Eigen::Vector3d base_omega_radps = Eigen::Vector3d::Zero();    ///< ω_b
+  Eigen::MatrixXd contact_jacobian;  ///< J_c, contact rows × (6 + dof)
+  Eigen::VectorXd contact_jdot_nu;   ///< J̇_c ν, contact rows
+
   DynamicsView() = default;
-  DynamicsView(int dof, int n_frames, int n_orientations = 0, bool center_of_mass = false) {
-    resize(dof, n_frames, n_orientations, center_of_mass);
+  DynamicsView(int dof, int n_frames, int n_orientations = 0, bool center_of_mass = false, int contact_rows = -1) {
+    resize(dof, n_frames, n_orientations, center_of_mass, contact_rows);
   }
 
   /// Allocates every member for `dof` joints, `n_frames` position frames,
-  /// `n_orientations` orientation frames and, when asked, the centre of mass, zeroed.
-  void resize(int dof, int n_frames, int n_orientations = 0, bool center_of_mass = false);
+  /// `n_orientations` orientation frames and, when asked, the centre of mass, zeroed;
+  /// contact_rows ≥ 0: a floating base with that many contact rows.
+  void resize(int dof, int n_frames, int n_orientations = 0, bool center_of_mass = false, int contact_rows = -1);
   int dof() const { return static_cast<int>(q.size()); }
+  /// Columns of the Jacobians: 6 + dof for a floating base, dof otherwise.
+  int velocity_dim() const { return floating_base ? 6 + dof() : dof(); }
+  int contact_rows() const { return static_cast<int>(contact_jdot_nu.size()); }
 };
 
 }  // namespace safeprio::control

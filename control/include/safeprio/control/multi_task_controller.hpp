@@ -10,9 +10,19 @@
 //   and the view offers InverseDynamics: u_i = M y_i for all tasks, so
 //   u = ID(q, q̇, Σ α_i y_i) in one Newton–Euler pass, with neither M nor f
 //   formed (view_request() tells the filler to skip them).
+//
+// A floating-base controller (constructed with contact_rows ≥ 0, the
+// authors' metric only) blends the tasks in the contact-consistent way of
+// docs/ENGINE.md "Floating base: the multi-task controller": with
+// N_c = I − J_c⁺ J_c and ν̇_c = −J_c⁺ J̇_c ν, task i's acceleration is
+// y_i = (A_i N_c)⁺ (b_i − A_i ν̇_c) (λ > 0: its regularized form), the
+// blend ν̇* = ν̇_c + Σ α_i y_i keeps the contacts for every α, and the
+// torques on the actuated joints are the projected inverse dynamics of ν̇*,
+// τ = (P Sᵀ)⁺ P (M ν̇* + h) = τ_c + Σ α_i τ_i (ProjectedInverseDynamics).
 #pragma once
 
 #include "safeprio/control/dynamics_view.hpp"
+#include "safeprio/control/projected_inverse_dynamics.hpp"
 #include "safeprio/control/task.hpp"
 #include "safeprio/control/unified_framework.hpp"
 
@@ -25,9 +35,14 @@ class MultiTaskController {
  public:
   /// One settings entry per task. Throws std::invalid_argument when the
   /// counts differ, a task is null, or dof < 1.
-  MultiTaskController(int dof, std::vector<std::unique_ptr<Task>> tasks, std::vector<TaskTorqueSettings> settings);
+  /// contact_rows ≥ 0: a floating base held by that many contact rows (its
+  /// views must be floating-base views with those rows; every task must use
+  /// the authors' metric, otherwise std::invalid_argument).
+  MultiTaskController(int dof, std::vector<std::unique_ptr<Task>> tasks, std::vector<TaskTorqueSettings> settings,
+                      int contact_rows = -1);
 
   int dof() const { return dof_; }
+  bool floating_base() const { return floating_ != nullptr; }
   int task_count() const { return static_cast<int>(tasks_.size()); }
   const Task& task(int i) const { return *tasks_[static_cast<std::size_t>(i)]; }
   Task& task(int i) { return *tasks_[static_cast<std::size_t>(i)]; }
@@ -36,8 +51,15 @@ class MultiTaskController {
   /// u (dim dof) for the state in `view` and the priorities `alpha` (dim
   /// task_count()). A task whose α_i is exactly 0 is skipped (its u_i is left
   /// zero). Returns false, leaving u unspecified, when M is not positive
-  /// definite and a task needed its factor. No allocation.
+  /// definite and a task needed its factor, or, on a floating base, when
+  /// the contacts are rank-deficient or cannot hold the base (torques below).
+  /// No allocation.
   bool compute(const DynamicsView& view, const Eigen::VectorXd& alpha, Eigen::Ref<Eigen::VectorXd> u);
+
+  /// Floating base: ν̇* = ν̇_c + Σ α_i y_i of the last compute() (dim 6 + dof),
+  /// and the solver that turned it into torques (ν̇_c, P, λ).
+  const Eigen::VectorXd& floating_acceleration() const;
+  const ProjectedInverseDynamics& contacts() const;
 
   /// True when compute() can take the inverse-dynamics path (every task
   /// uses the authors' metric).
@@ -50,7 +72,8 @@ class MultiTaskController {
   /// dim dof. The inverse-dynamics path leaves it zero and fills
   /// task_acceleration() instead.
   const Eigen::VectorXd& task_torque(int i) const { return task_torques_[static_cast<std::size_t>(i)]; }
-  /// y_i with u_i = M y_i of the last compute() on the inverse-dynamics path.
+  /// y_i with u_i = M y_i of the last compute() on the inverse-dynamics path
+  /// (floating base: y_i of the blend, dim 6 + dof).
   const Eigen::VectorXd& task_acceleration(int i) const { return task_accelerations_[static_cast<std::size_t>(i)]; }
   /// A_i and b_i of the last compute().
   const Eigen::MatrixXd& task_matrix(int i) const { return a_[static_cast<std::size_t>(i)]; }
@@ -69,6 +92,15 @@ class MultiTaskController {
   bool task_torques_zero_ = true;  ///< every task_torques_[i] is zero
   bool any_needs_factor_ = false;
   bool all_act_through_mass_matrix_ = true;
+  struct Floating {
+    ProjectedInverseDynamics contacts;
+    Eigen::VectorXd nu_dot, tau;
+    std::vector<Eigen::MatrixXd> projected;  ///< A_i N_c per task
+    std::vector<Eigen::VectorXd> rhs;        ///< b_i − A_i ν̇_c per task
+    Floating(int joints, int contact_rows) : contacts(joints, contact_rows), nu_dot(6 + joints), tau(joints) {}
+  };
+  std::unique_ptr<Floating> floating_;
+  bool compute_floating(const DynamicsView& view, const Eigen::VectorXd& alpha, Eigen::Ref<Eigen::VectorXd> u);
 };
 
 }  // namespace safeprio::control

@@ -26,7 +26,8 @@ class Task {
   const std::string& name() const { return name_; }
   /// m, the number of task-space rows.
   virtual int dimension() const = 0;
-  /// A (m × dof) and b (m) for the state in `view`.
+  /// A (m × view.velocity_dim(): dof, or 6 + dof on a floating base) and
+  /// b (m) for the state in `view`.
   virtual void compute(const DynamicsView& view, Eigen::Ref<Eigen::MatrixXd> A,
                        Eigen::Ref<Eigen::VectorXd> b) const = 0;
   /// Task error (reference − current), dim m: what a recorder or fitness reads.
@@ -135,7 +136,9 @@ class CenterOfMassTask final : public Task {
   Eigen::Vector3d kd_;
 };
 
-/// Joint posture: A = I, b = K_p (q_d − q) − K_d q̇.
+/// Joint posture: A = I, b = K_p (q_d − q) − K_d q̇. On a floating-base
+/// view A = [0 I] (the joint columns of ν); jacobian_is_identity() speaks of
+/// the fixed base.
 class PostureTask final : public Task {
  public:
   /// target, kp and kd all of dim dof; throws std::invalid_argument on a size

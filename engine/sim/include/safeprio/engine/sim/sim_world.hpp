@@ -185,11 +185,14 @@ class SimWorld final : public control::InverseDynamics {
   void step(const Eigen::VectorXd& tau);
 
   // --- Dynamics and kinematics of the current state.
-  /// A view sized for this world (dof, n_frames(), n_orientations(), centre of mass).
+  /// A view sized for this world (dof, n_frames(), n_orientations(), centre
+  /// of mass; a floating base: its contact rows, 6 per foot).
   control::DynamicsView make_view() const;
   /// Fills q, q̇, every requested frame, orientation and the centre of mass
   /// and, as `request` asks, M and f;
   /// sets view.dynamics to this world. `view` must come from make_view().
+  /// A floating base: also the base state, J_c and J̇_c ν of the feet, M and
+  /// h always, Jacobians of 6 + dof columns, and no view.dynamics.
   void update_view(control::DynamicsView& view, const control::ViewRequest& request = {});
   /// τ = M(q) q̈ + f(q, q̇) at the current state (one Newton–Euler pass).
   void inverse_dynamics(const Eigen::VectorXd& qdd, Eigen::VectorXd& tau) override;
@@ -250,6 +253,8 @@ class SimWorld final : public control::InverseDynamics {
   void read_state_from_bullet();
   void write_base_to_bullet();
   void measure_contacts();
+  void update_floating_view(control::DynamicsView& view);
+  void fill_frames(control::DynamicsView& view);
   void ensure_kinematics();
 
   const RobotModel& model_;
