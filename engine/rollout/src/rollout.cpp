@@ -3,6 +3,8 @@
 #include "safeprio/optimize/file_output.hpp"
 #include "safeprio/optimize/random.hpp"
 
+#include <Eigen/Geometry>
+
 #include <cmath>
 #include <iomanip>
 #include <sstream>
@@ -48,16 +50,19 @@ Rollout::Rollout(const ScenarioModel& model) : Rollout(model, Perturbation{}) {}
 
 Rollout::Rollout(const ScenarioModel& model, const Perturbation& perturbation) : model_(model) {
   const Scenario& s = model.scenario();
-  if (s.robot.base_type == BaseType::kFloating)
-    throw ScenarioError(s.error_prefix("robot.base.type") +
-                        "'floating': rollouts run a fixed base only for now; the free base exists in the engine's "
-                        "dynamics and simulation, the contact-consistent controller does not yet "
-                        "(docs/notes/floating-base-design.md)");
+  const bool floating = s.robot.base_type == BaseType::kFloating;
+  if (floating && (perturbation.changes_plant() || perturbation.joint_damping_Nms.size() != 0 ||
+                   perturbation.joint_friction_Nm.size() != 0 || perturbation.q0_offset_rad.size() != 0 ||
+                   !perturbation.target_offset_m.empty() || !perturbation.obstacle_offset_m.empty() ||
+                   perturbation.torque_noise_Nm > 0.0 || perturbation.delay))
+    throw ScenarioError(s.error_prefix("robustness") +
+                        "a floating base runs the nominal robot only for now (no perturbed rollouts)");
   WorldOptions world_options;
   world_options.dt_s = s.episode.dt_s;
   world_options.joint_damping_Nms = perturbation.joint_damping_Nms;
   world_options.joint_friction_Nm = perturbation.joint_friction_Nm;
   world_options.friction_velocity_radps = perturbation.friction_velocity_radps;
+  world_options.floating_base = floating;
   if (perturbation.changes_plant()) {
     plant_ = std::make_unique<RobotModel>(perturbed_plant(model.robot(), perturbation));
     world_ = std::make_unique<SimWorld>(model.robot(), *plant_, world_options);
@@ -75,6 +80,13 @@ Rollout::Rollout(const ScenarioModel& model, const Perturbation& perturbation) :
   }
   q0_ = s.q0;
   if (perturbation.q0_offset_rad.size() != 0) q0_ += perturbation.q0_offset_rad;
+  if (floating) {
+    // The ground, the soles, and the start: the scenario's base pose with its
+    // height set so that the soles stand on the ground (SimWorld::seat_on_ground).
+    world_->add_ground(s.contacts.friction, s.contacts.ground_height_m);
+    for (const FootSpec& foot : s.contacts.feet) world_->add_foot(foot.frame, 0.5 * foot.size_m);
+    start_base_ = world_->seat_on_ground(model.robot().base_pose(), q0_);
+  }
   torque_noise_Nm_ = perturbation.torque_noise_Nm;
   noise_seed_ = perturbation.noise_seed;
   delay_ = perturbation.delay;
@@ -104,7 +116,8 @@ Rollout::Rollout(const ScenarioModel& model, const Perturbation& perturbation) :
     }
     settings.push_back(t.torque);
   }
-  controller_ = std::make_unique<control::MultiTaskController>(dof, std::move(tasks), std::move(settings));
+  controller_ = std::make_unique<control::MultiTaskController>(dof, std::move(tasks), std::move(settings),
+                                                               floating ? 6 * world_->n_feet() : -1);
   profile_ = std::make_unique<control::PriorityProfile>(static_cast<int>(s.tasks.size()), s.priorities.rbf_per_task,
                                                         s.episode.duration_s, s.priorities.width_s);
   profile_->set_time_grid(s.episode.steps(), s.episode.dt_s);
@@ -194,7 +207,8 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
   std::fill(term_sums_.begin(), term_sums_.end(), 0.0);
   if (options.record_stride > 0) start_series(result.series);
 
-  world_->reset(q0_, s.qd0);
+  if (world_->floating_base()) world_->reset(start_base_, q0_, s.qd0);
+  else world_->reset(q0_, s.qd0);
   if (options.on_state) (*options.on_state)(*world_);
   optimize::Rng noise(noise_seed_);  // the same noise in every run of this worker
   const bool actuation = torque_noise_Nm_ > 0.0 || delay_;
@@ -210,7 +224,7 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
     if (fixed_alpha) alpha_ = *fixed_alpha;
     else profile_->evaluate_step(k, alpha_);  // α(t), t = k·dt
     if (!controller_->compute(view_, alpha_, u_)) {
-      failure = "the inertia matrix is not positive definite";
+      failure = world_->floating_base() ? "the contacts cannot hold the base" : "the inertia matrix is not positive definite";
       break;
     }
     if (!u_.allFinite()) {
@@ -261,6 +275,16 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
       ++k;
       break;
     }
+    if (world_->floating_base()) {
+      // The controller holds every foot by a contact constraint: a sole
+      // without a contact point is a robot that falls (or steps), outside its model.
+      const std::string lost = lost_foot();
+      if (!lost.empty()) {
+        failure = "foot '" + lost + "' lost contact with the ground (the robot falls)";
+        ++k;
+        break;
+      }
+    }
   }
   result.steps = k;
   if (!failure.empty()) {
@@ -273,12 +297,26 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
   return result;
 }
 
+std::string Rollout::lost_foot() const {
+  const auto& feet = model_.scenario().contacts.feet;
+  for (int f = 0; f < world_->n_feet(); ++f)
+    if (world_->foot_wrench(f).points == 0) return feet[static_cast<std::size_t>(f)].frame;
+  return {};
+}
+
 void Rollout::start_series(TimeSeries& series) const {
   const Scenario& s = model_.scenario();
   series.columns = {"t"};
   const auto joints = model_.robot().joint_names();
   for (const char* prefix : {"q_", "qd_", "u_"})
     for (const auto& j : joints) series.columns.push_back(prefix + j);
+  if (world_->floating_base()) {
+    for (const char* c : {"base_x", "base_y", "base_z", "base_qx", "base_qy", "base_qz", "base_qw", "base_vx", "base_vy",
+                          "base_vz", "base_wx", "base_wy", "base_wz"})
+      series.columns.push_back(c);
+    for (const auto& foot : s.contacts.feet)
+      for (const char* c : {"fn_", "ft_", "cop_x_", "cop_y_"}) series.columns.push_back(c + foot.frame);
+  }
   for (const auto& t : s.tasks) series.columns.push_back("alpha_" + t.name);
   for (const auto& t : s.tasks) series.columns.push_back("err_" + t.name);
   for (const auto& cp : model_.check_point_labels())
@@ -298,6 +336,20 @@ void Rollout::record(TimeSeries& series, const Eigen::VectorXd& u) const {
   v.push_back(view_.time_s);
   for (const auto* x : {&view_.q, &view_.qd, &u})
     for (double value : *x) v.push_back(value);
+  if (world_->floating_base()) {
+    // The view's base state: the state x_k the controller saw, as q and q̇.
+    const Eigen::Quaterniond turn(view_.base_rotation);
+    for (const double x : {view_.base_position_m.x(), view_.base_position_m.y(), view_.base_position_m.z(), turn.x(),
+                           turn.y(), turn.z(), turn.w()})
+      v.push_back(x);
+    for (const auto* x : {&view_.base_velocity_mps, &view_.base_omega_radps})
+      for (double value : *x) v.push_back(value);
+    // The feet's wrenches of the last step (zero before the first).
+    for (int f = 0; f < world_->n_feet(); ++f) {
+      const ContactWrench& w = world_->foot_wrench(f);
+      for (const double x : {w.normal_N, w.tangential_N, w.cop_m.x(), w.cop_m.y()}) v.push_back(x);
+    }
+  }
   for (double a : alpha_) v.push_back(a);
   Eigen::VectorXd e(error_.size());
   for (int i = 0; i < controller_->task_count(); ++i) {

@@ -540,6 +540,29 @@ FitnessSpec parse_fitness(const Reader& r, const YAML::Node& node) {
   return f;
 }
 
+// contacts: the ground and the feet of a floating base.
+ContactSpec parse_contacts(const Reader& r, const YAML::Node& node) {
+  const std::string p = "contacts";
+  r.check_section(node, p, "contacts");
+  const YAML::Node feet = r.require(node, p, "feet");
+  ContactSpec c;
+  if (!feet.IsSequence() || feet.size() == 0) r.fail(feet, p + ".feet", "expected a list of {frame, size}");
+  r.check_count(feet, p + ".feet", 8, "feet");
+  for (std::size_t i = 0; i < feet.size(); ++i) {
+    const std::string f = p + ".feet[" + std::to_string(i) + "]";
+    r.check_section(feet[i], f, "contacts.feet[]");
+    FootSpec foot;
+    foot.frame = r.text(r.require(feet[i], f, "frame"), f + ".frame");
+    foot.size_m = r.vector(r.require(feet[i], f, "size"), f + ".size", 3);
+    if (!((foot.size_m.array() > 0.0).all()))
+      r.fail(feet[i]["size"], f + ".size", "expected three positive lengths [x, y, z] in m");
+    c.feet.push_back(foot);
+  }
+  c.friction = r.positive(node, p, "friction", c.friction);
+  c.ground_height_m = r.number(node, p, "ground_height", c.ground_height_m);
+  return c;
+}
+
 EpisodeSpec parse_episode(const Reader& r, const YAML::Node& node) {
   const std::string p = "episode";
   r.check_section(node, p, "episode");
@@ -863,6 +886,14 @@ Scenario parse_scenario(const std::string& yaml, const std::string& label, const
     if (!obstacles.IsSequence()) r.fail(obstacles, "obstacles", "expected a list of obstacles");
     r.check_count(obstacles, "obstacles", kMostObstacles, "obstacles");
     for (std::size_t i = 0; i < obstacles.size(); ++i) s.obstacles.push_back(parse_obstacle(r, obstacles[i], i));
+  }
+  if (const YAML::Node contacts = root["contacts"]; contacts.IsDefined()) {
+    if (s.robot.base_type != BaseType::kFloating)
+      r.fail(contacts, "contacts", "ground and feet need a floating base (robot.base.type: floating)");
+    s.contacts = parse_contacts(r, contacts);
+  } else if (s.robot.base_type == BaseType::kFloating) {
+    r.fail(root["robot"]["base"], "robot.base.type",
+           "a floating base needs its feet and the ground: a contacts section {friction, ground_height, feet}");
   }
   s.constraints = parse_constraints(r, root["constraints"].IsDefined() ? root["constraints"] : YAML::Node(YAML::NodeType::Map), dof);
   if ((!s.constraints.check_points.empty() || (s.constraints.has_links() && !s.constraints.self_collision.value_or(false))) &&

@@ -99,6 +99,14 @@ ScenarioModel::ScenarioModel(Scenario scenario, bool with_geometry) : scenario_(
       throw ScenarioError(s.error_prefix(task.key + ".frame") + "unknown frame '" + task.frame +
                           "' (expected a link or point name: " + known_names(robot) + ")");
   }
+  for (std::size_t i = 0; i < s.contacts.feet.size(); ++i) {
+    const std::string& frame = s.contacts.feet[i].frame;
+    const std::string key = "contacts.feet[" + std::to_string(i) + "].frame";
+    if (!robot.has_link(frame))
+      throw ScenarioError(s.error_prefix(key) + "unknown link '" + frame + "' (a sole's frame is a link of the model)");
+    if (robot.links()[static_cast<std::size_t>(robot.link_index(frame))].body < 0)
+      throw ScenarioError(s.error_prefix(key) + "link '" + frame + "' is on the root link, not on a leg");
+  }
   for (std::size_t i = 0; i < s.constraints.check_points.size(); ++i) {
     const std::string& name = s.constraints.check_points[i];
     if (!is_frame(robot, name))

@@ -100,6 +100,20 @@ std::string to_yaml(const Scenario& s) {
   out << YAML::Key << "lower" << YAML::Value << s.priorities.lower;
   out << YAML::Key << "upper" << YAML::Value << s.priorities.upper << YAML::EndMap;
 
+  if (!s.contacts.feet.empty()) {
+    out << YAML::Key << "contacts" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "friction" << YAML::Value << s.contacts.friction;
+    out << YAML::Key << "ground_height" << YAML::Value << s.contacts.ground_height_m;
+    out << YAML::Key << "feet" << YAML::Value << YAML::BeginSeq;
+    for (const auto& foot : s.contacts.feet) {
+      out << YAML::Flow << YAML::BeginMap << YAML::Key << "frame" << YAML::Value << foot.frame << YAML::Key << "size"
+          << YAML::Value;
+      put(out, foot.size_m);
+      out << YAML::EndMap;
+    }
+    out << YAML::EndSeq << YAML::EndMap;
+  }
+
   if (!s.obstacles.empty()) {
     out << YAML::Key << "obstacles" << YAML::Value << YAML::BeginSeq;
     for (const auto& o : s.obstacles) {

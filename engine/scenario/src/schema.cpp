@@ -7,7 +7,7 @@ namespace safeprio::engine::schema {
 
 const std::vector<Section>& sections() {
   static const std::vector<Section> table = {
-      {"", {"name", "robot", "initial_state", "tasks", "priorities", "obstacles", "constraints", "fitness", "episode",
+      {"", {"name", "robot", "initial_state", "tasks", "priorities", "obstacles", "contacts", "constraints", "fitness", "episode",
             "optimizer", "robustness", "repetitions", "seed"}, {}},
       {"robot", {"urdf", "packages", "actuated_joints", "locked_joints", "points", "inertia", "world_frame", "base"}, {}},
       {"robot.base", {"type", "xyz", "quaternion_xyzw", "rpy_deg"}, {"rpy_deg"}},
@@ -17,6 +17,8 @@ const std::vector<Section>& sections() {
        {"target_deg"}},
       {"priorities", {"rbf_per_task", "width", "lower", "upper"}, {}},
       {"obstacles[]", {"name", "type", "center", "half_extents", "radius", "rpy_deg", "normal", "offset"}, {}},
+      {"contacts", {"friction", "ground_height", "feet"}, {}},
+      {"contacts.feet[]", {"frame", "size"}, {}},
       {"constraints", {"aggregation", "sample_stride", "joint_position", "joint_velocity", "torque", "obstacle_distance"}, {}},
       {"constraints.joint_position", {"lower", "lower_deg", "upper", "upper_deg"}, {"lower_deg", "upper_deg"}},
       {"constraints.joint_velocity", {"limits", "limits_deg"}, {"limits_deg"}},

@@ -364,7 +364,11 @@ void SimWorld::write_base_to_bullet() {
   for (int m = 0; m < b.dispatcher.getNumManifolds(); ++m) b.dispatcher.getManifoldByIndexInternal(m)->clearManifold();
 }
 
-bool SimWorld::state_finite() const { return q_.allFinite() && qd_.allFinite(); }
+bool SimWorld::state_finite() const {
+  return q_.allFinite() && qd_.allFinite() &&
+         (!floating_base() || (base_.pose.rotation.allFinite() && base_.pose.translation_m.allFinite() &&
+                               base_.velocity_mps.allFinite() && base_.omega_radps.allFinite()));
+}
 
 void SimWorld::step(const Eigen::VectorXd& tau) {
   btMultiBody& body = *bullet_->body;

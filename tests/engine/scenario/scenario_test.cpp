@@ -49,11 +49,17 @@ TEST(Scenario, Rb2HasItsOwnElbowGainsSecondWallAndVelocityLimits) {
 TEST(Scenario, BaseTypeIsFixedByDefaultFloatingOnRequestAndNothingElse) {
   EXPECT_EQ(load_scenario(testing::scenario_path("rb1")).robot.base_type, BaseType::kFixed);
   const std::string robot = "  urdf: ../robots/kuka_lwr4/kuka_lwr4.urdf\n";
+  const std::string feet = "contacts: {friction: 0.7, ground_height: 0.25, feet: [{frame: link_7, size: [0.2, 0.1, 0.01]}]}\n";
   const Scenario mapped = parse_text(
-      edited("rb1", robot, robot + "  base: {type: floating, xyz: [0, 0, 0.5], rpy_deg: [0, 0, 90]}\n"));
+      edited("rb1", robot, robot + "  base: {type: floating, xyz: [0, 0, 0.5], rpy_deg: [0, 0, 90]}\n") + feet);
   EXPECT_EQ(mapped.robot.base_type, BaseType::kFloating);
   EXPECT_EQ(mapped.robot.base.xyz_m, Eigen::Vector3d(0, 0, 0.5));
-  const Scenario short_form = parse_text(edited("rb1", robot, robot + "  base: floating\n"));
+  ASSERT_EQ(mapped.contacts.feet.size(), 1u);
+  EXPECT_EQ(mapped.contacts.feet[0].frame, "link_7");
+  EXPECT_EQ(mapped.contacts.feet[0].size_m, Eigen::Vector3d(0.2, 0.1, 0.01));
+  EXPECT_EQ(mapped.contacts.friction, 0.7);
+  EXPECT_EQ(mapped.contacts.ground_height_m, 0.25);
+  const Scenario short_form = parse_text(edited("rb1", robot, robot + "  base: floating\n") + feet);
   EXPECT_EQ(short_form.robot.base_type, BaseType::kFloating);
   EXPECT_TRUE(short_form.robot.base.is_identity());
   EXPECT_EQ(parse_text(edited("rb1", robot, robot + "  base: {type: fixed}\n")).robot.base_type, BaseType::kFixed);
@@ -62,12 +68,22 @@ TEST(Scenario, BaseTypeIsFixedByDefaultFloatingOnRequestAndNothingElse) {
                     HasSubstr("'free'")));
   EXPECT_THAT(error_of([&] { parse_text(edited("rb1", robot, robot + "  base: loose\n"), "bad.yaml"); }),
               AllOf(HasSubstr("robot.base"), HasSubstr("expected fixed or floating"), HasSubstr("'loose'")));
-  // The writer keeps the type.
-  EXPECT_EQ(parse_scenario(to_yaml(short_form), "config.yaml", "/").robot.base_type, BaseType::kFloating);
-  // A rollout refuses the free base (no contact-consistent controller in it yet).
-  const ScenarioModel resolved(mapped);
-  EXPECT_THAT(error_of([&] { Rollout rollout(resolved); }),
-              AllOf(HasSubstr("robot.base.type"), HasSubstr("floating")));
+  // A floating base needs its feet; feet need a floating base; a sole has a size.
+  EXPECT_THAT(error_of([&] { parse_text(edited("rb1", robot, robot + "  base: floating\n"), "bad.yaml"); }),
+              AllOf(HasSubstr("bad.yaml"), HasSubstr("robot.base.type"), HasSubstr("contacts")));
+  EXPECT_THAT(error_of([&] { parse_text(testing::read_text(testing::scenario_path("rb1")) + feet, "bad.yaml"); }),
+              AllOf(HasSubstr("contacts"), HasSubstr("floating base")));
+  EXPECT_THAT(error_of([&] {
+                parse_text(edited("rb1", robot, robot + "  base: floating\n") +
+                               "contacts: {feet: [{frame: link_7, size: [0.2, 0, 0.01]}]}\n",
+                           "bad.yaml");
+              }),
+              AllOf(HasSubstr("contacts.feet[0].size"), HasSubstr("positive")));
+  // The writer keeps the type and the contacts.
+  const Scenario back = parse_scenario(to_yaml(short_form), "config.yaml", "/");
+  EXPECT_EQ(back.robot.base_type, BaseType::kFloating);
+  EXPECT_EQ(back.contacts.feet[0].size_m, short_form.contacts.feet[0].size_m);
+  EXPECT_EQ(back.contacts.ground_height_m, 0.25);
 }
 
 TEST(Scenario, EffectiveYamlParsesBackToTheSameScenario) {

@@ -70,6 +70,12 @@ obstacles:
   - {name: wall, type: box, center: [0.1, -0.5, 0.7], half_extents: [0.2, 0.005, 0.3], rpy_deg: [0, 0, 30]}
   - {name: ball, type: sphere, center: [0.5, 0.5, 0.5], radius: 0.1}
   - {name: floor, type: plane, normal: [0, 0, 1], offset: -0.01}
+contacts:
+  friction: 0.8
+  ground_height: -0.125
+  feet:
+    - {frame: tip, size: [0.2, 0.1, 0.01]}
+    - {frame: link_5, size: [0.25, 0.125, 0.02]}
 constraints:
   aggregation: integral
   sample_stride: 5

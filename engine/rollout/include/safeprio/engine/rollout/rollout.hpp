@@ -109,11 +109,14 @@ class Rollout {
   double finish_fitness(bool diverged) const;
   void start_series(TimeSeries& series) const;
   void record(TimeSeries& series, const Eigen::VectorXd& u) const;
+  /// A floating base: the frame of the first foot without a contact point, or "".
+  std::string lost_foot() const;
 
   const ScenarioModel& model_;
   std::unique_ptr<RobotModel> plant_;  ///< the perturbed robot Bullet simulates (null: the nominal one)
   std::unique_ptr<SimWorld> world_;
   Eigen::VectorXd q0_;                 ///< start state of this worker's rollouts
+  BaseState start_base_;               ///< a floating base's start (seated on the ground)
   double torque_noise_Nm_ = 0.0;
   std::uint64_t noise_seed_ = 0;
   bool delay_ = false;

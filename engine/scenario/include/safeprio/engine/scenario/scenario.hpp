@@ -211,6 +211,20 @@ struct RobustnessSpec {
 
 const char* fitness_aggregation_name(FitnessAggregation aggregation);
 
+/// One foot of a floating base: a box sole whose lower face is centred on
+/// `frame` (a link or point name), the frame's z into the box.
+struct FootSpec {
+  std::string frame;
+  Eigen::Vector3d size_m = Eigen::Vector3d::Zero();  ///< full lengths along the frame's x, y, z
+};
+
+/// The ground and the feet of a floating base (docs/SCENARIOS.md "Standing").
+struct ContactSpec {
+  double friction = 1.0;        ///< Coulomb μ of sole against ground
+  double ground_height_m = 0.0; ///< the ground plane z = height, world frame
+  std::vector<FootSpec> feet;   ///< empty: no contacts section
+};
+
 struct Scenario {
   std::string name;
   std::string source_file;  ///< for messages; empty for in-memory text
@@ -219,6 +233,7 @@ struct Scenario {
   std::vector<TaskSpec> tasks;
   PrioritySpec priorities;
   std::vector<Obstacle> obstacles;
+  ContactSpec contacts;
   ConstraintSpec constraints;
   FitnessSpec fitness;
   EpisodeSpec episode;

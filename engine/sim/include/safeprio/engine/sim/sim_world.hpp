@@ -177,7 +177,8 @@ class SimWorld final : public control::InverseDynamics {
   const Eigen::VectorXd& q() const { return q_; }
   const Eigen::VectorXd& qd() const { return qd_; }
   double time_s() const { return time_s_; }
-  /// False once q or q̇ holds a NaN or an infinity (a diverged rollout).
+  /// False once q or q̇ (or a floating base's pose or twist) holds a NaN or
+  /// an infinity (a diverged rollout).
   bool state_finite() const;
 
   /// Applies τ (dim dof, N m or N; minus the plant's friction, WorldOptions)
