@@ -15,6 +15,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -363,7 +364,11 @@ void SimWorld::write_base_to_bullet() {
   for (int m = 0; m < b.dispatcher.getNumManifolds(); ++m) b.dispatcher.getManifoldByIndexInternal(m)->clearManifold();
 }
 
-bool SimWorld::state_finite() const { return q_.allFinite() && qd_.allFinite(); }
+bool SimWorld::state_finite() const {
+  return q_.allFinite() && qd_.allFinite() &&
+         (!floating_base() || (base_.pose.rotation.allFinite() && base_.pose.translation_m.allFinite() &&
+                               base_.velocity_mps.allFinite() && base_.omega_radps.allFinite()));
+}
 
 void SimWorld::step(const Eigen::VectorXd& tau) {
   btMultiBody& body = *bullet_->body;
@@ -432,6 +437,31 @@ void SimWorld::add_ground(double friction, double height_m) {
   b.ground->setRestitution(0.0);
   b.world.addCollisionObject(b.ground.get(), btBroadphaseProxy::StaticFilter,
                              btBroadphaseProxy::AllFilter ^ btBroadphaseProxy::StaticFilter);
+  has_ground_ = true;
+  ground_height_m_ = height_m;
+}
+
+BaseState SimWorld::seat_on_ground(const Pose& pose, const Eigen::VectorXd& q) {
+  if (!has_ground_ || feet_.empty()) throw std::invalid_argument("seat_on_ground: needs a ground and a foot");
+  if (q.size() != dof()) throw std::invalid_argument("seat_on_ground: q must have dim dof");
+  BaseState base;
+  base.pose = pose;
+  DynamicsWorkspace ws(model_);
+  forward_kinematics_floating(model_, ws, base, q, Eigen::VectorXd::Zero(dof()));
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const Foot& foot : feet_) {
+    const BodyState& s = ws.bodies[static_cast<std::size_t>(foot.frame.body)];
+    const Eigen::Matrix3d axes = s.rotation * foot.in_body;
+    const Eigen::Vector3d origin = s.origin_m + s.rotation * foot.frame.offset_m;
+    for (const double x : {-1.0, 1.0})
+      for (const double y : {-1.0, 1.0}) {
+        const Eigen::Vector3d corner =
+            origin + axes * Eigen::Vector3d(x * foot.half_extents_m.x(), y * foot.half_extents_m.y(), 0.0);
+        lowest = std::min(lowest, corner.z());
+      }
+  }
+  base.pose.translation_m.z() += ground_height_m_ - kSeatDepth_m - lowest;
+  return base;
 }
 
 int SimWorld::add_foot(const std::string& contact_frame, const Eigen::Vector3d& half_extents_m) {
@@ -460,7 +490,7 @@ int SimWorld::add_foot(const std::string& contact_frame, const Eigen::Vector3d& 
   b.foot_boxes.push_back(std::move(box));
   b.foot_shapes.push_back(std::move(compound));
   b.foot_colliders.push_back(std::move(collider));
-  feet_.push_back(Foot{BodyPoint{j, link.in_body.translation_m}, link.in_body.rotation, ContactWrench{}});
+  feet_.push_back(Foot{BodyPoint{j, link.in_body.translation_m}, link.in_body.rotation, half_extents_m, ContactWrench{}});
   write_base_to_bullet();  // place the new collider
   return n_feet() - 1;
 }
@@ -549,15 +579,21 @@ const DynamicsWorkspace& SimWorld::kinematics() {
 btMultiBody& SimWorld::bullet_body() { return *bullet_->body; }
 
 control::DynamicsView SimWorld::make_view() const {
-  return control::DynamicsView(dof(), n_frames(), n_orientations(), center_of_mass_);
+  return control::DynamicsView(dof(), n_frames(), n_orientations(), center_of_mass_,
+                               floating_base() ? 6 * n_feet() : -1);
 }
 
 void SimWorld::update_view(control::DynamicsView& view, const control::ViewRequest& request) {
-  if (floating_base())
-    throw std::logic_error("update_view: the controller's view of a floating base is not built yet");
-  if (view.dof() != dof() || view.frames.size() != frames_.size() || view.mass_matrix.rows() != dof() ||
-      view.orientations.size() != orientations_.size() || view.has_center_of_mass != center_of_mass_) {
-    throw std::invalid_argument("update_view: the view was not made by make_view() after the last request_frame()");
+  if (view.dof() != dof() || view.frames.size() != frames_.size() ||
+      view.mass_matrix.rows() != view.velocity_dim() || view.floating_base != floating_base() ||
+      view.orientations.size() != orientations_.size() || view.has_center_of_mass != center_of_mass_ ||
+      (floating_base() && view.contact_rows() != 6 * n_feet())) {
+    throw std::invalid_argument(
+        "update_view: the view was not made by make_view() after the last request_frame() or add_foot()");
+  }
+  if (floating_base()) {
+    update_floating_view(view);
+    return;
   }
   ensure_kinematics();
   view.time_s = time_s_;
@@ -566,20 +602,54 @@ void SimWorld::update_view(control::DynamicsView& view, const control::ViewReque
   view.dynamics = this;
   if (request.mass_matrix) mass_matrix(model_, workspace_, view.mass_matrix);
   if (request.bias) bias_forces(model_, workspace_, options_.gravity_mps2, view.bias);
+  fill_frames(view);
+}
+
+// The requested frames, orientations and centre of mass, with the fixed
+// base's n-column or the floating base's (6 + n)-column Jacobians.
+void SimWorld::fill_frames(control::DynamicsView& view) {
+  const bool floating = floating_base();
   for (std::size_t k = 0; k < frames_.size(); ++k) {
-    control::FrameState& frame = view.frames[k];
-    point_kinematics(model_, workspace_, frames_[k], frame.position_m, frame.velocity_mps, frame.jacobian,
-                     frame.jdot_qdot_mps2);
+    control::FrameState& f = view.frames[k];
+    if (floating)
+      point_kinematics_floating(model_, workspace_, frames_[k], f.position_m, f.velocity_mps, f.jacobian,
+                                f.jdot_qdot_mps2);
+    else
+      point_kinematics(model_, workspace_, frames_[k], f.position_m, f.velocity_mps, f.jacobian, f.jdot_qdot_mps2);
   }
   for (std::size_t k = 0; k < orientations_.size(); ++k) {
     control::OrientationState& o = view.orientations[k];
-    frame_orientation_kinematics(model_, workspace_, orientations_[k].body, orientations_[k].in_body, o.rotation,
-                                 o.angular_velocity_radps, o.jacobian, o.jdot_qdot_radps2);
+    const OrientationFrame& frame = orientations_[k];
+    if (floating)
+      frame_orientation_kinematics_floating(model_, workspace_, frame.body, frame.in_body, o.rotation,
+                                            o.angular_velocity_radps, o.jacobian, o.jdot_qdot_radps2);
+    else
+      frame_orientation_kinematics(model_, workspace_, frame.body, frame.in_body, o.rotation, o.angular_velocity_radps,
+                                   o.jacobian, o.jdot_qdot_radps2);
   }
-  if (center_of_mass_) {
-    control::FrameState& c = view.center_of_mass;
+  if (!center_of_mass_) return;
+  control::FrameState& c = view.center_of_mass;
+  if (floating)
+    center_of_mass_kinematics_floating(model_, workspace_, c.position_m, c.velocity_mps, c.jacobian, c.jdot_qdot_mps2);
+  else
     center_of_mass_kinematics(model_, workspace_, c.position_m, c.velocity_mps, c.jacobian, c.jdot_qdot_mps2);
-  }
+}
+
+// Everything a floating-base controller reads: the base state, M and h
+// (always: the contact-consistent torque needs both), every frame with its
+// 3 × (6 + n) Jacobian, and the feet's contact rows. No InverseDynamics:
+// the fixed-base shortcut does not apply.
+void SimWorld::update_floating_view(control::DynamicsView& view) {
+  floating_dynamics(view.mass_matrix, view.bias, view.contact_jacobian, view.contact_jdot_nu);
+  view.time_s = time_s_;
+  view.q = q_;
+  view.qd = qd_;
+  view.dynamics = nullptr;
+  view.base_rotation = base_.pose.rotation;
+  view.base_position_m = base_.pose.translation_m;
+  view.base_velocity_mps = base_.velocity_mps;
+  view.base_omega_radps = base_.omega_radps;
+  fill_frames(view);
 }
 
 void SimWorld::inverse_dynamics(const Eigen::VectorXd& qdd, Eigen::VectorXd& tau) {

@@ -127,6 +127,19 @@ class SimWorld final : public control::InverseDynamics {
   /// foot_wrench; a floating-base world only.
   int add_foot(const std::string& contact_frame, const Eigen::Vector3d& half_extents_m);
   int n_feet() const { return static_cast<int>(feet_.size()); }
+  bool has_ground() const { return has_ground_; }
+  double ground_height_m() const { return ground_height_m_; }
+  /// How deep seat_on_ground sinks the lowest sole corner into the ground.
+  /// Bullet's box–box detector keeps only corners of depth ≥ 0, so soles
+  /// placed exactly on the ground lose about half their corners to
+  /// round-off on the first step and the robot starts with a jolt
+  /// (docs/ENGINE.md "Floating base").
+  static constexpr double kSeatDepth_m = 1e-9;
+  /// A base at rest with the orientation and x, y of `pose` and the height
+  /// that puts the lowest corner of the soles' lower faces (over every foot,
+  /// at joint positions q) kSeatDepth_m below the ground. Needs a ground and
+  /// at least one foot; setup time (allocates).
+  BaseState seat_on_ground(const Pose& pose, const Eigen::VectorXd& q);
   /// The ground's wrench on foot `foot` during the last step.
   const ContactWrench& foot_wrench(int foot) const { return feet_.at(static_cast<std::size_t>(foot)).wrench; }
 
@@ -164,7 +177,8 @@ class SimWorld final : public control::InverseDynamics {
   const Eigen::VectorXd& q() const { return q_; }
   const Eigen::VectorXd& qd() const { return qd_; }
   double time_s() const { return time_s_; }
-  /// False once q or q̇ holds a NaN or an infinity (a diverged rollout).
+  /// False once q or q̇ (or a floating base's pose or twist) holds a NaN or
+  /// an infinity (a diverged rollout).
   bool state_finite() const;
 
   /// Applies τ (dim dof, N m or N; minus the plant's friction, WorldOptions)
@@ -172,11 +186,14 @@ class SimWorld final : public control::InverseDynamics {
   void step(const Eigen::VectorXd& tau);
 
   // --- Dynamics and kinematics of the current state.
-  /// A view sized for this world (dof, n_frames(), n_orientations(), centre of mass).
+  /// A view sized for this world (dof, n_frames(), n_orientations(), centre
+  /// of mass; a floating base: its contact rows, 6 per foot).
   control::DynamicsView make_view() const;
   /// Fills q, q̇, every requested frame, orientation and the centre of mass
   /// and, as `request` asks, M and f;
   /// sets view.dynamics to this world. `view` must come from make_view().
+  /// A floating base: also the base state, J_c and J̇_c ν of the feet, M and
+  /// h always, Jacobians of 6 + dof columns, and no view.dynamics.
   void update_view(control::DynamicsView& view, const control::ViewRequest& request = {});
   /// τ = M(q) q̈ + f(q, q̇) at the current state (one Newton–Euler pass).
   void inverse_dynamics(const Eigen::VectorXd& qdd, Eigen::VectorXd& tau) override;
@@ -237,6 +254,8 @@ class SimWorld final : public control::InverseDynamics {
   void read_state_from_bullet();
   void write_base_to_bullet();
   void measure_contacts();
+  void update_floating_view(control::DynamicsView& view);
+  void fill_frames(control::DynamicsView& view);
   void ensure_kinematics();
 
   const RobotModel& model_;
@@ -251,9 +270,12 @@ class SimWorld final : public control::InverseDynamics {
   struct Foot {
     BodyPoint frame;                    // the contact frame's origin on its body
     Eigen::Matrix3d in_body = Eigen::Matrix3d::Identity();  // its axes in the body frame
+    Eigen::Vector3d half_extents_m = Eigen::Vector3d::Zero();
     ContactWrench wrench;
   };
   std::vector<Foot> feet_;
+  bool has_ground_ = false;
+  double ground_height_m_ = 0.0;
   Eigen::Matrix<double, 3, Eigen::Dynamic> foot_linear_, foot_angular_;  // floating_dynamics' scratch
   std::vector<Obstacle> obstacles_;
   std::vector<BodyPoint> frames_;
