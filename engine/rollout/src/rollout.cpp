@@ -51,10 +51,9 @@ Rollout::Rollout(const ScenarioModel& model) : Rollout(model, Perturbation{}) {}
 Rollout::Rollout(const ScenarioModel& model, const Perturbation& perturbation) : model_(model) {
   const Scenario& s = model.scenario();
   const bool floating = s.robot.base_type == BaseType::kFloating;
-  if (floating && (perturbation.changes_plant() || perturbation.joint_damping_Nms.size() != 0 ||
-                   perturbation.joint_friction_Nm.size() != 0 || perturbation.q0_offset_rad.size() != 0 ||
-                   !perturbation.target_offset_m.empty() || !perturbation.obstacle_offset_m.empty() ||
-                   perturbation.torque_noise_Nm > 0.0 || perturbation.delay))
+  // The scenario reader refuses a robustness section with a floating base;
+  // this guards the Perturbation a caller builds itself.
+  if (floating && !perturbation.nominal())
     throw ScenarioError(s.error_prefix("robustness") +
                         "a floating base runs the nominal robot only for now (no perturbed rollouts)");
   WorldOptions world_options;
@@ -86,6 +85,12 @@ Rollout::Rollout(const ScenarioModel& model, const Perturbation& perturbation) :
     world_->add_ground(s.contacts.friction, s.contacts.ground_height_m);
     for (const FootSpec& foot : s.contacts.feet) world_->add_foot(foot.frame, 0.5 * foot.size_m);
     start_base_ = world_->seat_on_ground(model.robot().base_pose(), q0_);
+    feet_.resize(static_cast<std::size_t>(world_->n_feet()));
+    balance_.feet = feet_.data();
+    const BalanceSpec& b = s.constraints.balance;
+    balance_.min_base_height_m =
+        b.min_base_height_m ? *b.min_base_height_m
+                            : 0.5 * (start_base_.pose.translation_m.z() - s.contacts.ground_height_m);
   }
   torque_noise_Nm_ = perturbation.torque_noise_Nm;
   noise_seed_ = perturbation.noise_seed;
@@ -161,8 +166,7 @@ RolloutResult Rollout::run_fixed_alpha(const Eigen::VectorXd& alpha, const Rollo
 // (≤ the true distance d) gives a value g' = clearance − b that cannot change
 // the aggregate, g' ≤ min(G, 0) for the aggregate G so far (max: max(G, g')
 // = G; integral: max(0, g') = 0), and the true g ≤ g' cannot either.
-void Rollout::sample_constraints(const Eigen::VectorXd& u, bool integral, std::vector<double>& g, bool& violated,
-                                 bool cull) {
+void Rollout::sample_constraints(const Eigen::VectorXd& u, const std::vector<double>& g, bool cull) {
   const ConstraintLayout& layout = model_.constraints();
   const int n_points = world_->n_check_points(), n_links = world_->n_link_checks();
   if (n_points > 0 && distances_.cols() > 0) world_->check_point_distances(distances_.topRows(n_points));
@@ -175,17 +179,38 @@ void Rollout::sample_constraints(const Eigen::VectorXd& u, bool integral, std::v
     world_->link_distances(distances_.bottomRows(n_links), cull ? &skip_from_ : nullptr);
   }
   if (self_.size() > 0) {
-    const std::size_t first = g.size() - static_cast<std::size_t>(self_.size());
+    const std::size_t first = static_cast<std::size_t>(layout.first_balance()) - static_cast<std::size_t>(self_.size());
     for (Eigen::Index p = 0; p < self_.size(); ++p)
       self_skip_from_(p) = layout.self_clearance_m() - std::min(g[first + static_cast<std::size_t>(p)], 0.0);
     world_->self_distances(self_, cull ? &self_skip_from_ : nullptr);
   }
   layout.evaluate(view_.q, view_.qd, u, distances_, sample_.data(), &self_);
+  if (!layout.has_balance()) return;
+  for (int f = 0; f < world_->n_feet(); ++f) feet_[static_cast<std::size_t>(f)].sole = world_->foot_pose(f);
+  balance_.com_m = world_->center_of_mass_m();
+  balance_.base_height_m = world_->base().pose.translation_m.z() - world_->ground_height_m();
+}
+
+void Rollout::finish_balance() {
+  for (int f = 0; f < world_->n_feet(); ++f) {
+    const ContactWrench& w = world_->foot_wrench(f);
+    FootSample& foot = feet_[static_cast<std::size_t>(f)];
+    foot.normal_N = w.normal_N;
+    foot.tangential_N = w.tangential_N;
+    foot.cop_m = w.cop_m;
+    foot.points = w.points;
+  }
+  model_.constraints().evaluate_balance(balance_, sample_.data());
+}
+
+bool Rollout::aggregate(bool integral, std::vector<double>& g) const {
+  bool violated = false;
   for (std::size_t i = 0; i < g.size(); ++i) {
     const double value = sample_[i];
     if (!(value <= 0.0)) violated = true;  // NaN counts as violated
     g[i] = integral ? g[i] + std::max(0.0, value) : std::max(g[i], value);
   }
+  return violated;
 }
 
 double Rollout::finish_fitness(bool diverged) const {
@@ -215,6 +240,7 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
   const int steps = s.episode.steps();
   const double dt = s.episode.dt_s;
   const int c_stride = s.constraints.sample_stride;
+  const bool balance = model_.constraints().has_balance();
   std::string failure;
   int k = 0;
   for (; k < steps; ++k) {
@@ -231,12 +257,15 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
       failure = "non-finite torque";
       break;
     }
-    if (k % c_stride == 0) {
-      bool violated = false;
-      sample_constraints(u_, integral, result.constraints, violated, options.cull_geometry);
-      if (violated && options.stop_at_first_violation) {
-        result.status = "stopped at first violation at t = " + time_text(t) + " s";
-        result.steps = k + 1;
+    const bool sampled = k % c_stride == 0;
+    auto stop_here = [&] {
+      result.status = "stopped at first violation at t = " + time_text(t) + " s";
+      result.steps = k + 1;
+    };
+    if (sampled) {
+      sample_constraints(u_, result.constraints, options.cull_geometry);
+      if (!balance && aggregate(integral, result.constraints) && options.stop_at_first_violation) {
+        stop_here();
         return result;
       }
     }
@@ -270,6 +299,13 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
       ++k;
       break;
     }
+    if (sampled && balance) {
+      finish_balance();  // the wrenches of the step just taken
+      if (aggregate(integral, result.constraints) && options.stop_at_first_violation) {
+        stop_here();
+        return result;
+      }
+    }
     if (world_->qd().cwiseAbs().maxCoeff() > s.episode.divergence_velocity) {
       failure = "joint velocity above " + std::to_string(s.episode.divergence_velocity) + " rad/s";
       ++k;
@@ -278,9 +314,9 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
     if (world_->floating_base()) {
       // The controller holds every foot by a contact constraint: a sole
       // without a contact point is a robot that falls (or steps), outside its model.
-      const std::string lost = lost_foot();
-      if (!lost.empty()) {
-        failure = "foot '" + lost + "' lost contact with the ground (the robot falls)";
+      if (const int lost = lost_foot(); lost >= 0) {
+        failure = "foot '" + s.contacts.feet[static_cast<std::size_t>(lost)].frame +
+                  "' lost contact with the ground (the robot falls)";
         ++k;
         break;
       }
@@ -297,11 +333,10 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
   return result;
 }
 
-std::string Rollout::lost_foot() const {
-  const auto& feet = model_.scenario().contacts.feet;
+int Rollout::lost_foot() const {
   for (int f = 0; f < world_->n_feet(); ++f)
-    if (world_->foot_wrench(f).points == 0) return feet[static_cast<std::size_t>(f)].frame;
-  return {};
+    if (world_->foot_wrench(f).points == 0) return f;
+  return -1;
 }
 
 void Rollout::start_series(TimeSeries& series) const {
@@ -316,6 +351,9 @@ void Rollout::start_series(TimeSeries& series) const {
       series.columns.push_back(c);
     for (const auto& foot : s.contacts.feet)
       for (const char* c : {"fn_", "ft_", "cop_x_", "cop_y_"}) series.columns.push_back(c + foot.frame);
+    for (const char* c : {"com_x", "com_y", "com_z"}) series.columns.push_back(c);
+    for (const auto& foot : s.contacts.feet)
+      for (const char* c : {"sole_x_", "sole_y_", "sole_yaw_"}) series.columns.push_back(c + foot.frame);
   }
   for (const auto& t : s.tasks) series.columns.push_back("alpha_" + t.name);
   for (const auto& t : s.tasks) series.columns.push_back("err_" + t.name);
@@ -348,6 +386,15 @@ void Rollout::record(TimeSeries& series, const Eigen::VectorXd& u) const {
     for (int f = 0; f < world_->n_feet(); ++f) {
       const ContactWrench& w = world_->foot_wrench(f);
       for (const double x : {w.normal_N, w.tangential_N, w.cop_m.x(), w.cop_m.y()}) v.push_back(x);
+    }
+    // The state x_k: the centre of mass, and each sole's place and heading.
+    const Eigen::Vector3d com = world_->center_of_mass_m();
+    for (int a = 0; a < 3; ++a) v.push_back(com(a));
+    for (int f = 0; f < world_->n_feet(); ++f) {
+      const Pose sole = world_->foot_pose(f);
+      for (const double x : {sole.translation_m.x(), sole.translation_m.y(),
+                             std::atan2(sole.rotation(1, 0), sole.rotation(0, 0))})
+        v.push_back(x);
     }
   }
   for (double a : alpha_) v.push_back(a);

@@ -444,6 +444,23 @@ ConstraintSpec parse_constraints(const Reader& r, const YAML::Node& node, int do
     c.torque_limits = r.vector((*torque)["limits"], p + ".torque.limits", dof, true);
     if ((c.torque_limits.array() <= 0).any()) r.fail(*torque, p + ".torque.limits", "limits must be > 0 N m");
   }
+  if (const auto balance = block("balance", false)) {
+    // Read here; parse_scenario checks it against the base and the feet.
+    const std::string bp = p + ".balance";
+    BalanceSpec& b = c.balance;
+    b.enabled = true;
+    const auto at_least_zero = [&](const std::string& key, double fallback, const char* unit) {
+      const double value = r.number(*balance, bp, key, fallback);
+      if (!(value >= 0.0))
+        r.fail((*balance)[key], bp + "." + key, std::string("expected a number >= 0 ") + unit + ", got " + (*balance)[key].Scalar());
+      return value;
+    };
+    b.cop_margin_m = at_least_zero("cop_margin", b.cop_margin_m, "m");
+    b.friction_cone = r.boolean(*balance, bp, "friction_cone", b.friction_cone);
+    b.min_normal_force_N = at_least_zero("min_normal_force", b.min_normal_force_N, "N");
+    b.com_margin_m = at_least_zero("com_margin", b.com_margin_m, "m");
+    if ((*balance)["min_base_height"].IsDefined()) b.min_base_height_m = r.number(*balance, bp, "min_base_height", 0.0);
+  }
   if (const YAML::Node b = node["obstacle_distance"]; b.IsDefined()) {
     const std::string d = p + ".obstacle_distance";
     if (!b.IsMap()) r.fail(b, d, "expected a mapping (check_points, links, clearance, link_clearance, self_collision)");
@@ -901,6 +918,20 @@ Scenario parse_scenario(const std::string& yaml, const std::string& label, const
     r.fail(root["constraints"]["obstacle_distance"], "constraints.obstacle_distance",
            std::string(s.constraints.check_points.empty() ? "links" : "check points") +
                " given but the scenario has no obstacles");
+  if (s.constraints.balance.enabled) {
+    const YAML::Node node = root["constraints"]["balance"];
+    if (s.robot.base_type != BaseType::kFloating)
+      r.fail(node, "constraints.balance",
+             "balance constraints need a floating base standing on its feet (robot.base.type: floating and a "
+             "contacts section); this robot's base is fixed");
+    for (std::size_t i = 0; i < s.contacts.feet.size(); ++i) {
+      const Eigen::Vector3d& size = s.contacts.feet[i].size_m;
+      if (!(2.0 * s.constraints.balance.cop_margin_m < std::min(size.x(), size.y())))
+        r.fail(node["cop_margin"].IsDefined() ? node["cop_margin"] : node, "constraints.balance.cop_margin",
+               "expected a margin below half the sole's smaller length (" + std::to_string(0.5 * std::min(size.x(), size.y())) +
+                   " m for contacts.feet[" + std::to_string(i) + "]), got " + std::to_string(s.constraints.balance.cop_margin_m));
+    }
+  }
   s.fitness = parse_fitness(r, r.require(root, "", "fitness"));
   for (std::size_t i = 0; i < s.fitness.terms.size(); ++i) {
     const FitnessTerm& term = s.fitness.terms[i];
@@ -922,8 +953,13 @@ Scenario parse_scenario(const std::string& yaml, const std::string& label, const
     r.fail(root["optimizer"]["start"], "optimizer.start",
            "start point outside the search box [" + std::to_string(s.priorities.lower) + ", " +
                std::to_string(s.priorities.upper) + "]");
-  if (const YAML::Node robustness = root["robustness"]; robustness.IsDefined())
+  if (const YAML::Node robustness = root["robustness"]; robustness.IsDefined()) {
+    if (s.robot.base_type == BaseType::kFloating)
+      r.fail(robustness, "robustness",
+             "a floating base runs the nominal robot only for now: no perturbed rollouts (remove robustness or use "
+             "a fixed base)");
     s.robustness = parse_robustness(r, robustness);
+  }
   s.repetitions = static_cast<int>(r.integer(root, "", "repetitions", 1, 1, kMostRepetitions));
   s.seed = r.unsigned_integer(root, "", "seed", 1);
   return s;

@@ -155,7 +155,8 @@ ScenarioModel::ScenarioModel(Scenario scenario, bool with_geometry) : scenario_(
     link_clearances.push_back(clearance);
   }
   constraints_.emplace(c, names, joint_lower_, joint_upper_, velocity_limits_, torque_limits_, check_point_labels_,
-                       obstacle_names, link_labels_, link_clearances, self_labels_, c.self_clearance_m);
+                       obstacle_names, link_labels_, link_clearances, self_labels_, c.self_clearance_m,
+                       &s.contacts);
 }
 
 namespace {

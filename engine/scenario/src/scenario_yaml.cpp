@@ -192,6 +192,16 @@ std::string to_yaml(const Scenario& s) {
     }
     out << YAML::EndMap;
   }
+  if (c.balance.enabled) {
+    const BalanceSpec& b = c.balance;
+    out << YAML::Key << "balance" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "cop_margin" << YAML::Value << b.cop_margin_m;
+    out << YAML::Key << "friction_cone" << YAML::Value << b.friction_cone;
+    out << YAML::Key << "min_normal_force" << YAML::Value << b.min_normal_force_N;
+    out << YAML::Key << "com_margin" << YAML::Value << b.com_margin_m;
+    if (b.min_base_height_m) out << YAML::Key << "min_base_height" << YAML::Value << *b.min_base_height_m;
+    out << YAML::EndMap;
+  }
   out << YAML::EndMap;
 
   out << YAML::Key << "fitness" << YAML::Value << YAML::BeginMap;

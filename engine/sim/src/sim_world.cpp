@@ -571,6 +571,39 @@ void SimWorld::measure_contacts() {
   }
 }
 
+Pose SimWorld::foot_pose(int foot) {
+  const Foot& f = feet_.at(static_cast<std::size_t>(foot));
+  ensure_kinematics();
+  const BodyState& s = workspace_.bodies[static_cast<std::size_t>(f.frame.body)];
+  return Pose{s.rotation * f.in_body, s.origin_m + s.rotation * f.frame.offset_m};
+}
+
+Eigen::Vector3d SimWorld::center_of_mass_m() {
+  ensure_kinematics();
+  const double total = model_.total_mass_kg();
+  if (!(total > 0.0)) return body_pose(-1).translation_m;
+  Eigen::Vector3d weighted = model_.base_mass().mass_kg * body_pose(-1).apply(model_.base_mass().com_m);
+  for (int b = 0; b < dof(); ++b)
+    weighted += model_.body(b).mass.mass_kg * workspace_.bodies[static_cast<std::size_t>(b)].com_m;
+  return weighted / total;
+}
+
+void SimWorld::apply_external_force(int body, const Eigen::Vector3d& force_N, const Eigen::Vector3d& point_m) {
+  if (body < -1 || body >= dof() || !force_N.allFinite() || !point_m.allFinite())
+    throw std::invalid_argument("apply_external_force: body index out of range or a non-finite force or point");
+  btMultiBody& multibody = *bullet_->body;
+  // Bullet's base and link frames sit at the simulated bodies' centres of mass.
+  const btVector3 com = body < 0 ? multibody.getBasePos() : multibody.localPosToWorld(body, btVector3(0, 0, 0));
+  const btVector3 moment = to_bt(Eigen::Vector3d(point_m - from_bt(com))).cross(to_bt(force_N));
+  if (body < 0) {
+    multibody.addBaseForce(to_bt(force_N));
+    multibody.addBaseTorque(moment);
+  } else {
+    multibody.addLinkForce(body, to_bt(force_N));
+    multibody.addLinkTorque(body, moment);
+  }
+}
+
 const DynamicsWorkspace& SimWorld::kinematics() {
   ensure_kinematics();
   return workspace_;

@@ -7,6 +7,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <numbers>
 
 namespace safeprio::engine {
@@ -84,6 +86,52 @@ TEST(Scenario, BaseTypeIsFixedByDefaultFloatingOnRequestAndNothingElse) {
   EXPECT_EQ(back.robot.base_type, BaseType::kFloating);
   EXPECT_EQ(back.contacts.feet[0].size_m, short_form.contacts.feet[0].size_m);
   EXPECT_EQ(back.contacts.ground_height_m, 0.25);
+}
+
+// constraints.balance: a floating base only, margins and forces >= 0, a CoP
+// margin inside the soles; and robustness needs a fixed base (for now).
+TEST(Scenario, BalanceNeedsAFloatingBaseAndRobustnessAFixedOne) {
+  const std::string robot = "  urdf: ../robots/kuka_lwr4/kuka_lwr4.urdf\n";
+  const std::string feet = "contacts: {friction: 0.7, feet: [{frame: link_7, size: [0.2, 0.1, 0.01]}]}\n";
+  const std::string floating = edited("rb1", robot, robot + "  base: floating\n") + feet;
+  auto with_balance = [](const std::string& text, const std::string& balance) {
+    const auto at = text.find("constraints:\n");
+    return std::string(text).insert(at + 13, "  balance: " + balance + "\n");
+  };
+  const Scenario all = parse_text(with_balance(floating, "true"));
+  EXPECT_TRUE(all.constraints.balance.enabled);
+  EXPECT_EQ(all.constraints.balance.cop_margin_m, 0.01);  // the defaults
+  EXPECT_TRUE(all.constraints.balance.friction_cone);
+  EXPECT_EQ(all.constraints.balance.min_normal_force_N, 10.0);
+  EXPECT_EQ(all.constraints.balance.com_margin_m, 0.01);
+  EXPECT_FALSE(all.constraints.balance.min_base_height_m.has_value());
+  EXPECT_FALSE(parse_text(with_balance(floating, "false")).constraints.balance.enabled);
+  EXPECT_FALSE(parse_text(floating).constraints.balance.enabled);
+  const Scenario some = parse_text(with_balance(floating, "{friction_cone: false, min_base_height: 0.4}"));
+  EXPECT_FALSE(some.constraints.balance.friction_cone);
+  EXPECT_EQ(some.constraints.balance.min_base_height_m, 0.4);
+  // The balance line: the line after "constraints:".
+  const std::string fixed_text = with_balance(testing::read_text(testing::scenario_path("rb1")), "true");
+  const int line = 2 + static_cast<int>(std::count(fixed_text.begin(), fixed_text.begin() + fixed_text.find("constraints:\n"), '\n'));
+  EXPECT_THAT(error_of([&] { parse_text(fixed_text, "bad.yaml"); }),
+              AllOf(HasSubstr("bad.yaml:" + std::to_string(line) + ": constraints.balance: "),
+                    HasSubstr("need a floating base"), HasSubstr("fixed")));
+  for (const char* key : {"cop_margin", "min_normal_force", "com_margin"})
+    EXPECT_THAT(error_of([&] { parse_text(with_balance(floating, std::string("{") + key + ": -1}"), "bad.yaml"); }),
+                AllOf(HasSubstr("bad.yaml:"), HasSubstr(std::string("constraints.balance.") + key), HasSubstr(">= 0")))
+        << key;
+  EXPECT_THAT(error_of([&] { parse_text(with_balance(floating, "{cop_margin: 0.05}"), "bad.yaml"); }),
+              AllOf(HasSubstr("constraints.balance.cop_margin"), HasSubstr("below half the sole's smaller length"),
+                    HasSubstr("contacts.feet[0]")));
+  EXPECT_THAT(error_of([&] { parse_text(with_balance(floating, "{friction_cone: 1}"), "bad.yaml"); }),
+              AllOf(HasSubstr("constraints.balance.friction_cone"), HasSubstr("true or false")));
+  EXPECT_THAT(error_of([&] { parse_text(with_balance(floating, "{com_margn: 0.01}"), "bad.yaml"); }),
+              AllOf(HasSubstr("constraints.balance.com_margn"), HasSubstr("did you mean 'com_margin'")));
+  const std::string robust = floating + "robustness: {rollouts: 2, mass: 0.1}\n";
+  const int robustness_line = static_cast<int>(std::count(robust.begin(), robust.end(), '\n'));
+  EXPECT_THAT(error_of([&] { parse_text(robust, "bad.yaml"); }),
+              AllOf(HasSubstr("bad.yaml:" + std::to_string(robustness_line) + ": robustness: "),
+                    HasSubstr("floating base"), HasSubstr("nominal robot only")));
 }
 
 TEST(Scenario, EffectiveYamlParsesBackToTheSameScenario) {

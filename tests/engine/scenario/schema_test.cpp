@@ -31,7 +31,7 @@ robot:
   points:
     - {name: tip, link: link_6, offset: [0, 0, 0.1]}
   world_frame: link_1
-  base: {type: floating, xyz: [0.5, -0.25, 0.125], quaternion_xyzw: [0, 0, 0.6, 0.8]}
+  base: {type: fixed, xyz: [0.5, -0.25, 0.125], quaternion_xyzw: [0, 0, 0.6, 0.8]}
 initial_state:
   q: [0, 1.5, 0, -1.5, 0, 1.5]
   qd: [0, 0, 0, 0, 0, 0.125]
@@ -70,12 +70,6 @@ obstacles:
   - {name: wall, type: box, center: [0.1, -0.5, 0.7], half_extents: [0.2, 0.005, 0.3], rpy_deg: [0, 0, 30]}
   - {name: ball, type: sphere, center: [0.5, 0.5, 0.5], radius: 0.1}
   - {name: floor, type: plane, normal: [0, 0, 1], offset: -0.01}
-contacts:
-  friction: 0.8
-  ground_height: -0.125
-  feet:
-    - {frame: tip, size: [0.2, 0.1, 0.01]}
-    - {frame: link_5, size: [0.25, 0.125, 0.02]}
 constraints:
   aggregation: integral
   sample_stride: 5
@@ -122,6 +116,34 @@ robustness:
   obstacles: 0.01
 repetitions: 3
 seed: 42
+)";
+
+// The keys of a floating base (a robustness section is refused with one):
+// the ground, the feet and the balance constraints.
+const std::string kEveryFloatingKey = R"(
+name: every_floating_key
+robot:
+  urdf: ../robots/kuka_lwr4/kuka_lwr4.urdf
+  base: {type: floating, xyz: [0.5, -0.25, 0.125], quaternion_xyzw: [0, 0, 0.6, 0.8]}
+initial_state: {q: [0, 1.5, 0, -1.5, 0, 1.5, 0]}
+tasks:
+  - {name: com, type: center_of_mass, target: [0, 0.125, 0.5], kp: 20, kd: 9}
+contacts:
+  friction: 0.8
+  ground_height: -0.125
+  feet:
+    - {frame: ee, size: [0.2, 0.1, 0.01]}
+    - {frame: link_5, size: [0.25, 0.125, 0.02]}
+constraints:
+  balance:
+    cop_margin: 0.015
+    friction_cone: false
+    min_normal_force: 12.5
+    com_margin: 0.02
+    min_base_height: 0.375
+fitness:
+  terms: [{type: effort}]
+optimizer: {start: [0, 0, 0, 0, 0]}
 )";
 
 // The keys in degrees that the SI text cannot hold beside their SI twins.
@@ -172,20 +194,28 @@ std::map<std::string, std::set<std::string>> keys_in(const std::string& text) {
 
 TEST(ScenarioSchema, TestTextsUseEveryKeyOfTheSchema) {
   auto used = keys_in(kEverySiKey);
-  for (const auto& [section, keys] : keys_in(kEveryDegreeKey)) used[section].insert(keys.begin(), keys.end());
+  for (const std::string* text : {&kEveryFloatingKey, &kEveryDegreeKey})
+    for (const auto& [section, keys] : keys_in(*text)) used[section].insert(keys.begin(), keys.end());
   for (const auto& section : schema::sections())
     for (const auto& key : section.keys)
       EXPECT_TRUE(used[section.path].count(key)) << "the round-trip texts do not use '" << key << "' of '" << section.path
                                                  << "': add it to this test and to the writer";
 }
 
+// The every-key document in two parts: a fixed base with robustness, and a
+// floating base with its contacts and balance constraints.
 TEST(ScenarioSchema, WriterEmitsEveryKeyAndIsAFixedPointOfTheParser) {
   const Scenario first = testing::parse_text(kEverySiKey);
   const std::string written = to_yaml(first);
   const Scenario second = parse_scenario(written, "written.yaml", "/");
   EXPECT_EQ(to_yaml(second), written);
+  const Scenario floating_first = testing::parse_text(kEveryFloatingKey);
+  const std::string floating_written = to_yaml(floating_first);
+  const Scenario floating = parse_scenario(floating_written, "written.yaml", "/");
+  EXPECT_EQ(to_yaml(floating), floating_written);
 
-  const auto emitted = keys_in(written);
+  auto emitted = keys_in(written);
+  for (const auto& [section, keys] : keys_in(floating_written)) emitted[section].insert(keys.begin(), keys.end());
   for (const auto& section : schema::sections()) {
     for (const auto& key : section.keys) {
       const bool input_only =
@@ -207,8 +237,24 @@ TEST(ScenarioSchema, WriterEmitsEveryKeyAndIsAFixedPointOfTheParser) {
   EXPECT_EQ(second.robot.world_frame, "link_1");
   EXPECT_EQ(second.robot.base.xyz_m, first.robot.base.xyz_m);
   EXPECT_EQ(second.robot.base.quaternion_xyzw, first.robot.base.quaternion_xyzw);
-  EXPECT_EQ(first.robot.base_type, BaseType::kFloating);
-  EXPECT_EQ(second.robot.base_type, BaseType::kFloating);
+  EXPECT_EQ(second.robot.base_type, BaseType::kFixed);
+  EXPECT_EQ(floating_first.robot.base_type, BaseType::kFloating);
+  EXPECT_EQ(floating.robot.base_type, BaseType::kFloating);
+  EXPECT_EQ(floating.robot.base.xyz_m, floating_first.robot.base.xyz_m);
+  EXPECT_EQ(floating.robot.base.quaternion_xyzw, floating_first.robot.base.quaternion_xyzw);
+  EXPECT_EQ(floating.contacts.friction, 0.8);
+  EXPECT_EQ(floating.contacts.ground_height_m, -0.125);
+  ASSERT_EQ(floating.contacts.feet.size(), 2u);
+  EXPECT_EQ(floating.contacts.feet[1].frame, "link_5");
+  EXPECT_EQ(floating.contacts.feet[1].size_m, Eigen::Vector3d(0.25, 0.125, 0.02));
+  const BalanceSpec& balance = floating.constraints.balance;
+  EXPECT_TRUE(balance.enabled);
+  EXPECT_EQ(balance.cop_margin_m, 0.015);
+  EXPECT_FALSE(balance.friction_cone);
+  EXPECT_EQ(balance.min_normal_force_N, 12.5);
+  EXPECT_EQ(balance.com_margin_m, 0.02);
+  EXPECT_EQ(balance.min_base_height_m, 0.375);
+  EXPECT_FALSE(second.constraints.balance.enabled);
   EXPECT_EQ(second.tasks[0].kd, first.tasks[0].kd);
   EXPECT_EQ(second.tasks[0].torque.metric, first.tasks[0].torque.metric);
   EXPECT_EQ(second.tasks[0].torque.lambda, 0.001);

@@ -17,6 +17,7 @@
 #include "common/malloc_counter.hpp"
 #include "engine/engine_test_support.hpp"
 #include "engine/scenario_support.hpp"
+#include "engine/standing_scenario.hpp"
 #include "engine/standing_support.hpp"
 
 namespace safeprio::engine {
@@ -142,6 +143,25 @@ TEST(RolloutAllocations, CountDoesNotGrowWithTheEpisodeLength) {
     };
     expect_no_allocation_per_step(allocations_of, std::string(name) + ": ");
   }
+}
+
+// A standing rollout with every balance constraint (the feet's wrenches, the
+// support polygon, the CoM and the soles' poses) allocates nothing per step.
+TEST(RolloutAllocations, AStandingRolloutWithBalanceConstraintsDoesNotAllocatePerStep) {
+  if (!SAFEPRIO_COUNT_ALLOCATIONS) GTEST_SKIP() << "sanitizer build: malloc is the sanitizer's";
+  Eigen::Vector3d hand, com;
+  testing::start_of(hand, com);
+  auto allocations_of = [&](const std::string& duration_s) {
+    const ScenarioModel model(testing::parse_text(testing::standing_text(
+        10, hand, com, duration_s, ", sample_stride: 1, balance: {cop_margin: 0.01, min_base_height: 0.45}")));
+    EXPECT_EQ(model.constraints().balance_count(), 10);
+    Rollout rollout(model);
+    const CountedRun c = count_second_run(rollout, Eigen::Vector3d(0.0, 1.0, 1.0));
+    EXPECT_FALSE(c.warm.diverged) << c.warm.status;
+    EXPECT_TRUE(c.warm.feasible());
+    return c.allocations;
+  };
+  expect_no_allocation_per_step(allocations_of, "standing: ");
 }
 
 // A perturbed worker (plant masses, friction, torque noise, delay, offsets)

@@ -41,6 +41,12 @@ struct Perturbation {
 
   /// True when the simulated plant differs from the controller's model.
   bool changes_plant() const { return !mass_scale.empty() || !com_offset_m.empty(); }
+  /// True when nothing is perturbed: the rollout is the nominal one.
+  bool nominal() const {
+    return !changes_plant() && joint_damping_Nms.size() == 0 && joint_friction_Nm.size() == 0 &&
+           q0_offset_rad.size() == 0 && target_offset_m.empty() && obstacle_offset_m.empty() &&
+           !(torque_noise_Nm > 0.0) && !delay;
+  }
 };
 
 /// Draws one perturbation of `scenario` (a robot of `dof` joints, one body

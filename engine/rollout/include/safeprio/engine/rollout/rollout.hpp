@@ -77,6 +77,11 @@ struct RolloutResult {
 /// A worker: its own SimWorld, controller and buffers for one ScenarioModel.
 /// Not thread-safe; use one per thread. run() allocates nothing per step
 /// unless recording.
+///
+/// Balance constraints (constraints.balance) pair the state x_k of sample k
+/// (CoM, soles, base height) with the feet's wrenches of the step from x_k
+/// (the ground's answer to u_k): such a sample is completed, and checked
+/// for stop_at_first_violation, after the step.
 class Rollout {
  public:
   explicit Rollout(const ScenarioModel& model);
@@ -104,13 +109,19 @@ class Rollout {
 
  private:
   RolloutResult simulate(const Eigen::VectorXd* fixed_alpha, const RolloutOptions& options);
-  void sample_constraints(const Eigen::VectorXd& u, bool integral, std::vector<double>& g, bool& violated,
-                          bool cull);
+  /// The values of one sample into sample_ (the balance part: its state at
+  /// x_k; the feet's wrenches come with finish_balance after the step).
+  void sample_constraints(const Eigen::VectorXd& u, const std::vector<double>& g, bool cull);
+  /// The balance values of the sample: the state of sample_constraints and
+  /// the wrenches of the step just taken.
+  void finish_balance();
+  /// Adds sample_ to the aggregate g; true when a value is violated (or NaN).
+  bool aggregate(bool integral, std::vector<double>& g) const;
   double finish_fitness(bool diverged) const;
   void start_series(TimeSeries& series) const;
   void record(TimeSeries& series, const Eigen::VectorXd& u) const;
-  /// A floating base: the frame of the first foot without a contact point, or "".
-  std::string lost_foot() const;
+  /// A floating base: the index of the first foot without a contact point, or −1.
+  int lost_foot() const;
 
   const ScenarioModel& model_;
   std::unique_ptr<RobotModel> plant_;  ///< the perturbed robot Bullet simulates (null: the nominal one)
@@ -132,6 +143,8 @@ class Rollout {
   std::vector<std::vector<int>> tracking_tasks_;  ///< per fitness term: task indices (empty: effort)
   std::vector<double> term_sums_;
   std::vector<double> sample_;          ///< constraint values at one sample
+  std::vector<FootSample> feet_;        ///< the balance constraints' feet at one sample
+  BalanceSample balance_;               ///< their state (feet_ the feet)
 };
 
 }  // namespace safeprio::engine

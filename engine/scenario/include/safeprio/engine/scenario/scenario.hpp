@@ -100,6 +100,19 @@ enum class Aggregation {
   kMax,       ///< max_t g(t): signed, also says how close a feasible run came
 };
 
+/// constraints.balance (docs/SCENARIOS.md "Standing"; the definitions of
+/// every value g in docs/ENGINE.md "Balance constraints"): a floating base only.
+struct BalanceSpec {
+  bool enabled = false;
+  double cop_margin_m = 0.01;         ///< each CoP this far inside its sole's edges
+  bool friction_cone = true;          ///< tangential force ≤ μ normal force (μ = contacts.friction)
+  double min_normal_force_N = 10.0;   ///< per foot
+  double com_margin_m = 0.01;         ///< CoM projection this far inside the support polygon
+  /// Root link origin above the ground; unset: half its height at the
+  /// seated start (resolved per rollout worker).
+  std::optional<double> min_base_height_m;
+};
+
 struct ConstraintSpec {
   Aggregation aggregation = Aggregation::kMax;
   int sample_stride = 10;  ///< evaluate every n-th control step
@@ -128,6 +141,7 @@ struct ConstraintSpec {
   std::optional<bool> self_collision;
   double self_clearance_m = 0.005;
   std::vector<std::pair<std::string, std::string>> self_exclude;  ///< link names
+  BalanceSpec balance;
   bool has_links() const { return all_links || !links.empty(); }
   bool has_geometry() const { return has_links() || self_collision.value_or(false); }
 };

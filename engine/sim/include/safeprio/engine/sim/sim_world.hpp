@@ -142,6 +142,24 @@ class SimWorld final : public control::InverseDynamics {
   BaseState seat_on_ground(const Pose& pose, const Eigen::VectorXd& q);
   /// The ground's wrench on foot `foot` during the last step.
   const ContactWrench& foot_wrench(int foot) const { return feet_.at(static_cast<std::size_t>(foot)).wrench; }
+  /// The sole frame of foot `foot` in the world at the current state (the
+  /// centre of its lower face; z into the sole). No allocation.
+  Pose foot_pose(int foot);
+  /// Half the sole's lengths along its frame's x, y, z (m).
+  const Eigen::Vector3d& foot_half_extents(int foot) const {
+    return feet_.at(static_cast<std::size_t>(foot)).half_extents_m;
+  }
+  /// The robot's centre of mass (base and every body) in the world at the
+  /// current state (m). No allocation.
+  Eigen::Vector3d center_of_mass_m();
+
+  // --- Disturbances.
+  /// An external force (world axes, N) on `body` (−1: the base) acting at
+  /// the world point `point_m` during the next step only (Bullet clears
+  /// applied forces after every step): the force and its moment about the
+  /// simulated body's centre of mass are added to Bullet's external loads.
+  /// Call it before every step the force should last. No allocation.
+  void apply_external_force(int body, const Eigen::Vector3d& force_N, const Eigen::Vector3d& point_m);
 
   /// Floating base, at the current state: M ((6+n)²), h = RNEA(q, ν, 0)
   /// (6+n), and the feet's contact rows stacked 6 per foot (the contact

@@ -1,0 +1,223 @@
+// The balance constraints of a standing rollout (constraints.balance): at
+// rest every one holds and each value is the hand-computed one (the CoM's
+// distance to the edge of the rectangle the two parallel soles span, the
+// measured wrench's CoP against the sole's edge), and a push on the base
+// (SimWorld::apply_external_force) that the controller rejects keeps them
+// all, while a large one breaks the CoP constraint, reported by name.
+#include "safeprio/engine/rollout/rollout.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "engine/scenario_support.hpp"
+#include "engine/standing_scenario.hpp"
+
+namespace safeprio::engine {
+namespace {
+
+using testing::standing_text;
+
+constexpr double kHalfLength = 0.1989 / 2, kHalfWidth = 0.098 / 2;
+
+int index_of(const ScenarioModel& model, const std::string& name) {
+  const auto& names = model.constraint_names();
+  const auto it = std::find(names.begin(), names.end(), name);
+  if (it == names.end()) throw std::out_of_range("no constraint " + name);
+  return static_cast<int>(it - names.begin());
+}
+
+// The standing model with every task holding the start (hand and CoM where
+// they are after seating, the posture at q0) and the given balance block.
+ScenarioModel at_rest_model(const std::string& duration_s, const std::string& balance, double com_kp = 10.0) {
+  Eigen::Vector3d hand, com;
+  testing::start_of(hand, com);
+  return ScenarioModel(testing::parse_text(standing_text(10, hand, com, duration_s, ", balance: " + balance, com_kp)));
+}
+
+const Eigen::Vector3d kHold(0.0, 1.0, 1.0);  // α: CoM and posture on, the hand off
+
+TEST(BalanceRollout, AtRestEveryValueIsTheHandComputedOne) {
+  const ScenarioModel model =
+      at_rest_model("0.001", "{cop_margin: 0.01, min_normal_force: 10, com_margin: 0.01, min_base_height: 0.45}");
+  const std::vector<std::string> expected = {
+      "cop_x:r_sole_contact", "cop_y:r_sole_contact", "friction:r_sole_contact", "normal_force:r_sole_contact",
+      "cop_x:l_sole_contact", "cop_y:l_sole_contact", "friction:l_sole_contact", "normal_force:l_sole_contact",
+      "com_support",          "base_height"};
+  const ConstraintLayout& layout = model.constraints();
+  ASSERT_EQ(layout.balance_count(), 10);
+  for (int i = 0; i < 10; ++i) {
+    EXPECT_EQ(model.constraint_names()[static_cast<std::size_t>(layout.first_balance() + i)], expected[static_cast<std::size_t>(i)]);
+    EXPECT_EQ(layout.families()[static_cast<std::size_t>(layout.first_balance() + i)], "balance");
+  }
+  // One step: one sample, the state x_0 (recorded in row 0) and the wrench of step 0.
+  Rollout rollout(model);
+  RolloutOptions options;
+  options.record_stride = 1;
+  const RolloutResult r = rollout.run_fixed_alpha(kHold, options);
+  ASSERT_FALSE(r.diverged) << r.status;
+  ASSERT_EQ(r.series.rows(), 1u);
+  const TimeSeries& s = r.series;
+  auto at = [&](const std::string& column) { return s.at(0, s.column(column)); };
+  // The soles at q = 0 are parallel, along world x, side by side, the right
+  // one 0.1 mm ahead (+x) of the left one: their corners span a hexagon
+  // with the outer long edges y = y_l − h_y and y = y_r + h_y, the right
+  // sole's front edge x = x_r + h_x, the left sole's back edge x = x_l − h_x,
+  // and two short slanted edges joining the soles' inner-front and
+  // inner-back corners to the other sole's. (The sole frames' x axes point
+  // along world −x: yaw π, root_link axes; world y to the robot's right.)
+  ASSERT_NEAR(std::sin(at("sole_yaw_r_sole_contact")), 0.0, 1e-9);
+  ASSERT_NEAR(std::sin(at("sole_yaw_l_sole_contact")), 0.0, 1e-9);
+  const double xl = at("sole_x_l_sole_contact"), yl = at("sole_y_l_sole_contact");
+  const double xr = at("sole_x_r_sole_contact"), yr = at("sole_y_r_sole_contact");
+  ASSERT_LT(yl, yr);
+  ASSERT_GT(xr, xl);
+  const double cx = at("com_x"), cy = at("com_y");
+  // Distance of (cx, cy) to the line through (x1, y1) and (x2, y2).
+  auto to_line = [&](double x1, double y1, double x2, double y2) {
+    return std::abs((x2 - x1) * (y1 - cy) - (x1 - cx) * (y2 - y1)) / std::hypot(x2 - x1, y2 - y1);
+  };
+  const double hx = kHalfLength, hy = kHalfWidth;
+  const double to_edge = std::min({cy - (yl - hy), (yr + hy) - cy, (xr + hx) - cx, cx - (xl - hx),
+                                   to_line(xl + hx, yl - hy, xr + hx, yr - hy), to_line(xl - hx, yl + hy, xr - hx, yr + hy)});
+  EXPECT_GT(to_edge, 0.04);  // well inside: the CoM above the middle of the feet
+  EXPECT_NEAR(r.constraints[static_cast<std::size_t>(index_of(model, "com_support"))], 0.01 - to_edge, 1e-6);
+  EXPECT_NEAR(r.constraints[static_cast<std::size_t>(index_of(model, "base_height"))], 0.45 - at("base_z"), 1e-12);
+  // The feet: the world's wrenches after the run are those of step 0.
+  for (int f = 0; f < 2; ++f) {
+    const std::string frame = f == 0 ? "r_sole_contact" : "l_sole_contact";
+    const ContactWrench& w = rollout.world().foot_wrench(f);
+    ASSERT_GT(w.points, 0);
+    auto g = [&](const std::string& name) { return r.constraints[static_cast<std::size_t>(index_of(model, name + ":" + frame))]; };
+    EXPECT_EQ(g("cop_x"), std::abs(w.cop_m.x()) - (kHalfLength - 0.01));
+    EXPECT_EQ(g("cop_y"), std::abs(w.cop_m.y()) - (kHalfWidth - 0.01));
+    EXPECT_EQ(g("friction"), w.tangential_N - 1.0 * w.normal_N);
+    EXPECT_EQ(g("normal_force"), 10.0 - w.normal_N);
+  }
+  EXPECT_TRUE(r.feasible());
+}
+
+TEST(BalanceRollout, TheDefaultBaseHeightThresholdIsHalfTheStartHeight) {
+  const ScenarioModel model = at_rest_model("0.001", "true");
+  Rollout rollout(model);
+  RolloutOptions options;
+  options.record_stride = 1;
+  const RolloutResult r = rollout.run_fixed_alpha(kHold, options);
+  const double z0 = r.series.at(0, r.series.column("base_z"));
+  EXPECT_NEAR(r.constraints[static_cast<std::size_t>(index_of(model, "base_height"))], -0.5 * z0, 1e-12);
+  EXPECT_EQ(model.constraints().balance_count(), 10);  // every default on, the friction cone too
+}
+
+TEST(BalanceRollout, StandingStillForOneSecondKeepsEveryBalanceConstraint) {
+  const ScenarioModel model =
+      at_rest_model("1", "{cop_margin: 0.01, min_normal_force: 10, com_margin: 0.01, min_base_height: 0.45}");
+  Rollout rollout(model);
+  RolloutOptions options;
+  options.margins = true;  // the largest value of every constraint over the samples
+  const RolloutResult r = rollout.run_fixed_alpha(kHold, options);
+  ASSERT_FALSE(r.diverged) << r.status;
+  const int first = model.constraints().first_balance();
+  for (int i = first; i < model.constraint_count(); ++i)
+    EXPECT_LT(r.constraints[static_cast<std::size_t>(i)], 0.0) << model.constraint_names()[static_cast<std::size_t>(i)];
+}
+
+struct Push {
+  double force_N = 0.0;  // along world x, on the root link at its origin
+  double start_s = 0.2, duration_s = 0.1;
+};
+
+// A standing rollout holding the start, pushed on the base.
+RolloutResult pushed(const ScenarioModel& model, const Push& push, RolloutOptions options) {
+  Rollout rollout(model);
+  std::function<void(SimWorld&)> on_state = [&](SimWorld& world) {
+    // The state after a step at t: the force acts during the next step.
+    const double t = world.time_s();
+    if (t >= push.start_s - 1e-9 && t < push.start_s + push.duration_s - 1e-9)
+      world.apply_external_force(-1, Eigen::Vector3d(push.force_N, 0.0, 0.0), world.base().pose.translation_m);
+  };
+  options.on_state = &on_state;
+  return rollout.run_fixed_alpha(kHold, options);
+}
+
+RolloutOptions margins_recorded() {
+  RolloutOptions options;
+  options.margins = true;  // the largest value of every constraint over the samples
+  options.record_stride = 10;
+  return options;
+}
+
+std::vector<std::string> violated_names(const ScenarioModel& model, const RolloutResult& r) {
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < r.constraints.size(); ++i)
+    if (!(r.constraints[i] <= 0.0)) out.push_back(model.constraint_names()[i]);
+  return out;
+}
+
+const char* const kBalance = "{cop_margin: 0.01, min_normal_force: 10, com_margin: 0.01, min_base_height: 0.45}";
+
+// 10 N for 0.1 s on the pelvis (1 N s): the CoM and posture tasks bring the
+// base back (it moves 17 mm and ends 0.13 mm from its start) and no
+// constraint is violated at any sample.
+TEST(BalanceRollout, ASmallPushIsRejected) {
+  const ScenarioModel model = at_rest_model("3", kBalance);
+  const RolloutResult r = pushed(model, Push{10.0}, margins_recorded());
+  ASSERT_FALSE(r.diverged) << r.status;
+  EXPECT_TRUE(violated_names(model, r).empty()) << ::testing::PrintToString(violated_names(model, r));
+  const TimeSeries& s = r.series;
+  auto offset = [&](std::size_t row) {
+    return std::hypot(s.at(row, s.column("base_x")) - s.at(0, s.column("base_x")),
+                      s.at(row, s.column("base_y")) - s.at(0, s.column("base_y")));
+  };
+  double largest = 0.0;
+  for (std::size_t row = 0; row < s.rows(); ++row) largest = std::max(largest, offset(row));
+  EXPECT_GT(largest, 0.01);              // the push moved the base
+  EXPECT_LT(offset(s.rows() - 1), 1e-3);  // and it came back within 1 mm
+}
+
+// 300 N for 0.1 s: a sole loses its contact points within a few steps and
+// the robot falls. Sampled at every step and stopped at the first
+// violation, the rollout names the balance constraints the lost foot broke
+// (its CoP, undefined without contact, and its normal force); run to the
+// end it is a diverged rollout whose status names the foot.
+TEST(BalanceRollout, ALargePushBreaksTheCopConstraintAndSaysWhich) {
+  const ScenarioModel model = at_rest_model("1", std::string(kBalance) + ", sample_stride: 1");
+  const RolloutResult fell = pushed(model, Push{300.0}, margins_recorded());
+  EXPECT_TRUE(fell.diverged);
+  EXPECT_NE(fell.status.find("lost contact"), std::string::npos) << fell.status;
+  EXPECT_FALSE(fell.feasible());
+
+  RolloutOptions options;
+  options.stop_at_first_violation = true;
+  const RolloutResult r = pushed(model, Push{300.0}, options);
+  ASSERT_FALSE(r.diverged) << r.status;
+  EXPECT_NE(r.status.find("stopped at first violation"), std::string::npos) << r.status;
+  EXPECT_GT(r.steps, 200);  // not before the push
+  const std::vector<std::string> violated = violated_names(model, r);
+  EXPECT_NE(std::find(violated.begin(), violated.end(), "cop_x:r_sole_contact"), violated.end())
+      << ::testing::PrintToString(violated);
+  for (const auto& name : violated)
+    EXPECT_EQ(model.constraints().families()[static_cast<std::size_t>(index_of(model, name))], "balance") << name;
+}
+
+// The reader refuses robustness with a floating base; a Perturbation built
+// in code meets the worker's guard (Perturbation::nominal()).
+TEST(BalanceRollout, AFloatingWorkerRefusesAPerturbedRobot) {
+  const ScenarioModel model = at_rest_model("0.01", "true");
+  Perturbation p;
+  EXPECT_TRUE(p.nominal());
+  EXPECT_NO_THROW(Rollout(model, p));
+  p.torque_noise_Nm = 0.5;
+  EXPECT_FALSE(p.nominal());
+  EXPECT_THROW(Rollout(model, p), ScenarioError);
+  p = Perturbation{};
+  p.q0_offset_rad = Eigen::VectorXd::Zero(model.dof());
+  EXPECT_FALSE(p.nominal());
+  EXPECT_THROW(Rollout(model, p), ScenarioError);
+}
+
+}  // namespace
+}  // namespace safeprio::engine
