@@ -1,5 +1,6 @@
 #include "safeprio/engine/scenario/scenario.hpp"
 
+#include "safeprio/engine/scenario/balance.hpp"
 #include "safeprio/engine/scenario/schema.hpp"
 
 #include <Eigen/Geometry>
@@ -564,7 +565,7 @@ ContactSpec parse_contacts(const Reader& r, const YAML::Node& node) {
   const YAML::Node feet = r.require(node, p, "feet");
   ContactSpec c;
   if (!feet.IsSequence() || feet.size() == 0) r.fail(feet, p + ".feet", "expected a list of {frame, size}");
-  r.check_count(feet, p + ".feet", 8, "feet");
+  r.check_count(feet, p + ".feet", static_cast<std::size_t>(kMostFeet), "feet");
   for (std::size_t i = 0; i < feet.size(); ++i) {
     const std::string f = p + ".feet[" + std::to_string(i) + "]";
     r.check_section(feet[i], f, "contacts.feet[]");

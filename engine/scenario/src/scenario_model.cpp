@@ -107,6 +107,12 @@ ScenarioModel::ScenarioModel(Scenario scenario, bool with_geometry) : scenario_(
     if (robot.links()[static_cast<std::size_t>(robot.link_index(frame))].body < 0)
       throw ScenarioError(s.error_prefix(key) + "link '" + frame + "' is on the root link, not on a leg");
   }
+  // The reader checks these; a Scenario built in code meets them here.
+  if (s.constraints.balance.enabled &&
+      (s.robot.base_type != BaseType::kFloating || s.contacts.feet.empty() ||
+       s.contacts.feet.size() > static_cast<std::size_t>(kMostFeet)))
+    throw ScenarioError(s.error_prefix("constraints.balance") + "balance constraints need a floating base with 1 to " +
+                        std::to_string(kMostFeet) + " feet (contacts.feet)");
   for (std::size_t i = 0; i < s.constraints.check_points.size(); ++i) {
     const std::string& name = s.constraints.check_points[i];
     if (!is_frame(robot, name))

@@ -6,6 +6,7 @@
 // all, while a large one breaks the CoP constraint, reported by name.
 #include "safeprio/engine/rollout/rollout.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -217,6 +218,11 @@ TEST(BalanceRollout, AFloatingWorkerRefusesAPerturbedRobot) {
   p.q0_offset_rad = Eigen::VectorXd::Zero(model.dof());
   EXPECT_FALSE(p.nominal());
   EXPECT_THROW(Rollout(model, p), ScenarioError);
+  // A Scenario built in code with balance on a fixed base is refused by the model.
+  Scenario fixed = model.scenario();
+  fixed.robot.base_type = BaseType::kFixed;
+  fixed.contacts = ContactSpec{};
+  EXPECT_THAT(testing::error_of([&] { ScenarioModel{fixed}; }), ::testing::HasSubstr("constraints.balance"));
 }
 
 }  // namespace
