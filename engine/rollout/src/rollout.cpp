@@ -92,6 +92,13 @@ Rollout::Rollout(const ScenarioModel& model, const Perturbation& perturbation) :
         b.min_base_height_m ? *b.min_base_height_m
                             : 0.5 * (start_base_.pose.translation_m.z() - s.contacts.ground_height_m);
   }
+  // Disturbances: the step from x_k pushes when t_k = k dt ∈ [start, start + duration).
+  for (const DisturbanceSpec& d : s.disturbances) {
+    const LinkFrame& link = model.robot().links()[static_cast<std::size_t>(model.robot().link_index(d.link))];
+    const auto step_at = [&](double t_s) { return static_cast<int>(std::ceil(t_s / s.episode.dt_s - 1e-9)); };
+    pushes_.push_back({BodyPoint{link.body, link.in_body.apply(d.point_m)}, d.force_N, step_at(d.start_s),
+                       step_at(d.start_s + d.duration_s)});
+  }
   torque_noise_Nm_ = perturbation.torque_noise_Nm;
   noise_seed_ = perturbation.noise_seed;
   delay_ = perturbation.delay;
@@ -283,6 +290,9 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
       }
     }
     if (options.record_stride > 0 && k % options.record_stride == 0) record(result.series, u_);
+    for (const Push& push : pushes_)
+      if (k >= push.first_step && k < push.end_step)
+        world_->apply_external_force(push.point.body, push.force_N, point_position(world_->kinematics(), push.point));
     if (actuation) {
       // One step late: u_{k−1} reaches the plant at step k (u_0 at steps 0 and 1).
       applied_ = delay_ && k > 0 ? previous_u_ : u_;

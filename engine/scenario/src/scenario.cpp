@@ -559,6 +559,27 @@ FitnessSpec parse_fitness(const Reader& r, const YAML::Node& node) {
 }
 
 // contacts: the ground and the feet of a floating base.
+// disturbances: pushes on links (forces in world axes, for a while).
+std::vector<DisturbanceSpec> parse_disturbances(const Reader& r, const YAML::Node& node) {
+  if (!node.IsSequence()) r.fail(node, "disturbances", "expected a list of {link, force, point, start, duration}");
+  r.check_count(node, "disturbances", kMostObstacles, "disturbances");
+  std::vector<DisturbanceSpec> out;
+  for (std::size_t i = 0; i < node.size(); ++i) {
+    const std::string d = "disturbances[" + std::to_string(i) + "]";
+    r.check_section(node[i], d, "disturbances[]");
+    DisturbanceSpec push;
+    push.link = r.text(r.require(node[i], d, "link"), d + ".link");
+    push.force_N = r.vector(r.require(node[i], d, "force"), d + ".force", 3);
+    if (node[i]["point"].IsDefined()) push.point_m = r.vector(node[i]["point"], d + ".point", 3);
+    push.start_s = r.number(r.require(node[i], d, "start"), d + ".start");
+    if (!(push.start_s >= 0.0)) r.fail(node[i]["start"], d + ".start", "expected a time >= 0 s");
+    r.require(node[i], d, "duration");
+    push.duration_s = r.positive(node[i], d, "duration", 0.0);
+    out.push_back(push);
+  }
+  return out;
+}
+
 ContactSpec parse_contacts(const Reader& r, const YAML::Node& node) {
   const std::string p = "contacts";
   r.check_section(node, p, "contacts");
@@ -913,6 +934,8 @@ Scenario parse_scenario(const std::string& yaml, const std::string& label, const
     r.fail(root["robot"]["base"], "robot.base.type",
            "a floating base needs its feet and the ground: a contacts section {friction, ground_height, feet}");
   }
+  if (const YAML::Node disturbances = root["disturbances"]; disturbances.IsDefined())
+    s.disturbances = parse_disturbances(r, disturbances);
   s.constraints = parse_constraints(r, root["constraints"].IsDefined() ? root["constraints"] : YAML::Node(YAML::NodeType::Map), dof);
   if ((!s.constraints.check_points.empty() || (s.constraints.has_links() && !s.constraints.self_collision.value_or(false))) &&
       s.obstacles.empty())

@@ -107,6 +107,14 @@ ScenarioModel::ScenarioModel(Scenario scenario, bool with_geometry) : scenario_(
     if (robot.links()[static_cast<std::size_t>(robot.link_index(frame))].body < 0)
       throw ScenarioError(s.error_prefix(key) + "link '" + frame + "' is on the root link, not on a leg");
   }
+  for (std::size_t i = 0; i < s.disturbances.size(); ++i) {
+    const std::string key = "disturbances[" + std::to_string(i) + "].link";
+    const std::string& link = s.disturbances[i].link;
+    if (!robot.has_link(link))
+      throw ScenarioError(s.error_prefix(key) + "unknown link '" + link + "' (expected a link name: " + known_names(robot) + ")");
+    if (s.robot.base_type != BaseType::kFloating && robot.links()[static_cast<std::size_t>(robot.link_index(link))].body < 0)
+      throw ScenarioError(s.error_prefix(key) + "link '" + link + "' is on the fixed base: a force on it moves nothing");
+  }
   // The reader checks these; a Scenario built in code meets them here.
   if (s.constraints.balance.enabled &&
       (s.robot.base_type != BaseType::kFloating || s.contacts.feet.empty() ||

@@ -114,6 +114,20 @@ std::string to_yaml(const Scenario& s) {
     out << YAML::EndSeq << YAML::EndMap;
   }
 
+  if (!s.disturbances.empty()) {
+    out << YAML::Key << "disturbances" << YAML::Value << YAML::BeginSeq;
+    for (const auto& d : s.disturbances) {
+      out << YAML::Flow << YAML::BeginMap << YAML::Key << "link" << YAML::Value << d.link << YAML::Key << "force"
+          << YAML::Value;
+      put(out, d.force_N);
+      out << YAML::Key << "point" << YAML::Value;
+      put(out, d.point_m);
+      out << YAML::Key << "start" << YAML::Value << d.start_s << YAML::Key << "duration" << YAML::Value << d.duration_s
+          << YAML::EndMap;
+    }
+    out << YAML::EndSeq;
+  }
+
   if (!s.obstacles.empty()) {
     out << YAML::Key << "obstacles" << YAML::Value << YAML::BeginSeq;
     for (const auto& o : s.obstacles) {

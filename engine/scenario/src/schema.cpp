@@ -7,8 +7,8 @@ namespace safeprio::engine::schema {
 
 const std::vector<Section>& sections() {
   static const std::vector<Section> table = {
-      {"", {"name", "robot", "initial_state", "tasks", "priorities", "obstacles", "contacts", "constraints", "fitness", "episode",
-            "optimizer", "robustness", "repetitions", "seed"}, {}},
+      {"", {"name", "robot", "initial_state", "tasks", "priorities", "obstacles", "contacts", "disturbances", "constraints",
+            "fitness", "episode", "optimizer", "robustness", "repetitions", "seed"}, {}},
       {"robot", {"urdf", "packages", "actuated_joints", "locked_joints", "points", "inertia", "world_frame", "base"}, {}},
       {"robot.base", {"type", "xyz", "quaternion_xyzw", "rpy_deg"}, {"rpy_deg"}},
       {"robot.points[]", {"name", "link", "offset"}, {}},
@@ -19,6 +19,7 @@ const std::vector<Section>& sections() {
       {"obstacles[]", {"name", "type", "center", "half_extents", "radius", "rpy_deg", "normal", "offset"}, {}},
       {"contacts", {"friction", "ground_height", "feet"}, {}},
       {"contacts.feet[]", {"frame", "size"}, {}},
+      {"disturbances[]", {"link", "force", "point", "start", "duration"}, {}},
       {"constraints", {"aggregation", "sample_stride", "joint_position", "joint_velocity", "torque", "obstacle_distance",
                        "balance"}, {}},
       {"constraints.joint_position", {"lower", "lower_deg", "upper", "upper_deg"}, {"lower_deg", "upper_deg"}},

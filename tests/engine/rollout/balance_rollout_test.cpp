@@ -179,6 +179,34 @@ TEST(BalanceRollout, ASmallPushIsRejected) {
   EXPECT_LT(offset(s.rows() - 1), 1e-3);  // and it came back within 1 mm
 }
 
+// The scenario's `disturbances` apply the same push as the test hook, bit for
+// bit (the force at the root link's origin during the steps from
+// t = 0.2 s to 0.3 s).
+TEST(BalanceRollout, TheDisturbancesKeyPushesAsTheHookDoes) {
+  Eigen::Vector3d hand, com;
+  testing::start_of(hand, com);
+  const std::string text = standing_text(10, hand, com, "1", std::string(", balance: ") + kBalance);
+  const ScenarioModel model(testing::parse_text(text));
+  const ScenarioModel keyed(testing::parse_text(
+      text + "disturbances: [{link: root_link, force: [10, 0, 0], start: 0.2, duration: 0.1}]\n"));
+  const RolloutResult hooked = pushed(model, Push{10.0}, margins_recorded());
+  Rollout rollout(keyed);
+  const RolloutResult by_key = rollout.run_fixed_alpha(kHold, margins_recorded());
+  ASSERT_FALSE(by_key.diverged) << by_key.status;
+  EXPECT_EQ(by_key.constraints, hooked.constraints);
+  EXPECT_EQ(by_key.fitness, hooked.fitness);
+  EXPECT_EQ(by_key.series.values, hooked.series.values);
+  const RolloutResult still = Rollout(model).run_fixed_alpha(kHold, margins_recorded());
+  EXPECT_NE(by_key.series.values, still.series.values);  // it did push
+  // A link the robot does not have is refused, with its line.
+  EXPECT_THAT(testing::error_of([&] {
+                ScenarioModel{testing::parse_text(text + "disturbances: [{link: nose, force: [1, 0, 0], start: 0, duration: 1}]\n",
+                                                  "bad.yaml")};
+              }),
+              ::testing::AllOf(::testing::HasSubstr("bad.yaml:"), ::testing::HasSubstr("disturbances[0].link"),
+                               ::testing::HasSubstr("unknown link 'nose'")));
+}
+
 // 300 N for 0.1 s: a sole loses its contact points within a few steps and
 // the robot falls. Sampled at every step and stopped at the first
 // violation, the rollout names the balance constraints the lost foot broke

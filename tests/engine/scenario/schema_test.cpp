@@ -134,6 +134,9 @@ contacts:
   feet:
     - {frame: ee, size: [0.2, 0.1, 0.01]}
     - {frame: link_5, size: [0.25, 0.125, 0.02]}
+disturbances:
+  - {link: link_3, force: [30, -5, 0.5], point: [0, 0.125, 0], start: 0.25, duration: 0.125}
+  - {link: link_1, force: [0, 0, -40], start: 0, duration: 2}
 constraints:
   balance:
     cop_margin: 0.015
@@ -255,6 +258,14 @@ TEST(ScenarioSchema, WriterEmitsEveryKeyAndIsAFixedPointOfTheParser) {
   EXPECT_EQ(balance.com_margin_m, 0.02);
   EXPECT_EQ(balance.min_base_height_m, 0.375);
   EXPECT_FALSE(second.constraints.balance.enabled);
+  ASSERT_EQ(floating.disturbances.size(), 2u);
+  EXPECT_EQ(floating.disturbances[0].link, "link_3");
+  EXPECT_EQ(floating.disturbances[0].force_N, Eigen::Vector3d(30, -5, 0.5));
+  EXPECT_EQ(floating.disturbances[0].point_m, Eigen::Vector3d(0, 0.125, 0));
+  EXPECT_EQ(floating.disturbances[0].start_s, 0.25);
+  EXPECT_EQ(floating.disturbances[0].duration_s, 0.125);
+  EXPECT_EQ(floating.disturbances[1].point_m, Eigen::Vector3d::Zero());  // the link's origin
+  EXPECT_TRUE(second.disturbances.empty());
   EXPECT_EQ(second.tasks[0].kd, first.tasks[0].kd);
   EXPECT_EQ(second.tasks[0].torque.metric, first.tasks[0].torque.metric);
   EXPECT_EQ(second.tasks[0].torque.lambda, 0.001);

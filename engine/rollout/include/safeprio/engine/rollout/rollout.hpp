@@ -143,6 +143,12 @@ class Rollout {
   std::vector<std::vector<int>> tracking_tasks_;  ///< per fitness term: task indices (empty: effort)
   std::vector<double> term_sums_;
   std::vector<double> sample_;          ///< constraint values at one sample
+  struct Push {                         ///< a disturbance resolved on the model
+    BodyPoint point;                    ///< where it acts (body −1: the base)
+    Eigen::Vector3d force_N;
+    int first_step = 0, end_step = 0;   ///< acts during the steps k ∈ [first, end)
+  };
+  std::vector<Push> pushes_;
   std::vector<FootSample> feet_;        ///< the balance constraints' feet at one sample
   BalanceSample balance_;               ///< their state (feet_ the feet)
 };

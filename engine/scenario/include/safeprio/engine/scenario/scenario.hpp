@@ -239,6 +239,16 @@ struct ContactSpec {
   std::vector<FootSpec> feet;   ///< empty: no contacts section
 };
 
+/// A push (docs/SCENARIOS.md "Disturbances"): a constant force in world
+/// axes on a point fixed on a link, during [start, start + duration).
+struct DisturbanceSpec {
+  std::string link;
+  Eigen::Vector3d force_N = Eigen::Vector3d::Zero();  ///< world axes
+  Eigen::Vector3d point_m = Eigen::Vector3d::Zero();  ///< in the link's frame (its origin by default)
+  double start_s = 0.0;
+  double duration_s = 0.0;
+};
+
 struct Scenario {
   std::string name;
   std::string source_file;  ///< for messages; empty for in-memory text
@@ -248,6 +258,7 @@ struct Scenario {
   PrioritySpec priorities;
   std::vector<Obstacle> obstacles;
   ContactSpec contacts;
+  std::vector<DisturbanceSpec> disturbances;
   ConstraintSpec constraints;
   FitnessSpec fitness;
   EpisodeSpec episode;
