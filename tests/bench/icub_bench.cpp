@@ -10,8 +10,12 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <functional>
 #include <fstream>
 #include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
 
 namespace {
 
@@ -111,6 +115,162 @@ void BM_IcubE2GeometryNearWallStepVsBareBulletStep(benchmark::State& state) {
   step_vs_bare_bullet_step(state, e2_geometry_full(), &params);
 }
 BENCHMARK(BM_IcubE2GeometryNearWallStepVsBareBulletStep)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+// --- The standing E2 step (issue 26: at most 2 x the bare Bullet step of the
+// same floating-base model with contact).
+//
+// E2 standing: the whole-body iCub (29 joints, floating base) on both soles
+// on a ground with friction 1, E2's four Cartesian tasks (hands, elbows) with
+// the paper's targets and gains in the l_sole frame (world_frame: l_sole, the
+// paper's coordinates), the posture at q0 (E2's arms, legs straight), a CoM
+// task holding the start's CoM, E2's wall, check points and constraints
+// (joint position, torque, nine distances, every 10th step), run to its end
+// (no stop at the first violation).
+std::string list(const Eigen::VectorXd& x) {
+  std::ostringstream out;
+  out.precision(17);
+  out << '[';
+  for (Eigen::Index i = 0; i < x.size(); ++i) out << (i ? ", " : "") << x[i];
+  out << ']';
+  return out.str();
+}
+
+std::string e2_standing_text(const Eigen::Vector3d& com_target, const std::string& duration_s) {
+  return "name: icub_e2_standing_bench\n"
+         "robot:\n  urdf: " SAFEPRIO_SOURCE_DIR "/assets/robots/icub/icub.urdf\n"
+         "  actuated_joints: [torso_pitch, torso_roll, torso_yaw,\n"
+         "    r_shoulder_pitch, r_shoulder_roll, r_shoulder_yaw, r_elbow, r_wrist_prosup, r_wrist_pitch, r_wrist_yaw,\n"
+         "    l_shoulder_pitch, l_shoulder_roll, l_shoulder_yaw, l_elbow, l_wrist_prosup, l_wrist_pitch, l_wrist_yaw,\n"
+         "    r_hip_pitch, r_hip_roll, r_hip_yaw, r_knee, r_ankle_pitch, r_ankle_roll,\n"
+         "    l_hip_pitch, l_hip_roll, l_hip_yaw, l_knee, l_ankle_pitch, l_ankle_roll]\n"
+         "  world_frame: l_sole\n  base: floating\n"
+         "contacts:\n  friction: 1.0\n  ground_height: 0.0\n  feet:\n"
+         "    - {frame: r_sole_contact, size: [0.1989, 0.098, 0.0105]}\n"
+         "    - {frame: l_sole_contact, size: [0.1989, 0.098, 0.0105]}\n"
+         "initial_state:\n"
+         "  q_deg: [0, 0, 0,  0, 30, 0, 45, 0, 0, 0,  -20, 30, 0, 45, 0, 0, 0,  0, 0, 0, 0, 0, 0,  0, 0, 0, 0, 0, 0]\n"
+         "tasks:\n"
+         "  - {name: right_hand, type: cartesian_position, frame: r_hand_dh_frame, target: [0.35, -0.15, 0.68], kp: 70, kd: 110}\n"
+         "  - {name: right_elbow, type: cartesian_position, frame: r_elbow_1, target: [0.21, -0.25, 0.68], kp: 40, kd: 90}\n"
+         "  - {name: left_hand, type: cartesian_position, frame: l_hand_dh_frame, target: [0.3, 0.0248, 0.68], kp: 70, kd: 110}\n"
+         "  - {name: left_elbow, type: cartesian_position, frame: l_elbow_1, target: [0.21, 0.1138, 0.68], kp: 40, kd: 90}\n"
+         "  - {name: posture, type: posture, kp: 40, kd: 90,\n"
+         "     target_deg: [0, 0, 0,  0, 30, 0, 45, 0, 0, 0,  -20, 30, 0, 45, 0, 0, 0,  0, 0, 0, 0, 0, 0,  0, 0, 0, 0, 0, 0]}\n"
+         "  - {name: com, type: center_of_mass, target: " + list(com_target) + ", kp: 40, kd: 90}\n"
+         "priorities: {rbf_per_task: 5, lower: -14, upper: 14}\n"
+         "obstacles:\n"
+         "  - {name: wall, type: box, center: [0.25, -0.068, 0.725], half_extents: [0.005, 0.11, 0.275]}\n"
+         "constraints:\n"
+         "  aggregation: integral\n  sample_stride: 10\n  joint_position: true\n  torque: true\n"
+         "  obstacle_distance:\n"
+         "    check_points: [r_shoulder_1, r_elbow_1, r_wrist_1, r_hand_dh_frame, head,\n"
+         "                   l_shoulder_1, l_elbow_1, l_wrist_1, l_hand_dh_frame]\n"
+         "    clearance: 0.03\n"
+         "fitness:\n  stride: 100\n  terms:\n"
+         "    - {type: tracking, tasks: [right_hand, left_hand], norm: l2, weight: 0.5, clip: 120, scale: 120}\n"
+         "    - {type: effort, weight: 0.5, clip: 3.5e+5, scale: 3.5e+5}\n"
+         "episode: {duration: " + duration_s + ", dt: 0.001, divergence_velocity: 100, stop_at_first_violation: false}\n";
+}
+
+// The CoM target: the CoM of the seated start (the state the rollout's first
+// step sees).
+const engine::ScenarioModel& e2_standing() {
+  static const engine::ScenarioModel model([] {
+    const engine::ScenarioModel probe(
+        engine::parse_scenario(e2_standing_text(Eigen::Vector3d::Zero(), "0.001"), "e2_standing", SAFEPRIO_SOURCE_DIR));
+    engine::Rollout rollout(probe);
+    Eigen::Vector3d com = Eigen::Vector3d::Zero();
+    std::function<void(engine::SimWorld&)> at_start = [&com](engine::SimWorld& world) {
+      if (world.time_s() != 0.0) return;
+      Eigen::Vector3d v, a;
+      Eigen::Matrix<double, 3, Eigen::Dynamic> jacobian(3, 6 + world.dof());
+      engine::DynamicsWorkspace ws = world.kinematics();
+      engine::center_of_mass_kinematics_floating(world.model(), ws, com, v, jacobian, a);
+    };
+    engine::RolloutOptions options;
+    options.on_state = &at_start;
+    rollout.run_fixed_alpha(Eigen::VectorXd::Zero(6), options);
+    return engine::parse_scenario(e2_standing_text(com, "20"), "e2_standing", SAFEPRIO_SOURCE_DIR);
+  }());
+  return model;
+}
+
+// Functions of their own, called only in the timed loop, so that a
+// profiler's inclusive counts of them are the two sides' costs.
+[[gnu::noinline]] engine::RolloutResult standing_rollout(engine::Rollout& rollout, const Eigen::VectorXd& alpha) {
+  return rollout.run_fixed_alpha(alpha);
+}
+
+[[gnu::noinline]] void bare_floating_steps(engine::SimWorld& world, const std::vector<Eigen::VectorXd>& torques) {
+  for (const Eigen::VectorXd& tau : torques) world.step_bare(tau);
+}
+
+// Per iteration: one full 20 s standing E2 rollout (E2's tasks at a small
+// α = 0.1, the posture at 0.5, the CoM at 1: view, controller, constraints,
+// fitness, the Bullet step with contacts, the feet's wrenches, the lost-foot
+// check), then its bare Bullet steps (`SimWorld::step_bare`: the torques
+// applied, stepSimulation with the same ground and soles, the state read
+// back) from the same seated start, replaying the torques the rollout
+// applied: the bare robot makes the same motion with the same contacts (a
+// constant torque does not balance a standing robot; it falls within 0.5 s
+// and a falling robot's step is cheaper). E2's own α = 0.5 lifts a sole on
+// the first steps (the paper's stiffness on far targets).
+void BM_IcubE2StandingStepVsBareBulletStep(benchmark::State& state) {
+  const auto& model = e2_standing();
+  engine::Rollout rollout(model);
+  const int n_tasks = static_cast<int>(model.scenario().tasks.size());
+  Eigen::VectorXd alpha(n_tasks);
+  alpha << 0.1, 0.1, 0.1, 0.1, 0.5, 1.0;
+  auto& world = rollout.world();
+  // The seated start as the rollout resets to it (Rollout's constructor),
+  // and the torques it applies.
+  const Eigen::VectorXd& q0 = model.scenario().q0;
+  const Eigen::VectorXd& qd0 = model.scenario().qd0;
+  const engine::BaseState base = world.seat_on_ground(model.robot().base_pose(), q0);
+  engine::RolloutOptions options;
+  options.record_stride = 1;
+  const engine::RolloutResult recorded = rollout.run_fixed_alpha(alpha, options);
+  if (recorded.diverged) {
+    const std::string message = "the standing rollout fell (" + recorded.status + ")";
+    state.SkipWithError(message.c_str());
+    return;
+  }
+  const auto joints = model.robot().joint_names();
+  std::vector<Eigen::VectorXd> torques(recorded.series.rows(), Eigen::VectorXd(model.dof()));
+  for (std::size_t k = 0; k < torques.size(); ++k)
+    for (int i = 0; i < model.dof(); ++i)
+      torques[k][i] = recorded.series.at(k, recorded.series.column("u_" + joints[static_cast<std::size_t>(i)]));
+  double control_s = 0.0, bare_s = 0.0;
+  long control_steps = 0, bare_steps = 0;
+  Eigen::Vector3d control_end = Eigen::Vector3d::Zero(), bare_end = Eigen::Vector3d::Zero();
+  for (auto _ : state) {
+    auto t0 = Clock::now();
+    const engine::RolloutResult r = standing_rollout(rollout, alpha);
+    benchmark::DoNotOptimize(r.fitness);
+    control_s += std::chrono::duration<double>(Clock::now() - t0).count();
+    control_steps += r.steps;
+    control_end = world.base().pose.translation_m;
+    world.reset(base, q0, qd0);
+    t0 = Clock::now();
+    bare_floating_steps(world, torques);
+    benchmark::ClobberMemory();
+    bare_s += std::chrono::duration<double>(Clock::now() - t0).count();
+    bare_steps += static_cast<long>(torques.size());
+    bare_end = world.base().pose.translation_m;
+  }
+  const double control_us = 1e6 * control_s / static_cast<double>(control_steps);
+  const double bare_us = 1e6 * bare_s / static_cast<double>(bare_steps);
+  state.counters["control_step_us"] = control_us;
+  state.counters["bare_bullet_step_us"] = bare_us;
+  state.counters["ratio"] = control_us / bare_us;
+  state.counters["rollout_s"] = control_s / static_cast<double>(state.iterations());
+  state.counters["constraints"] = static_cast<double>(model.constraint_count());
+  // The replay makes the rollout's motion: the two final base positions (m)
+  // apart, and the base's height change over the 20 s (m).
+  state.counters["replay_gap_m"] = (bare_end - control_end).norm();
+  state.counters["base_dz_m"] = control_end.z() - base.pose.translation_m.z();
+}
+BENCHMARK(BM_IcubE2StandingStepVsBareBulletStep)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 
 // The parts of one E2 step at the start state with every task on.
 void BM_IcubE2StepParts(benchmark::State& state) {

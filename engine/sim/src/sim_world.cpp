@@ -371,6 +371,11 @@ bool SimWorld::state_finite() const {
 }
 
 void SimWorld::step(const Eigen::VectorXd& tau) {
+  step_bare(tau);
+  if (!feet_.empty()) measure_contacts();
+}
+
+void SimWorld::step_bare(const Eigen::VectorXd& tau) {
   btMultiBody& body = *bullet_->body;
   // Bullet clears applied torques after every step.
   if (plant_friction_) {
@@ -392,7 +397,6 @@ void SimWorld::step(const Eigen::VectorXd& tau) {
   }
   time_s_ += options_.dt_s;
   read_state_from_bullet();
-  if (!feet_.empty()) measure_contacts();
 }
 
 void SimWorld::read_state_from_bullet() {

@@ -184,6 +184,11 @@ class SimWorld final : public control::InverseDynamics {
   /// Applies τ (dim dof, N m or N; minus the plant's friction, WorldOptions)
   /// during one step of dt_s and advances Bullet.
   void step(const Eigen::VectorXd& tau);
+  /// The same step without measuring the feet's contact wrenches
+  /// (foot_wrench keeps the previous step's): τ applied, Bullet advanced, q,
+  /// q̇ and a floating base's pose and twist read back. The bare Bullet step
+  /// the benchmarks compare a control step with (tests/bench).
+  void step_bare(const Eigen::VectorXd& tau);
 
   // --- Dynamics and kinematics of the current state.
   /// A view sized for this world (dof, n_frames(), n_orientations(), centre
