@@ -3,7 +3,8 @@
 // states under random torques both must produce the same q and q̇ to the
 // last bit, on a serial 7-DOF arm, a planar pendulum and a branchy tree with
 // a prismatic joint, with obstacles in the world, a tilted gravity and an
-// active velocity clamp.
+// active velocity clamp. And step_bare, the step without the feet's contact
+// wrenches, against step on the standing iCub.
 #include "safeprio/engine/sim/sim_world.hpp"
 #include "safeprio/engine/model/urdf_loader.hpp"
 
@@ -15,6 +16,7 @@
 #include <limits>
 
 #include "engine/engine_test_support.hpp"
+#include "engine/standing_support.hpp"
 
 namespace safeprio::engine {
 namespace {
@@ -141,6 +143,29 @@ TEST(SimWorldStep, DirectStepPropagatesNonFiniteTorques) {
   tau[2] = std::numeric_limits<double>::infinity();
   world.step(tau);
   EXPECT_FALSE(world.state_finite());
+}
+
+// step_bare is step without measuring the contact wrenches: on the standing
+// iCub under the same torques, two worlds, one stepped by each, keep the same
+// q, q̇ and base to the last bit (the measurement does not touch Bullet),
+// and step_bare leaves foot_wrench as it was (the reset's: no points).
+TEST(SimWorldStep, StepBareIsTheStepWithoutTheContactWrenches) {
+  test::Standing s;
+  test::Standing bare;
+  for (int k = 0; k < 300; ++k) {
+    ASSERT_NO_FATAL_FAILURE(s.step());  // step(τ) with the controller's τ
+    bare.world.step_bare(s.tau);
+    ASSERT_TRUE(same_bits(s.world.q(), bare.world.q())) << "step " << k;
+    ASSERT_TRUE(same_bits(s.world.qd(), bare.world.qd())) << "step " << k;
+    ASSERT_EQ(s.world.base().pose.translation_m, bare.world.base().pose.translation_m) << "step " << k;
+    ASSERT_EQ(s.world.base().pose.rotation, bare.world.base().pose.rotation) << "step " << k;
+    ASSERT_EQ(s.world.base().velocity_mps, bare.world.base().velocity_mps) << "step " << k;
+    ASSERT_EQ(s.world.base().omega_radps, bare.world.base().omega_radps) << "step " << k;
+    EXPECT_GT(s.world.foot_wrench(s.right).points, 0);
+    EXPECT_EQ(bare.world.foot_wrench(bare.right).points, 0);
+    EXPECT_EQ(bare.world.foot_wrench(bare.left).normal_N, 0.0);
+  }
+  EXPECT_EQ(bare.world.time_s(), s.world.time_s());
 }
 
 }  // namespace
