@@ -2,8 +2,10 @@
 // on, nine check points against the wall) against the bare Bullet step of the
 // same model, measured in the same run. Target: a control step costs at most
 // 1.3 x the bare step (1.5 x with link constraints on all 17 bodies and
-// self-collision, BM_IcubE2Geometry*StepVsBareBulletStep). Run:
-// build/bin/icub_bench (Release).
+// self-collision, BM_IcubE2Geometry*StepVsBareBulletStep); the standing E2
+// step (the whole-body iCub on its soles) at most 2 x the bare Bullet step
+// of the same floating-base model with contact
+// (BM_IcubE2StandingStepVsBareBulletStep). Run: build/bin/icub_bench (Release).
 #include "safeprio/engine/rollout/rollout.hpp"
 
 #include <benchmark/benchmark.h>
