@@ -12,10 +12,8 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
-#include <functional>
 #include <fstream>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -122,78 +120,52 @@ BENCHMARK(BM_IcubE2GeometryNearWallStepVsBareBulletStep)->Unit(benchmark::kMilli
 // same floating-base model with contact).
 //
 // E2 standing: the whole-body iCub (29 joints, floating base) on both soles
-// on a ground with friction 1, E2's four Cartesian tasks (hands, elbows) with
-// the paper's targets and gains in the l_sole frame (world_frame: l_sole, the
-// paper's coordinates), the posture at q0 (E2's arms, legs straight), a CoM
-// task holding the start's CoM, E2's wall, check points and constraints
-// (joint position, torque, nine distances, every 10th step), run to its end
-// (no stop at the first violation).
-std::string list(const Eigen::VectorXd& x) {
-  std::ostringstream out;
-  out.precision(17);
-  out << '[';
-  for (Eigen::Index i = 0; i < x.size(); ++i) out << (i ? ", " : "") << x[i];
-  out << ']';
-  return out.str();
-}
-
-std::string e2_standing_text(const Eigen::Vector3d& com_target, const std::string& duration_s) {
-  return "name: icub_e2_standing_bench\n"
-         "robot:\n  urdf: " SAFEPRIO_SOURCE_DIR "/assets/robots/icub/icub.urdf\n"
-         "  actuated_joints: [torso_pitch, torso_roll, torso_yaw,\n"
-         "    r_shoulder_pitch, r_shoulder_roll, r_shoulder_yaw, r_elbow, r_wrist_prosup, r_wrist_pitch, r_wrist_yaw,\n"
-         "    l_shoulder_pitch, l_shoulder_roll, l_shoulder_yaw, l_elbow, l_wrist_prosup, l_wrist_pitch, l_wrist_yaw,\n"
-         "    r_hip_pitch, r_hip_roll, r_hip_yaw, r_knee, r_ankle_pitch, r_ankle_roll,\n"
-         "    l_hip_pitch, l_hip_roll, l_hip_yaw, l_knee, l_ankle_pitch, l_ankle_roll]\n"
-         "  world_frame: l_sole\n  base: floating\n"
-         "contacts:\n  friction: 1.0\n  ground_height: 0.0\n  feet:\n"
-         "    - {frame: r_sole_contact, size: [0.1989, 0.098, 0.0105]}\n"
-         "    - {frame: l_sole_contact, size: [0.1989, 0.098, 0.0105]}\n"
-         "initial_state:\n"
-         "  q_deg: [0, 0, 0,  0, 30, 0, 45, 0, 0, 0,  -20, 30, 0, 45, 0, 0, 0,  0, 0, 0, 0, 0, 0,  0, 0, 0, 0, 0, 0]\n"
-         "tasks:\n"
-         "  - {name: right_hand, type: cartesian_position, frame: r_hand_dh_frame, target: [0.35, -0.15, 0.68], kp: 70, kd: 110}\n"
-         "  - {name: right_elbow, type: cartesian_position, frame: r_elbow_1, target: [0.21, -0.25, 0.68], kp: 40, kd: 90}\n"
-         "  - {name: left_hand, type: cartesian_position, frame: l_hand_dh_frame, target: [0.3, 0.0248, 0.68], kp: 70, kd: 110}\n"
-         "  - {name: left_elbow, type: cartesian_position, frame: l_elbow_1, target: [0.21, 0.1138, 0.68], kp: 40, kd: 90}\n"
-         "  - {name: posture, type: posture, kp: 40, kd: 90,\n"
-         "     target_deg: [0, 0, 0,  0, 30, 0, 45, 0, 0, 0,  -20, 30, 0, 45, 0, 0, 0,  0, 0, 0, 0, 0, 0,  0, 0, 0, 0, 0, 0]}\n"
-         "  - {name: com, type: center_of_mass, target: " + list(com_target) + ", kp: 40, kd: 90}\n"
-         "priorities: {rbf_per_task: 5, lower: -14, upper: 14}\n"
-         "obstacles:\n"
-         "  - {name: wall, type: box, center: [0.25, -0.068, 0.725], half_extents: [0.005, 0.11, 0.275]}\n"
-         "constraints:\n"
-         "  aggregation: integral\n  sample_stride: 10\n  joint_position: true\n  torque: true\n"
-         "  obstacle_distance:\n"
-         "    check_points: [r_shoulder_1, r_elbow_1, r_wrist_1, r_hand_dh_frame, head,\n"
-         "                   l_shoulder_1, l_elbow_1, l_wrist_1, l_hand_dh_frame]\n"
-         "    clearance: 0.03\n"
-         "fitness:\n  stride: 100\n  terms:\n"
-         "    - {type: tracking, tasks: [right_hand, left_hand], norm: l2, weight: 0.5, clip: 120, scale: 120}\n"
-         "    - {type: effort, weight: 0.5, clip: 3.5e+5, scale: 3.5e+5}\n"
-         "episode: {duration: " + duration_s + ", dt: 0.001, divergence_velocity: 100, stop_at_first_violation: false}\n";
-}
-
-// The CoM target: the CoM of the seated start (the state the rollout's first
-// step sees).
+// on a ground with friction 1/3 (the paper's iCub experiments' μ), E2's four
+// Cartesian tasks (hands, elbows) with the paper's targets and gains in the
+// l_sole frame (world_frame: l_sole, the paper's coordinates; the ground at
+// the soles' lower faces, 10.5 mm below l_sole), a CoM task holding the CoM
+// at q0, the posture at q0 (E2's arms, legs straight), E2's wall, check
+// points and constraints (joint position, torque, nine distances, every
+// 10th step), run to its end (no stop at the first violation). The same
+// robot, contacts, tasks and constraints as assets/scenarios/icub_e2_standing.yaml
+// of the scenario work (issue 26), written here until that file is on main.
 const engine::ScenarioModel& e2_standing() {
-  static const engine::ScenarioModel model([] {
-    const engine::ScenarioModel probe(
-        engine::parse_scenario(e2_standing_text(Eigen::Vector3d::Zero(), "0.001"), "e2_standing", SAFEPRIO_SOURCE_DIR));
-    engine::Rollout rollout(probe);
-    Eigen::Vector3d com = Eigen::Vector3d::Zero();
-    std::function<void(engine::SimWorld&)> at_start = [&com](engine::SimWorld& world) {
-      if (world.time_s() != 0.0) return;
-      Eigen::Vector3d v, a;
-      Eigen::Matrix<double, 3, Eigen::Dynamic> jacobian(3, 6 + world.dof());
-      engine::DynamicsWorkspace ws = world.kinematics();
-      engine::center_of_mass_kinematics_floating(world.model(), ws, com, v, jacobian, a);
-    };
-    engine::RolloutOptions options;
-    options.on_state = &at_start;
-    rollout.run_fixed_alpha(Eigen::VectorXd::Zero(6), options);
-    return engine::parse_scenario(e2_standing_text(com, "20"), "e2_standing", SAFEPRIO_SOURCE_DIR);
-  }());
+  static const engine::ScenarioModel model(engine::parse_scenario(
+      "name: icub_e2_standing_bench\n"
+      "robot:\n  urdf: " SAFEPRIO_SOURCE_DIR "/assets/robots/icub/icub.urdf\n"
+      "  world_frame: l_sole\n  base: floating\n"
+      "  actuated_joints: [torso_pitch, torso_roll, torso_yaw,\n"
+      "    r_shoulder_pitch, r_shoulder_roll, r_shoulder_yaw, r_elbow, r_wrist_prosup, r_wrist_pitch, r_wrist_yaw,\n"
+      "    l_shoulder_pitch, l_shoulder_roll, l_shoulder_yaw, l_elbow, l_wrist_prosup, l_wrist_pitch, l_wrist_yaw,\n"
+      "    r_hip_pitch, r_hip_roll, r_hip_yaw, r_knee, r_ankle_pitch, r_ankle_roll,\n"
+      "    l_hip_pitch, l_hip_roll, l_hip_yaw, l_knee, l_ankle_pitch, l_ankle_roll]\n"
+      "contacts:\n  friction: 0.3333333333333333\n  ground_height: -0.0105\n  feet:\n"
+      "    - {frame: r_sole_contact, size: [0.1989, 0.098, 0.0105]}\n"
+      "    - {frame: l_sole_contact, size: [0.1989, 0.098, 0.0105]}\n"
+      "initial_state:\n"
+      "  q_deg: [0, 0, 0,  0, 30, 0, 45, 0, 0, 0,  -20, 30, 0, 45, 0, 0, 0,  0, 0, 0, 0, 0, 0,  0, 0, 0, 0, 0, 0]\n"
+      "tasks:\n"
+      "  - {name: right_hand, type: cartesian_position, frame: r_hand_dh_frame, target: [0.35, -0.15, 0.68], kp: 70, kd: 110}\n"
+      "  - {name: right_elbow, type: cartesian_position, frame: r_elbow_1, target: [0.21, -0.25, 0.68], kp: 40, kd: 90}\n"
+      "  - {name: left_hand, type: cartesian_position, frame: l_hand_dh_frame, target: [0.3, 0.0248, 0.68], kp: 70, kd: 110}\n"
+      "  - {name: left_elbow, type: cartesian_position, frame: l_elbow_1, target: [0.21, 0.1138, 0.68], kp: 40, kd: 90}\n"
+      "  - {name: com, type: center_of_mass, target: [0.006123, -0.070948, 0.548987], kp: 40, kd: 90}\n"
+      "  - {name: posture, type: posture, kp: 40, kd: 90,\n"
+      "     target_deg: [0, 0, 0,  0, 30, 0, 45, 0, 0, 0,  -20, 30, 0, 45, 0, 0, 0,  0, 0, 0, 0, 0, 0,  0, 0, 0, 0, 0, 0]}\n"
+      "priorities: {rbf_per_task: 5, lower: -14, upper: 14}\n"
+      "obstacles:\n"
+      "  - {name: wall, type: box, center: [0.25, -0.068, 0.725], half_extents: [0.005, 0.11, 0.275]}\n"
+      "constraints:\n"
+      "  aggregation: integral\n  sample_stride: 10\n  joint_position: true\n  torque: true\n"
+      "  obstacle_distance:\n"
+      "    check_points: [r_shoulder_1, r_elbow_1, r_wrist_1, r_hand_dh_frame, head,\n"
+      "                   l_shoulder_1, l_elbow_1, l_wrist_1, l_hand_dh_frame]\n"
+      "    clearance: 0.03\n"
+      "fitness:\n  stride: 100\n  terms:\n"
+      "    - {type: tracking, tasks: [right_hand, left_hand], norm: l2, weight: 0.5, clip: 120, scale: 120}\n"
+      "    - {type: effort, weight: 0.5, clip: 3.5e+5, scale: 3.5e+5}\n"
+      "episode: {duration: 20, dt: 0.001, divergence_velocity: 100, stop_at_first_violation: false}\n",
+      "icub_e2_standing_bench", SAFEPRIO_SOURCE_DIR));
   return model;
 }
 
@@ -208,7 +180,7 @@ const engine::ScenarioModel& e2_standing() {
 }
 
 // Per iteration: one full 20 s standing E2 rollout (E2's tasks at a small
-// α = 0.1, the posture at 0.5, the CoM at 1: view, controller, constraints,
+// α = 0.1, the CoM at 1, the posture at 0.5: view, controller, constraints,
 // fitness, the Bullet step with contacts, the feet's wrenches, the lost-foot
 // check), then its bare Bullet steps (`SimWorld::step_bare`: the torques
 // applied, stepSimulation with the same ground and soles, the state read
@@ -222,7 +194,7 @@ void BM_IcubE2StandingStepVsBareBulletStep(benchmark::State& state) {
   engine::Rollout rollout(model);
   const int n_tasks = static_cast<int>(model.scenario().tasks.size());
   Eigen::VectorXd alpha(n_tasks);
-  alpha << 0.1, 0.1, 0.1, 0.1, 0.5, 1.0;
+  alpha << 0.1, 0.1, 0.1, 0.1, 1.0, 0.5;
   auto& world = rollout.world();
   // The seated start as the rollout resets to it (Rollout's constructor),
   // and the torques it applies.
