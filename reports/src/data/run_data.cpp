@@ -59,6 +59,60 @@ std::vector<std::string> names(const nlohmann::json& obj, const char* key, const
   return out;
 }
 
+// robot.base's type, `contacts`, `constraints.balance` and episode.duration
+// (docs/SCENARIOS.md "Standing"): what the balance figure and the ground of
+// the filmstrip need.
+void parse_standing(const YAML::Node& root, const std::string& source, ScenarioInfo& info) {
+  std::string where = "robot.base";
+  try {
+    if (const auto robot = root["robot"]; robot && robot.IsMap()) {
+      if (const auto base = robot["base"]; base && base.IsScalar()) {
+        info.floating_base = base.as<std::string>() == "floating";
+      } else if (base && base.IsMap() && base["type"]) {
+        info.floating_base = base["type"].as<std::string>() == "floating";
+      }
+    }
+    where = "episode.duration";
+    if (const auto episode = root["episode"]; episode && episode.IsMap() && episode["duration"])
+      info.duration_s = episode["duration"].as<double>();
+    where = "contacts";
+    if (const auto contacts = root["contacts"]; contacts && contacts.IsMap()) {
+      ContactsInfo c;
+      if (contacts["friction"]) c.friction = contacts["friction"].as<double>();
+      if (contacts["ground_height"]) c.ground_height_m = contacts["ground_height"].as<double>();
+      if (const auto feet = contacts["feet"]; feet && feet.IsSequence()) {
+        for (std::size_t i = 0; i < feet.size(); ++i) {
+          where = "contacts.feet[" + std::to_string(i) + "]";
+          FootInfo foot;
+          foot.frame = feet[i]["frame"].as<std::string>();
+          const auto size = feet[i]["size"];
+          if (!size || !size.IsSequence() || size.size() != 3) throw YAML::Exception(YAML::Mark(), "size: expected [x, y, z]");
+          foot.size_m = {size[0].as<double>(), size[1].as<double>(), size[2].as<double>()};
+          c.feet.push_back(foot);
+        }
+      }
+      info.contacts = c;
+    }
+    where = "constraints.balance";
+    if (const auto constraints = root["constraints"]; constraints && constraints.IsMap()) {
+      if (const auto balance = constraints["balance"]; balance && balance.IsMap()) {
+        BalanceLimits b;
+        auto number = [&](const char* key, std::optional<double>& out) {
+          if (balance[key] && !balance[key].IsNull()) out = balance[key].as<double>();
+        };
+        number("cop_margin", b.cop_margin_m);
+        number("min_normal_force", b.min_normal_force_N);
+        number("com_margin", b.com_margin_m);
+        number("min_base_height", b.min_base_height_m);
+        b.friction_cone = balance["friction_cone"] && balance["friction_cone"].as<bool>();
+        info.balance = b;
+      }
+    }
+  } catch (const YAML::Exception& e) {
+    throw InputError(source + ": " + where + ": unexpected value (" + e.what() + ")");
+  }
+}
+
 }  // namespace
 
 RunResult parse_run_result(const std::string& json_text, const std::string& source) {
@@ -183,6 +237,7 @@ ScenarioInfo parse_scenario_info(const std::string& yaml_text, const std::string
     throw InputError(source + ": unexpected value (" + e.what() + "); expected robot.urdf: path and "
                      "tasks[].target: [x, y, z]");
   }
+  parse_standing(root, source, info);
   return info;
 }
 

@@ -1,4 +1,5 @@
-// The nine figures of one optimization run (ten with robustness.png) (docs/FORMATS.md, report files), built from panels.
+// The nine figures of one optimization run (plus balance.png for a floating base and robustness.png for K > 1)
+// (docs/FORMATS.md, report files), built from panels.
 #include "figures/run_panels.hpp"
 #include "data/series.hpp"
 
@@ -232,6 +233,7 @@ std::vector<ReportFigure> run_figures(const RunData& run, const RobotGeometry* r
   out.push_back(joints(run));
   out.push_back(errors_distances(run));
   out.push_back(paths(run));
+  if (balance_figure_applies(run)) out.push_back(balance_figure(run, run.scenario ? run.scenario->balance : std::nullopt));
   if (robust_figures_apply(run)) out.push_back(robustness_figure(run));
   out.push_back(filmstrip_figure(run, robot, no_robot_reason));
   out.push_back(cmaes(run));

@@ -433,25 +433,7 @@ std::vector<Eigen::Vector2d> obstacle_outline(const ObstacleInfo& o, const View&
                                 (i & 4 ? 1 : -1) * o.half_extents_m.z());
     corners.push_back(view.project(o.center_m + o.rotation * local));
   }
-  // Convex hull (monotone chain) of the projected corners.
-  std::sort(corners.begin(), corners.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
-  auto cross = [](const Eigen::Vector2d& o2, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return (a - o2).x() * (b - o2).y() - (a - o2).y() * (b - o2).x();
-  };
-  std::vector<Eigen::Vector2d> hull(16);
-  std::size_t k = 0;
-  for (const auto& p : corners) {
-    while (k >= 2 && cross(hull[k - 2], hull[k - 1], p) <= 0) --k;
-    hull[k++] = p;
-  }
-  for (std::size_t i = corners.size() - 1, lower = k + 1; i-- > 0;) {
-    while (k >= lower && cross(hull[k - 2], hull[k - 1], corners[i]) <= 0) --k;
-    hull[k++] = corners[i];
-  }
-  hull.resize(k > 1 ? k - 1 : k);
-  return hull;
+  return series::convex_hull(std::move(corners));
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -25,11 +26,22 @@ struct ReportFigure {
 };
 
 /// Figures of a run directory, in this order (docs/FORMATS.md): convergence, priorities,
-/// torques, joints, errors and distances, paths, filmstrip, CMA-ES internals,
-/// summary. Missing inputs give panels that say what is missing.
+/// torques, joints, errors and distances, paths, balance (a floating base only),
+/// robustness (K > 1 only), filmstrip, CMA-ES internals, summary. Missing inputs give panels that say what is missing.
 /// `no_robot_reason` says why `robot` is null (shown on the filmstrip).
 std::vector<ReportFigure> run_figures(const RunData& run, const RobotGeometry* robot = nullptr,
                                       const std::string& no_robot_reason = {});
+/// True when best_rollout.csv is a floating-base rollout's (a base_z column
+/// and per foot fn_FRAME): run_figures then adds balance.png after paths.png.
+bool balance_figure_applies(const RunData& run);
+/// balance.png (docs/FORMATS.md): per foot the CoP in its sole and the normal
+/// and tangential forces against μ × normal force, the CoM projection in the
+/// support polygon and the base height, over time. `limits` (config.yaml's
+/// constraints.balance) gives the margin and threshold lines and the
+/// violated samples; without it neither is drawn. Columns the series lacks
+/// (com_*, sole_*) leave their panels with a message, never an error.
+ReportFigure balance_figure(const RunData& run, const std::optional<BalanceLimits>& limits);
+
 /// The best rollout as an animated WebP (`animation.webp`: one frame every
 /// 0.25 s of simulated time, the filmstrip's scene). Without a rollout the
 /// bytes are empty and `problems` says why.

@@ -84,11 +84,39 @@ struct TaskTarget {
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
 };
 
+/// A foot of config.yaml's `contacts.feet` (docs/SCENARIOS.md "Standing"):
+/// a box sole whose frame sits at the centre of its lower face, z into the sole.
+struct FootInfo {
+  std::string frame;
+  Eigen::Vector3d size_m = Eigen::Vector3d::Zero();  ///< full lengths [x, y, z]
+};
+
+/// config.yaml's `contacts` (a floating base), with the documented defaults.
+struct ContactsInfo {
+  double friction = 1.0;         ///< μ of sole against ground
+  double ground_height_m = 0.0;  ///< z of the ground plane in the world
+  std::vector<FootInfo> feet;
+};
+
+/// config.yaml's `constraints.balance`: the margins and thresholds the
+/// balance figure draws and checks; a limit left out is not drawn.
+struct BalanceLimits {
+  std::optional<double> cop_margin_m;        ///< each CoP this far inside its sole's edges
+  bool friction_cone = false;                ///< tangential force ≤ μ × normal force
+  std::optional<double> min_normal_force_N;  ///< per foot
+  std::optional<double> com_margin_m;        ///< CoM projection this far inside the support polygon
+  std::optional<double> min_base_height_m;   ///< root link origin above the ground
+};
+
 /// What the figures use from config.yaml, the effective scenario.
 struct ScenarioInfo {
   std::string name;
   std::filesystem::path urdf;  ///< robot.urdf, resolved against the run directory when relative
   std::vector<TaskTarget> targets;
+  bool floating_base = false;             ///< robot.base: floating (or {type: floating})
+  std::optional<ContactsInfo> contacts;   ///< `contacts`, when present
+  std::optional<BalanceLimits> balance;   ///< `constraints.balance`, when present
+  double duration_s = std::numeric_limits<double>::quiet_NaN();  ///< episode.duration
 };
 
 /// audit.json: the whole-geometry audit of the best solution (docs/GEOMETRY.md).

@@ -1,0 +1,518 @@
+// balance.png: a floating-base rollout's balance (docs/FORMATS.md, report
+// files): each foot's centre of pressure in its sole, the CoM's ground
+// projection in the support polygon, the feet's normal and tangential forces
+// against the friction cone, and the base height, over time, with the margins
+// and thresholds of constraints.balance and the samples that violate them.
+#include "figures/run_panels.hpp"
+#include "data/series.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+namespace safeprio::reports {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Everything the documented divergence sets every constraint to (docs/SCENARIOS.md "Standing").
+constexpr double kDivergedViolation = 1e6;
+const Color kSoleFill{225, 225, 225};
+const Color kTraceColor = colors::kBlue;
+const Color kViolationColor = colors::kVermillion;
+const Color kLimitColor = colors::kVermillion;
+
+const std::vector<double>* column(const CsvTable& t, const std::string& name) {
+  return t.has(name) ? &t.column(name) : nullptr;
+}
+
+struct Foot {
+  std::string frame;
+  const FootInfo* info = nullptr;  // size from config.yaml's contacts.feet
+  const std::vector<double>*fn = nullptr, *ft = nullptr, *cop_x = nullptr, *cop_y = nullptr;
+  const std::vector<double>*sole_x = nullptr, *sole_y = nullptr, *sole_yaw = nullptr;
+  bool wrench() const { return fn && ft && cop_x && cop_y; }
+  bool sole() const { return sole_x && sole_y && sole_yaw; }
+};
+
+// Everything the panels share: the series, the feet, the limits, and the
+// first row that holds a measured wrench (the recorder writes the wrench of
+// the previous step: zero in the row at t = 0, before any step).
+struct Balance {
+  const CsvTable* t = nullptr;
+  const std::vector<double>* time = nullptr;
+  std::vector<Foot> feet;
+  double friction = 1.0, ground_m = 0.0;
+  bool contacts_known = false;
+  std::optional<BalanceLimits> limits;
+  std::size_t first = 0;
+  const std::vector<double>*com_x = nullptr, *com_y = nullptr;
+  bool soles() const {
+    return std::all_of(feet.begin(), feet.end(), [](const Foot& f) { return f.sole() && f.info; });
+  }
+};
+
+Balance balance_of(const RunData& run, const std::optional<BalanceLimits>& limits) {
+  Balance b;
+  b.t = &*run.rollout;
+  b.time = &b.t->column("t");
+  b.limits = limits;
+  const ContactsInfo* contacts = run.scenario && run.scenario->contacts ? &*run.scenario->contacts : nullptr;
+  if (contacts) {
+    b.friction = contacts->friction;
+    b.ground_m = contacts->ground_height_m;
+    b.contacts_known = true;
+  }
+  std::vector<std::string> frames;
+  if (contacts && !contacts->feet.empty()) {
+    for (const auto& f : contacts->feet) frames.push_back(f.frame);
+  } else {
+    frames = series::names_between(*b.t, "fn_");
+  }
+  for (const auto& frame : frames) {
+    Foot f;
+    f.frame = frame;
+    if (contacts) {
+      for (const auto& info : contacts->feet)
+        if (info.frame == frame) f.info = &info;
+    }
+    f.fn = column(*b.t, "fn_" + frame);
+    f.ft = column(*b.t, "ft_" + frame);
+    f.cop_x = column(*b.t, "cop_x_" + frame);
+    f.cop_y = column(*b.t, "cop_y_" + frame);
+    f.sole_x = column(*b.t, "sole_x_" + frame);
+    f.sole_y = column(*b.t, "sole_y_" + frame);
+    f.sole_yaw = column(*b.t, "sole_yaw_" + frame);
+    b.feet.push_back(f);
+  }
+  b.com_x = column(*b.t, "com_x");
+  b.com_y = column(*b.t, "com_y");
+  bool unmeasured = b.t->rows() > 1;
+  for (const auto& f : b.feet) {
+    if (!f.wrench()) continue;
+    for (const auto* c : {f.fn, f.ft, f.cop_x, f.cop_y}) unmeasured = unmeasured && (*c)[0] == 0.0;
+  }
+  b.first = unmeasured ? 1 : 0;
+  return b;
+}
+
+// --- geometry ---------------------------------------------------------------
+
+// The sole's rectangle in the world: its frame at (x, y) turned by yaw.
+std::vector<Eigen::Vector2d> sole_corners(const Eigen::Vector3d& size, double x, double y, double yaw) {
+  const Eigen::Rotation2Dd turn(yaw);
+  std::vector<Eigen::Vector2d> out;
+  for (const auto& [sx, sy] : {std::pair{1, 1}, std::pair{-1, 1}, std::pair{-1, -1}, std::pair{1, -1}})
+    out.push_back(Eigen::Vector2d(x, y) + turn * Eigen::Vector2d(0.5 * sx * size.x(), 0.5 * sy * size.y()));
+  return out;
+}
+
+// The support polygon at row k: the convex hull of every sole's lower-face corners.
+std::vector<Eigen::Vector2d> support_polygon(const Balance& b, std::size_t k) {
+  std::vector<Eigen::Vector2d> corners;
+  for (const auto& f : b.feet) {
+    for (const auto& c : sole_corners(f.info->size_m, (*f.sole_x)[k], (*f.sole_y)[k], (*f.sole_yaw)[k])) {
+      if (c.allFinite()) corners.push_back(c);
+    }
+  }
+  return series::convex_hull(corners);
+}
+
+// How far p lies inside the convex counter-clockwise polygon: the smallest
+// distance to an edge's line, negative outside (exact inside, and the sign
+// is exact everywhere).
+double depth_in(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& p) {
+  if (polygon.size() < 3) return kNaN;
+  double d = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < polygon.size(); ++i) {
+    const Eigen::Vector2d a = polygon[i], e = polygon[(i + 1) % polygon.size()] - a;
+    const double n = e.norm();
+    if (n > 0) d = std::min(d, (e.x() * (p - a).y() - e.y() * (p - a).x()) / n);
+  }
+  return d;
+}
+
+// The polygon moved inward by `margin` (each edge's line shifted, neighbours
+// intersected); empty when the margin swallows it.
+std::vector<Eigen::Vector2d> shrunk(const std::vector<Eigen::Vector2d>& polygon, double margin) {
+  const std::size_t n = polygon.size();
+  if (n < 3) return {};
+  std::vector<Eigen::Vector2d> normal(n), point(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d e = (polygon[(i + 1) % n] - polygon[i]).normalized();
+    normal[i] = {-e.y(), e.x()};
+    point[i] = polygon[i] + margin * normal[i];
+  }
+  std::vector<Eigen::Vector2d> out;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t j = (i + n - 1) % n;
+    Eigen::Matrix2d a;
+    a << normal[j].transpose(), normal[i].transpose();
+    if (std::abs(a.determinant()) < 1e-12) continue;
+    out.push_back(a.inverse() * Eigen::Vector2d(normal[j].dot(point[j]), normal[i].dot(point[i])));
+  }
+  for (const auto& p : out) {
+    if (!(depth_in(polygon, p) >= margin - 1e-9)) return {};
+  }
+  return out;
+}
+
+void outline(Axes& ax, const std::vector<Eigen::Vector2d>& pts, LineStyle style) {
+  if (pts.empty()) return;
+  std::vector<double> xs, ys;
+  for (std::size_t i = 0; i <= pts.size(); ++i) {
+    xs.push_back(pts[i % pts.size()].x());
+    ys.push_back(pts[i % pts.size()].y());
+  }
+  ax.line(xs, ys, std::move(style));
+}
+
+void filled(Axes& ax, const std::vector<Eigen::Vector2d>& pts, Color fill, Color edge, std::string label) {
+  std::vector<double> xs, ys;
+  for (const auto& p : pts) {
+    xs.push_back(p.x());
+    ys.push_back(p.y());
+  }
+  ax.polygon(xs, ys, fill, edge, 1.0, std::move(label));
+}
+
+// --- violations -------------------------------------------------------------
+
+// One balance constraint's per-sample value g (g ≤ 0 safe, like the
+// engine's), NaN where it is not measured.
+struct Check {
+  std::string name;  // as ConstraintLayout names it, e.g. "cop_x:r_sole_contact"
+  std::vector<double> g;
+  long violated() const {
+    return std::count_if(g.begin(), g.end(), [](double v) { return v > 0; });
+  }
+  double first_violation(const std::vector<double>& time) const {
+    for (std::size_t k = 0; k < g.size(); ++k)
+      if (g[k] > 0) return time[k];
+    return kNaN;
+  }
+};
+
+template <class F>
+Check check(const Balance& b, std::string name, F&& g_at) {
+  Check c{std::move(name), std::vector<double>(b.t->rows(), kNaN)};
+  for (std::size_t k = b.first; k < b.t->rows(); ++k) c.g[k] = g_at(k);
+  return c;
+}
+
+// A limit of constraints.balance, NaN when not given (drawn and checked only when finite).
+double limit(const Balance& b, std::optional<double> BalanceLimits::*key) {
+  return b.limits && (*b.limits).*key ? *((*b.limits).*key) : kNaN;
+}
+
+std::string at_time(double t) { return "t = " + format_number(t) + " s"; }
+
+std::vector<double> picked(const std::vector<double>& v, const std::vector<std::size_t>& rows) {
+  return series::pick(v, rows);
+}
+
+std::vector<std::size_t> rows_where(const std::vector<double>& g) {
+  std::vector<std::size_t> rows;
+  for (std::size_t k = 0; k < g.size(); ++k)
+    if (g[k] > 0) rows.push_back(k);
+  return rows;
+}
+
+void mark(Axes& ax, const std::vector<double>& xs, const std::vector<double>& ys, const std::vector<double>& g,
+          const std::string& what) {
+  const auto rows = rows_where(g);
+  if (rows.empty()) return;
+  ax.markers(picked(xs, rows), picked(ys, rows),
+             {kViolationColor, Marker::kCross, 9.0, true, what + " violated (" + std::to_string(rows.size()) + ")"});
+}
+
+// Start (circle) and end (square) of a trace, as the path figures mark them.
+void ends(Axes& ax, const std::vector<double>& xs, const std::vector<double>& ys, std::size_t first, Color c) {
+  std::size_t s = first, e = xs.size();
+  while (s < e && !std::isfinite(xs[s] + ys[s])) ++s;
+  while (e > s && !std::isfinite(xs[e - 1] + ys[e - 1])) --e;
+  if (s >= e) return;
+  ax.markers({xs[s]}, {ys[s]}, {c, Marker::kCircle, 10.0, true, "start"});
+  ax.markers({xs[e - 1]}, {ys[e - 1]}, {c, Marker::kSquare, 10.0, false, "end"});
+}
+
+std::vector<double> from_first(const std::vector<double>& v, std::size_t first) {
+  std::vector<double> out(v);
+  for (std::size_t k = 0; k < first && k < out.size(); ++k) out[k] = kNaN;
+  return out;
+}
+
+// --- panels -----------------------------------------------------------------
+
+void cop_panel(Axes& ax, const Balance& b, const Foot& f, std::vector<Check>& checks, panels::Numbers& numbers) {
+  ax.title("CoP of " + f.frame + " in its sole").xlabel("sole x (m)").ylabel("sole y (m)").equal_aspect();
+  const double margin = limit(b, &BalanceLimits::cop_margin_m);
+  if (f.info) {
+    const Eigen::Vector3d& s = f.info->size_m;
+    filled(ax, sole_corners(s, 0, 0, 0), kSoleFill, colors::kGrey,
+           "sole " + format_number(s.x()) + " × " + format_number(s.y()) + " m");
+    if (std::isfinite(margin)) {
+      const Eigen::Vector3d inner(s.x() - 2 * margin, s.y() - 2 * margin, s.z());
+      if (inner.x() > 0 && inner.y() > 0)
+        outline(ax, sole_corners(inner, 0, 0, 0), {kLimitColor, 1.5, true, "margin " + format_number(margin) + " m"});
+    }
+  } else {
+    ax.message("sole size unknown: config.yaml has no contacts.feet entry for " + f.frame);
+  }
+  if (!f.wrench()) {
+    ax.message(b.t->source() + ": no fn_/ft_/cop_x_/cop_y_" + f.frame + " columns");
+    return;
+  }
+  const auto x = from_first(*f.cop_x, b.first), y = from_first(*f.cop_y, b.first);
+  ax.line(x, y, {kTraceColor, 1.8, false, "CoP over time"});
+  ends(ax, x, y, b.first, kTraceColor);
+  if (f.info) {
+    const double hx = 0.5 * f.info->size_m.x(), hy = 0.5 * f.info->size_m.y();
+    double closest = std::numeric_limits<double>::infinity(), when = kNaN;
+    for (std::size_t k = b.first; k < x.size(); ++k) {
+      const double d = std::min(hx - std::abs(x[k]), hy - std::abs(y[k]));
+      if (std::isfinite(d) && d < closest) {
+        closest = d;
+        when = (*b.time)[k];
+      }
+    }
+    if (std::isfinite(closest))
+      numbers.emplace_back("CoP closest to the sole's edge, " + f.frame,
+                           format_number(closest) + " m inside (" + at_time(when) + ")");
+    if (std::isfinite(margin)) {
+      const double m = margin;
+      checks.push_back(check(b, "cop_x:" + f.frame, [&](std::size_t k) { return std::abs(x[k]) - (hx - m); }));
+      checks.push_back(check(b, "cop_y:" + f.frame, [&](std::size_t k) { return std::abs(y[k]) - (hy - m); }));
+      std::vector<double> g(x.size(), kNaN);
+      for (std::size_t k = 0; k < g.size(); ++k)
+        g[k] = std::max(checks[checks.size() - 2].g[k], checks.back().g[k]);
+      mark(ax, x, y, g, "CoP margin");
+    }
+  }
+  ax.include_y(0.0);
+}
+
+void forces_panel(Axes& ax, const Balance& b, const Foot& f, std::vector<Check>& checks, panels::Numbers& numbers) {
+  ax.title("Contact forces on " + f.frame).xlabel("time t (s)").ylabel("force (N)");
+  if (!f.wrench()) {
+    ax.message(b.t->source() + ": no fn_/ft_" + f.frame + " columns");
+    return;
+  }
+  const auto fn = from_first(*f.fn, b.first), ft = from_first(*f.ft, b.first);
+  std::vector<double> cone(fn.size());
+  for (std::size_t k = 0; k < fn.size(); ++k) cone[k] = b.friction * fn[k];
+  ax.line(*b.time, fn, {colors::kBlue, 2.0, false, "normal force f_n"});
+  ax.line(*b.time, ft, {colors::kOrange, 2.0, false, "tangential force f_t"});
+  ax.line(*b.time, cone, {colors::kBluishGreen, 1.5, true, "μ f_n (μ = " + format_number(b.friction) + ")"});
+  if (!b.contacts_known) ax.message("config.yaml has no contacts: μ = 1 assumed");
+  const double least = limit(b, &BalanceLimits::min_normal_force_N);
+  if (std::isfinite(least)) ax.hline(least, {kLimitColor, 1.5, true, "minimum normal force " + format_number(least) + " N"});
+  ax.include_y(0.0);
+  double low = std::numeric_limits<double>::infinity(), low_t = kNaN, ratio = kNaN, ratio_t = kNaN;
+  for (std::size_t k = b.first; k < fn.size(); ++k) {
+    if (std::isfinite(fn[k]) && fn[k] < low) {
+      low = fn[k];
+      low_t = (*b.time)[k];
+    }
+    if (fn[k] > 0 && std::isfinite(ft[k]) && !(ft[k] / (b.friction * fn[k]) <= ratio)) {
+      ratio = ft[k] / (b.friction * fn[k]);
+      ratio_t = (*b.time)[k];
+    }
+  }
+  if (std::isfinite(low)) numbers.emplace_back("least normal force, " + f.frame, format_number(low) + " N (" + at_time(low_t) + ")");
+  if (std::isfinite(ratio))
+    numbers.emplace_back("largest f_t / (μ f_n), " + f.frame, format_number(ratio) + " (" + at_time(ratio_t) + ")");
+  if (b.limits && b.limits->friction_cone) {
+    checks.push_back(check(b, "friction:" + f.frame, [&](std::size_t k) { return ft[k] - b.friction * fn[k]; }));
+    mark(ax, *b.time, ft, checks.back().g, "friction cone");
+  }
+  if (std::isfinite(least)) {
+    checks.push_back(check(b, "normal_force:" + f.frame, [&](std::size_t k) { return least - fn[k]; }));
+    mark(ax, *b.time, fn, checks.back().g, "minimum normal force");
+  }
+}
+
+void com_panel(Axes& ax, const Balance& b, std::vector<Check>& checks, panels::Numbers& numbers) {
+  ax.title("CoM ground projection in the support polygon").xlabel("world x (m)").ylabel("world y (m)").equal_aspect();
+  const double margin = limit(b, &BalanceLimits::com_margin_m);
+  const bool soles = !b.feet.empty() && b.soles();
+  const std::size_t last = b.t->rows() - 1;
+  if (soles) {
+    const auto start = support_polygon(b, 0);
+    const auto end = support_polygon(b, last);
+    filled(ax, start, kSoleFill, colors::kGrey, "support polygon at the start");
+    for (const auto& f : b.feet)
+      outline(ax, sole_corners(f.info->size_m, (*f.sole_x)[0], (*f.sole_y)[0], (*f.sole_yaw)[0]),
+              {colors::kGrey, 1.0, false, {}});
+    double moved = 0;
+    for (std::size_t i = 0; i < std::min(start.size(), end.size()); ++i) moved = std::max(moved, (start[i] - end[i]).norm());
+    if (start.size() != end.size() || moved > 1e-3) outline(ax, end, {colors::kBlack, 1.2, true, "support polygon at the end"});
+    if (std::isfinite(margin)) outline(ax, shrunk(start, margin), {kLimitColor, 1.5, true, "margin " + format_number(margin) + " m"});
+  } else if (b.feet.empty()) {
+    ax.message("no feet: config.yaml has no contacts.feet and the series no fn_<frame> columns");
+  } else {
+    std::string missing;
+    for (const auto& f : b.feet) {
+      if (!f.sole()) missing += (missing.empty() ? "" : ", ") + ("sole_x/sole_y/sole_yaw_" + f.frame);
+      else if (!f.info) missing += (missing.empty() ? "" : ", ") + ("the size of " + f.frame + " (config.yaml contacts.feet)");
+    }
+    ax.message("support polygon unknown: no " + missing);
+  }
+  if (!b.com_x || !b.com_y) {
+    ax.message(b.t->source() + ": no com_x/com_y columns: the CoM is not drawn");
+    return;
+  }
+  const auto& x = *b.com_x;
+  const auto& y = *b.com_y;
+  ax.line(x, y, {kTraceColor, 1.8, false, "CoM projection over time"});
+  ends(ax, x, y, 0, kTraceColor);
+  if (!soles) return;
+  std::vector<double> depth(x.size(), kNaN);
+  double closest = std::numeric_limits<double>::infinity(), when = kNaN;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    depth[k] = depth_in(support_polygon(b, k), {x[k], y[k]});
+    if (std::isfinite(depth[k]) && depth[k] < closest) {
+      closest = depth[k];
+      when = (*b.time)[k];
+    }
+  }
+  if (std::isfinite(closest))
+    numbers.emplace_back("CoM closest to the support polygon's edge",
+                         format_number(closest) + " m " + (closest >= 0 ? "inside" : "OUTSIDE") + " (" + at_time(when) + ")");
+  if (std::isfinite(margin)) {
+    Check c{"com_support", std::vector<double>(x.size(), kNaN)};
+    for (std::size_t k = 0; k < x.size(); ++k) c.g[k] = margin - depth[k];
+    mark(ax, x, y, c.g, "CoM margin");
+    checks.push_back(std::move(c));
+  }
+}
+
+void height_panel(Axes& ax, const Balance& b, std::vector<Check>& checks, panels::Numbers& numbers) {
+  ax.title("Base height above the ground").xlabel("time t (s)").ylabel("root link height z − z_ground (m)");
+  const std::vector<double>* z = column(*b.t, "base_z");
+  if (!z) {
+    ax.message(b.t->source() + ": no base_z column");
+    return;
+  }
+  std::vector<double> h(z->size());
+  for (std::size_t k = 0; k < h.size(); ++k) h[k] = (*z)[k] - b.ground_m;
+  ax.line(*b.time, h, {kTraceColor, 2.0, false, "base height"});
+  const double least = limit(b, &BalanceLimits::min_base_height_m);
+  if (std::isfinite(least)) ax.hline(least, {kLimitColor, 1.5, true, "fall threshold " + format_number(least) + " m"});
+  ax.include_y(0.0);
+  double low = std::numeric_limits<double>::infinity(), low_t = kNaN;
+  for (std::size_t k = 0; k < h.size(); ++k) {
+    if (std::isfinite(h[k]) && h[k] < low) {
+      low = h[k];
+      low_t = (*b.time)[k];
+    }
+  }
+  if (std::isfinite(low)) numbers.emplace_back("lowest base height", format_number(low) + " m (" + at_time(low_t) + ")");
+  if (std::isfinite(least)) {
+    Check c{"base_height", std::vector<double>(h.size(), kNaN)};
+    for (std::size_t k = 0; k < h.size(); ++k) c.g[k] = least - h[k];
+    mark(ax, *b.time, h, c.g, "base height");
+    checks.push_back(std::move(c));
+  }
+}
+
+// What went wrong, said plainly: a fall, a foot that lifts, a rollout that
+// ended early (diverged). Empty when none.
+std::string verdict(const RunData& run, const Balance& b, const std::vector<Check>& checks) {
+  std::vector<std::string> parts;
+  for (const auto& c : checks) {
+    if (c.name == "base_height" && c.violated() > 0)
+      parts.push_back("THE ROBOT FALLS (base below the threshold at " + at_time(c.first_violation(*b.time)) + ")");
+  }
+  for (const auto& f : b.feet) {
+    if (!f.wrench()) continue;
+    for (std::size_t k = b.first; k < f.fn->size(); ++k) {
+      if ((*f.fn)[k] <= 0.0) {
+        parts.push_back("FOOT " + f.frame + " LIFTS (no normal force at " + at_time((*b.time)[k]) + ")");
+        break;
+      }
+    }
+  }
+  // A rollout that diverged (a foot lost contact, the robot fell, the state
+  // turned non-finite) ends early, and result.json's best has every
+  // constraint at the divergence value.
+  const auto& time = *b.time;
+  const double end = time.back();
+  const double stride = time.size() > 1 ? time[time.size() - 1] - time[time.size() - 2] : 0.0;
+  const bool early = run.scenario && std::isfinite(run.scenario->duration_s) &&
+                     end + 1.5 * stride < run.scenario->duration_s;
+  const bool diverged = run.result && !run.result->constraints.empty() &&
+                        std::all_of(run.result->constraints.begin(), run.result->constraints.end(),
+                                    [](double g) { return g >= kDivergedViolation; });
+  if (early || diverged)
+    parts.push_back("THE ROLLOUT DIVERGED" +
+                    (early ? " at t ≈ " + format_number(end) + " s of " + format_number(run.scenario->duration_s) + " s"
+                           : std::string()) +
+                    " (a foot lost contact, the robot fell or the state turned non-finite)");
+  std::string out;
+  for (const auto& p : parts) out += (out.empty() ? "" : "; ") + p;
+  return out;
+}
+
+}  // namespace
+
+bool balance_figure_applies(const RunData& run) {
+  if (!run.rollout || !run.rollout->has("t")) return false;
+  return run.rollout->has("base_z") && !series::names_between(*run.rollout, "fn_").empty();
+}
+
+ReportFigure balance_figure(const RunData& run, const std::optional<BalanceLimits>& limits) {
+  const Balance b = balance_of(run, limits);
+  const int n = static_cast<int>(b.feet.size());
+  const int cols = n + 1;
+  ReportFigure f{"balance.png",
+                 "Balance of the best rollout: each foot's centre of pressure in its sole (sole frame), the CoM's "
+                 "ground projection in the support polygon (world), each foot's normal and tangential force "
+                 "against μ times the normal force, and the base height, over time; dashed: the margins and "
+                 "thresholds of constraints.balance, crosses: the samples that violate them.",
+                 Figure(FigureOptions::grid(std::max(1200, 520 * cols), 1000, 2, cols)), {}, {}};
+  std::vector<Check> checks;
+  for (int i = 0; i < n; ++i) {
+    const Foot& foot = b.feet[static_cast<std::size_t>(i)];
+    cop_panel(f.figure.at(0, i), b, foot, checks, f.numbers);
+    forces_panel(f.figure.at(1, i), b, foot, checks, f.numbers);
+  }
+  com_panel(f.figure.at(0, n), b, checks, f.numbers);
+  height_panel(f.figure.at(1, n), b, checks, f.numbers);
+
+  const std::string what = verdict(run, b, checks);
+  std::string title = "Balance — " + (run.result ? run.result->scenario + ", " + run.result->algo
+                                                 : run.scenario && !run.scenario->name.empty() ? run.scenario->name
+                                                                                               : run.dir.filename().string());
+  long violated = 0;
+  for (const auto& c : checks) {
+    f.numbers.emplace_back("violated samples of " + c.name,
+                           std::to_string(c.violated()) +
+                               (c.violated() > 0 ? " (first at " + at_time(c.first_violation(*b.time)) + ")" : ""));
+    violated += c.violated() > 0 ? 1 : 0;
+  }
+  std::string summary = what;
+  if (summary.empty()) {
+    if (checks.empty()) summary = "no fall, no foot lifts (no balance limits to check)";
+    else if (violated == 0) summary = "kept: no fall, no foot lifts, no balance constraint violated";
+    else summary = std::to_string(violated) + " balance constraint(s) violated; no fall, no foot lifts";
+  }
+  f.figure.title(title + ": " + summary);
+  f.numbers.emplace_back("balance", summary);
+  std::vector<std::string> notes;
+  if (!limits) notes.push_back("config.yaml has no constraints.balance: no margins or thresholds, no violations marked");
+  if (!b.com_x || !b.com_y) notes.push_back("no com_x/com_y columns");
+  if (!b.feet.empty() && !std::all_of(b.feet.begin(), b.feet.end(), [](const Foot& ft) { return ft.sole(); }))
+    notes.push_back("no sole_x/sole_y/sole_yaw columns");
+  if (!b.contacts_known) notes.push_back("config.yaml has no contacts: sole sizes unknown, μ = 1");
+  std::string note;
+  for (const auto& s : notes) note += (note.empty() ? "" : "; ") + s;
+  if (!note.empty()) {
+    f.figure.note(note);
+    f.problems.push_back(b.t->source() + ", config.yaml: " + note);
+  }
+  if (b.first == 1) f.numbers.emplace_back("first wrench", "t = " + format_number((*b.time)[1]) + " s (none recorded before the first step)");
+  return f;
+}
+
+}  // namespace safeprio::reports
