@@ -2,11 +2,18 @@
 // (relative to config.yaml), then the command line's packages, then the
 // environment; its base pose places the meshes in the world.
 #include "safeprio/reports/model_geometry.hpp"
+#include "safeprio/reports/report.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <tuple>
 
 #include <cstdlib>
 #include <numbers>
@@ -92,6 +99,121 @@ TEST(RobotGeometryFor, MeshesStandWhereTheBasePoseSaysInTheWorld) {
   t.translation() = Eigen::Vector3d(1, 2, 0.5);
   for (std::size_t i = 0; i < ma.size(); ++i)
     EXPECT_LT(((t * ma[i].pose).matrix() - mb[i].pose.matrix()).norm(), 1e-12) << i;
+}
+
+
+// --- a floating base in the filmstrip ---------------------------------------
+
+// The standing iCub's run directory: config.yaml with its contacts and a
+// three-row best_rollout.csv, legs straight, the root link at (x, y) and at
+// the height that puts the soles on the ground (z = 0).
+fs::path standing_dir(const std::string& name, double x, double y) {
+  const fs::path dir = dir_of(name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::string zeros = "[0";
+  for (int i = 1; i < 29; ++i) zeros += ", 0";  // the whole-body iCub's 29 joints
+  zeros += "]";
+  std::ofstream(dir / "config.yaml")
+      << "name: standing\nrobot:\n  urdf: " << (fs::path(SAFEPRIO_SOURCE_DIR) / "assets/robots/icub/icub.urdf").string()
+      << "\n  base: floating\ncontacts:\n  friction: 1.0\n  ground_height: 0.0\n  feet:\n"
+         "    - {frame: r_sole_contact, size: [0.1989, 0.098, 0.0105]}\n"
+         "    - {frame: l_sole_contact, size: [0.1989, 0.098, 0.0105]}\n"
+      << "initial_state:\n  q: " << zeros << "\n"
+      << "tasks:\n  - {name: hand, type: cartesian_position, frame: r_hand_dh_frame, target: [0.1, -0.15, 0.9], kp: 10, "
+         "kd: 6}\n  - {name: posture, type: posture, target: " << zeros << ", kp: 10, kd: 6}\n"
+         "priorities: {rbf_per_task: 2}\nconstraints: {joint_position: true}\n"
+         "fitness:\n  terms:\n    - {type: tracking, task: hand, norm: l2}\n"
+         "episode: {duration: 1, dt: 0.001}\n";
+  std::string why_not;
+  const auto robot = robot_geometry_for(load_run(dir), why_not);
+  EXPECT_NE(robot, nullptr) << why_not;
+  if (!robot) return dir;
+  const auto joints = robot->joint_names();
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(joints.size()));
+  const double sole_z = robot->link_pose("r_sole_contact", q, Eigen::Isometry3d::Identity())->translation().z();
+  std::ofstream csv(dir / "best_rollout.csv");
+  csv << "t";
+  for (const auto& j : joints) csv << ",q_" << j;
+  csv << ",base_x,base_y,base_z,base_qx,base_qy,base_qz,base_qw\n";
+  for (const double t : {0.0, 0.5, 1.0}) {
+    csv << t;
+    for (std::size_t j = 0; j < joints.size(); ++j) csv << ",0";
+    csv << "," << x << "," << y << "," << std::setprecision(17) << -sole_z << ",0,0,0,1\n";
+  }
+  return dir;
+}
+
+Color pixel_at(const cv::Mat& img, const Mapping& m, const Eigen::Vector2d& p) {
+  const auto v = img.at<cv::Vec3b>(static_cast<int>(std::floor(m.y_px(p.y()))), static_cast<int>(std::floor(m.x_px(p.x()))));
+  return {v[2], v[1], v[0]};
+}
+
+int channel_distance(Color a, Color b) { return std::max({std::abs(a.r - b.r), std::abs(a.g - b.g), std::abs(a.b - b.b)}); }
+
+// Pixels in the bounding box of a sole's projection (0.1989 × 0.098 ×
+// 0.0105 m, its frame at the centre of the lower face), inside the panel's
+// plot area, of the filmstrip's sole colour {80, 90, 105}: its outline drawn
+// over the robot, and its faces where the foot does not cover them.
+int sole_pixels(const cv::Mat& img, const Mapping& m, const View& view, const Eigen::Isometry3d& sole) {
+  double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector2d p = view.project(
+        sole * Eigen::Vector3d((c & 1 ? 0.5 : -0.5) * 0.1989, (c & 2 ? 0.5 : -0.5) * 0.098, c & 4 ? 0.0105 : 0.0));
+    x0 = std::min(x0, m.x_px(p.x()));
+    x1 = std::max(x1, m.x_px(p.x()));
+    y0 = std::min(y0, m.y_px(p.y()));
+    y1 = std::max(y1, m.y_px(p.y()));
+  }
+  int n = 0;
+  for (int r = std::max(0, static_cast<int>(y0)); r <= std::min(img.rows - 1, static_cast<int>(y1)); ++r) {
+    for (int c = std::max(0, static_cast<int>(x0)); c <= std::min(img.cols - 1, static_cast<int>(x1)); ++c) {
+      if (!m.contains_px(c + 0.5, r + 0.5)) continue;
+      const auto v = img.at<cv::Vec3b>(r, c);
+      n += std::max({std::abs(v[2] - 80), std::abs(v[1] - 90), std::abs(v[0] - 105)}) <= 8 ? 1 : 0;
+    }
+  }
+  return n;
+}
+
+TEST(FilmstripFloatingBase, TheRobotStandsAtItsRecordedBasePoseOnTheGroundWithItsSoles) {
+  // The filmstrip's camera (filmstrip.cpp) and its unshaded ground colour.
+  const View view = View::oblique(-60.0 * std::numbers::pi / 180.0, 25.0 * std::numbers::pi / 180.0);
+  const Color ground{214, 222, 205};
+  for (const auto& [name, x, y] : {std::tuple{"standing_origin", 0.0, 0.0}, std::tuple{"standing_moved", 0.3, 0.2}}) {
+    const fs::path dir = standing_dir(name, x, y);
+    std::string why_not;
+    const RunData run = load_run(dir);
+    const auto robot = robot_geometry_for(run, why_not);
+    ASSERT_NE(robot, nullptr) << why_not;
+    auto figures = run_figures(run, robot.get());
+    const auto it = std::find_if(figures.begin(), figures.end(), [](const ReportFigure& f) { return f.file == "filmstrip.png"; });
+    ASSERT_NE(it, figures.end());
+    const cv::Mat img = cv::imdecode(it->figure.png(), cv::IMREAD_COLOR);
+    const Mapping& m = it->figure.axes(0).mapping();
+    const Eigen::VectorXd q = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(robot->joint_names().size()));
+    Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
+    base.translation() = Eigen::Vector3d(x, y, -robot->link_pose("r_sole_contact", q, Eigen::Isometry3d::Identity())->translation().z());
+    // Each sole is drawn where the recorded base puts it: pixels of the
+    // sole's colour (any shade) inside the bounding box of its projection.
+    for (const char* frame : {"r_sole_contact", "l_sole_contact"}) {
+      const Eigen::Isometry3d f = *robot->link_pose(frame, q, base);
+      EXPECT_NEAR(f.translation().z(), 0.0, 1e-9) << frame;  // standing on the ground
+      EXPECT_GT(sole_pixels(img, m, view, f), 40) << name << " " << frame;
+      // Not where the model's own base pose (the origin) would put it.
+      if (x != 0.0) {
+        Eigen::Isometry3d unmoved = f;
+        unmoved.translation() -= Eigen::Vector3d(x, y, 0);
+        EXPECT_EQ(sole_pixels(img, m, view, unmoved), 0) << name << " " << frame;
+      }
+    }
+    // The ground: around the feet, 0.2 m in front of the right sole (toward the camera's side).
+    const Eigen::Vector3d r = robot->link_pose("r_sole_contact", q, base)->translation();
+    int ground_seen = 0;
+    for (const auto& d : {Eigen::Vector3d(0.2, -0.2, 0), Eigen::Vector3d(-0.2, -0.2, 0), Eigen::Vector3d(0.2, 0.2, 0)})
+      ground_seen += channel_distance(pixel_at(img, m, view.project(r + d)), ground) <= 3 ? 1 : 0;
+    EXPECT_GE(ground_seen, 2) << name;
+  }
 }
 
 }  // namespace

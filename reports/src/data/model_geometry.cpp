@@ -48,22 +48,51 @@ ModelGeometry::ModelGeometry(engine::RobotModel model) : model_(std::move(model)
 std::vector<std::string> ModelGeometry::joint_names() const { return model_.joint_names(); }
 
 std::vector<PlacedMesh> ModelGeometry::meshes(const Eigen::VectorXd& q) const {
-  engine::DynamicsWorkspace ws(model_);
-  engine::forward_kinematics(model_, ws, q, Eigen::VectorXd::Zero(q.size()));
+  return meshes_at(q, isometry(model_.base_pose()));
+}
+
+namespace {
+
+// Body poses at q with the root link at `base` (the free-base recursion, so
+// the model's own base pose plays no part).
+engine::DynamicsWorkspace kinematics_at(const engine::RobotModel& model, const Eigen::VectorXd& q,
+                                        const Eigen::Isometry3d& base) {
+  engine::DynamicsWorkspace ws(model);
+  engine::BaseState state;
+  state.pose.rotation = base.linear();
+  state.pose.translation_m = base.translation();
+  engine::forward_kinematics_floating(model, ws, state, q, Eigen::VectorXd::Zero(q.size()));
+  return ws;
+}
+
+Eigen::Isometry3d body_pose(const engine::DynamicsWorkspace& ws, int body, const Eigen::Isometry3d& base) {
+  if (body < 0) return base;
+  const auto& b = ws.bodies[static_cast<std::size_t>(body)];
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = b.rotation;
+  pose.translation() = b.origin_m;
+  return pose;
+}
+
+}  // namespace
+
+std::vector<PlacedMesh> ModelGeometry::meshes_at(const Eigen::VectorXd& q, const Eigen::Isometry3d& base) const {
+  const engine::DynamicsWorkspace ws = kinematics_at(model_, q, base);
   std::vector<PlacedMesh> out;
   out.reserve(parts_.size());
   for (const auto& part : parts_) {
-    Eigen::Isometry3d body = isometry(model_.base_pose());
-    if (part.body >= 0) {
-      const auto& b = ws.bodies[static_cast<std::size_t>(part.body)];
-      body.linear() = b.rotation;
-      body.translation() = b.origin_m;
-    }
     // Alternate two shades so neighbouring links stay distinguishable.
     const Color c = part.body < 0 ? Color{150, 150, 160} : (part.body % 2 ? Color{240, 160, 60} : Color{225, 120, 40});
-    out.push_back({&meshes_[part.mesh], body * part.in_body, c});
+    out.push_back({&meshes_[part.mesh], body_pose(ws, part.body, base) * part.in_body, c});
   }
   return out;
+}
+
+std::optional<Eigen::Isometry3d> ModelGeometry::link_pose(const std::string& name, const Eigen::VectorXd& q,
+                                                          const Eigen::Isometry3d& base) const {
+  if (!model_.has_link(name)) return std::nullopt;
+  const engine::LinkFrame& link = model_.links()[static_cast<std::size_t>(model_.link_index(name))];
+  return body_pose(kinematics_at(model_, q, base), link.body, base) * isometry(link.in_body);
 }
 #endif
 

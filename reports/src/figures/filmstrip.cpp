@@ -7,6 +7,7 @@
 #include "plot/mp4_video.hpp"
 #include "plot/webp_animation.hpp"
 
+#include <Eigen/Geometry>
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
@@ -22,6 +23,10 @@ constexpr double kAnimationSpeedup = 2.5;   // playback speed over real time
 constexpr int kAnimationWidth = 480, kAnimationHeight = 400;
 const Color kObstacleColor{170, 170, 170};
 const Color kRobotColor{240, 160, 60};
+const Color kSoleColor{80, 90, 105};
+const Color kGroundFill{214, 222, 205};
+const Color kGroundEdge{150, 160, 140};
+constexpr double kGroundPadM = 0.25;  // ground drawn this far around the feet and the base
 
 struct Scene {
   std::vector<TriangleMesh> obstacle_meshes;
@@ -67,9 +72,35 @@ struct Stage {
   std::vector<std::string> frames;
   std::vector<std::vector<Eigen::Vector2d>> frame_paths;
   std::vector<Eigen::Vector2d> targets;
+  std::vector<Eigen::Vector2d> ground;  // the ground's rectangle around the robot, projected (floating base)
+  // Per instant the soles' silhouettes, drawn over the robot: a foot's mesh
+  // usually encloses its contact box.
+  std::vector<std::vector<std::vector<Eigen::Vector2d>>> soles;
   Extent extent;
   double pad = 0.0;
   std::string robot_problem;
+};
+
+// A floating base's recorded pose (base_x … base_qw), when the series has it.
+struct BaseTrack {
+  std::vector<const std::vector<double>*> columns;
+  explicit BaseTrack(const CsvTable& t) {
+    for (const char* c : {"base_x", "base_y", "base_z", "base_qx", "base_qy", "base_qz", "base_qw"}) {
+      if (!t.has(c)) {
+        columns.clear();
+        return;
+      }
+      columns.push_back(&t.column(c));
+    }
+  }
+  bool present() const { return !columns.empty(); }
+  double at(std::size_t k, int i) const { return (*columns[static_cast<std::size_t>(i)])[k]; }
+  Eigen::Isometry3d pose(std::size_t k) const {
+    Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+    p.linear() = Eigen::Quaterniond(at(k, 6), at(k, 3), at(k, 4), at(k, 5)).normalized().toRotationMatrix();
+    p.translation() = Eigen::Vector3d(at(k, 0), at(k, 1), at(k, 2));
+    return p;
+  }
 };
 
 // The rollout's rows to show: `count` evenly spaced from the first to the last.
@@ -106,16 +137,45 @@ Stage make_stage(const RunData& run, const CsvTable& t, const RobotGeometry* rob
                        " — showing obstacles, targets, end effector and check points only";
   }
 
+  // A floating base stands where the series recorded it, on the ground, its
+  // soles drawn as the boxes of config.yaml's contacts.feet.
+  const BaseTrack track(t);
+  const ContactsInfo* contacts = run.scenario && run.scenario->contacts ? &*run.scenario->contacts : nullptr;
+  std::vector<TriangleMesh> soles;
+  if (contacts && track.present()) {
+    for (const auto& foot : contacts->feet) soles.push_back(box_mesh(0.5 * foot.size_m));
+  }
+  Extent footprint;  // world x-y of the base and the soles over the instants
+  auto on_ground = [&](const Eigen::Vector3d& p) { footprint.add(p.head<2>()); };
+
   // Render every instant first: the panels share limits so motion is comparable.
   for (std::size_t k : st.instants) {
     std::vector<PlacedMesh> meshes = scene.obstacles;
+    st.soles.emplace_back();
+    const bool floating = track.present() && track.pose(k).matrix().allFinite();
+    if (floating) on_ground(track.pose(k).translation());
     if (robot && !q_columns.empty()) {
       Eigen::VectorXd q(static_cast<Eigen::Index>(q_columns.size()));
       for (std::size_t j = 0; j < q_columns.size(); ++j) q[static_cast<Eigen::Index>(j)] = (*q_columns[j])[k];
       if (q.allFinite()) {
-        for (auto pm : robot->meshes(q)) {
+        for (auto pm : floating ? robot->meshes_at(q, track.pose(k)) : robot->meshes(q)) {
           if (pm.color == colors::kGrey) pm.color = kRobotColor;
           meshes.push_back(pm);
+        }
+        for (std::size_t f = 0; f < soles.size() && floating; ++f) {
+          const FootInfo& foot = contacts->feet[f];
+          const auto frame = robot->link_pose(foot.frame, q, track.pose(k));
+          if (!frame) {
+            st.robot_problem = "the robot has no link '" + foot.frame + "' (config.yaml contacts.feet): sole not drawn";
+            continue;
+          }
+          // The sole frame sits at the centre of the sole's lower face, z into the sole.
+          const Eigen::Isometry3d centre = *frame * Eigen::Translation3d(0, 0, 0.5 * foot.size_m.z());
+          meshes.push_back({&soles[f], centre, kSoleColor});
+          on_ground(centre.translation());
+          std::vector<Eigen::Vector2d> corners;
+          for (const auto& v : soles[f].vertices_m) corners.push_back(view.project(centre * v));
+          st.soles.back().push_back(series::convex_hull(std::move(corners)));
         }
       }
     }
@@ -140,6 +200,16 @@ Stage make_stage(const RunData& run, const CsvTable& t, const RobotGeometry* rob
       st.extent.add(st.targets.back());
     }
   }
+  if (contacts && !footprint.empty()) {
+    const double z = contacts->ground_height_m;
+    for (const auto& [x, y] : {std::pair{footprint.x0 - kGroundPadM, footprint.y0 - kGroundPadM},
+                               std::pair{footprint.x1 + kGroundPadM, footprint.y0 - kGroundPadM},
+                               std::pair{footprint.x1 + kGroundPadM, footprint.y1 + kGroundPadM},
+                               std::pair{footprint.x0 - kGroundPadM, footprint.y1 + kGroundPadM}}) {
+      st.ground.push_back(view.project({x, y, z}));
+      st.extent.add(st.ground.back());
+    }
+  }
   if (st.extent.empty()) st.extent = {-1, 1, -1, 1};
   st.pad = 0.06 * std::max({st.extent.x1 - st.extent.x0, st.extent.y1 - st.extent.y0, 0.1});
   return st;
@@ -151,11 +221,29 @@ void draw_instant(Axes& ax, const Stage& st, std::size_t i, bool legend, double 
   ax.title("t = " + format_number((*st.time)[k]) + " s").equal_aspect();
   ax.xlim(st.extent.x0 - st.pad, st.extent.x1 + st.pad).ylim(st.extent.y0 - st.pad, st.extent.y1 + st.pad);
   ax.legend(legend ? LegendPlace::kAuto : LegendPlace::kNone);
+  // The ground first: seen from above, everything standing on it covers it.
+  if (!st.ground.empty()) {
+    std::vector<double> xs, ys;
+    for (const auto& p : st.ground) {
+      xs.push_back(p.x());
+      ys.push_back(p.y());
+    }
+    ax.polygon(xs, ys, kGroundFill, kGroundEdge, 1.0, "ground");
+  }
   // Obstacles are see-through so the robot behind a wall stays visible.
   for (const auto& tri : st.rendered[i]) {
     ax.polygon({tri.screen_m[0].x(), tri.screen_m[1].x(), tri.screen_m[2].x()},
                {tri.screen_m[0].y(), tri.screen_m[1].y(), tri.screen_m[2].y()}, tri.color, std::nullopt,
                tri.translucent ? 0.45 : 1.0);
+  }
+  for (std::size_t f = 0; f < st.soles[i].size(); ++f) {
+    const auto& hull = st.soles[i][f];
+    std::vector<double> xs, ys;
+    for (std::size_t v = 0; v <= hull.size() && !hull.empty(); ++v) {
+      xs.push_back(hull[v % hull.size()].x());
+      ys.push_back(hull[v % hull.size()].y());
+    }
+    ax.line(xs, ys, {kSoleColor, 1.5, false, f == 0 ? "sole (contact box)" : ""});
   }
   for (std::size_t fi = 0; fi < st.frames.size(); ++fi) {
     const auto& path = st.frame_paths[fi];
@@ -183,7 +271,8 @@ ReportFigure filmstrip_figure(const RunData& run, const RobotGeometry* robot, co
   const FigureOptions o = FigureOptions::grid(1500, 1000, 2, 3);
   ReportFigure f{"filmstrip.png",
                  "The robot at six instants of the best rollout (orthographic view, flat shading, painter's depth "
-                 "order), with the obstacles and the end effector's path so far.",
+                 "order), with the obstacles and the end effector's path so far; a floating base stands at its "
+                 "recorded pose on the ground, its soles dark.",
                  Figure(o), {}, {}};
   f.figure.title(run.result ? "Filmstrip — " + run.result->scenario + ", " + run.result->algo : "Filmstrip");
   if (!run.rollout) {

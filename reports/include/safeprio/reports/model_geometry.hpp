@@ -22,6 +22,9 @@ class ModelGeometry final : public RobotGeometry {
   explicit ModelGeometry(engine::RobotModel model);
   std::vector<std::string> joint_names() const override;
   std::vector<PlacedMesh> meshes(const Eigen::VectorXd& q) const override;
+  std::vector<PlacedMesh> meshes_at(const Eigen::VectorXd& q, const Eigen::Isometry3d& base) const override;
+  std::optional<Eigen::Isometry3d> link_pose(const std::string& name, const Eigen::VectorXd& q,
+                                             const Eigen::Isometry3d& base) const override;
   const engine::RobotModel& model() const { return model_; }
 
  private:

@@ -1,0 +1,227 @@
+// balance.png from a synthetic floating-base rollout whose every balance
+// quantity is a known function of time, so the violated samples, the fall,
+// the lifted foot and where the marks land are known by hand.
+#include "safeprio/reports/report.hpp"
+
+#include "reports/synthetic_dirs.hpp"
+#include "reports/test_images.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <sstream>
+
+namespace safeprio::reports {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+// Two feet, 0.2 × 0.1 m soles, μ = 0.5, 101 samples at t = 0, 0.01, …, 1 s.
+// Row 0 holds no wrench (the recorder writes the previous step's: zero at t = 0).
+//   r_sole: fn = 150 N, ft = 100 t + 0.5 (above μ fn = 75 from t = 0.75 s),
+//           CoP (0.1 t + 0.0005, 0.01) (past the 0.01 m margin, x > 0.09, from t = 0.9 s)
+//   l_sole: fn = max(0, 150.5 − 200 t) (below 10 N from t = 0.71 s, zero from t = 0.76 s), ft = 0, CoP 0
+//   soles at (0, ∓0.1), yaw 0: support polygon x ∈ [−0.1, 0.1], y ∈ [−0.15, 0.15]
+//   CoM (0.15 t + 0.001, 0): closer than 0.01 m to the edge x = 0.1 from t = 0.6 s
+//   base_z = 0.601 − 0.5 max(0, t − 0.5): below 0.45 m from t = 0.81 s
+struct Columns {
+  bool com = true, soles = true;
+};
+
+std::string floating_csv(const Columns& c) {
+  std::ostringstream s;
+  s << "t,q_a1,base_x,base_y,base_z,base_qx,base_qy,base_qz,base_qw";
+  for (const char* f : {"r_sole", "l_sole"}) s << ",fn_" << f << ",ft_" << f << ",cop_x_" << f << ",cop_y_" << f;
+  if (c.com) s << ",com_x,com_y,com_z";
+  if (c.soles)
+    for (const char* f : {"r_sole", "l_sole"}) s << ",sole_x_" << f << ",sole_y_" << f << ",sole_yaw_" << f;
+  s << "\n";
+  using testing::num;
+  for (int k = 0; k <= 100; ++k) {
+    const double t = k / 100.0;
+    s << num(t) << ",0,0,0," << num(0.601 - 0.5 * std::max(0.0, t - 0.5)) << ",0,0,0,1";
+    if (k == 0) {
+      s << ",0,0,0,0,0,0,0,0";
+    } else {
+      s << ",150," << num(100 * t + 0.5) << "," << num(0.1 * t + 0.0005) << ",0.01";
+      s << "," << num(std::max(0.0, 150.5 - 200 * t)) << ",0,0,0";
+    }
+    if (c.com) s << "," << num(0.15 * t + 0.001) << ",0,0.5";
+    if (c.soles) s << ",0,-0.1,0,0,0.1,0";
+    s << "\n";
+  }
+  return s.str();
+}
+
+const char* kConfig =
+    "name: synthetic_standing\n"
+    "robot: {urdf: robot.urdf, base: floating}\n"
+    "contacts:\n  friction: 0.5\n  ground_height: 0.0\n  feet:\n"
+    "    - {frame: r_sole, size: [0.2, 0.1, 0.01]}\n    - {frame: l_sole, size: [0.2, 0.1, 0.01]}\n"
+    "episode: {duration: 1, dt: 0.001}\n";
+const char* kBalance =
+    "constraints:\n  balance: {cop_margin: 0.01, friction_cone: true, min_normal_force: 10, com_margin: 0.01, "
+    "min_base_height: 0.45}\n";
+
+RunData floating_run(const std::string& name, const Columns& columns = {}, bool balance = true) {
+  const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test_output" / "reports" / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  testing::write_file(dir / "config.yaml", std::string(kConfig) + (balance ? kBalance : ""));
+  testing::write_file(dir / "best_rollout.csv", floating_csv(columns));
+  return load_run(dir);
+}
+
+std::string number(const ReportFigure& f, const std::string& what) {
+  for (const auto& [w, v] : f.numbers)
+    if (w == what) return v;
+  return "(no number '" + what + "')";
+}
+
+int row_of(const Mapping& m, double y) { return static_cast<int>(std::floor(m.y_px(y))); }
+int col_of(const Mapping& m, double x) { return static_cast<int>(std::floor(m.x_px(x))); }
+
+TEST(BalanceFigure, CountsTheViolatedSamplesOfEveryBalanceConstraintFromTheirKnownTimes) {
+  const RunData run = floating_run("balance_known");
+  ASSERT_TRUE(run.rollout && run.scenario) << run.rollout_error << run.scenario_error;
+  ASSERT_TRUE(balance_figure_applies(run));
+  ASSERT_TRUE(run.scenario->balance.has_value());
+  const ReportFigure f = balance_figure(run, run.scenario->balance);
+  EXPECT_EQ(f.file, "balance.png");
+  EXPECT_EQ(number(f, "violated samples of cop_x:r_sole"), "11 (first at t = 0.9 s)");
+  EXPECT_EQ(number(f, "violated samples of cop_y:r_sole"), "0");  // |0.01| ≤ 0.05 − 0.01
+  EXPECT_EQ(number(f, "violated samples of friction:r_sole"), "26 (first at t = 0.75 s)");
+  EXPECT_EQ(number(f, "violated samples of friction:l_sole"), "0");
+  // Row 0's zero wrench is no measurement: 150 N throughout is never below 10 N.
+  EXPECT_EQ(number(f, "violated samples of normal_force:r_sole"), "0");
+  EXPECT_EQ(number(f, "violated samples of normal_force:l_sole"), "30 (first at t = 0.71 s)");
+  EXPECT_EQ(number(f, "violated samples of com_support"), "41 (first at t = 0.6 s)");
+  EXPECT_EQ(number(f, "violated samples of base_height"), "20 (first at t = 0.81 s)");
+  // The CoM ends 0.151 − 0.1 m past the polygon's edge.
+  EXPECT_EQ(number(f, "CoM closest to the support polygon's edge"), "-0.051 m OUTSIDE (t = 1 s)");
+  EXPECT_EQ(number(f, "least normal force, r_sole"), "150 N (t = 0.01 s)");
+  EXPECT_EQ(number(f, "lowest base height"), "0.351 m (t = 1 s)");
+  // Said plainly: the fall and the lifted foot, with their times.
+  const std::string verdict = number(f, "balance");
+  EXPECT_THAT(verdict, HasSubstr("THE ROBOT FALLS (base below the threshold at t = 0.81 s)"));
+  EXPECT_THAT(verdict, HasSubstr("FOOT l_sole LIFTS (no normal force at t = 0.76 s)"));
+  EXPECT_THAT(verdict, ::testing::Not(HasSubstr("DIVERGED")));  // the series covers the episode
+  EXPECT_TRUE(f.problems.empty()) << f.problems.front();
+}
+
+TEST(BalanceFigure, MarksTheViolatedSamplesWhereTheyAreDrawn) {
+  const RunData run = floating_run("balance_marks");
+  ReportFigure f = balance_figure(run, run.scenario->balance);
+  const cv::Mat img = testing::decode(f.figure.png());
+  ASSERT_FALSE(img.empty());
+  // The CoP of r_sole: its last sample (0.1005, 0.01) is past the margin, marked
+  // with a cross; a sample at t = 0.5 s (0.0505, 0.01) is inside, drawn but unmarked.
+  const Mapping& cop = f.figure.at(0, 0).mapping();
+  EXPECT_TRUE(testing::near(img, col_of(cop, 0.1005), row_of(cop, 0.01), colors::kVermillion, 1, 30));
+  EXPECT_TRUE(testing::near(img, col_of(cop, 0.0505), row_of(cop, 0.01), colors::kBlue, 1, 30));
+  EXPECT_FALSE(testing::near(img, col_of(cop, 0.0505), row_of(cop, 0.01), colors::kVermillion, 2, 30));
+  // The base height: marked at t = 1 s (0.351 m), not at t = 0.3 s (0.601 m).
+  const Mapping& height = f.figure.at(1, 2).mapping();
+  EXPECT_TRUE(testing::near(img, col_of(height, 1.0), row_of(height, 0.351), colors::kVermillion, 1, 30));
+  EXPECT_TRUE(testing::near(img, col_of(height, 0.3), row_of(height, 0.601), colors::kBlue, 1, 30));
+  EXPECT_FALSE(testing::near(img, col_of(height, 0.3), row_of(height, 0.601), colors::kVermillion, 2, 30));
+  // The fall threshold is a line at 0.45 m across the panel (dashed: some of its pixels).
+  int on_line = 0;
+  for (double t = 0.05; t < 0.5; t += 0.01)
+    on_line += testing::near(img, col_of(height, t), row_of(height, 0.45), colors::kVermillion, 1, 30) ? 1 : 0;
+  EXPECT_GT(on_line, 15);
+  // The CoM: its end (0.151, 0) is outside the polygon and marked; its start is inside the grey polygon.
+  const Mapping& com = f.figure.at(0, 2).mapping();
+  EXPECT_TRUE(testing::near(img, col_of(com, 0.151), row_of(com, 0.0), colors::kVermillion, 1, 30));
+  EXPECT_TRUE(testing::near(img, col_of(com, -0.05), row_of(com, 0.1), Color{225, 225, 225}, 0, 10));
+}
+
+TEST(BalanceFigure, WithoutBalanceLimitsNothingIsMarkedAndTheFigureSaysSo) {
+  const RunData run = floating_run("balance_no_limits", {}, false);
+  ASSERT_FALSE(run.scenario->balance.has_value());
+  ReportFigure f = balance_figure(run, std::nullopt);
+  for (const auto& [what, value] : f.numbers) EXPECT_THAT(what, ::testing::Not(HasSubstr("violated samples")));
+  ASSERT_FALSE(f.problems.empty());
+  EXPECT_THAT(f.problems.front(), HasSubstr("no constraints.balance"));
+  // A lifted foot needs no threshold; a fall does.
+  EXPECT_THAT(number(f, "balance"), HasSubstr("FOOT l_sole LIFTS"));
+  EXPECT_THAT(number(f, "balance"), ::testing::Not(HasSubstr("FALLS")));
+  const cv::Mat img = testing::decode(f.figure.png());
+  const Mapping& cop = f.figure.at(0, 0).mapping();
+  EXPECT_FALSE(testing::near(img, col_of(cop, 0.1005), row_of(cop, 0.01), colors::kVermillion, 2, 30));
+}
+
+TEST(BalanceFigure, MissingComAndSoleColumnsLeaveTheirPanelsWithAMessage) {
+  const RunData run = floating_run("balance_no_com", {false, false});
+  ASSERT_TRUE(balance_figure_applies(run));
+  ReportFigure f = balance_figure(run, run.scenario->balance);
+  EXPECT_FALSE(f.figure.png().empty());
+  ASSERT_FALSE(f.problems.empty());
+  EXPECT_THAT(f.problems.front(), HasSubstr("no com_x/com_y columns"));
+  EXPECT_THAT(f.problems.front(), HasSubstr("no sole_x/sole_y/sole_yaw columns"));
+  EXPECT_FALSE(f.figure.at(0, 2).has_data());
+  EXPECT_THAT(number(f, "com_support"), HasSubstr("no number"));
+  EXPECT_EQ(number(f, "violated samples of com_support"), "(no number 'violated samples of com_support')");
+  // The columns present are still checked.
+  EXPECT_EQ(number(f, "violated samples of cop_x:r_sole"), "11 (first at t = 0.9 s)");
+  // Through the whole report too.
+  const auto files = write_report(run.dir);
+  EXPECT_TRUE(std::any_of(files.begin(), files.end(), [](const fs::path& p) { return p.filename() == "balance.png"; }));
+}
+
+TEST(BalanceFigure, ARolloutThatEndsEarlyIsSaidToHaveDiverged) {
+  const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test_output" / "reports" / "balance_early";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::string config = kConfig;
+  config.replace(config.find("duration: 1"), 11, "duration: 3");
+  testing::write_file(dir / "config.yaml", config);
+  testing::write_file(dir / "best_rollout.csv", floating_csv({}));
+  const RunData run = load_run(dir);
+  const ReportFigure f = balance_figure(run, std::nullopt);
+  EXPECT_THAT(number(f, "balance"), HasSubstr("THE ROLLOUT DIVERGED at t ≈ 1 s of 3 s"));
+}
+
+TEST(BalanceFigure, AFixedBaseRunHasNoBalanceFigure) {
+  const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test_output" / "reports" / "balance_fixed";
+  fs::remove_all(dir);
+  testing::write_run_dir(dir);
+  const RunData run = load_run(dir);
+  EXPECT_FALSE(balance_figure_applies(run));
+  for (const auto& f : run_figures(run)) EXPECT_NE(f.file, "balance.png");
+  const RunData floating = floating_run("balance_listed");
+  const auto figures = run_figures(floating);
+  EXPECT_TRUE(std::any_of(figures.begin(), figures.end(), [](const ReportFigure& f) { return f.file == "balance.png"; }));
+}
+
+TEST(BalanceFigure, ConfigYamlContactsAndBalanceAreRead) {
+  const RunData run = floating_run("balance_config");
+  ASSERT_TRUE(run.scenario);
+  const ScenarioInfo& s = *run.scenario;
+  EXPECT_TRUE(s.floating_base);
+  EXPECT_DOUBLE_EQ(s.duration_s, 1.0);
+  ASSERT_TRUE(s.contacts);
+  EXPECT_DOUBLE_EQ(s.contacts->friction, 0.5);
+  ASSERT_EQ(s.contacts->feet.size(), 2u);
+  EXPECT_EQ(s.contacts->feet[1].frame, "l_sole");
+  EXPECT_DOUBLE_EQ(s.contacts->feet[1].size_m.y(), 0.1);
+  ASSERT_TRUE(s.balance);
+  EXPECT_TRUE(s.balance->friction_cone);
+  EXPECT_DOUBLE_EQ(*s.balance->min_base_height_m, 0.45);
+  // A bad value names the key.
+  EXPECT_THROW(
+      {
+        try {
+          parse_scenario_info("contacts: {feet: [{frame: a, size: [1, 2]}]}\n", "c.yaml", ".");
+        } catch (const InputError& e) {
+          EXPECT_THAT(e.what(), HasSubstr("c.yaml: contacts.feet[0]"));
+          throw;
+        }
+      },
+      InputError);
+}
+
+}  // namespace
+}  // namespace safeprio::reports
