@@ -241,5 +241,48 @@ TEST(ReportCli, IcubRunShowsTheRobotThroughTheScenariosPackages) {
   EXPECT_GT(orange_pixels(dir / "bare" / "filmstrip.png"), 5000);
 }
 
+// A standing whole-body iCub (floating base, two soles): the run report adds
+// balance.png, and its filmstrip stands the robot on the ground with its soles.
+TEST(ReportCli, StandingRunHasABalanceFigureAndTheGroundInTheFilmstrip) {
+  const fs::path dir = fresh_dir("standing");
+  fs::create_directories(dir.parent_path());
+  std::string zeros = "[0";
+  for (int i = 1; i < 29; ++i) zeros += (i == 16 || i == 23) ? ", 0.3" : (i == 18 || i == 25) ? ", 0.5" : ", 0";
+  zeros += "]";
+  const fs::path scenario = dir.string() + ".yaml";
+  std::ofstream(scenario)
+      << "name: standing_report\nrobot:\n  urdf: " << (fs::path(SAFEPRIO_SOURCE_DIR) / "assets/robots/icub/icub.urdf").string()
+      << "\n  base: floating\ncontacts:\n  friction: 1.0\n  ground_height: 0.0\n  feet:\n"
+         "    - {frame: r_sole_contact, size: [0.1989, 0.098, 0.0105]}\n"
+         "    - {frame: l_sole_contact, size: [0.1989, 0.098, 0.0105]}\n"
+      << "initial_state:\n  q: " << zeros << "\n"
+      << "tasks:\n  - {name: hand, type: cartesian_position, frame: r_hand_dh_frame, target: [0.1, -0.15, 0.9], kp: 10, "
+         "kd: 6}\n  - {name: posture, type: posture, target: " << zeros << ", kp: 10, kd: 6}\n"
+         "priorities: {rbf_per_task: 2}\nconstraints: {joint_position: true, torque: false}\n"
+         "fitness:\n  terms:\n    - {type: tracking, task: hand, norm: l2}\n"
+         "episode: {duration: 0.5, dt: 0.001}\n";
+  ASSERT_EQ(run("optimize \"" + scenario.string() + "\" --budget 3 --threads 1 --quiet --no-report --out \"" +
+                    dir.string() + "\"",
+                dir.string() + ".optimize.log"),
+            0)
+      << slurp(dir.string() + ".optimize.log");
+  ASSERT_EQ(run("report \"" + dir.string() + "\"", dir.string() + ".report.log"), 0) << slurp(dir.string() + ".report.log");
+  expect_pngs(dir, {"balance.png", "filmstrip.png"});
+  const std::string md = slurp(dir / "report.md");
+  // Both feet carry the robot (half its weight each, about 160 N), nothing lifts.
+  for (const char* foot : {"r_sole_contact", "l_sole_contact"}) {
+    const std::string key = std::string("| least normal force, ") + foot + " | ";
+    const auto at = md.find(key);
+    ASSERT_NE(at, std::string::npos) << key;
+    EXPECT_GT(std::stod(md.substr(at + key.size())), 100.0) << foot;
+  }
+  EXPECT_THAT(md, HasSubstr("| balance | no fall, no foot lifts"));
+  EXPECT_GT(orange_pixels(dir / "filmstrip.png"), 5000);
+  // The ground (its unshaded fill) and the soles' outlines are in the filmstrip.
+  const cv::Mat film = testing::load(dir / "filmstrip.png");
+  EXPECT_GT(testing::count_color(film, Color{214, 222, 205}, 2), 20000);
+  EXPECT_GT(testing::count_color(film, Color{80, 90, 105}, 8), 300);
+}
+
 }  // namespace
 }  // namespace safeprio::reports
