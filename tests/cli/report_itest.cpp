@@ -1,6 +1,7 @@
 // `safeprio report` on directories written by the real `bench analytic` and
 // `optimize` subcommands.
 #include "common/icub_e1.hpp"
+#include "common/icub_standing.hpp"
 #include "engine/scenario_support.hpp"
 #include "reports/test_images.hpp"
 #include "safeprio/reports/csv.hpp"
@@ -246,21 +247,8 @@ TEST(ReportCli, IcubRunShowsTheRobotThroughTheScenariosPackages) {
 TEST(ReportCli, StandingRunHasABalanceFigureAndTheGroundInTheFilmstrip) {
   const fs::path dir = fresh_dir("standing");
   fs::create_directories(dir.parent_path());
-  std::string zeros = "[0";
-  for (int i = 1; i < 29; ++i) zeros += (i == 16 || i == 23) ? ", 0.3" : (i == 18 || i == 25) ? ", 0.5" : ", 0";
-  zeros += "]";
   const fs::path scenario = dir.string() + ".yaml";
-  std::ofstream(scenario)
-      << "name: standing_report\nrobot:\n  urdf: " << (fs::path(SAFEPRIO_SOURCE_DIR) / "assets/robots/icub/icub.urdf").string()
-      << "\n  base: floating\ncontacts:\n  friction: 1.0\n  ground_height: 0.0\n  feet:\n"
-         "    - {frame: r_sole_contact, size: [0.1989, 0.098, 0.0105]}\n"
-         "    - {frame: l_sole_contact, size: [0.1989, 0.098, 0.0105]}\n"
-      << "initial_state:\n  q: " << zeros << "\n"
-      << "tasks:\n  - {name: hand, type: cartesian_position, frame: r_hand_dh_frame, target: [0.1, -0.15, 0.9], kp: 10, "
-         "kd: 6}\n  - {name: posture, type: posture, target: " << zeros << ", kp: 10, kd: 6}\n"
-         "priorities: {rbf_per_task: 2}\nconstraints: {joint_position: true, torque: false}\n"
-         "fitness:\n  terms:\n    - {type: tracking, task: hand, norm: l2}\n"
-         "episode: {duration: 0.5, dt: 0.001}\n";
+  std::ofstream(scenario) << test::icub_standing_text(SAFEPRIO_SOURCE_DIR, "0.5");
   ASSERT_EQ(run("optimize \"" + scenario.string() + "\" --budget 3 --threads 1 --quiet --no-report --out \"" +
                     dir.string() + "\"",
                 dir.string() + ".optimize.log"),

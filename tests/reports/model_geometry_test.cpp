@@ -4,6 +4,8 @@
 #include "safeprio/reports/model_geometry.hpp"
 #include "safeprio/reports/report.hpp"
 
+#include "common/icub_standing.hpp"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -105,26 +107,13 @@ TEST(RobotGeometryFor, MeshesStandWhereTheBasePoseSaysInTheWorld) {
 // --- a floating base in the filmstrip ---------------------------------------
 
 // The standing iCub's run directory: config.yaml with its contacts and a
-// three-row best_rollout.csv, legs straight, the root link at (x, y) and at
+// three-row best_rollout.csv, every joint at 0, the root link at (x, y) and at
 // the height that puts the soles on the ground (z = 0).
 fs::path standing_dir(const std::string& name, double x, double y) {
   const fs::path dir = dir_of(name);
   fs::remove_all(dir);
   fs::create_directories(dir);
-  std::string zeros = "[0";
-  for (int i = 1; i < 29; ++i) zeros += ", 0";  // the whole-body iCub's 29 joints
-  zeros += "]";
-  std::ofstream(dir / "config.yaml")
-      << "name: standing\nrobot:\n  urdf: " << (fs::path(SAFEPRIO_SOURCE_DIR) / "assets/robots/icub/icub.urdf").string()
-      << "\n  base: floating\ncontacts:\n  friction: 1.0\n  ground_height: 0.0\n  feet:\n"
-         "    - {frame: r_sole_contact, size: [0.1989, 0.098, 0.0105]}\n"
-         "    - {frame: l_sole_contact, size: [0.1989, 0.098, 0.0105]}\n"
-      << "initial_state:\n  q: " << zeros << "\n"
-      << "tasks:\n  - {name: hand, type: cartesian_position, frame: r_hand_dh_frame, target: [0.1, -0.15, 0.9], kp: 10, "
-         "kd: 6}\n  - {name: posture, type: posture, target: " << zeros << ", kp: 10, kd: 6}\n"
-         "priorities: {rbf_per_task: 2}\nconstraints: {joint_position: true}\n"
-         "fitness:\n  terms:\n    - {type: tracking, task: hand, norm: l2}\n"
-         "episode: {duration: 1, dt: 0.001}\n";
+  std::ofstream(dir / "config.yaml") << test::icub_standing_text(SAFEPRIO_SOURCE_DIR, "1");
   std::string why_not;
   const auto robot = robot_geometry_for(load_run(dir), why_not);
   EXPECT_NE(robot, nullptr) << why_not;
