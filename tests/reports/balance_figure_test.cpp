@@ -92,6 +92,9 @@ TEST(BalanceFigure, CountsTheViolatedSamplesOfEveryBalanceConstraintFromTheirKno
   EXPECT_EQ(f.file, "balance.png");
   EXPECT_EQ(number(f, "violated samples of cop_x:r_sole"), "11 (first at t = 0.9 s)");
   EXPECT_EQ(number(f, "violated samples of cop_y:r_sole"), "0");  // |0.01| ≤ 0.05 − 0.01
+  // A foot without contact has no CoP: both its CoP constraints count as violated.
+  EXPECT_EQ(number(f, "violated samples of cop_x:l_sole"), "25 (first at t = 0.76 s)");
+  EXPECT_EQ(number(f, "violated samples of cop_y:l_sole"), "25 (first at t = 0.76 s)");
   EXPECT_EQ(number(f, "violated samples of friction:r_sole"), "26 (first at t = 0.75 s)");
   EXPECT_EQ(number(f, "violated samples of friction:l_sole"), "0");
   // Row 0's zero wrench is no measurement: 150 N throughout is never below 10 N.
@@ -136,6 +139,26 @@ TEST(BalanceFigure, MarksTheViolatedSamplesWhereTheyAreDrawn) {
   const Mapping& com = f.figure.at(0, 2).mapping();
   EXPECT_TRUE(testing::near(img, col_of(com, 0.151), row_of(com, 0.0), colors::kVermillion, 1, 30));
   EXPECT_TRUE(testing::near(img, col_of(com, -0.05), row_of(com, 0.1), Color{225, 225, 225}, 0, 10));
+}
+
+// An empty constraints.balance takes the scenario's defaults: 0.01 m
+// margins, the friction cone, 10 N, and a fall threshold of half the start's
+// base height (0.3005 m, never reached here).
+TEST(BalanceFigure, AnEmptyBalanceSectionTakesTheScenarioDefaults) {
+  const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test_output" / "reports" / "balance_defaults";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  testing::write_file(dir / "config.yaml", std::string(kConfig) + "constraints: {balance: {}}\n");
+  testing::write_file(dir / "best_rollout.csv", floating_csv({}));
+  const RunData run = load_run(dir);
+  ASSERT_TRUE(run.scenario && run.scenario->balance);
+  const ReportFigure f = balance_figure(run, run.scenario->balance);
+  EXPECT_EQ(number(f, "violated samples of cop_x:r_sole"), "11 (first at t = 0.9 s)");
+  EXPECT_EQ(number(f, "violated samples of friction:r_sole"), "26 (first at t = 0.75 s)");
+  EXPECT_EQ(number(f, "violated samples of normal_force:l_sole"), "30 (first at t = 0.71 s)");
+  EXPECT_EQ(number(f, "violated samples of com_support"), "41 (first at t = 0.6 s)");
+  EXPECT_EQ(number(f, "violated samples of base_height"), "0");
+  EXPECT_THAT(number(f, "balance"), ::testing::Not(HasSubstr("FALLS")));
 }
 
 TEST(BalanceFigure, WithoutBalanceLimitsNothingIsMarkedAndTheFigureSaysSo) {

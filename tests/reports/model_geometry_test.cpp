@@ -103,7 +103,6 @@ TEST(RobotGeometryFor, MeshesStandWhereTheBasePoseSaysInTheWorld) {
     EXPECT_LT(((t * ma[i].pose).matrix() - mb[i].pose.matrix()).norm(), 1e-12) << i;
 }
 
-
 // --- a floating base in the filmstrip ---------------------------------------
 
 // The standing iCub's run directory: config.yaml with its contacts and a

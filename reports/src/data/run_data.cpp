@@ -104,7 +104,7 @@ void parse_standing(const YAML::Node& root, const std::string& source, ScenarioI
         number("min_normal_force", b.min_normal_force_N);
         number("com_margin", b.com_margin_m);
         number("min_base_height", b.min_base_height_m);
-        b.friction_cone = balance["friction_cone"] && balance["friction_cone"].as<bool>();
+        if (balance["friction_cone"]) b.friction_cone = balance["friction_cone"].as<bool>();
         info.balance = b;
       }
     }

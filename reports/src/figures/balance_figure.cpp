@@ -263,7 +263,16 @@ void cop_panel(Axes& ax, const Balance& b, const Foot& f, std::vector<Check>& ch
     ax.message(b.t->source() + ": no fn_/ft_/cop_x_/cop_y_" + f.frame + " columns");
     return;
   }
-  const auto x = from_first(*f.cop_x, b.first), y = from_first(*f.cop_y, b.first);
+  // A foot without contact (no normal force) has no CoP: not drawn, and
+  // its CoP constraints are violated by the sole's half size, as the
+  // engine counts them (docs/ENGINE.md "Balance constraints").
+  auto x = from_first(*f.cop_x, b.first), y = from_first(*f.cop_y, b.first);
+  std::vector<bool> lifted(x.size(), false);
+  for (std::size_t k = b.first; k < x.size(); ++k) {
+    if (!((*f.fn)[k] <= 0.0)) continue;
+    lifted[k] = true;
+    x[k] = y[k] = kNaN;
+  }
   ax.line(x, y, {kTraceColor, 1.8, false, "CoP over time"});
   ends(ax, x, y, b.first, kTraceColor);
   if (f.info) {
@@ -280,9 +289,10 @@ void cop_panel(Axes& ax, const Balance& b, const Foot& f, std::vector<Check>& ch
       numbers.emplace_back("CoP closest to the sole's edge, " + f.frame,
                            format_number(closest) + " m inside (" + at_time(when) + ")");
     if (std::isfinite(margin)) {
-      const double m = margin;
-      checks.push_back(check(b, "cop_x:" + f.frame, [&](std::size_t k) { return std::abs(x[k]) - (hx - m); }));
-      checks.push_back(check(b, "cop_y:" + f.frame, [&](std::size_t k) { return std::abs(y[k]) - (hy - m); }));
+      checks.push_back(check(b, "cop_x:" + f.frame,
+                             [&](std::size_t k) { return lifted[k] ? hx : std::abs(x[k]) - (hx - margin); }));
+      checks.push_back(check(b, "cop_y:" + f.frame,
+                             [&](std::size_t k) { return lifted[k] ? hy : std::abs(y[k]) - (hy - margin); }));
       std::vector<double> g(x.size(), kNaN);
       for (std::size_t k = 0; k < g.size(); ++k)
         g[k] = std::max(checks[checks.size() - 2].g[k], checks.back().g[k]);
@@ -397,8 +407,13 @@ void height_panel(Axes& ax, const Balance& b, std::vector<Check>& checks, panels
   std::vector<double> h(z->size());
   for (std::size_t k = 0; k < h.size(); ++k) h[k] = (*z)[k] - b.ground_m;
   ax.line(*b.time, h, {kTraceColor, 2.0, false, "base height"});
-  const double least = limit(b, &BalanceLimits::min_base_height_m);
-  if (std::isfinite(least)) ax.hline(least, {kLimitColor, 1.5, true, "fall threshold " + format_number(least) + " m"});
+  // Unset in constraints.balance: half the height at the (seated) start, as the rollout resolves it.
+  double least = limit(b, &BalanceLimits::min_base_height_m);
+  const bool from_start = b.limits && !std::isfinite(least) && std::isfinite(h.front());
+  if (from_start) least = 0.5 * h.front();
+  if (std::isfinite(least))
+    ax.hline(least, {kLimitColor, 1.5, true,
+                     "fall threshold " + format_number(least) + " m" + (from_start ? " (half the start's)" : "")});
   ax.include_y(0.0);
   double low = std::numeric_limits<double>::infinity(), low_t = kNaN;
   for (std::size_t k = 0; k < h.size(); ++k) {

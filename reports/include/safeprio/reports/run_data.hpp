@@ -98,14 +98,17 @@ struct ContactsInfo {
   std::vector<FootInfo> feet;
 };
 
-/// config.yaml's `constraints.balance`: the margins and thresholds the
-/// balance figure draws and checks; a limit left out is not drawn.
+/// config.yaml's `constraints.balance` (docs/SCENARIOS.md "Standing"): the
+/// margins and thresholds the balance figure draws and checks. A key left
+/// out of the section takes the scenario's default (0.01 m, on, 10 N,
+/// 0.01 m); a limit that is nullopt here is not drawn, except
+/// min_base_height, whose default is half the base height at the start.
 struct BalanceLimits {
-  std::optional<double> cop_margin_m;        ///< each CoP this far inside its sole's edges
-  bool friction_cone = false;                ///< tangential force ≤ μ × normal force
-  std::optional<double> min_normal_force_N;  ///< per foot
-  std::optional<double> com_margin_m;        ///< CoM projection this far inside the support polygon
-  std::optional<double> min_base_height_m;   ///< root link origin above the ground
+  std::optional<double> cop_margin_m = 0.01;         ///< each CoP this far inside its sole's edges
+  bool friction_cone = true;                         ///< tangential force ≤ μ × normal force
+  std::optional<double> min_normal_force_N = 10.0;   ///< per foot
+  std::optional<double> com_margin_m = 0.01;         ///< CoM projection this far inside the support polygon
+  std::optional<double> min_base_height_m;           ///< root link origin above the ground (unset: half the start's)
 };
 
 /// What the figures use from config.yaml, the effective scenario.
