@@ -108,8 +108,8 @@ TEST(BalanceFigure, CountsTheViolatedSamplesOfEveryBalanceConstraintFromTheirKno
   EXPECT_EQ(number(f, "lowest base height"), "0.351 m (t = 1 s)");
   // Said plainly: the fall and the lifted foot, with their times.
   const std::string verdict = number(f, "balance");
-  EXPECT_THAT(verdict, HasSubstr("THE ROBOT FALLS (base below the threshold at t = 0.81 s)"));
-  EXPECT_THAT(verdict, HasSubstr("FOOT l_sole LIFTS (no normal force at t = 0.76 s)"));
+  EXPECT_THAT(verdict, HasSubstr("THE ROBOT FALLS at t = 0.81 s (base below the threshold)"));
+  EXPECT_THAT(verdict, HasSubstr("FOOT l_sole LIFTS at t = 0.76 s (no normal force)"));
   EXPECT_THAT(verdict, ::testing::Not(HasSubstr("DIVERGED")));  // the series covers the episode
   EXPECT_TRUE(f.problems.empty()) << f.problems.front();
 }

@@ -437,13 +437,13 @@ std::string verdict(const RunData& run, const Balance& b, const std::vector<Chec
   std::vector<std::string> parts;
   for (const auto& c : checks) {
     if (c.name == "base_height" && c.violated() > 0)
-      parts.push_back("THE ROBOT FALLS (base below the threshold at " + at_time(c.first_violation(*b.time)) + ")");
+      parts.push_back("THE ROBOT FALLS at " + at_time(c.first_violation(*b.time)) + " (base below the threshold)");
   }
   for (const auto& f : b.feet) {
     if (!f.wrench()) continue;
     for (std::size_t k = b.first; k < f.fn->size(); ++k) {
       if ((*f.fn)[k] <= 0.0) {
-        parts.push_back("FOOT " + f.frame + " LIFTS (no normal force at " + at_time((*b.time)[k]) + ")");
+        parts.push_back("FOOT " + f.frame + " LIFTS at " + at_time((*b.time)[k]) + " (no normal force)");
         break;
       }
     }
@@ -463,7 +463,8 @@ std::string verdict(const RunData& run, const Balance& b, const std::vector<Chec
     parts.push_back("THE ROLLOUT DIVERGED" +
                     (early ? " at t ≈ " + format_number(end) + " s of " + format_number(run.scenario->duration_s) + " s"
                            : std::string()) +
-                    " (a foot lost contact, the robot fell or the state turned non-finite)");
+                    " (a foot lost contact, the robot fell or the state turned non-finite; `safeprio simulate` "
+                    "prints why)");
   std::string out;
   for (const auto& p : parts) out += (out.empty() ? "" : "; ") + p;
   return out;
@@ -512,7 +513,19 @@ ReportFigure balance_figure(const RunData& run, const std::optional<BalanceLimit
     else if (violated == 0) summary = "kept: no fall, no foot lifts, no balance constraint violated";
     else summary = std::to_string(violated) + " balance constraint(s) violated; no fall, no foot lifts";
   }
-  f.figure.title(title + ": " + summary);
+  // The title keeps what happened and when; report.md has the explanations.
+  std::string headline;
+  for (std::size_t at = 0; at < summary.size();) {
+    const std::size_t open = summary.find(" (", at);
+    if (open == std::string::npos) {
+      headline += summary.substr(at);
+      break;
+    }
+    headline += summary.substr(at, open - at);
+    const std::size_t close = summary.find(')', open);
+    at = close == std::string::npos ? summary.size() : close + 1;
+  }
+  f.figure.title(title + ": " + headline);
   f.numbers.emplace_back("balance", summary);
   std::vector<std::string> notes;
   if (!limits) notes.push_back("config.yaml has no constraints.balance: no margins or thresholds, no violations marked");
