@@ -219,6 +219,30 @@ TEST(BalanceFigure, AFixedBaseRunHasNoBalanceFigure) {
   EXPECT_TRUE(std::any_of(figures.begin(), figures.end(), [](const ReportFigure& f) { return f.file == "balance.png"; }));
 }
 
+// Past a corner of the support polygon the CoM's distance is to the corner:
+// soles yawed by 90° (0.1 × 0.2 m in the world) at (0, ±0.1) make the
+// polygon x ∈ [−0.05, 0.05], y ∈ [−0.2, 0.2]; the CoM ends at (0.151, 0.001)
+// inside in y, so 0.101 m beyond the edge x = 0.05 … and, moved to y = 0.3,
+// (0.101² + 0.1²)^½ = 0.1421 m from the corner (0.05, 0.2).
+TEST(BalanceFigure, TheCoMsDistanceOutsideThePolygonIsEuclidean) {
+  const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test_output" / "reports" / "balance_corner";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  testing::write_file(dir / "config.yaml", std::string(kConfig) + kBalance);
+  std::string csv = floating_csv({});
+  auto replace_all = [&](const std::string& from, const std::string& to) {
+    for (std::size_t at = csv.find(from); at != std::string::npos; at = csv.find(from, at + to.size())) csv.replace(at, from.size(), to);
+  };
+  replace_all(",0,-0.1,0,0,0.1,0\n", ",0,-0.1,1.5707963267948966,0,0.1,1.5707963267948966\n");
+  testing::write_file(dir / "best_rollout.csv", csv);
+  const ReportFigure edge = balance_figure(load_run(dir), std::nullopt);
+  EXPECT_EQ(number(edge, "CoM closest to the support polygon's edge"), "-0.101 m OUTSIDE (t = 1 s)");
+  replace_all(",0,0.5,", ",0.3,0.5,");  // com_y = 0.3 in every row
+  testing::write_file(dir / "best_rollout.csv", csv);
+  const ReportFigure corner = balance_figure(load_run(dir), std::nullopt);
+  EXPECT_EQ(number(corner, "CoM closest to the support polygon's edge"), "-0.1421 m OUTSIDE (t = 1 s)");
+}
+
 TEST(BalanceFigure, ConfigYamlContactsAndBalanceAreRead) {
   const RunData run = floating_run("balance_config");
   ASSERT_TRUE(run.scenario);

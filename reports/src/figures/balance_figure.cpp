@@ -118,18 +118,19 @@ std::vector<Eigen::Vector2d> support_polygon(const Balance& b, std::size_t k) {
   return series::convex_hull(corners);
 }
 
-// How far p lies inside the convex counter-clockwise polygon: the smallest
-// distance to an edge's line, negative outside (exact inside, and the sign
-// is exact everywhere).
+// Signed depth of p in the convex counter-clockwise polygon: the distance
+// to the nearest edge inside, minus the distance to the polygon outside.
 double depth_in(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& p) {
   if (polygon.size() < 3) return kNaN;
-  double d = std::numeric_limits<double>::infinity();
+  double inside = std::numeric_limits<double>::infinity(), outside = inside;
   for (std::size_t i = 0; i < polygon.size(); ++i) {
     const Eigen::Vector2d a = polygon[i], e = polygon[(i + 1) % polygon.size()] - a;
-    const double n = e.norm();
-    if (n > 0) d = std::min(d, (e.x() * (p - a).y() - e.y() * (p - a).x()) / n);
+    const double n2 = e.squaredNorm();
+    if (!(n2 > 0)) continue;
+    inside = std::min(inside, (e.x() * (p - a).y() - e.y() * (p - a).x()) / std::sqrt(n2));
+    outside = std::min(outside, (a + std::clamp((p - a).dot(e) / n2, 0.0, 1.0) * e - p).norm());
   }
-  return d;
+  return inside >= 0 ? inside : -outside;
 }
 
 // The polygon moved inward by `margin` (each edge's line shifted, neighbours
