@@ -3,12 +3,12 @@
 #include "safeprio/reports/report.hpp"
 
 #include "reports/synthetic_dirs.hpp"
+#include "reports/webp_frames.hpp"
 
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
-#include <webp/demux.h>
 
 #include <cmath>
 #include <fstream>
@@ -19,42 +19,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Decoded {
-  int width = 0, height = 0, frames = 0, loop = -1;
-  std::vector<std::vector<std::uint8_t>> rgba;
-  std::vector<int> timestamps_ms;
-};
-
-Decoded decode(const std::vector<std::uint8_t>& bytes) {
-  Decoded d;
-  WebPData data{bytes.data(), bytes.size()};
-  WebPAnimDecoderOptions options;
-  EXPECT_TRUE(WebPAnimDecoderOptionsInit(&options));
-  options.color_mode = MODE_RGBA;
-  WebPAnimDecoder* decoder = WebPAnimDecoderNew(&data, &options);
-  if (!decoder) {
-    ADD_FAILURE() << "not an animated WebP libwebp can decode";
-    return d;
-  }
-  WebPAnimInfo info;
-  EXPECT_TRUE(WebPAnimDecoderGetInfo(decoder, &info));
-  d.width = static_cast<int>(info.canvas_width);
-  d.height = static_cast<int>(info.canvas_height);
-  d.frames = static_cast<int>(info.frame_count);
-  d.loop = static_cast<int>(info.loop_count);
-  while (WebPAnimDecoderHasMoreFrames(decoder)) {
-    std::uint8_t* pixels = nullptr;
-    int timestamp = 0;
-    if (!WebPAnimDecoderGetNext(decoder, &pixels, &timestamp)) {
-      ADD_FAILURE() << "frame " << d.rgba.size() << " does not decode";
-      break;
-    }
-    d.rgba.emplace_back(pixels, pixels + static_cast<std::size_t>(4 * d.width * d.height));
-    d.timestamps_ms.push_back(timestamp);
-  }
-  WebPAnimDecoderDelete(decoder);
-  return d;
-}
+using testing::decode_webp;
 
 TEST(Animation, DecodesToOneFramePerQuarterSecondOfDifferentImages) {
   const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test_output" / "reports" / "animation";
@@ -64,7 +29,7 @@ TEST(Animation, DecodesToOneFramePerQuarterSecondOfDifferentImages) {
   const RunData run = load_run(dir);
   const ReportAnimation a = run_animation(run);
   ASSERT_FALSE(a.webp.empty());
-  const Decoded d = decode(a.webp);
+  const testing::WebpFrames d = decode_webp(a.webp);
   // One frame at t = 0, 0.25, ... up to the last recorded instant.
   const int expected = static_cast<int>(std::floor(cfg.duration_s / 0.25 + 1e-9)) + 1 +
                        (std::fmod(cfg.duration_s, 0.25) > 1e-9 ? 1 : 0);

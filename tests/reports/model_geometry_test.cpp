@@ -5,6 +5,7 @@
 #include "safeprio/reports/report.hpp"
 
 #include "common/icub_standing.hpp"
+#include "reports/webp_frames.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -202,6 +203,28 @@ TEST(FilmstripFloatingBase, TheRobotStandsAtItsRecordedBasePoseOnTheGroundWithIt
       ground_seen += channel_distance(pixel_at(img, m, view.project(r + d)), ground) <= 3 ? 1 : 0;
     EXPECT_GE(ground_seen, 2) << name;
   }
+}
+
+// The animation draws the same scene: its (lossless) first frame holds the
+// ground's fill and the soles' outline colour.
+TEST(FilmstripFloatingBase, TheAnimationShowsTheGroundAndTheSoles) {
+  const fs::path dir = standing_dir("standing_animation", 0.3, 0.2);
+  std::string why_not;
+  const RunData run = load_run(dir);
+  const auto robot = robot_geometry_for(run, why_not);
+  ASSERT_NE(robot, nullptr) << why_not;
+  const ReportAnimation a = run_animation(run, robot.get());
+  EXPECT_TRUE(a.problems.empty()) << a.problems.front();
+  const testing::WebpFrames d = testing::decode_webp(a.webp);
+  ASSERT_FALSE(d.rgba.empty());
+  int ground = 0, sole = 0;
+  const auto& px = d.rgba.front();
+  for (std::size_t p = 0; p + 3 < px.size(); p += 4) {
+    ground += px[p] == 214 && px[p + 1] == 222 && px[p + 2] == 205 ? 1 : 0;
+    sole += std::max({std::abs(px[p] - 80), std::abs(px[p + 1] - 90), std::abs(px[p + 2] - 105)}) <= 8 ? 1 : 0;
+  }
+  EXPECT_GT(ground, 2000);
+  EXPECT_GT(sole, 30);
 }
 
 }  // namespace
