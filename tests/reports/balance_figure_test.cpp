@@ -214,6 +214,11 @@ TEST(BalanceFigure, AFixedBaseRunHasNoBalanceFigure) {
   const RunData run = load_run(dir);
   EXPECT_FALSE(balance_figure_applies(run));
   for (const auto& f : run_figures(run)) EXPECT_NE(f.file, "balance.png");
+  // Asked for anyway: a figure that says why it is empty.
+  ReportFigure empty = balance_figure(run, std::nullopt);
+  ASSERT_EQ(empty.problems.size(), 1u);
+  EXPECT_THAT(empty.problems.front(), HasSubstr("not a floating-base rollout"));
+  EXPECT_FALSE(empty.figure.png().empty());
   const RunData floating = floating_run("balance_listed");
   const auto figures = run_figures(floating);
   EXPECT_TRUE(std::any_of(figures.begin(), figures.end(), [](const ReportFigure& f) { return f.file == "balance.png"; }));

@@ -479,6 +479,14 @@ bool balance_figure_applies(const RunData& run) {
 }
 
 ReportFigure balance_figure(const RunData& run, const std::optional<BalanceLimits>& limits) {
+  if (!balance_figure_applies(run)) {
+    ReportFigure f{"balance.png", "Balance of the best rollout.", Figure(FigureOptions::grid(1200, 500, 1, 1)), {}, {}};
+    const std::string why = run.rollout ? run.rollout->source() + ": not a floating-base rollout (no t, base_z or fn_<frame> columns)"
+                                        : run.rollout_error;
+    f.figure.title("Balance").at(0, 0).message(why);
+    f.problems.push_back(why);
+    return f;
+  }
   const Balance b = balance_of(run, limits);
   const int n = static_cast<int>(b.feet.size());
   const int cols = n + 1;
