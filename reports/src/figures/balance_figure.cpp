@@ -9,13 +9,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numbers>
 
 namespace safeprio::reports {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-// Everything the documented divergence sets every constraint to (docs/SCENARIOS.md "Standing").
+// What a diverged rollout sets every constraint to (docs/SCENARIOS.md "Standing").
 constexpr double kDivergedViolation = 1e6;
 const Color kSoleFill{225, 225, 225};
 const Color kTraceColor = colors::kBlue;
