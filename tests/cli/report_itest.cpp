@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -270,6 +271,50 @@ TEST(ReportCli, StandingRunHasABalanceFigureAndTheGroundInTheFilmstrip) {
   const cv::Mat film = testing::load(dir / "filmstrip.png");
   EXPECT_GT(testing::count_color(film, Color{214, 222, 205}, 2), 20000);
   EXPECT_GT(testing::count_color(film, Color{80, 90, 105}, 8), 300);
+}
+
+// The figure's violated balance constraints are the engine's: limits that
+// the standing iCub's steady state breaks (each sole carries ~160 N < 200 N,
+// its CoP is ~4 mm off the sole's midline > 0.049 − 0.048 m, the CoM is
+// less than 0.2 m inside the support polygon, the base stands at 0.63 m,
+// below a fall threshold of 0.7 m) and limits it keeps (the CoP's x, the
+// friction cone).
+TEST(ReportCli, TheBalanceFigureViolatesWhatTheEngineViolates) {
+  const fs::path dir = fresh_dir("standing_violated");
+  fs::create_directories(dir);
+  const std::string limits =
+      ", balance: {cop_margin: 0.048, friction_cone: true, min_normal_force: 200, com_margin: 0.2, min_base_height: 0.7}";
+  std::ofstream(dir / "config.yaml") << test::icub_standing_text(SAFEPRIO_SOURCE_DIR, "0.5", limits);
+  ASSERT_EQ(run("simulate \"" + (dir / "config.yaml").string() + "\" --params 0,0,0,0 --out \"" +
+                    (dir / "best_rollout.csv").string() + "\"",
+                dir.string() + ".simulate.log"),
+            0)
+      << slurp(dir.string() + ".simulate.log");
+  ASSERT_EQ(run("report \"" + dir.string() + "\"", dir.string() + ".report.log"), 0) << slurp(dir.string() + ".report.log");
+  // "  violated NAME = value" per violated constraint of the rollout.
+  std::set<std::string> engine, figure;
+  std::istringstream sim(slurp(dir.string() + ".simulate.log"));
+  for (std::string line; std::getline(sim, line);) {
+    const std::string key = "  violated ";
+    if (line.rfind(key, 0) == 0) engine.insert(line.substr(key.size(), line.find(" = ") - key.size()));
+  }
+  // "| violated samples of NAME | N (first at ...) |" per balance constraint of the figure.
+  std::istringstream md(slurp(dir / "report.md"));
+  int rows = 0;
+  for (std::string line; std::getline(md, line);) {
+    const std::string key = "| violated samples of ";
+    if (line.rfind(key, 0) != 0) continue;
+    ++rows;
+    const auto bar = line.find(" | ", key.size());
+    if (std::stol(line.substr(bar + 3)) > 0) figure.insert(line.substr(key.size(), bar - key.size()));
+  }
+  EXPECT_EQ(rows, 10);  // 4 per foot and the two whole-body rows
+  const std::set<std::string> expected{"cop_y:r_sole_contact",         "cop_y:l_sole_contact", "normal_force:r_sole_contact",
+                                       "normal_force:l_sole_contact", "com_support",          "base_height"};
+  EXPECT_EQ(engine, expected) << slurp(dir.string() + ".simulate.log");
+  EXPECT_EQ(figure, expected) << slurp(dir / "report.md");
+  // The base below the fall threshold is a fall, by the scenario's own detector.
+  EXPECT_THAT(slurp(dir / "report.md"), HasSubstr("| balance | THE ROBOT FALLS at t = 0 s (base below the threshold)"));
 }
 
 }  // namespace

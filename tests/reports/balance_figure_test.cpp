@@ -262,6 +262,15 @@ TEST(BalanceFigure, ConfigYamlContactsAndBalanceAreRead) {
   ASSERT_TRUE(s.balance);
   EXPECT_TRUE(s.balance->friction_cone);
   EXPECT_DOUBLE_EQ(*s.balance->min_base_height_m, 0.45);
+  // `balance: true` takes every default, `false` none.
+  const ScenarioInfo on = parse_scenario_info("constraints: {balance: true}\n", "c.yaml", ".");
+  ASSERT_TRUE(on.balance);
+  EXPECT_DOUBLE_EQ(*on.balance->cop_margin_m, 0.01);
+  EXPECT_TRUE(on.balance->friction_cone);
+  EXPECT_DOUBLE_EQ(*on.balance->min_normal_force_N, 10.0);
+  EXPECT_DOUBLE_EQ(*on.balance->com_margin_m, 0.01);
+  EXPECT_FALSE(on.balance->min_base_height_m);  // half the start's height, resolved from the series
+  EXPECT_FALSE(parse_scenario_info("constraints: {balance: false}\n", "c.yaml", ".").balance);
   // A bad value names the key.
   EXPECT_THROW(
       {

@@ -95,7 +95,9 @@ void parse_standing(const YAML::Node& root, const std::string& source, ScenarioI
     }
     where = "constraints.balance";
     if (const auto constraints = root["constraints"]; constraints && constraints.IsMap()) {
-      if (const auto balance = constraints["balance"]; balance && balance.IsMap()) {
+      if (const auto balance = constraints["balance"]; balance && balance.IsScalar()) {
+        if (balance.as<bool>()) info.balance = BalanceLimits{};  // `balance: true`: every default
+      } else if (balance && balance.IsMap()) {
         BalanceLimits b;
         auto number = [&](const char* key, std::optional<double>& out) {
           if (balance[key] && !balance[key].IsNull()) out = balance[key].as<double>();
