@@ -354,8 +354,14 @@ void com_panel(Axes& ax, const Balance& b, std::vector<Check>& checks, panels::N
     for (const auto& f : b.feet)
       outline(ax, sole_corners(f.info->size_m, (*f.sole_x)[0], (*f.sole_y)[0], (*f.sole_yaw)[0]),
               {colors::kGrey, 1.0, false, {}});
+    // Drawn again at the end when a corner moved by more than 1 mm (the
+    // hulls may list their corners from a different one).
     double moved = 0;
-    for (std::size_t i = 0; i < std::min(start.size(), end.size()); ++i) moved = std::max(moved, (start[i] - end[i]).norm());
+    for (const auto& p : end) {
+      double nearest = std::numeric_limits<double>::infinity();
+      for (const auto& q : start) nearest = std::min(nearest, (p - q).norm());
+      moved = std::max(moved, nearest);
+    }
     if (start.size() != end.size() || moved > 1e-3) outline(ax, end, {colors::kBlack, 1.2, true, "support polygon at the end"});
     if (std::isfinite(margin)) outline(ax, shrunk(start, margin), {kLimitColor, 1.5, true, "margin " + format_number(margin) + " m"});
   } else if (b.feet.empty()) {
