@@ -3,7 +3,10 @@
 # benchmark, the RB1 and RB2 optimizations with their reports, a reduced
 # robot benchmark, the iCub E1 and E2 experiments (25 repetitions at a reduced
 # budget, ICUB_BUDGET, default 150 evaluations each: about 2 x 25 x 150 x 0.3 s
-# / 2 threads = 20 min on two cores) and the
+# / 2 threads = 20 min on two cores), the standing E1 and E2 (issue 26) with
+# the issue's full protocol, 25 repetitions x 300 rollouts each (STANDING_REPS,
+# STANDING_BUDGET; about 2 x 7500 x 2 s / 2 threads = 4 h on two cores,
+# docs/BENCHMARKS.md "Standing E1/E2"; STANDING=0 skips them) and the
 # regression suite. Every stage runs even when an earlier one failed; the job
 # exits with the highest stage status (0 all fine, 1 a check failed, 2 bad
 # input, 75/130/143 a stopped optimization).
@@ -28,6 +31,8 @@
 # Environment: BUILD_DIR (default build), NIGHTLY_OUT (default runs/nightly),
 # THREADS (worker threads per stage, default 2), JOBS (build parallelism, default 2),
 # ICUB_BUDGET (evaluations per repetition of the iCub experiments, default 150),
+# STANDING (0: no standing E1/E2), STANDING_REPS (default 25), STANDING_BUDGET
+# (evaluations per repetition, default 300),
 # SANITIZE (0: no sanitizer stages), FUZZ_SECONDS (per fuzz target, default 60).
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -86,6 +91,14 @@ stage icub_e1 "$safeprio" optimize assets/scenarios/icub_e1.yaml --budget "$icub
   --out "$out/icub_e1"
 stage icub_e2 "$safeprio" optimize assets/scenarios/icub_e2.yaml --budget "$icub_budget" --threads "$threads" --quiet \
   --out "$out/icub_e2"
+if [ "${STANDING:-1}" != 0 ]; then
+  standing_reps=${STANDING_REPS:-25}
+  standing_budget=${STANDING_BUDGET:-300}
+  stage icub_e1_standing "$safeprio" optimize assets/scenarios/icub_e1_standing.yaml --reps "$standing_reps" \
+    --budget "$standing_budget" --threads "$threads" --quiet --out "$out/icub_e1_standing"
+  stage icub_e2_standing "$safeprio" optimize assets/scenarios/icub_e2_standing.yaml --reps "$standing_reps" \
+    --budget "$standing_budget" --threads "$threads" --quiet --out "$out/icub_e2_standing"
+fi
 stage regression env BUILD_DIR="$build" REGRESSION_OUT="$out/regression" \
   bash ci/regression.sh --threads "$threads" --report --junit "$out/regress-junit.xml"
 if [ "${SANITIZE:-1}" != 0 ]; then
