@@ -3,8 +3,8 @@
 # reaches behind a wall with its right hand, under joint-position,
 # joint-torque and obstacle-distance constraints, while a floating base stands
 # on two soles. Targets, wall, reaching tasks, gains and fitness are those of
-# icub_e1.yaml (docs/PAPER.md §1.6 and §6); a centre-of-mass task is added and the
-# posture task holds the legs.
+# icub_e1.yaml (docs/PAPER.md §1.6 and §6); a centre-of-mass task is added
+# and the posture task holds the legs.
 #
 # Frame: robot.world_frame: l_sole, so every coordinate below is the paper's
 # own, in its world frame l_sole (the left sole frame of iCub v2.5, x forward,
@@ -49,28 +49,43 @@
 # - Centre-of-mass task `com` (type center_of_mass), target the CoM at q0 in
 #   l_sole: (0.006123, -0.070948, 0.548987) m, between the soles (their
 #   centres at x = 0.031 m, y = 0.004 / -0.144 m; the CoM 2.5 cm behind the
-#   soles' centres, 7.4 cm in front of the heels). Measured at t = 0 with
-#   `safeprio simulate` on this file with four probe CoM tasks (targets 0,
-#   e_x, e_y, e_z: c_i = (|c|^2 - |c - e_i|^2 + 1) / 2 from their err_
-#   columns). Gains kp 40 s^-2, kd 90 s^-1: the authors' gains of the iCub
-#   tasks other than the hands (elbows and posture, docs/PAPER.md §1.6), so
+#   soles' centres, 7.4 cm in front of the heels): the com_x, com_y, com_z
+#   columns at t = 0 of `safeprio simulate` on this file (--out CSV),
+#   0.0061232699, -0.0709479659, 0.5489872964. Gains kp 40 s^-2,
+#   kd 90 s^-1: the authors' gains of the iCub tasks other than the hands
+#   (elbows and posture, docs/PAPER.md §1.6), so
 #   the CoM regulation is as stiff and as damped as the posture that holds
 #   the legs (damping ratio 90 / (2 sqrt 40) = 7.1: it returns slowly, with
 #   no overshoot). The hands keep the paper's 70 / 110.
-# - Priorities: 5 RBFs per task as the paper, 20 parameters (right hand, right elbow,
-#   CoM, posture).
-# - Constraints: as icub_e1.yaml (joint position and torque limits of the URDF,
-#   the same check points against the wall, 3 cm clearance), over 29 joints:
-#   121 constraints (the fixed base's 73 + 4 x 12 for the legs). A foot
-#   that loses contact ends the rollout as diverged (every constraint 1e6,
-#   the worst fitness): a fall is a violated rollout.
+# - Priorities: 5 RBFs per task as the paper, 20 parameters (right hand,
+#   right elbow, CoM, posture).
+# - Constraints: as icub_e1.yaml (joint position and torque limits of the
+#   URDF, the same check points against the wall, 3 cm clearance), over 29
+#   joints: the fixed base's 73 + 4 x 12 for the legs. A foot that loses contact
+#   ends the rollout as diverged (every constraint 1e6, the worst fitness):
+#   a fall is a violated rollout.
+# - Balance constraints (constraints.balance, docs/SCENARIOS.md "Balance
+#   constraints"), 10 more, 131 in all: per sole the CoP at least 1 cm
+#   inside the sole's edges (cop_margin 0.01: the CoP region the iCub's
+#   torque-balancing controller allows, footSize x in [-0.07, 0.12] m,
+#   y in [-0.04, 0.04] m about the sole frame (robotology,
+#   WBI-Toolbox-controllers, torqueBalancing gains.m), lies 1.05 cm inside
+#   this plate's toe and 0.5 / 1.3 cm inside its sides); the friction cone
+#   with mu = 1/3; a normal force of at least 10 N per foot (3 % of
+#   m g = 324 N: no foot unloads; that controller's own lower bound fZmin
+#   is 1 N); the CoM's ground projection at least 1 cm inside the support
+#   polygon of the two soles (com_margin 0.01, as the CoP); and the waist
+#   (the root link's origin) at least 0.5 m above the ground
+#   (min_base_height: 0.13 m below its standing height 0.630 m; with the
+#   torso upright a crouch that deep takes about 90 deg of knee flexion, so
+#   it detects a fall, not a reach).
 # - Fitness: Eq. 5 as icub_e1.yaml; the effort term sums the squared
 #   torques of all 29 joints, so it also counts the legs' (at the start 634
 #   of 3613 N^2 m^2 summed, against the clip 3.5e5).
 # - Start: only the CoM and posture tasks on (their parameters 14, the
 #   others 0): the robot stands still in q0 and holds its CoM (base height
 #   unchanged over 20 s, both soles loaded, 164 / 160 N, each CoP 2.5 cm
-#   behind its sole's centre): feasible, 0 of 121 constraints violated,
+#   behind its sole's centre): feasible, 0 of 131 constraints violated,
 #   phi = -0.2321 (tracking sum 54.47 of the clip 120; the fixed base's
 #   -0.2312), measured with
 #     safeprio simulate assets/scenarios/icub_e1_standing.yaml \
@@ -143,6 +158,12 @@ constraints:
   obstacle_distance:
     check_points: [r_shoulder_1, r_elbow_1, r_wrist_1, r_hand_dh_frame, head]
     clearance: 0.03
+  balance:               # the header's "Balance constraints"
+    cop_margin: 0.01       # m inside each sole's edges
+    friction_cone: true    # f_t <= mu f_n, mu = 1/3
+    min_normal_force: 10   # N per foot, 3 % of m g
+    com_margin: 0.01       # m inside the support polygon
+    min_base_height: 0.5   # m: the waist 0.13 m below its standing 0.630 m
 fitness:
   stride: 100
   terms:

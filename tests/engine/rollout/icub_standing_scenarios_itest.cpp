@@ -19,10 +19,11 @@ namespace {
 struct Pair {
   const char* fixed;
   const char* standing;
-  int constraints;  // the fixed file's and 2 x 2 x 12 more: position and torque limits of the legs
+  int constraints;  // the fixed file's, 2 x 2 x 12 for the legs' position and torque limits, 10 balance
   int parameters;   // the fixed file's and 5 for the CoM task
 };
-constexpr Pair kPairs[] = {{"icub_e1", "icub_e1_standing", 73 + 48, 15 + 5}, {"icub_e2", "icub_e2_standing", 77 + 48, 25 + 5}};
+constexpr Pair kPairs[] = {{"icub_e1", "icub_e1_standing", 73 + 48 + 10, 15 + 5},
+                           {"icub_e2", "icub_e2_standing", 77 + 48 + 10, 25 + 5}};
 
 const TaskSpec& task(const Scenario& s, const std::string& name) {
   for (const TaskSpec& t : s.tasks)
@@ -44,6 +45,10 @@ TEST(IcubStandingScenarios, AreTheFixedBaseExperimentsInThePapersSoleFrame) {
     const Scenario& s = standing.scenario();
     EXPECT_EQ(standing.dof(), 29);
     EXPECT_EQ(standing.constraint_count(), p.constraints);
+    const std::vector<std::string>& names = standing.constraint_names();
+    for (const char* balance : {"cop_x:r_sole_contact", "cop_y:l_sole_contact", "friction:r_sole_contact",
+                                "normal_force:l_sole_contact", "com_support", "base_height"})
+      EXPECT_NE(std::find(names.begin(), names.end(), balance), names.end()) << balance;
     EXPECT_EQ(s.parameter_count(), p.parameters);
     ASSERT_EQ(s.contacts.feet.size(), 2u);
     const Pose world_to_root = standing.robot().base_pose().inverse();
