@@ -5,7 +5,7 @@
 # budget, ICUB_BUDGET, default 150 evaluations each: about 2 x 25 x 150 x 0.3 s
 # / 2 threads = 20 min on two cores), the standing E1 and E2 (issue 26) with
 # the issue's full protocol, 25 repetitions x 300 rollouts each (STANDING_REPS,
-# STANDING_BUDGET; about 2 x 7500 x 2 s / 2 threads = 4 h on two cores,
+# STANDING_BUDGET; about 7500 x 1.6 s = 3.3 h of CPU each,
 # docs/BENCHMARKS.md "Standing E1/E2"; STANDING=0 skips them) and the
 # regression suite. Every stage runs even when an earlier one failed; the job
 # exits with the highest stage status (0 all fine, 1 a check failed, 2 bad
