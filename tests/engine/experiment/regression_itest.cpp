@@ -133,9 +133,10 @@ TEST(RegressCli, BundledBaselinesReplayOnThisBuild) {
   const fs::path out = fresh_dir("cli_bundled");
   const CommandRun r = run_safeprio("regress " + dir + "rb1.json " + dir + "rb1_start.json " + dir + "rb2.json " + dir +
                                     "rb2_start.json " + dir + "icub_e1_geometry.json " + dir +
-                                    "icub_e2_geometry.json --replay-only --out " + out.string());
+                                    "icub_e2_geometry.json " + dir + "icub_e1_standing.json " + dir +
+                                    "icub_e2_standing.json --replay-only --out " + out.string());
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_TRUE(contains(r.output, "6 checks: 6 passed, 0 failed")) << r.output;
+  EXPECT_TRUE(contains(r.output, "8 checks: 8 passed, 0 failed")) << r.output;
   EXPECT_EQ(read_json(out / "regression.json")["passed"], true);
 }
 
