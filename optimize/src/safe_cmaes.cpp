@@ -145,6 +145,7 @@ struct SafetyModel {
   Eigen::MatrixXd t, t_inv;
   Eigen::VectorXd lipschitz;  ///< per constraint; 0: no slope seen (ignored)
   std::vector<SafeBall> balls;
+  Eigen::MatrixXd margins;  ///< ball b's centre's margins max(0, −g_j), one row per ball
   double mean_radius = 0.0;
   std::vector<std::shared_ptr<const GpCorrelation>> correlations;  ///< one per length scale, shared by the GPs
   std::vector<GaussianProcess> gps;  ///< one per constraint with a slope
@@ -460,8 +461,13 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
   const double cap = radius_cap();
   const bool any_slope = (model.lipschitz.array() > 0.0).any();
   double sum = 0.0;
+  long safe_count = 0;
+  for (const auto& p : archive_) safe_count += p.safe ? 1 : 0;
+  model.margins.resize(safe_count, m());
   for (const auto& p : archive_) {
     if (!p.safe) continue;
+    for (int j = 0; j < m(); ++j)
+      model.margins(static_cast<Eigen::Index>(model.balls.size()), j) = std::max(0.0, -p.e.g[static_cast<std::size_t>(j)]);
     double r = any_slope ? cap : std::min(cap, p_.initial_radius);
     for (int j = 0; j < m(); ++j)
       if (model.lipschitz[j] > 0.0) r = std::min(r, std::max(0.0, -p.e.g[static_cast<std::size_t>(j)]) / model.lipschitz[j]);
@@ -681,16 +687,15 @@ class SafeTrust final : public SafeSearch {
     u = in_trust;
     const Eigen::VectorXd certain = project_into_balls(u, model.balls);
     if (certain == u) return projected ? from_u(model, u) : x;
-    if (!p_.gp_bound) {
-      projected = true;
-      return from_u(model, certain);
-    }
+    auto accepted = [&](const Eigen::VectorXd& v) {
+      return lipschitz_certified(v, model.balls, model.margins, model.lipschitz) || (p_.gp_bound && ucb_safe(model, v));
+    };
     constexpr int kSegmentChecks = 8, kBisections = 5;
     double lo = 0.0, hi = 1.0;  // certain + t (u − certain): [0, lo] certified
     bool whole = true;
     for (int k = 1; k <= kSegmentChecks; ++k) {
       const double t = static_cast<double>(k) / kSegmentChecks;
-      if (!ucb_safe(model, certain + t * (u - certain))) {
+      if (!accepted(certain + t * (u - certain))) {
         hi = t;
         whole = false;
         break;
@@ -701,7 +706,7 @@ class SafeTrust final : public SafeSearch {
     projected = true;
     for (int step = 0; step < kBisections; ++step) {
       const double mid = 0.5 * (lo + hi);
-      if (ucb_safe(model, certain + mid * (u - certain))) lo = mid;
+      if (accepted(certain + mid * (u - certain))) lo = mid;
       else hi = mid;
     }
     return from_u(model, certain + lo * (u - certain));
@@ -727,9 +732,15 @@ class SafeTrust final : public SafeSearch {
       const Point& p = archive_[i];
       if (p.safe && p.e.objective_evaluated && std::isfinite(p.e.f) && (!parent || p.e.f < parent->e.f)) parent = &p;
     }
+    // The success rule and the covariance update read only the children the
+    // screen kept as drawn (x = mirror(parent + σ S A z_k), recomputed from
+    // the draw): a child the screen moved was not drawn from the distribution,
+    // and its step, cut to the safe region, says nothing of σ.
+    const Eigen::MatrixXd t_draw = sigma_ * scale_.asDiagonal() * Eigen::MatrixXd(c_.llt().matrixL());
     const Point* child = nullptr;
     for (std::size_t i = first; i < archive_.size(); ++i) {
       const Point& p = archive_[i];
+      if (mirrored_into_box(parent->x + t_draw * draw(static_cast<int>(i - first)), settings_.bounds) != p.x) continue;
       if (p.safe && p.e.objective_evaluated && std::isfinite(p.e.f) && p.e.f < parent->e.f &&
           (!child || p.e.f < child->e.f))
         child = &p;

@@ -4,6 +4,7 @@
 #include <limits>
 #include <numbers>
 #include <stdexcept>
+#include <string>
 
 namespace safeprio::optimize {
 
@@ -136,6 +137,25 @@ Eigen::VectorXd project_into_balls(const Eigen::VectorXd& x, const std::vector<S
   const double d = step.norm();
   if (!(d > 0.0) || !(nearest.radius > 0.0)) return nearest.center;
   return nearest.center + (nearest.radius * kInside / d) * step;
+}
+
+bool lipschitz_certified(const Eigen::VectorXd& v, const std::vector<SafeBall>& balls, const Eigen::MatrixXd& margins,
+                         const Eigen::VectorXd& lipschitz) {
+  if (margins.rows() != static_cast<Eigen::Index>(balls.size()) || margins.cols() != lipschitz.size())
+    throw std::invalid_argument("lipschitz_certified: margins must be " + std::to_string(balls.size()) + " × " +
+                                std::to_string(lipschitz.size()));
+  if (balls.empty() || !(lipschitz.array() > 0.0).any()) return false;
+  constexpr double kInside = 1.0 - 1e-12;  // as project_into_balls: round-off keeps it inside
+  Eigen::VectorXd d(static_cast<Eigen::Index>(balls.size()));
+  for (std::size_t b = 0; b < balls.size(); ++b) d[static_cast<Eigen::Index>(b)] = (v - balls[b].center).norm();
+  for (Eigen::Index j = 0; j < lipschitz.size(); ++j) {
+    const double l = lipschitz[j];
+    if (!(l > 0.0)) continue;
+    bool covered = false;
+    for (Eigen::Index b = 0; b < d.size() && !covered; ++b) covered = l * d[b] <= margins(b, j) * kInside;
+    if (!covered) return false;
+  }
+  return true;
 }
 
 }  // namespace safeprio::optimize

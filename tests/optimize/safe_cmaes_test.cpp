@@ -1,6 +1,7 @@
 // The safe-exploration methods (safe-cmaes, safe-trust) and their pieces:
 // GP posterior against a hand-computed case, the Lipschitz estimate on
-// functions of known gradient norm, the projection into the safe balls, no
+// functions of known gradient norm, the projection into the safe balls, the
+// per-constraint Lipschitz certificate, safe-trust's step-size rule, no
 // unsafe evaluation on a linear safety function, checkpoint/resume bitwise.
 #include "safeprio/optimize/optimizer.hpp"
 #include "safeprio/optimize/safe_exploration.hpp"
@@ -260,6 +261,96 @@ TEST(SafeExploration, ProjectionNeverLeavesTheSafeBalls) {
   EXPECT_THROW(project_into_balls(Eigen::VectorXd::Zero(2), {}), std::invalid_argument);
 }
 
+// The per-constraint Lipschitz certificate, by hand in 1-D: safe points 0
+// and 1, margins (1, 0.1) and (0.1, 1) of two constraints, both 1-Lipschitz.
+// The balls of radius min_j margin_j / L_j are [-0.1, 0.1] and [0.9, 1.1];
+// the certificate also holds 0.5 (constraint 1 from 0: 0.5 <= 1, constraint
+// 2 from 1: 0.5 <= 1) but not -0.5 (constraint 2: 0.5 > 0.1 from 0, 1.5 > 1
+// from 1) nor 1.95 (constraint 1: 1.95 > 1 from 0, 0.95 > 0.1 from 1).
+TEST(SafeExploration, LipschitzCertificateByHandInOneDimension) {
+  std::vector<SafeBall> balls = {{Eigen::VectorXd::Constant(1, 0.0), 0.1}, {Eigen::VectorXd::Constant(1, 1.0), 0.1}};
+  Eigen::MatrixXd margins(2, 2);
+  margins << 1.0, 0.1, 0.1, 1.0;
+  const Eigen::Vector2d lipschitz(1.0, 1.0);
+  auto at = [&](double v) { return lipschitz_certified(Eigen::VectorXd::Constant(1, v), balls, margins, lipschitz); };
+  EXPECT_TRUE(at(0.05));   // inside a ball
+  EXPECT_TRUE(at(0.5));    // in no ball, certified constraint by constraint
+  EXPECT_TRUE(at(0.9));
+  EXPECT_FALSE(at(-0.5));
+  EXPECT_FALSE(at(1.95));
+  EXPECT_FALSE(at(-0.2));  // constraint 2: 0.2 > 0.1 from 0, 1.2 > 1 from 1
+  // A constraint without a slope (L = 0) is not read; none with one: nothing is known.
+  EXPECT_TRUE(lipschitz_certified(Eigen::VectorXd::Constant(1, -0.5), balls, margins, Eigen::Vector2d(1.0, 0.0)));
+  EXPECT_FALSE(lipschitz_certified(Eigen::VectorXd::Constant(1, 0.0), balls, margins, Eigen::Vector2d::Zero()));
+  EXPECT_THROW(lipschitz_certified(Eigen::VectorXd::Zero(1), balls, Eigen::MatrixXd::Zero(3, 2), lipschitz),
+               std::invalid_argument);
+}
+
+// Against the functions themselves: h_j(x) = a_jᵀx + c_j with ‖a_j‖ = L_j
+// (exactly L_j-Lipschitz), safe at every centre. Every certified point is
+// safe for every h_j, every point of a ball of radius min_j margin_j / L_j
+// is certified, and a point some h_j violates never is.
+TEST(SafeExploration, LipschitzCertificateIsSoundOnLinearFunctionsAndHoldsTheBalls) {
+  std::mt19937 rng(17);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  int certified_outside_balls = 0, certified = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const int n = 1 + trial % 5, m = 1 + trial % 3, count = 1 + trial % 6;
+    std::vector<Eigen::VectorXd> a(static_cast<std::size_t>(m));
+    Eigen::VectorXd lipschitz(m), c(m);
+    std::vector<SafeBall> balls(static_cast<std::size_t>(count));
+    for (auto& b : balls) {
+      b.center = Eigen::VectorXd(n);
+      for (int i = 0; i < n; ++i) b.center[i] = normal(rng);
+    }
+    for (int j = 0; j < m; ++j) {
+      a[static_cast<std::size_t>(j)] = Eigen::VectorXd(n);
+      for (int i = 0; i < n; ++i) a[static_cast<std::size_t>(j)][i] = normal(rng);
+      lipschitz[j] = a[static_cast<std::size_t>(j)].norm();
+      double worst = -1e300;  // c_j: the largest h_j over the centres is −margin
+      for (const auto& b : balls) worst = std::max(worst, a[static_cast<std::size_t>(j)].dot(b.center));
+      c[j] = -worst - 0.5 * uniform(rng);
+    }
+    Eigen::MatrixXd margins(count, m);
+    for (int b = 0; b < count; ++b)
+      for (int j = 0; j < m; ++j)
+        margins(b, j) = -(a[static_cast<std::size_t>(j)].dot(balls[static_cast<std::size_t>(b)].center) + c[j]);
+    for (int b = 0; b < count; ++b) {
+      double r = 1e300;
+      for (int j = 0; j < m; ++j) r = std::min(r, margins(b, j) / lipschitz[j]);
+      balls[static_cast<std::size_t>(b)].radius = r;
+    }
+    for (int probe = 0; probe < 20; ++probe) {
+      const SafeBall& near = balls[static_cast<std::size_t>(probe % count)];
+      Eigen::VectorXd dir(n);
+      for (int i = 0; i < n; ++i) dir[i] = normal(rng);
+      dir.normalize();
+      const double reach = (probe % 2 == 0 ? 0.999 * uniform(rng) : 4.0 * uniform(rng)) * near.radius;
+      const Eigen::VectorXd v = near.center + reach * dir;
+      bool safe = true;
+      for (int j = 0; j < m; ++j) safe = safe && a[static_cast<std::size_t>(j)].dot(v) + c[j] <= 0.0;
+      const bool yes = lipschitz_certified(v, balls, margins, lipschitz);
+      if (yes) {
+        EXPECT_TRUE(safe) << trial << " " << probe;
+      }
+      if (!safe) {
+        EXPECT_FALSE(yes) << trial << " " << probe;
+      }
+      if (probe % 2 == 0) {
+        EXPECT_TRUE(yes) << trial << " " << probe;  // inside a ball
+      }
+      certified += yes ? 1 : 0;
+      bool in_ball = false;
+      for (const auto& b : balls) in_ball = in_ball || (v - b.center).norm() <= b.radius;
+      certified_outside_balls += yes && !in_ball ? 1 : 0;
+    }
+  }
+  // The certificate is larger than the balls (not a test that cannot fail
+  // the other way: points outside every ball are certified).
+  EXPECT_GT(certified_outside_balls, 0) << "of " << certified;
+}
+
 // minimize Σ x_i on [-5, 5]^n subject to g(x) = aᵀx − 1 <= 0 (a linear
 // safety function), from the safe start 0.
 class LinearSafety final : public Problem {
@@ -363,6 +454,46 @@ TEST(SafeCmaes, CheckpointResumeIsBitwise) {
     EXPECT_EQ(second->state().dump(), whole->state().dump());
     EXPECT_EQ(second->result().x_best, whole->result().x_best);
   }
+}
+
+// safe-trust's success rule reads only the children the screen kept as drawn.
+// In its first generations the trust radius (0.01, doubled per safe
+// generation) cuts every draw of length about σ √n back, so no child is kept
+// as drawn and σ must follow the rule with no success (Igel, Suttorp,
+// Hansen 2006): p ← (1 − c_p) p, σ ← σ exp((p − p_t) / (d (1 − p_t))) with
+// p_t = 1 / (5 + √λ / 2), c_p = p_t λ / (2 + p_t λ), d = 1 + n / (2 λ). Read
+// as successes, the screened children that improve f = Σ x would drive σ up.
+TEST(SafeCmaes, SafeTrustStepSizeIgnoresChildrenTheScreenMoved) {
+  const int n = 3;
+  const LinearSafety problem(n);
+  OptimizerSettings s = linear_settings(n, 3, 200);
+  s.options = {{"lambda", 4}};
+  auto o = make_optimizer("safe-trust", s);
+  auto diagnostic = [&](const std::string& key) {
+    for (const auto& [name, value] : o->diagnostics())
+      if (name == key) return value;
+    ADD_FAILURE() << key;
+    return 0.0;
+  };
+  const double lambda = 4.0, p_t = 1.0 / (5.0 + std::sqrt(lambda) / 2.0), c_p = p_t * lambda / (2.0 + p_t * lambda);
+  const double d = 1.0 + n / (2.0 * lambda);
+  double p = p_t, sigma = 1.0;
+  bool improved = false;
+  for (int gen = 0; gen < 6; ++gen) {
+    const auto xs = o->ask();
+    std::vector<Evaluation> es;
+    for (const auto& x : xs) {
+      es.push_back(problem.evaluate(x, o->evaluation_mode()));
+      improved = improved || (gen > 0 && es.back().f < 0.0 && !es.back().unsafe());
+    }
+    o->tell(xs, es);
+    if (gen == 0) continue;  // the start
+    ASSERT_EQ(diagnostic("projected"), static_cast<double>(xs.size())) << gen;
+    p *= 1.0 - c_p;
+    sigma *= std::exp((p - p_t) / (d * (1.0 - p_t)));
+    EXPECT_NEAR(diagnostic("sigma"), sigma, 1e-12 * sigma) << gen;
+  }
+  EXPECT_TRUE(improved);  // screened children did improve f: they were not read as successes
 }
 
 TEST(SafeCmaes, AsksForSeveralCandidatesAndRejectsAnUnsafeStart) {

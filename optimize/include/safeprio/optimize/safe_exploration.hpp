@@ -123,4 +123,16 @@ struct SafeBall {
 /// index of the ball it lies in. Throws std::invalid_argument for no ball.
 Eigen::VectorXd project_into_balls(const Eigen::VectorXd& x, const std::vector<SafeBall>& balls, int* ball = nullptr);
 
+/// The Lipschitz certificate constraint by constraint: true when for every
+/// constraint j with L_j > 0 some ball's centre s has L_j ‖v − s‖ <= m_j(s),
+/// m_j(s) = margins(ball, j) >= 0 the margin −h_j(s) of the safe point s. If
+/// every h_j is L_j-Lipschitz, h_j(v) <= min_s h_j(s) + L_j ‖v − s‖ <= 0 then:
+/// this is the whole set the Lipschitz bounds certify, of which the union of
+/// balls of radius min_j m_j(s) / L_j (the balls' radii are not read) is a
+/// part. False when no constraint has a slope (nothing is then known) or
+/// there is no ball. Throws std::invalid_argument when margins is not
+/// balls × lipschitz.size().
+bool lipschitz_certified(const Eigen::VectorXd& v, const std::vector<SafeBall>& balls, const Eigen::MatrixXd& margins,
+                         const Eigen::VectorXd& lipschitz);
+
 }  // namespace safeprio::optimize
