@@ -8,11 +8,14 @@
 //                 fitted to each safety function in the coordinates of the
 //                 search distribution; the CMA update uses the projected samples.
 //   "safe-trust"  this project's method: the same safety screen on an
-//                 elitist (1+λ)-CMA-ES (success-rule step size, the best safe
-//                 point as parent, as in the (1+1) methods the robot
-//                 benchmarks favour), with (a) a Lipschitz estimate that is
-//                 never below the largest slope observed between evaluated
-//                 points, a lower bound on the true constant, and (b) a trust
+//                 elitist (1+λ)-CMA-ES (success-rule step size read on the
+//                 children the screen kept as drawn, the best safe point as
+//                 parent, as in the (1+1) methods the robot benchmarks
+//                 favour), with (a) a Lipschitz estimate that is never below
+//                 the largest slope observed between evaluated points, a
+//                 lower bound on the true constant, (b) the Lipschitz
+//                 certificate taken constraint by constraint (the whole set
+//                 the bounds certify, not only the balls), and (c) a trust
 //                 radius that starts small and doubles after every generation
 //                 without an unsafe evaluation (halves after one), the safe
 //                 counterpart of cmaes11-calibrated's step-size calibration.
@@ -674,10 +677,11 @@ class SafeTrust final : public SafeSearch {
   // The trust region (distance <= trust_ from the nearest safe point, in
   // u-units), inside it the point itself when a Lipschitz ball certifies it,
   // else the farthest point of the segment from its ball projection towards
-  // it up to which the GP's upper confidence bound certifies the whole
-  // segment (checked at kSegmentChecks equally spaced points, the last
-  // interval refined by bisection): the certified region grows connected
-  // from the balls and never jumps over a point the GP bound rejects.
+  // it up to which every check is certified, constraint by constraint by the
+  // Lipschitz bounds or (gp_bound) by the GP's upper confidence bound
+  // (checked at kSegmentChecks equally spaced points, the last interval
+  // refined by bisection): the certified region grows connected from the
+  // balls and never jumps over a point that is not certified.
   Eigen::VectorXd screen(const SafetyModel& model, const Eigen::VectorXd& x, bool& projected) const override {
     Eigen::VectorXd u = model.t_inv * (x - model.center);
     std::vector<SafeBall> trust_balls = model.balls;
