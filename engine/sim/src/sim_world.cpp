@@ -19,6 +19,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 
 #include "bullet_convert.hpp"
 
@@ -53,6 +54,32 @@ struct ShapeOnBody {
   PolytopeAxes axes;  // separating-axis candidates (empty: no polytope)
 };
 
+// The contact solver's result depends on the order of the dispatcher's
+// manifolds, and that order on the world's history: a pair whose manifold
+// Bullet released (a sole that left the ground) gets a new one at the end.
+// Sorting them by their two collision objects' places in the world before
+// every step makes the order a function of which pairs touch, so a reset
+// world steps bit for bit as a new one (no allocation: insertion sort of a
+// few pointers).
+class CanonicalContactsWorld : public btMultiBodyDynamicsWorld {
+ public:
+  using btMultiBodyDynamicsWorld::btMultiBodyDynamicsWorld;
+
+  void calculateSimulationIslands() override {
+    btDispatcher& dispatcher = *getDispatcher();
+    const int n = dispatcher.getNumManifolds();
+    btPersistentManifold** manifolds = dispatcher.getInternalManifoldPointer();
+    auto key = [](const btPersistentManifold* m) {
+      const int a = m->getBody0()->getWorldArrayIndex(), b = m->getBody1()->getWorldArrayIndex();
+      return std::pair<int, int>(std::min(a, b), std::max(a, b));
+    };
+    for (int i = 1; i < n; ++i)
+      for (int j = i; j > 0 && key(manifolds[j]) < key(manifolds[j - 1]); --j) std::swap(manifolds[j], manifolds[j - 1]);
+    for (int i = 0; i < n; ++i) manifolds[i]->m_index1a = i;  // where releaseManifold looks for it
+    btMultiBodyDynamicsWorld::calculateSimulationIslands();
+  }
+};
+
 }  // namespace
 
 struct SimWorld::BulletWorld {
@@ -60,7 +87,7 @@ struct SimWorld::BulletWorld {
   btCollisionDispatcher dispatcher{&configuration};
   btDbvtBroadphase broadphase;
   btMultiBodyConstraintSolver solver;
-  btMultiBodyDynamicsWorld world{&dispatcher, &broadphase, &solver, &configuration};
+  CanonicalContactsWorld world{&dispatcher, &broadphase, &solver, &configuration};
   std::unique_ptr<btMultiBody> body;
   // Direct step: the weights the world applies each step (m g, N), and the
   // articulated-body algorithm's scratch, reserved once so no step allocates.

@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 
 namespace safeprio::engine {
 namespace {
@@ -120,6 +121,41 @@ TEST(IcubStandingScenarios, StartsAreFeasibleAndStandStill) {
     EXPECT_LT(worst_sum, 1e-3 * weight);
     std::printf("%s start: phi = %.6f, normal forces %.2f / %.2f N\n", p.standing, r.fitness,
                 series.at(last, series.column("fn_r_sole_contact")), series.at(last, series.column("fn_l_sole_contact")));
+  }
+}
+
+// A worker whose last rollout lost a sole runs its next one bit for bit as a
+// new worker does. Bullet's contact solve depends on the order of the
+// dispatcher's manifolds; a sole's manifold is released the step its box
+// leaves the ground and a new one is appended when it touches again, so
+// without the world's canonical order (SimWorld sorts them by their
+// objects' places in the world) the left sole, first in a new world, came
+// after the right one in a used world, and the results of every later
+// rollout of that worker differed in the last bits: a run's figures
+// depended on which thread got which candidate. Every task at full weight
+// from t = 0 (a hand's stiffness on a 14 cm error) lifts the left sole of
+// E1 standing within milliseconds; the elbow task alone lifts the right one.
+TEST(IcubStandingScenarios, AWorkerWhoseSoleLiftedRunsItsNextRolloutAsANewWorkerDoes) {
+  const ScenarioModel model(load_scenario(testing::scenario_path("icub_e1_standing")));
+  const int tasks = static_cast<int>(model.scenario().tasks.size());
+  ASSERT_EQ(model.scenario().tasks[1].name, "right_elbow");
+  Eigen::VectorXd elbow_only = Eigen::VectorXd::Zero(tasks);
+  elbow_only[1] = 1.0;
+  RolloutOptions recorded;
+  recorded.record_stride = 1;
+  for (const auto& [alpha, foot] : {std::pair{Eigen::VectorXd(Eigen::VectorXd::Ones(tasks)), "l_sole_contact"},
+                                    std::pair{elbow_only, "r_sole_contact"}}) {
+    SCOPED_TRACE(foot);
+    Rollout worker(model);
+    const RolloutResult lifted = worker.run_fixed_alpha(alpha, recorded);
+    ASSERT_TRUE(lifted.diverged);
+    ASSERT_NE(lifted.status.find(std::string("'") + foot + "' lost contact"), std::string::npos) << lifted.status;
+    const RolloutResult again = worker.run_fixed_alpha(alpha, recorded);
+    const RolloutResult fresh = Rollout(model).run_fixed_alpha(alpha, recorded);
+    ASSERT_GT(fresh.series.values.size(), 0u);
+    EXPECT_EQ(again.status, fresh.status);
+    EXPECT_EQ(again.constraints, fresh.constraints);
+    EXPECT_EQ(again.series.values, fresh.series.values);
   }
 }
 
