@@ -94,5 +94,30 @@ TEST(IcubBitwise, E2RolloutsAreTheRecordedOnes) {
   EXPECT_EQ(fixed.series, 0x37018d2ead8fcf41ULL);
 }
 
+// The RB1 arm (the fixed-base LWR the speed target is set on): the start
+// rollout (only the elbow task on) and every task at α = 0.5, as
+// tests/bench/rollout_bench.cpp runs them.
+TEST(Rb1Bitwise, StartAndAllTaskRolloutsAreTheRecordedOnes) {
+  const ScenarioModel model(load_scenario(testing::scenario_path("rb1")));
+  Rollout rollout(model);
+  RolloutOptions record;
+  record.record_stride = 50;
+  const Digest start = digest(rollout.run(model.scenario().optimizer.start, record), "rb1 start");
+  const Digest all = digest(rollout.run_fixed_alpha(Eigen::VectorXd::Constant(3, 0.5), record), "rb1 alpha 0.5");
+  const Digest again = digest(rollout.run(model.scenario().optimizer.start, record), "rb1 start again");
+  EXPECT_EQ(again.fitness, start.fitness);
+  EXPECT_EQ(again.constraints, start.constraints);
+  EXPECT_EQ(again.series, start.series);
+  EXPECT_EQ(start.steps, 20000);
+  EXPECT_EQ(all.steps, 20000);
+  if (!reference_platform()) GTEST_SKIP() << "recorded with GCC 12, x86-64, no FMA, Release";
+  EXPECT_EQ(start.fitness, -0x1.0cad643f97febp-2);
+  EXPECT_EQ(start.constraints, 0xdce53c1df8560f83ULL);
+  EXPECT_EQ(start.series, 0xabdc17ace3212a2dULL);
+  EXPECT_EQ(all.fitness, -0x1.ed5d9ea0436b5p-3);
+  EXPECT_EQ(all.constraints, 0x32f62290cf062f7bULL);
+  EXPECT_EQ(all.series, 0x30e530ecb21dc6a0ULL);
+}
+
 }  // namespace
 }  // namespace safeprio::engine
