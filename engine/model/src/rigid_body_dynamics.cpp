@@ -4,7 +4,9 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 
 // The kernels every control step runs (forward kinematics, Newton–Euler,
 // point kinematics) are compiled twice, for x86-64 with AVX2 and for the
@@ -24,6 +26,87 @@
 namespace safeprio::engine {
 namespace {
 
+// The vector kernels: a 3-vector as four doubles (x, y, z, 0), a 3 × 3
+// matrix as three such columns (GCC's vector extension; one AVX register
+// per vector in the AVX2 clone, two SSE2 registers in the baseline one).
+// Lane 3 stays zero. Every sum of three products is formed as
+// (p0 + p1) + p2, the same IEEE operations lane by lane in both clones.
+// The helpers are inlined into the kernels, so no V4 ever crosses a call:
+// GCC's -Wpsabi note (a V4 return value's ABI depends on AVX) does not apply.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+using V4 = double __attribute__((vector_size(32)));
+
+[[gnu::always_inline]] inline V4 get(const Lanes4& l) {
+  V4 v;
+  std::memcpy(&v, l.v, sizeof v);
+  return v;
+}
+[[gnu::always_inline]] inline void put(Lanes4& l, const V4& v) { std::memcpy(l.v, &v, sizeof v); }
+[[gnu::always_inline]] inline V4 of(const Eigen::Vector3d& x) { return V4{x.x(), x.y(), x.z(), 0.0}; }
+[[gnu::always_inline]] inline void put3(double* x, const V4& v) {
+  x[0] = v[0];
+  x[1] = v[1];
+  x[2] = v[2];
+}
+inline Lanes4 lanes(const Eigen::Vector3d& x) { return Lanes4{{x.x(), x.y(), x.z(), 0.0}}; }
+[[gnu::always_inline]] inline V4 splat(double s) { return V4{s, s, s, s}; }
+template <int I>
+[[gnu::always_inline]] inline V4 lane(const V4& v) {
+  return __builtin_shufflevector(v, v, I, I, I, I);
+}
+[[gnu::always_inline]] inline V4 yzx(const V4& a) { return __builtin_shufflevector(a, a, 1, 2, 0, 3); }
+[[gnu::always_inline]] inline V4 zxy(const V4& a) { return __builtin_shufflevector(a, a, 2, 0, 1, 3); }
+// a × b, the operations of Eigen's cross(): (a_y b_z − a_z b_y, ...)
+[[gnu::always_inline]] inline V4 cross(const V4& a, const V4& b) { return yzx(a) * zxy(b) - zxy(a) * yzx(b); }
+[[gnu::always_inline]] inline double dot(const V4& a, const V4& b) {
+  const V4 p = a * b;
+  return (p[0] + p[1]) + p[2];
+}
+struct M3 {
+  V4 c0, c1, c2;
+};
+[[gnu::always_inline]] inline M3 get(const Lanes4 (&l)[3]) { return M3{get(l[0]), get(l[1]), get(l[2])}; }
+[[gnu::always_inline]] inline V4 mul(const M3& m, const V4& v) {
+  return (m.c0 * lane<0>(v) + m.c1 * lane<1>(v)) + m.c2 * lane<2>(v);
+}
+// Mᵀ v, Mᵀ's columns being M's rows.
+[[gnu::always_inline]] inline V4 mul_transposed(const M3& m, const V4& v) {
+  const V4 zero = {0.0, 0.0, 0.0, 0.0};
+  const V4 t0 = __builtin_shufflevector(m.c0, m.c1, 0, 4, 1, 5);  // c0x c1x c0y c1y
+  const V4 t1 = __builtin_shufflevector(m.c0, m.c1, 2, 6, 3, 7);  // c0z c1z 0 0
+  const V4 t2 = __builtin_shufflevector(m.c2, zero, 0, 4, 1, 5);  // c2x 0 c2y 0
+  const V4 t3 = __builtin_shufflevector(m.c2, zero, 2, 6, 3, 7);  // c2z 0 0 0
+  const V4 r0 = __builtin_shufflevector(t0, t2, 0, 1, 4, 5);     // row 0
+  const V4 r1 = __builtin_shufflevector(t0, t2, 2, 3, 6, 7);     // row 1
+  const V4 r2 = __builtin_shufflevector(t1, t3, 0, 1, 4, 5);     // row 2
+  return (r0 * lane<0>(v) + r1 * lane<1>(v)) + r2 * lane<2>(v);
+}
+[[gnu::always_inline]] inline void put(Eigen::Matrix3d& m, const M3& r) {
+  put3(m.data(), r.c0);
+  put3(m.data() + 3, r.c1);
+  put3(m.data() + 6, r.c2);
+}
+// Column c of the joint's rotation in its parent, R_ip + sin q R_ip K + (1 − cos q) R_ip K².
+[[gnu::always_inline]] inline V4 rodrigues_column(const PackedJoint& joint, int c, const V4& sin_q,
+                                                  const V4& versine_q) {
+  return (get(joint.rotation_in_parent[c]) + sin_q * get(joint.rotation_k[c])) +
+         versine_q * get(joint.rotation_k2[c]);
+}
+// The root bodies' parent (at rest, or the free base) in the packed layout.
+inline void pack_base(const BodyState& b, PackedBody& p) {
+  for (int k = 0; k < 3; ++k) p.rotation[k] = lanes(b.rotation.col(k));
+  p.origin = lanes(b.origin_m);
+  p.omega = lanes(b.omega_radps);
+  p.velocity = lanes(b.velocity_mps);
+  p.alpha_bias = lanes(b.alpha_bias);
+  p.accel_bias = lanes(b.accel_bias);
+  p.alpha = lanes(b.alpha);
+  p.accel = lanes(b.accel);
+  p.force = lanes(b.force);
+  p.moment = lanes(b.moment);
+}
+
 Eigen::Matrix3d point_mass_inertia(double mass, const Eigen::Vector3d& r) {
   return mass * (r.squaredNorm() * Eigen::Matrix3d::Identity() - r * r.transpose());
 }
@@ -38,57 +121,73 @@ Eigen::Matrix3d point_mass_inertia(double mass, const Eigen::Vector3d& r) {
                                                      const Eigen::Vector3d& gravity, const Eigen::VectorXd* qdd,
                                                      Eigen::VectorXd& tau, BodyState& base, int offset) {
   const int n = model.dof();
-  auto& bodies = ws.bodies;
+  PackedBody& pb = ws.packed_base;
+  pack_base(base, pb);
+  auto parent_of = [&](int parent) -> PackedBody& {
+    return parent >= 0 ? ws.packed[static_cast<std::size_t>(parent)] : pb;
+  };
+  const V4 zero = {0.0, 0.0, 0.0, 0.0};
   for (int i = 0; i < n; ++i) {
-    BodyState& s = bodies[static_cast<std::size_t>(i)];
+    PackedBody& s = ws.packed[static_cast<std::size_t>(i)];
     if (qdd == nullptr) {
       s.alpha = s.alpha_bias;
       s.accel = s.accel_bias;
     } else {
       const Body& body = model.body(i);
-      const double qddi = (*qdd)[offset + i];
-      const BodyState& p = body.parent >= 0 ? bodies[static_cast<std::size_t>(body.parent)] : base;
+      const V4 qddi = splat((*qdd)[offset + i]);
+      const PackedBody& p = parent_of(body.parent);
       // The accelerations are forward_kinematics' velocity-product terms
       // (q̈ = 0) plus what q̈ adds, which propagates without the velocity
       // products: δα = δα_p + z q̈ (revolute), δa = δa_p + δα_p × r (+ z q̈, prismatic).
-      const Eigen::Vector3d delta_alpha_p = p.alpha - p.alpha_bias, delta_accel_p = p.accel - p.accel_bias;
-      const Eigen::Vector3d r = s.origin_m - p.origin_m;
-      s.accel = s.accel_bias + delta_accel_p + delta_alpha_p.cross(r);
-      if (body.type == JointType::kRevolute) {
-        s.alpha = s.alpha_bias + delta_alpha_p + s.axis * qddi;
-      } else {
-        s.alpha = s.alpha_bias + delta_alpha_p;
-        s.accel += s.axis * qddi;
-      }
+      const V4 delta_alpha_p = get(p.alpha) - get(p.alpha_bias), delta_accel_p = get(p.accel) - get(p.accel_bias);
+      const V4 r = get(s.origin) - get(p.origin);
+      V4 accel = (get(s.accel_bias) + delta_accel_p) + cross(delta_alpha_p, r);
+      V4 alpha = get(s.alpha_bias) + delta_alpha_p;
+      if (body.type == JointType::kRevolute) alpha += get(s.axis) * qddi;
+      else accel += get(s.axis) * qddi;
+      put(s.alpha, alpha);
+      put(s.accel, accel);
     }
-    s.force.setZero();
-    s.moment.setZero();
+    put(s.force, zero);
+    put(s.moment, zero);
   }
+  const V4 g = of(gravity);
   for (int i = n - 1; i >= 0; --i) {
     const Body& body = model.body(i);
-    BodyState& s = bodies[static_cast<std::size_t>(i)];
-    const double m = body.mass.mass_kg;
-    const Eigen::Vector3d rc = s.com_m - s.origin_m;
-    const Eigen::Vector3d accel_com =
-        s.accel + s.alpha.cross(rc) + s.omega_radps.cross(s.omega_radps.cross(rc)) - gravity;
-    const Eigen::Vector3d f = m * accel_com;
-    s.force += f;
+    const PackedJoint& joint = ws.joints[static_cast<std::size_t>(i)];
+    PackedBody& s = ws.packed[static_cast<std::size_t>(i)];
+    const V4 origin = get(s.origin), omega = get(s.omega), alpha = get(s.alpha);
+    const V4 rc = get(s.com) - origin;
+    const V4 accel_com = ((get(s.accel) + cross(alpha, rc)) + cross(omega, cross(omega, rc))) - g;
+    const V4 f = splat(body.mass.mass_kg) * accel_com;
+    const V4 force = get(s.force) + f;
     // I ω̇ + ω × I ω with I = R I_b Rᵀ, evaluated in the body frame (cheaper
     // than forming I): R (I_b ω̇_b + ω_b × I_b ω_b).
-    const Eigen::Matrix3d& inertia = body.mass.inertia_kgm2;
-    const Eigen::Vector3d alpha_body = s.rotation.transpose() * s.alpha;
-    const Eigen::Vector3d omega_body = s.rotation.transpose() * s.omega_radps;
-    const Eigen::Vector3d euler_body = inertia * alpha_body + omega_body.cross(inertia * omega_body);
-    s.moment += s.rotation * euler_body + rc.cross(f);
-    tau[offset + i] = body.type == JointType::kRevolute ? s.axis.dot(s.moment) : s.axis.dot(s.force);
-    if (body.parent >= 0) {
-      BodyState& p = bodies[static_cast<std::size_t>(body.parent)];
-      p.force += s.force;
-      p.moment += s.moment + (s.origin_m - p.origin_m).cross(s.force);
-    } else if (offset != 0) {
-      base.force += s.force;
-      base.moment += s.moment + (s.origin_m - base.origin_m).cross(s.force);
+    const M3 rotation = get(s.rotation);
+    const V4 alpha_body = mul_transposed(rotation, alpha);
+    const V4 omega_body = mul_transposed(rotation, omega);
+    V4 euler_body;
+    if (joint.inertia_is_diagonal) {
+      const V4 diagonal = get(joint.inertia_diagonal);
+      euler_body = diagonal * alpha_body + cross(omega_body, diagonal * omega_body);
+    } else {
+      const M3 inertia = get(joint.inertia);
+      euler_body = mul(inertia, alpha_body) + cross(omega_body, mul(inertia, omega_body));
     }
+    const V4 moment = get(s.moment) + (mul(rotation, euler_body) + cross(rc, f));
+    put(s.force, force);
+    put(s.moment, moment);
+    const V4 axis = get(s.axis);
+    tau[offset + i] = body.type == JointType::kRevolute ? dot(axis, moment) : dot(axis, force);
+    if (body.parent >= 0 || offset != 0) {
+      PackedBody& p = parent_of(body.parent);
+      put(p.force, get(p.force) + force);
+      put(p.moment, get(p.moment) + (moment + cross(origin - get(p.origin), force)));
+    }
+  }
+  if (offset != 0) {
+    put3(base.force.data(), get(pb.force));
+    put3(base.moment.data(), get(pb.moment));
   }
 }
 
@@ -132,6 +231,7 @@ SAFEPRIO_KERNEL void newton_euler_floating(const RobotModel& model, DynamicsWork
 DynamicsWorkspace::DynamicsWorkspace(const RobotModel& model)
     : joints(static_cast<std::size_t>(model.dof())),
       bodies(static_cast<std::size_t>(model.dof())),
+      packed(static_cast<std::size_t>(model.dof())),
       sin_q(static_cast<std::size_t>(model.dof())),
       cos_q(static_cast<std::size_t>(model.dof())),
       q(Eigen::VectorXd::Zero(model.dof())),
@@ -140,13 +240,24 @@ DynamicsWorkspace::DynamicsWorkspace(const RobotModel& model)
       point_jacobian(3, model.dof()) {
   for (int i = 0; i < model.dof(); ++i) {
     const Body& body = model.body(i);
-    JointKinematics& j = joints[static_cast<std::size_t>(i)];
+    PackedJoint& j = joints[static_cast<std::size_t>(i)];
     Eigen::Matrix3d k;
     k << 0.0, -body.axis.z(), body.axis.y(), body.axis.z(), 0.0, -body.axis.x(), -body.axis.y(), body.axis.x(), 0.0;
-    j.rotation_in_parent = body.rotation_in_parent;
-    j.rotation_k = body.rotation_in_parent * k;
-    j.rotation_k2 = j.rotation_k * k;
-    j.axis_in_parent = body.rotation_in_parent * body.axis;
+    const Eigen::Matrix3d rotation_k = body.rotation_in_parent * k;
+    const Eigen::Matrix3d rotation_k2 = rotation_k * k;
+    const Eigen::Matrix3d& inertia = body.mass.inertia_kgm2;
+    for (int c = 0; c < 3; ++c) {
+      j.rotation_in_parent[c] = lanes(body.rotation_in_parent.col(c));
+      j.rotation_k[c] = lanes(rotation_k.col(c));
+      j.rotation_k2[c] = lanes(rotation_k2.col(c));
+      j.inertia[c] = lanes(inertia.col(c));
+    }
+    j.axis_in_parent = lanes(body.rotation_in_parent * body.axis);
+    j.origin_in_parent = lanes(body.origin_in_parent_m);
+    j.com_in_body = lanes(body.mass.com_m);
+    j.inertia_diagonal = lanes(inertia.diagonal());
+    j.inertia_is_diagonal = inertia(0, 1) == 0.0 && inertia(0, 2) == 0.0 && inertia(1, 0) == 0.0 &&
+                            inertia(1, 2) == 0.0 && inertia(2, 0) == 0.0 && inertia(2, 1) == 0.0;
   }
 }
 
@@ -162,40 +273,73 @@ namespace {
   // overlap in the pipeline instead of lengthening every step of the recursion.
   double* sin_q = ws.sin_q.data();
   double* cos_q = ws.cos_q.data();
-  for (int i = 0; i < n; ++i) sin_cos(q[i], sin_q[i], cos_q[i]);
+  // Four at a time; the last four overlap the previous ones when n is not a
+  // multiple of four (an angle computed twice gives the same bits).
+  if (n >= 4) {
+    for (int i = 0; i < n; i += 4) {
+      const int first = std::min(i, n - 4);
+      sin_cos_4(q.data() + first, sin_q + first, cos_q + first);
+    }
+  } else {
+    for (int i = 0; i < n; ++i) sin_cos(q[i], sin_q[i], cos_q[i]);
+  }
+  pack_base(base, ws.packed_base);
   for (int i = 0; i < n; ++i) {
     const Body& body = model.body(i);
-    BodyState& s = ws.bodies[static_cast<std::size_t>(i)];
-    const BodyState& p = body.parent >= 0 ? ws.bodies[static_cast<std::size_t>(body.parent)] : base;
-    const Eigen::Matrix3d& rotation_p = p.rotation;
-    const Eigen::Vector3d &origin_p = p.origin_m, &omega_p = p.omega_radps, &velocity_p = p.velocity_mps,
-                          &alpha_p = p.alpha_bias, &accel_p = p.accel_bias;
-    const JointKinematics& joint = ws.joints[static_cast<std::size_t>(i)];
-    s.axis = rotation_p * joint.axis_in_parent;  // the joint motion leaves its own axis fixed
-    Eigen::Vector3d r = rotation_p * body.origin_in_parent_m;
-    const Eigen::Vector3d zqd = s.axis * qd[i];
+    const PackedJoint& joint = ws.joints[static_cast<std::size_t>(i)];
+    const PackedBody& p = body.parent >= 0 ? ws.packed[static_cast<std::size_t>(body.parent)] : ws.packed_base;
+    PackedBody& s = ws.packed[static_cast<std::size_t>(i)];
+    const M3 rotation_p = get(p.rotation);
+    const V4 origin_p = get(p.origin), omega_p = get(p.omega), velocity_p = get(p.velocity),
+             alpha_p = get(p.alpha_bias), accel_p = get(p.accel_bias);
+    const V4 axis = mul(rotation_p, get(joint.axis_in_parent));  // the joint motion leaves its own axis fixed
+    V4 r = mul(rotation_p, get(joint.origin_in_parent));
+    const V4 zqd = axis * splat(qd[i]);
+    M3 rotation;
     if (body.type == JointType::kRevolute) {
-      const Eigen::Matrix3d in_parent =
-          joint.rotation_in_parent + sin_q[i] * joint.rotation_k + (1.0 - cos_q[i]) * joint.rotation_k2;
-      s.rotation.noalias() = rotation_p * in_parent;
+      const V4 sin_i = splat(sin_q[i]), versine_i = splat(1.0 - cos_q[i]);
+      rotation = M3{mul(rotation_p, rodrigues_column(joint, 0, sin_i, versine_i)),
+                    mul(rotation_p, rodrigues_column(joint, 1, sin_i, versine_i)),
+                    mul(rotation_p, rodrigues_column(joint, 2, sin_i, versine_i))};
     } else {
-      s.rotation.noalias() = rotation_p * joint.rotation_in_parent;
-      r += s.axis * q[i];
+      const M3 in_parent = get(joint.rotation_in_parent);
+      rotation = M3{mul(rotation_p, in_parent.c0), mul(rotation_p, in_parent.c1), mul(rotation_p, in_parent.c2)};
+      r += axis * splat(q[i]);
     }
-    s.origin_m = origin_p + r;
-    const Eigen::Vector3d omega_r = omega_p.cross(r);
-    s.velocity_mps = velocity_p + omega_r;
-    s.accel_bias = accel_p + alpha_p.cross(r) + omega_p.cross(omega_r);
+    const V4 origin = origin_p + r;
+    const V4 omega_r = cross(omega_p, r);
+    V4 velocity = velocity_p + omega_r;
+    V4 accel_bias = (accel_p + cross(alpha_p, r)) + cross(omega_p, omega_r);
+    V4 omega, alpha_bias;
     if (body.type == JointType::kRevolute) {
-      s.omega_radps = omega_p + zqd;
-      s.alpha_bias = alpha_p + omega_p.cross(zqd);
+      omega = omega_p + zqd;
+      alpha_bias = alpha_p + cross(omega_p, zqd);
     } else {
-      s.omega_radps = omega_p;
-      s.velocity_mps += zqd;
-      s.alpha_bias = alpha_p;
-      s.accel_bias += 2.0 * omega_p.cross(zqd);
+      omega = omega_p;
+      velocity += zqd;
+      alpha_bias = alpha_p;
+      accel_bias += splat(2.0) * cross(omega_p, zqd);
     }
-    s.com_m = s.origin_m + s.rotation * body.mass.com_m;
+    const V4 com = origin + mul(rotation, get(joint.com_in_body));
+    put(s.rotation[0], rotation.c0);
+    put(s.rotation[1], rotation.c1);
+    put(s.rotation[2], rotation.c2);
+    put(s.origin, origin);
+    put(s.axis, axis);
+    put(s.com, com);
+    put(s.omega, omega);
+    put(s.velocity, velocity);
+    put(s.alpha_bias, alpha_bias);
+    put(s.accel_bias, accel_bias);
+    BodyState& out = ws.bodies[static_cast<std::size_t>(i)];
+    put(out.rotation, rotation);
+    put3(out.origin_m.data(), origin);
+    put3(out.axis.data(), axis);
+    put3(out.com_m.data(), com);
+    put3(out.omega_radps.data(), omega);
+    put3(out.velocity_mps.data(), velocity);
+    put3(out.alpha_bias.data(), alpha_bias);
+    put3(out.accel_bias.data(), accel_bias);
   }
 }
 
@@ -374,19 +518,18 @@ SAFEPRIO_KERNEL void point_kinematics(const RobotModel& model, const DynamicsWor
     jdot_qdot_mps2.setZero();
     return;
   }
-  const BodyState& s = ws.bodies[static_cast<std::size_t>(point.body)];
-  const Eigen::Vector3d r = s.rotation * point.offset_m;
-  position_m = s.origin_m + r;
-  const Eigen::Vector3d omega_r = s.omega_radps.cross(r);
-  velocity_mps = s.velocity_mps + omega_r;
-  jdot_qdot_mps2 = s.accel_bias + s.alpha_bias.cross(r) + s.omega_radps.cross(omega_r);
+  const PackedBody& s = ws.packed[static_cast<std::size_t>(point.body)];
+  const V4 r = mul(get(s.rotation), of(point.offset_m));
+  const V4 position = get(s.origin) + r, omega = get(s.omega);
+  const V4 omega_r = cross(omega, r);
+  put3(position_m.data(), position);
+  put3(velocity_mps.data(), get(s.velocity) + omega_r);
+  put3(jdot_qdot_mps2.data(), (get(s.accel_bias) + cross(get(s.alpha_bias), r)) + cross(omega, omega_r));
   for (const int j : model.supports(point.body)) {
-    const BodyState& sj = ws.bodies[static_cast<std::size_t>(j)];
-    if (model.body(j).type == JointType::kRevolute) {
-      jacobian.col(j) = sj.axis.cross(position_m - sj.origin_m);
-    } else {
-      jacobian.col(j) = sj.axis;
-    }
+    const PackedBody& sj = ws.packed[static_cast<std::size_t>(j)];
+    const V4 column =
+        model.body(j).type == JointType::kRevolute ? cross(get(sj.axis), position - get(sj.origin)) : get(sj.axis);
+    put3(jacobian.data() + 3 * j, column);
   }
 }
 

@@ -7,8 +7,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <random>
+#include <vector>
 
 namespace safeprio::engine {
 namespace {
@@ -74,6 +76,33 @@ TEST(SinCos, ExactAtZeroAndStandardBeyondItsRangeAndForNaN) {
   }
   sin_cos(std::numeric_limits<double>::quiet_NaN(), s, c);
   EXPECT_TRUE(std::isnan(s) && std::isnan(c));
+}
+
+// The four-lane version forward_kinematics uses gives sin_cos's bits, in
+// every quadrant, at the multiples of π/4 where the quadrant changes, for
+// negative angles and when one lane is beyond the range (all four fall back).
+TEST(SinCos, FourAtOnceGivesTheBitsOfOneAtATime) {
+  std::mt19937_64 gen(5);
+  std::uniform_real_distribution<double> joint(-20.0, 20.0), far(-1e5, 1e5);
+  std::vector<double> angles;
+  for (int k = -64; k <= 64; ++k)
+    for (double d : {0.0, 1e-15, -1e-15, 1e-8, -1e-8}) angles.push_back(k * (M_PI / 4) + d);
+  for (int i = 0; i < 100000; ++i) angles.push_back(i % 2 ? joint(gen) : far(gen));
+  angles.insert(angles.end(), {0.0, -0.0, 2e5, std::numeric_limits<double>::quiet_NaN(), 1.0, -1.0, 3.0, -3.0});
+  while (angles.size() % 4 != 0) angles.push_back(0.5);
+  int compared = 0;
+  for (std::size_t i = 0; i < angles.size(); i += 4) {
+    double s4[4], c4[4];
+    sin_cos_4(&angles[i], s4, c4);
+    for (int l = 0; l < 4; ++l) {
+      double s, c;
+      sin_cos(angles[i + l], s, c);
+      EXPECT_EQ(std::memcmp(&s, &s4[l], sizeof s), 0) << angles[i + l];
+      EXPECT_EQ(std::memcmp(&c, &c4[l], sizeof c), 0) << angles[i + l];
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 100000);
 }
 
 }  // namespace

@@ -85,13 +85,18 @@ TEST(IcubBitwise, E2RolloutsAreTheRecordedOnes) {
   // unit in the last place. Re-recorded again when the three-row
   // pseudo-inverse took the adjugate of X Xᵀ instead of its L D Lᵀ factors:
   // the optimized fitness moved by two units in the last place, the other
-  // not at all.
+  // not at all. Re-recorded on 2026-12-24 when forward kinematics, Newton–
+  // Euler and point kinematics moved to four-lane vectors (every sum of
+  // three products now (p0 + p1) + p2 in all three rows, where Eigen's
+  // 3 × 3 products summed the third row as p0 + (p1 + p2)): the optimized
+  // fitness kept its bits, the α = 0.5 one moved by one unit in the last
+  // place; every baseline replays within 1.5e-14 of its stored fitness.
   EXPECT_EQ(optimized.fitness, -0x1.9026875bcfce2p-3);
   EXPECT_EQ(optimized.constraints, 0x4080ad07535cbe63ULL);
-  EXPECT_EQ(optimized.series, 0xbbfb589f1acac4edULL);
-  EXPECT_EQ(fixed.fitness, -0x1.a70476bb0d0f5p-3);
+  EXPECT_EQ(optimized.series, 0xa80e341d02cf8e77ULL);
+  EXPECT_EQ(fixed.fitness, -0x1.a70476bb0d0f6p-3);
   EXPECT_EQ(fixed.constraints, 0x4080ad07535cbe63ULL);
-  EXPECT_EQ(fixed.series, 0x37018d2ead8fcf41ULL);
+  EXPECT_EQ(fixed.series, 0x2249841da060c41eULL);
 }
 
 // The RB1 arm (the fixed-base LWR the speed target is set on): the start
@@ -111,12 +116,17 @@ TEST(Rb1Bitwise, StartAndAllTaskRolloutsAreTheRecordedOnes) {
   EXPECT_EQ(start.steps, 20000);
   EXPECT_EQ(all.steps, 20000);
   if (!reference_platform()) GTEST_SKIP() << "recorded with GCC 12, x86-64, no FMA, Release";
-  EXPECT_EQ(start.fitness, -0x1.0cad643f97febp-2);
+  // Recorded on main a32ce6c (start −0x1.0cad643f97febp-2, α = 0.5
+  // −0x1.ed5d9ea0436b5p-3), re-recorded the same day for the four-lane
+  // kinematics (see the E2 test): the start fitness moved by 29 units in the
+  // last place (1.6e-15), the α = 0.5 one by one; the α = 0.5 rollout
+  // violates a constraint, so its constraint digest changed too.
+  EXPECT_EQ(start.fitness, -0x1.0cad643f97fcep-2);
   EXPECT_EQ(start.constraints, 0xdce53c1df8560f83ULL);
-  EXPECT_EQ(start.series, 0xabdc17ace3212a2dULL);
-  EXPECT_EQ(all.fitness, -0x1.ed5d9ea0436b5p-3);
-  EXPECT_EQ(all.constraints, 0x32f62290cf062f7bULL);
-  EXPECT_EQ(all.series, 0x30e530ecb21dc6a0ULL);
+  EXPECT_EQ(start.series, 0xfbcef8f60bf3d172ULL);
+  EXPECT_EQ(all.fitness, -0x1.ed5d9ea0436b4p-3);
+  EXPECT_EQ(all.constraints, 0xcedd50d513289a8fULL);
+  EXPECT_EQ(all.series, 0xa59447ec1b4e8d6fULL);
 }
 
 }  // namespace

@@ -45,15 +45,35 @@ struct BodyState {
   Eigen::Matrix3d composite_inertia_origin = Eigen::Matrix3d::Zero(); ///< about the world origin
 };
 
-/// A joint's motion in its parent's frame, for forward_kinematics: the
-/// body's rotation in its parent at q is R_ip Rot(a, q) = R_ip + sin q · R_ip K
-/// + (1 − cos q) · R_ip K² with K = [a]× (Rodrigues), so two constant products
-/// replace a 3 × 3 product and the axis-angle matrix at every step.
-struct JointKinematics {
-  Eigen::Matrix3d rotation_in_parent;       ///< R_ip
-  Eigen::Matrix3d rotation_k;               ///< R_ip K
-  Eigen::Matrix3d rotation_k2;              ///< R_ip K²
-  Eigen::Vector3d axis_in_parent;           ///< R_ip a
+/// Four doubles (x, y, z, 0) on a 32-byte boundary: one 3-vector in one AVX
+/// register, the layout of the vector kernels in rigid_body_dynamics.cpp.
+struct alignas(32) Lanes4 {
+  double v[4] = {0.0, 0.0, 0.0, 0.0};
+};
+
+/// A joint's constants for forward_kinematics and Newton–Euler, as Lanes4:
+/// the body's rotation in its parent at q is R_ip Rot(a, q) = R_ip + sin q ·
+/// R_ip K + (1 − cos q) · R_ip K² with K = [a]× (Rodrigues), so two constant
+/// products replace a 3 × 3 product and the axis-angle matrix at every step.
+/// Matrices are stored by columns.
+struct PackedJoint {
+  Lanes4 rotation_in_parent[3];  ///< R_ip
+  Lanes4 rotation_k[3];          ///< R_ip K
+  Lanes4 rotation_k2[3];         ///< R_ip K²
+  Lanes4 axis_in_parent;         ///< R_ip a
+  Lanes4 origin_in_parent;       ///< the joint origin in the parent frame (m)
+  Lanes4 com_in_body;            ///< the centre of mass in the body frame (m)
+  Lanes4 inertia[3];             ///< about the centre of mass, body axes (kg m²)
+  Lanes4 inertia_diagonal;       ///< its diagonal
+  bool inertia_is_diagonal = false;  ///< every product of inertia exactly zero
+};
+
+/// One body's kinematics from forward_kinematics (the BodyState fields of
+/// the same names) and Newton–Euler's scratch, as Lanes4.
+struct PackedBody {
+  Lanes4 rotation[3];  ///< columns
+  Lanes4 origin, axis, com, omega, velocity, alpha_bias, accel_bias;
+  Lanes4 alpha, accel, force, moment;
 };
 
 /// A free base's state: the root link's pose in the world, the velocity of
@@ -67,8 +87,9 @@ struct BaseState {
 /// Per-worker scratch for one model.
 struct DynamicsWorkspace {
   explicit DynamicsWorkspace(const RobotModel& model);
-  std::vector<JointKinematics> joints;  ///< constants of the model's joints
+  std::vector<PackedJoint> joints;  ///< constants of the model's joints
   std::vector<BodyState> bodies;
+  std::vector<PackedBody> packed;  ///< `bodies` again, for the vector kernels
   std::vector<double> sin_q, cos_q;  ///< forward_kinematics' scratch
   Eigen::VectorXd q, qd;  ///< the state forward_kinematics last saw
   Pose base_pose;         ///< the model's base pose forward_kinematics last saw
@@ -78,6 +99,7 @@ struct DynamicsWorkspace {
   /// the pose they copy into it. A member, not a local, so that a step does
   /// not construct and zero a BodyState twice.
   BodyState fixed_base;
+  PackedBody packed_base;  ///< the root bodies' parent of the last pass, packed
   Eigen::Matrix<double, 6, Eigen::Dynamic> base_rows;        ///< mass_matrix_floating's scratch
   Eigen::Matrix<double, 3, Eigen::Dynamic> point_jacobian;   ///< the _floating kinematics' scratch
 };

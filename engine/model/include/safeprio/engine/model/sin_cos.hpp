@@ -18,32 +18,38 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 namespace safeprio::engine {
 
-inline void sin_cos(double x, double& sin_x, double& cos_x) {
-  if (!(std::abs(x) <= 1e5)) {
-    sin_x = std::sin(x);
-    cos_x = std::cos(x);
-    return;
-  }
-  constexpr double kTwoOverPi = 0.636619772367581343075535053490057448;
-  constexpr double kPio2Part1 = 1.57079632673412561417e+00;
-  constexpr double kPio2Part2 = 6.07710050630396597660e-11;
-  constexpr double kPio2Part3 = 2.02226624879595063154e-21;
-  constexpr double kRoundShift = 6755399441055744.0;  // 1.5 × 2⁵²: adding it rounds to an integer
-  const double k = (x * kTwoOverPi + kRoundShift) - kRoundShift;
-  const double r = ((x - k * kPio2Part1) - k * kPio2Part2) - k * kPio2Part3;
-  const double r2 = r * r;
+namespace sin_cos_detail {
+constexpr double kTwoOverPi = 0.636619772367581343075535053490057448;
+constexpr double kPio2Part1 = 1.57079632673412561417e+00;
+constexpr double kPio2Part2 = 6.07710050630396597660e-11;
+constexpr double kPio2Part3 = 2.02226624879595063154e-21;
+constexpr double kRoundShift = 6755399441055744.0;  // 1.5 × 2⁵²: adding it rounds to an integer
+}  // namespace sin_cos_detail
+
+/// The reduction and the polynomials, for a double or, lane by lane, for a
+/// GCC vector of doubles (the same operations, so the same bits): `shifted`
+/// = x 2/π + 1.5 × 2⁵², an integer-valued double whose lowest mantissa bits
+/// are the quadrant k mod 4, and sin r, cos r of r = x − k π/2.
+template <class T>
+[[gnu::always_inline]] inline void sin_cos_reduced(const T& x, T& shifted, T& sin_r, T& cos_r) {
+  using namespace sin_cos_detail;
+  shifted = x * kTwoOverPi + kRoundShift;
+  const T k = shifted - kRoundShift;
+  const T r = ((x - k * kPio2Part1) - k * kPio2Part2) - k * kPio2Part3;
+  const T r2 = r * r;
   // sin r = r + r³ Σ (−1)ⁱ r²⁽ⁱ⁻¹⁾ / (2i + 1)!,  cos r = 1 + r² Σ (−1)ⁱ r²⁽ⁱ⁻¹⁾ / (2i)!
-  const double s =
+  sin_r =
       r + r * r2 *
               (-1.0 / 6.0 +
                r2 * (1.0 / 120.0 +
                      r2 * (-1.0 / 5040.0 +
                            r2 * (1.0 / 362880.0 +
                                  r2 * (-1.0 / 39916800.0 + r2 * (1.0 / 6227020800.0 + r2 * (-1.0 / 1307674368000.0)))))));
-  const double c =
+  cos_r =
       1.0 + r2 * (-0.5 +
                   r2 * (1.0 / 24.0 +
                         r2 * (-1.0 / 720.0 +
@@ -51,12 +57,47 @@ inline void sin_cos(double x, double& sin_x, double& cos_x) {
                                     r2 * (-1.0 / 3628800.0 +
                                           r2 * (1.0 / 479001600.0 +
                                                 r2 * (-1.0 / 87178291200.0 + r2 * (1.0 / 20922789888000.0))))))));
-  switch (static_cast<std::int64_t>(k) & 3) {
+}
+
+inline void sin_cos(double x, double& sin_x, double& cos_x) {
+  if (!(std::abs(x) <= 1e5)) {
+    sin_x = std::sin(x);
+    cos_x = std::cos(x);
+    return;
+  }
+  double shifted, s, c;
+  sin_cos_reduced(x, shifted, s, c);
+  switch (static_cast<std::int64_t>(shifted - sin_cos_detail::kRoundShift) & 3) {
     case 0: sin_x = s; cos_x = c; break;
     case 1: sin_x = c; cos_x = -s; break;
     case 2: sin_x = -s; cos_x = -c; break;
     default: sin_x = -c; cos_x = s; break;
   }
+}
+
+/// sin_cos of x[0..4) into sin_x[0..4), cos_x[0..4): the same operations
+/// lane by lane in one vector of four doubles (GCC's vector extension), so
+/// the same bits. The quadrant is in the lowest bits of the shifted
+/// argument; one angle beyond sin_cos's range sends all four to it.
+[[gnu::always_inline]] inline void sin_cos_4(const double* x, double* sin_x, double* cos_x) {
+  using Double4 = double __attribute__((vector_size(32)));
+  using Int4 = long long __attribute__((vector_size(32)));
+  if (!(std::abs(x[0]) <= 1e5 && std::abs(x[1]) <= 1e5 && std::abs(x[2]) <= 1e5 && std::abs(x[3]) <= 1e5)) {
+    for (int l = 0; l < 4; ++l) sin_cos(x[l], sin_x[l], cos_x[l]);
+    return;
+  }
+  Double4 v, shifted, s, c;
+  std::memcpy(&v, x, sizeof v);
+  sin_cos_reduced(v, shifted, s, c);
+  Int4 quadrant;
+  std::memcpy(&quadrant, &shifted, sizeof quadrant);
+  quadrant &= 3;
+  const Int4 swap = (quadrant & 1) != 0;
+  const Double4 sin_base = swap ? c : s, cos_base = swap ? s : c;
+  const Double4 sin_v = (quadrant & 2) != 0 ? -sin_base : sin_base;
+  const Double4 cos_v = ((quadrant + 1) & 2) != 0 ? -cos_base : cos_base;
+  std::memcpy(sin_x, &sin_v, sizeof sin_v);
+  std::memcpy(cos_x, &cos_v, sizeof cos_v);
 }
 
 }  // namespace safeprio::engine
