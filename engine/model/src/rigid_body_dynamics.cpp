@@ -281,7 +281,7 @@ namespace {
       sin_cos_4(q.data() + first, sin_q + first, cos_q + first);
     }
   } else {
-    for (int i = 0; i < n; ++i) sin_cos(q[i], sin_q[i], cos_q[i]);
+    sin_cos_each(q.data(), sin_q, cos_q, n);
   }
   pack_base(base, ws.packed_base);
   for (int i = 0; i < n; ++i) {

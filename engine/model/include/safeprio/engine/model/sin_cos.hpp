@@ -75,6 +75,12 @@ inline void sin_cos(double x, double& sin_x, double& cos_x) {
   }
 }
 
+/// sin_cos of x[0..n) one at a time, out of line: the rare paths of
+/// sin_cos_4 and of fewer than four angles, kept out of the hot code.
+[[gnu::noinline, gnu::cold]] inline void sin_cos_each(const double* x, double* sin_x, double* cos_x, int n) {
+  for (int l = 0; l < n; ++l) sin_cos(x[l], sin_x[l], cos_x[l]);
+}
+
 /// sin_cos of x[0..4) into sin_x[0..4), cos_x[0..4): the same operations
 /// lane by lane in one vector of four doubles (GCC's vector extension), so
 /// the same bits. The quadrant is in the lowest bits of the shifted
@@ -83,7 +89,7 @@ inline void sin_cos(double x, double& sin_x, double& cos_x) {
   using Double4 = double __attribute__((vector_size(32)));
   using Int4 = long long __attribute__((vector_size(32)));
   if (!(std::abs(x[0]) <= 1e5 && std::abs(x[1]) <= 1e5 && std::abs(x[2]) <= 1e5 && std::abs(x[3]) <= 1e5)) {
-    for (int l = 0; l < 4; ++l) sin_cos(x[l], sin_x[l], cos_x[l]);
+    sin_cos_each(x, sin_x, cos_x, 4);
     return;
   }
   Double4 v, shifted, s, c;
