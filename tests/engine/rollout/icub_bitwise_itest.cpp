@@ -85,13 +85,48 @@ TEST(IcubBitwise, E2RolloutsAreTheRecordedOnes) {
   // unit in the last place. Re-recorded again when the three-row
   // pseudo-inverse took the adjugate of X Xᵀ instead of its L D Lᵀ factors:
   // the optimized fitness moved by two units in the last place, the other
-  // not at all.
+  // not at all. Re-recorded on 2026-12-24 when forward kinematics, Newton–
+  // Euler and point kinematics moved to four-lane vectors (every sum of
+  // three products now (p0 + p1) + p2 in all three rows, where Eigen's
+  // 3 × 3 products summed the third row as p0 + (p1 + p2)): the optimized
+  // fitness kept its bits, the α = 0.5 one moved by one unit in the last
+  // place; every baseline replays within 1.5e-14 of its stored fitness.
   EXPECT_EQ(optimized.fitness, -0x1.9026875bcfce2p-3);
   EXPECT_EQ(optimized.constraints, 0x4080ad07535cbe63ULL);
-  EXPECT_EQ(optimized.series, 0xbbfb589f1acac4edULL);
-  EXPECT_EQ(fixed.fitness, -0x1.a70476bb0d0f5p-3);
+  EXPECT_EQ(optimized.series, 0xa80e341d02cf8e77ULL);
+  EXPECT_EQ(fixed.fitness, -0x1.a70476bb0d0f6p-3);
   EXPECT_EQ(fixed.constraints, 0x4080ad07535cbe63ULL);
-  EXPECT_EQ(fixed.series, 0x37018d2ead8fcf41ULL);
+  EXPECT_EQ(fixed.series, 0x2249841da060c41eULL);
+}
+
+// The RB1 arm (the fixed-base LWR the speed target is set on): the start
+// rollout (only the elbow task on) and every task at α = 0.5, as
+// tests/bench/rollout_bench.cpp runs them.
+TEST(Rb1Bitwise, StartAndAllTaskRolloutsAreTheRecordedOnes) {
+  const ScenarioModel model(load_scenario(testing::scenario_path("rb1")));
+  Rollout rollout(model);
+  RolloutOptions record;
+  record.record_stride = 50;
+  const Digest start = digest(rollout.run(model.scenario().optimizer.start, record), "rb1 start");
+  const Digest all = digest(rollout.run_fixed_alpha(Eigen::VectorXd::Constant(3, 0.5), record), "rb1 alpha 0.5");
+  const Digest again = digest(rollout.run(model.scenario().optimizer.start, record), "rb1 start again");
+  EXPECT_EQ(again.fitness, start.fitness);
+  EXPECT_EQ(again.constraints, start.constraints);
+  EXPECT_EQ(again.series, start.series);
+  EXPECT_EQ(start.steps, 20000);
+  EXPECT_EQ(all.steps, 20000);
+  if (!reference_platform()) GTEST_SKIP() << "recorded with GCC 12, x86-64, no FMA, Release";
+  // Recorded on main a32ce6c (start −0x1.0cad643f97febp-2, α = 0.5
+  // −0x1.ed5d9ea0436b5p-3), re-recorded the same day for the four-lane
+  // kinematics (see the E2 test): the start fitness moved by 29 units in the
+  // last place (1.6e-15), the α = 0.5 one by one; the α = 0.5 rollout
+  // violates a constraint, so its constraint digest changed too.
+  EXPECT_EQ(start.fitness, -0x1.0cad643f97fcep-2);
+  EXPECT_EQ(start.constraints, 0xdce53c1df8560f83ULL);
+  EXPECT_EQ(start.series, 0xfbcef8f60bf3d172ULL);
+  EXPECT_EQ(all.fitness, -0x1.ed5d9ea0436b4p-3);
+  EXPECT_EQ(all.constraints, 0xcedd50d513289a8fULL);
+  EXPECT_EQ(all.series, 0xa59447ec1b4e8d6fULL);
 }
 
 }  // namespace
