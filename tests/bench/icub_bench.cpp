@@ -35,15 +35,19 @@ const engine::ScenarioModel& e2_geometry() {
   return model;
 }
 
+// A scenario file with no stop at the first violation: every rollout runs
+// its whole episode.
+engine::Scenario run_to_its_end(const std::string& path) {
+  engine::Scenario s = engine::load_scenario(path);
+  s.episode.stop_at_first_violation = false;
+  return s;
+}
+
 // E2 with whole-geometry constraints run to its end (no stop at the first
 // violation), for the priorities of the stored E2 best: the hands reach the
 // wall, so link × wall pairs are measured by GJK, not culled.
 const engine::ScenarioModel& e2_geometry_full() {
-  static const engine::ScenarioModel model([] {
-    engine::Scenario s = engine::load_scenario(SAFEPRIO_SOURCE_DIR "/assets/scenarios/icub_e2_geometry.yaml");
-    s.episode.stop_at_first_violation = false;
-    return s;
-  }());
+  static const engine::ScenarioModel model(run_to_its_end(SAFEPRIO_SOURCE_DIR "/assets/scenarios/icub_e2_geometry.yaml"));
   return model;
 }
 
@@ -57,6 +61,20 @@ Eigen::VectorXd stored_e2_best() {
 // bare steps' cost (valgrind --tool=callgrind, docs/GEOMETRY.md).
 [[gnu::noinline]] void bare_bullet_steps(engine::SimWorld& world, const Eigen::VectorXd& hold, int steps) {
   for (int k = 0; k < steps; ++k) world.step(hold);
+}
+
+// The side-by-side counters of a benchmark that times whole rollouts
+// (control_s seconds over control_steps steps) and then the bare Bullet steps
+// of the same world (bare_s over bare_steps): µs per step of each side, their
+// ratio and the seconds per rollout.
+void side_by_side_counters(benchmark::State& state, double control_s, long control_steps, double bare_s,
+                           long bare_steps) {
+  const double control_us = 1e6 * control_s / static_cast<double>(control_steps);
+  const double bare_us = 1e6 * bare_s / static_cast<double>(bare_steps);
+  state.counters["control_step_us"] = control_us;
+  state.counters["bare_bullet_step_us"] = bare_us;
+  state.counters["ratio"] = control_us / bare_us;
+  state.counters["rollout_s"] = control_s / static_cast<double>(state.iterations());
 }
 
 // Per iteration: one full 20 s E2 rollout (every task at α = 0.5, or the
@@ -88,12 +106,7 @@ void step_vs_bare_bullet_step(benchmark::State& state, const engine::ScenarioMod
     bare_s += std::chrono::duration<double>(Clock::now() - t0).count();
     bare_steps += steps;
   }
-  const double control_us = 1e6 * control_s / static_cast<double>(control_steps);
-  const double bare_us = 1e6 * bare_s / static_cast<double>(bare_steps);
-  state.counters["control_step_us"] = control_us;
-  state.counters["bare_bullet_step_us"] = bare_us;
-  state.counters["ratio"] = control_us / bare_us;
-  state.counters["rollout_s"] = control_s / static_cast<double>(state.iterations());
+  side_by_side_counters(state, control_s, control_steps, bare_s, bare_steps);
   state.counters["link_pairs_measured"] =
       static_cast<double>(world.measured_pairs()) / static_cast<double>(state.iterations());
   state.counters["link_pairs_culled"] = static_cast<double>(world.culled_pairs()) / static_cast<double>(state.iterations());
@@ -119,53 +132,13 @@ BENCHMARK(BM_IcubE2GeometryNearWallStepVsBareBulletStep)->Unit(benchmark::kMilli
 // --- The standing E2 step (issue 26: at most 2 x the bare Bullet step of the
 // same floating-base model with contact).
 //
-// E2 standing: the whole-body iCub (29 joints, floating base) on both soles
-// on a ground with friction 1/3 (the paper's iCub experiments' μ), E2's four
-// Cartesian tasks (hands, elbows) with the paper's targets and gains in the
-// l_sole frame (world_frame: l_sole, the paper's coordinates; the ground at
-// the soles' lower faces, 10.5 mm below l_sole), a CoM task holding the CoM
-// at q0, the posture at q0 (E2's arms, legs straight), E2's wall, check
-// points and constraints (joint position, torque, nine distances, every
-// 10th step), run to its end (no stop at the first violation). The same
-// robot, contacts, tasks and constraints as assets/scenarios/icub_e2_standing.yaml
-// of the scenario work (issue 26), written here until that file is on main.
+// E2 standing: assets/scenarios/icub_e2_standing.yaml (the whole-body iCub,
+// 29 joints, floating base, on both soles; E2's tasks, wall, check points and
+// constraints, a CoM task, the legs in the posture task, the balance
+// constraints; docs/SCENARIOS.md "Standing"), run to its end: no stop at the
+// first violation, so every iteration times the full 20 s.
 const engine::ScenarioModel& e2_standing() {
-  static const engine::ScenarioModel model(engine::parse_scenario(
-      "name: icub_e2_standing_bench\n"
-      "robot:\n  urdf: " SAFEPRIO_SOURCE_DIR "/assets/robots/icub/icub.urdf\n"
-      "  world_frame: l_sole\n  base: floating\n"
-      "  actuated_joints: [torso_pitch, torso_roll, torso_yaw,\n"
-      "    r_shoulder_pitch, r_shoulder_roll, r_shoulder_yaw, r_elbow, r_wrist_prosup, r_wrist_pitch, r_wrist_yaw,\n"
-      "    l_shoulder_pitch, l_shoulder_roll, l_shoulder_yaw, l_elbow, l_wrist_prosup, l_wrist_pitch, l_wrist_yaw,\n"
-      "    r_hip_pitch, r_hip_roll, r_hip_yaw, r_knee, r_ankle_pitch, r_ankle_roll,\n"
-      "    l_hip_pitch, l_hip_roll, l_hip_yaw, l_knee, l_ankle_pitch, l_ankle_roll]\n"
-      "contacts:\n  friction: 0.3333333333333333\n  ground_height: -0.0105\n  feet:\n"
-      "    - {frame: r_sole_contact, size: [0.1989, 0.098, 0.0105]}\n"
-      "    - {frame: l_sole_contact, size: [0.1989, 0.098, 0.0105]}\n"
-      "initial_state:\n"
-      "  q_deg: [0, 0, 0,  0, 30, 0, 45, 0, 0, 0,  -20, 30, 0, 45, 0, 0, 0,  0, 0, 0, 0, 0, 0,  0, 0, 0, 0, 0, 0]\n"
-      "tasks:\n"
-      "  - {name: right_hand, type: cartesian_position, frame: r_hand_dh_frame, target: [0.35, -0.15, 0.68], kp: 70, kd: 110}\n"
-      "  - {name: right_elbow, type: cartesian_position, frame: r_elbow_1, target: [0.21, -0.25, 0.68], kp: 40, kd: 90}\n"
-      "  - {name: left_hand, type: cartesian_position, frame: l_hand_dh_frame, target: [0.3, 0.0248, 0.68], kp: 70, kd: 110}\n"
-      "  - {name: left_elbow, type: cartesian_position, frame: l_elbow_1, target: [0.21, 0.1138, 0.68], kp: 40, kd: 90}\n"
-      "  - {name: com, type: center_of_mass, target: [0.006123, -0.070948, 0.548987], kp: 40, kd: 90}\n"
-      "  - {name: posture, type: posture, kp: 40, kd: 90,\n"
-      "     target_deg: [0, 0, 0,  0, 30, 0, 45, 0, 0, 0,  -20, 30, 0, 45, 0, 0, 0,  0, 0, 0, 0, 0, 0,  0, 0, 0, 0, 0, 0]}\n"
-      "priorities: {rbf_per_task: 5, lower: -14, upper: 14}\n"
-      "obstacles:\n"
-      "  - {name: wall, type: box, center: [0.25, -0.068, 0.725], half_extents: [0.005, 0.11, 0.275]}\n"
-      "constraints:\n"
-      "  aggregation: integral\n  sample_stride: 10\n  joint_position: true\n  torque: true\n"
-      "  obstacle_distance:\n"
-      "    check_points: [r_shoulder_1, r_elbow_1, r_wrist_1, r_hand_dh_frame, head,\n"
-      "                   l_shoulder_1, l_elbow_1, l_wrist_1, l_hand_dh_frame]\n"
-      "    clearance: 0.03\n"
-      "fitness:\n  stride: 100\n  terms:\n"
-      "    - {type: tracking, tasks: [right_hand, left_hand], norm: l2, weight: 0.5, clip: 120, scale: 120}\n"
-      "    - {type: effort, weight: 0.5, clip: 3.5e+5, scale: 3.5e+5}\n"
-      "episode: {duration: 20, dt: 0.001, divergence_velocity: 100, stop_at_first_violation: false}\n",
-      "icub_e2_standing_bench", SAFEPRIO_SOURCE_DIR));
+  static const engine::ScenarioModel model(run_to_its_end(SAFEPRIO_SOURCE_DIR "/assets/scenarios/icub_e2_standing.yaml"));
   return model;
 }
 
@@ -232,12 +205,7 @@ void BM_IcubE2StandingStepVsBareBulletStep(benchmark::State& state) {
     bare_steps += static_cast<long>(torques.size());
     bare_end = world.base().pose.translation_m;
   }
-  const double control_us = 1e6 * control_s / static_cast<double>(control_steps);
-  const double bare_us = 1e6 * bare_s / static_cast<double>(bare_steps);
-  state.counters["control_step_us"] = control_us;
-  state.counters["bare_bullet_step_us"] = bare_us;
-  state.counters["ratio"] = control_us / bare_us;
-  state.counters["rollout_s"] = control_s / static_cast<double>(state.iterations());
+  side_by_side_counters(state, control_s, control_steps, bare_s, bare_steps);
   state.counters["constraints"] = static_cast<double>(model.constraint_count());
   // The replay makes the rollout's motion: the two final base positions (m)
   // apart, and the base's height change over the 20 s (m).
