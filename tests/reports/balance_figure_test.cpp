@@ -1,15 +1,19 @@
 // balance.png from a synthetic floating-base rollout whose every balance
-// quantity is a known function of time, so the violated samples, the fall,
-// the lifted foot and where the marks land are known by hand.
+// quantity and recorded constraint value is a known function of time, so the
+// violated samples, the fall and where the marks land are known by hand;
+// a lost foot is the one result.json's best_status names.
 #include "safeprio/reports/report.hpp"
 
 #include "reports/synthetic_dirs.hpp"
 #include "reports/test_images.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <optional>
 #include <sstream>
 
 namespace safeprio::reports {
@@ -26,8 +30,14 @@ using ::testing::HasSubstr;
 //   soles at (0, ∓0.1), yaw 0: support polygon x ∈ [−0.1, 0.1], y ∈ [−0.15, 0.15]
 //   CoM (0.15 t + 0.001, 0): closer than 0.01 m to the edge x = 0.1 from t = 0.6 s
 //   base_z = 0.601 − 0.5 max(0, t − 0.5): below 0.45 m from t = 0.81 s
+// The g_NAME columns are the values the engine records for these limits
+// (cop_margin 0.01, μ = 0.5, 10 N, com_margin 0.01, min_base_height
+// `min_base_height`): its definitions (docs/ENGINE.md "Balance
+// constraints") applied to these functions at each row's t, a foot with no
+// normal force at its CoP constraints' h (0.1, 0.05).
 struct Columns {
-  bool com = true, soles = true;
+  bool com = true, soles = true, g = true;
+  double min_base_height = 0.45;
 };
 
 std::string floating_csv(const Columns& c) {
@@ -37,6 +47,11 @@ std::string floating_csv(const Columns& c) {
   if (c.com) s << ",com_x,com_y,com_z";
   if (c.soles)
     for (const char* f : {"r_sole", "l_sole"}) s << ",sole_x_" << f << ",sole_y_" << f << ",sole_yaw_" << f;
+  if (c.g) {
+    for (const char* f : {"r_sole", "l_sole"})
+      for (const char* g : {"cop_x:", "cop_y:", "friction:", "normal_force:"}) s << ",g_" << g << f;
+    s << ",g_com_support,g_base_height";
+  }
   s << "\n";
   using testing::num;
   for (int k = 0; k <= 100; ++k) {
@@ -50,6 +65,15 @@ std::string floating_csv(const Columns& c) {
     }
     if (c.com) s << "," << num(0.15 * t + 0.001) << ",0,0.5";
     if (c.soles) s << ",0,-0.1,0,0,0.1,0";
+    if (c.g) {
+      const double fn_l = std::max(0.0, 150.5 - 200 * t);
+      for (const double g : {0.1 * t + 0.0005 - 0.09, 0.01 - 0.04, 100 * t + 0.5 - 0.5 * 150, 10.0 - 150})
+        s << "," << num(g);  // r_sole
+      for (const double g : {fn_l > 0 ? -0.09 : 0.1, fn_l > 0 ? -0.04 : 0.05, -0.5 * fn_l, 10 - fn_l}) s << "," << num(g);
+      // The CoM's depth in x ∈ [−0.1, 0.1], y ∈ [−0.15, 0.15]: to the edge x = 0.1.
+      s << "," << num(0.01 - (0.1 - (0.15 * t + 0.001)));
+      s << "," << num(c.min_base_height - (0.601 - 0.5 * std::max(0.0, t - 0.5)));
+    }
     s << "\n";
   }
   return s.str();
@@ -65,12 +89,17 @@ const char* kBalance =
     "constraints:\n  balance: {cop_margin: 0.01, friction_cone: true, min_normal_force: 10, com_margin: 0.01, "
     "min_base_height: 0.45}\n";
 
-RunData floating_run(const std::string& name, const Columns& columns = {}, bool balance = true) {
+// `best_status`: result.json's (none: no result.json).
+RunData floating_run(const std::string& name, const Columns& columns = {}, bool balance = true,
+                     const std::optional<std::string>& best_status = std::nullopt) {
   const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test_output" / "reports" / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
   testing::write_file(dir / "config.yaml", std::string(kConfig) + (balance ? kBalance : ""));
   testing::write_file(dir / "best_rollout.csv", floating_csv(columns));
+  if (best_status)
+    testing::write_file(dir / "result.json",
+                        nlohmann::json{{"scenario", "synthetic_standing"}, {"best_status", *best_status}}.dump());
   return load_run(dir);
 }
 
@@ -97,7 +126,6 @@ TEST(BalanceFigure, CountsTheViolatedSamplesOfEveryBalanceConstraintFromTheirKno
   EXPECT_EQ(number(f, "violated samples of cop_y:l_sole"), "25 (first at t = 0.76 s)");
   EXPECT_EQ(number(f, "violated samples of friction:r_sole"), "26 (first at t = 0.75 s)");
   EXPECT_EQ(number(f, "violated samples of friction:l_sole"), "0");
-  // Row 0's zero wrench is no measurement: 150 N throughout is never below 10 N.
   EXPECT_EQ(number(f, "violated samples of normal_force:r_sole"), "0");
   EXPECT_EQ(number(f, "violated samples of normal_force:l_sole"), "30 (first at t = 0.71 s)");
   EXPECT_EQ(number(f, "violated samples of com_support"), "41 (first at t = 0.6 s)");
@@ -106,11 +134,12 @@ TEST(BalanceFigure, CountsTheViolatedSamplesOfEveryBalanceConstraintFromTheirKno
   EXPECT_EQ(number(f, "CoM closest to the support polygon's edge"), "-0.051 m OUTSIDE (t = 1 s)");
   EXPECT_EQ(number(f, "least normal force, r_sole"), "150 N (t = 0.01 s)");
   EXPECT_EQ(number(f, "lowest base height"), "0.351 m (t = 1 s)");
-  // Said plainly: the fall and the lifted foot, with their times.
+  // Said plainly: the fall, with its time; no foot lost (no result.json
+  // names one) and no early end (the series covers the episode).
   const std::string verdict = number(f, "balance");
   EXPECT_THAT(verdict, HasSubstr("THE ROBOT FALLS at t = 0.81 s (base below the threshold)"));
-  EXPECT_THAT(verdict, HasSubstr("FOOT l_sole LIFTS at t = 0.76 s (no normal force)"));
-  EXPECT_THAT(verdict, ::testing::Not(HasSubstr("DIVERGED")));  // the series covers the episode
+  EXPECT_THAT(verdict, ::testing::Not(HasSubstr("LOST CONTACT")));
+  EXPECT_THAT(verdict, ::testing::Not(HasSubstr("EARLY")));
   EXPECT_TRUE(f.problems.empty()) << f.problems.front();
 }
 
@@ -143,33 +172,40 @@ TEST(BalanceFigure, MarksTheViolatedSamplesWhereTheyAreDrawn) {
 
 // An empty constraints.balance takes the scenario's defaults: 0.01 m
 // margins, the friction cone, 10 N, and a fall threshold of half the start's
-// base height (0.3005 m, never reached here).
+// base height (0.3005 m, never reached here), drawn where it is.
 TEST(BalanceFigure, AnEmptyBalanceSectionTakesTheScenarioDefaults) {
   const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test_output" / "reports" / "balance_defaults";
   fs::remove_all(dir);
   fs::create_directories(dir);
   testing::write_file(dir / "config.yaml", std::string(kConfig) + "constraints: {balance: {}}\n");
-  testing::write_file(dir / "best_rollout.csv", floating_csv({}));
+  Columns columns;
+  columns.min_base_height = 0.3005;  // what the engine records with that threshold
+  testing::write_file(dir / "best_rollout.csv", floating_csv(columns));
   const RunData run = load_run(dir);
   ASSERT_TRUE(run.scenario && run.scenario->balance);
-  const ReportFigure f = balance_figure(run, run.scenario->balance);
-  EXPECT_EQ(number(f, "violated samples of cop_x:r_sole"), "11 (first at t = 0.9 s)");
-  EXPECT_EQ(number(f, "violated samples of friction:r_sole"), "26 (first at t = 0.75 s)");
-  EXPECT_EQ(number(f, "violated samples of normal_force:l_sole"), "30 (first at t = 0.71 s)");
-  EXPECT_EQ(number(f, "violated samples of com_support"), "41 (first at t = 0.6 s)");
+  ReportFigure f = balance_figure(run, run.scenario->balance);
   EXPECT_EQ(number(f, "violated samples of base_height"), "0");
   EXPECT_THAT(number(f, "balance"), ::testing::Not(HasSubstr("FALLS")));
+  const cv::Mat img = testing::decode(f.figure.png());
+  const Mapping& height = f.figure.at(1, 2).mapping();
+  int at_half = 0, at_045 = 0;
+  for (double t = 0.05; t < 0.5; t += 0.01) {
+    at_half += testing::near(img, col_of(height, t), row_of(height, 0.3005), colors::kVermillion, 1, 30) ? 1 : 0;
+    at_045 += testing::near(img, col_of(height, t), row_of(height, 0.45), colors::kVermillion, 1, 30) ? 1 : 0;
+  }
+  EXPECT_GT(at_half, 15);
+  EXPECT_EQ(at_045, 0);
 }
 
 TEST(BalanceFigure, WithoutBalanceLimitsNothingIsMarkedAndTheFigureSaysSo) {
-  const RunData run = floating_run("balance_no_limits", {}, false);
+  Columns columns;
+  columns.g = false;  // the engine records no g_ columns without constraints.balance
+  const RunData run = floating_run("balance_no_limits", columns, false);
   ASSERT_FALSE(run.scenario->balance.has_value());
   ReportFigure f = balance_figure(run, std::nullopt);
   for (const auto& [what, value] : f.numbers) EXPECT_THAT(what, ::testing::Not(HasSubstr("violated samples")));
   ASSERT_FALSE(f.problems.empty());
   EXPECT_THAT(f.problems.front(), HasSubstr("no constraints.balance"));
-  // A lifted foot needs no threshold; a fall does.
-  EXPECT_THAT(number(f, "balance"), HasSubstr("FOOT l_sole LIFTS"));
   EXPECT_THAT(number(f, "balance"), ::testing::Not(HasSubstr("FALLS")));
   const cv::Mat img = testing::decode(f.figure.png());
   const Mapping& cop = f.figure.at(0, 0).mapping();
@@ -185,16 +221,18 @@ TEST(BalanceFigure, MissingComAndSoleColumnsLeaveTheirPanelsWithAMessage) {
   EXPECT_THAT(f.problems.front(), HasSubstr("no com_x/com_y columns"));
   EXPECT_THAT(f.problems.front(), HasSubstr("no sole_x/sole_y/sole_yaw columns"));
   EXPECT_FALSE(f.figure.at(0, 2).has_data());
-  EXPECT_THAT(number(f, "com_support"), HasSubstr("no number"));
-  EXPECT_EQ(number(f, "violated samples of com_support"), "(no number 'violated samples of com_support')");
-  // The columns present are still checked.
+  EXPECT_THAT(number(f, "CoM closest to the support polygon's edge"), HasSubstr("no number"));
+  // The recorded constraint values are still counted.
   EXPECT_EQ(number(f, "violated samples of cop_x:r_sole"), "11 (first at t = 0.9 s)");
+  EXPECT_EQ(number(f, "violated samples of com_support"), "41 (first at t = 0.6 s)");
   // Through the whole report too.
   const auto files = write_report(run.dir);
   EXPECT_TRUE(std::any_of(files.begin(), files.end(), [](const fs::path& p) { return p.filename() == "balance.png"; }));
 }
 
-TEST(BalanceFigure, ARolloutThatEndsEarlyIsSaidToHaveDiverged) {
+// Without a result.json there is no best_status: a series that stops before
+// the episode's end says only that it ended early.
+TEST(BalanceFigure, ASeriesThatEndsEarlyWithoutAResultSaysItEndedEarly) {
   const fs::path dir = fs::path(SAFEPRIO_BINARY_DIR) / "test_output" / "reports" / "balance_early";
   fs::remove_all(dir);
   fs::create_directories(dir);
@@ -204,7 +242,30 @@ TEST(BalanceFigure, ARolloutThatEndsEarlyIsSaidToHaveDiverged) {
   testing::write_file(dir / "best_rollout.csv", floating_csv({}));
   const RunData run = load_run(dir);
   const ReportFigure f = balance_figure(run, std::nullopt);
-  EXPECT_THAT(number(f, "balance"), HasSubstr("THE ROLLOUT DIVERGED at t ≈ 1 s of 3 s"));
+  EXPECT_THAT(number(f, "balance"), HasSubstr("THE ROLLOUT ENDED EARLY at t ≈ 1 s of 3 s"));
+}
+
+// The foot that lost contact is the one result.json's best_status names
+// (the rollout's own words), at its time, though the series shows another
+// foot unloaded (l_sole's normal force is 0 from t = 0.76 s); another
+// divergence is said as such, and "" (the whole episode) is no divergence.
+TEST(BalanceFigure, TheLostFootIsTheOneBestStatusNames) {
+  const RunData lost = floating_run("balance_lost_foot", {}, true,
+                                    "diverged at t = 0.206 s: foot 'r_sole' lost contact with the ground (the robot falls)");
+  ASSERT_TRUE(lost.result && lost.result->best_status) << lost.result_error;
+  const ReportFigure f = balance_figure(lost, lost.scenario->balance);
+  EXPECT_THAT(number(f, "balance"), HasSubstr("FOOT r_sole LOST CONTACT at t = 0.206 s"));
+  EXPECT_THAT(number(f, "balance"), ::testing::Not(HasSubstr("l_sole")));
+  EXPECT_THAT(number(f, "balance"), HasSubstr("THE ROBOT FALLS at t = 0.81 s"));
+  const RunData nan = floating_run("balance_nonfinite", {}, true, "diverged at t = 0.500 s: non-finite state");
+  const std::string said = number(balance_figure(nan, nan.scenario->balance), "balance");
+  EXPECT_THAT(said, HasSubstr("THE ROLLOUT DIVERGED at t = 0.500 s (result.json best_status: diverged at t = 0.500 s: "
+                              "non-finite state)"));
+  EXPECT_THAT(said, ::testing::Not(HasSubstr("LOST CONTACT")));
+  const RunData whole = floating_run("balance_whole", {}, true, "");
+  const std::string kept = number(balance_figure(whole, whole.scenario->balance), "balance");
+  EXPECT_THAT(kept, ::testing::Not(HasSubstr("DIVERGED")));
+  EXPECT_THAT(kept, ::testing::Not(HasSubstr("LOST")));
 }
 
 TEST(BalanceFigure, AFixedBaseRunHasNoBalanceFigure) {
@@ -234,7 +295,9 @@ TEST(BalanceFigure, TheCoMsDistanceOutsideThePolygonIsEuclidean) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   testing::write_file(dir / "config.yaml", std::string(kConfig) + kBalance);
-  std::string csv = floating_csv({});
+  Columns geometry;
+  geometry.g = false;  // the distance is the figure's own number, not a recorded g
+  std::string csv = floating_csv(geometry);
   auto replace_all = [&](const std::string& from, const std::string& to) {
     for (std::size_t at = csv.find(from); at != std::string::npos; at = csv.find(from, at + to.size())) csv.replace(at, from.size(), to);
   };

@@ -5,8 +5,10 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -192,7 +194,10 @@ void Rollout::sample_constraints(const Eigen::VectorXd& u, const std::vector<dou
     world_->self_distances(self_, cull ? &self_skip_from_ : nullptr);
   }
   layout.evaluate(view_.q, view_.qd, u, distances_, sample_.data(), &self_);
-  if (!layout.has_balance()) return;
+  if (layout.has_balance()) start_balance();
+}
+
+void Rollout::start_balance() {
   for (int f = 0; f < world_->n_feet(); ++f) feet_[static_cast<std::size_t>(f)].sole = world_->foot_pose(f);
   balance_.com_m = world_->center_of_mass_m();
   balance_.base_height_m = world_->base().pose.translation_m.z() - world_->ground_height_m();
@@ -289,7 +294,10 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
         }
       }
     }
-    if (options.record_stride > 0 && k % options.record_stride == 0) record(result.series, u_);
+    const bool recorded = options.record_stride > 0 && k % options.record_stride == 0;
+    if (recorded) record(result.series, u_);
+    // A recorded row between samples gets the balance values of its state too.
+    if (recorded && balance && !sampled) start_balance();
     for (const Push& push : pushes_)
       if (k >= push.first_step && k < push.end_step)
         world_->apply_external_force(push.point.body, push.force_N, point_position(world_->kinematics(), push.point));
@@ -309,8 +317,11 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
       ++k;
       break;
     }
-    if (sampled && balance) {
+    if (balance && (sampled || recorded)) {
       finish_balance();  // the wrenches of the step just taken
+      if (recorded) record_balance(result.series);
+    }
+    if (sampled && balance) {
       if (aggregate(integral, result.constraints) && options.stop_at_first_violation) {
         stop_here();
         return result;
@@ -343,6 +354,13 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
   return result;
 }
 
+void Rollout::record_balance(TimeSeries& series) const {
+  const ConstraintLayout& layout = model_.constraints();
+  const std::size_t row = series.values.size() - series.columns.size();
+  const std::size_t first = series.column("g_" + layout.names()[static_cast<std::size_t>(layout.first_balance())]);
+  std::copy(sample_.begin() + layout.first_balance(), sample_.end(), series.values.begin() + static_cast<std::ptrdiff_t>(row + first));
+}
+
 int Rollout::lost_foot() const {
   for (int f = 0; f < world_->n_feet(); ++f)
     if (world_->foot_wrench(f).points == 0) return f;
@@ -364,6 +382,9 @@ void Rollout::start_series(TimeSeries& series) const {
     for (const char* c : {"com_x", "com_y", "com_z"}) series.columns.push_back(c);
     for (const auto& foot : s.contacts.feet)
       for (const char* c : {"sole_x_", "sole_y_", "sole_yaw_"}) series.columns.push_back(c + foot.frame);
+    const ConstraintLayout& layout = model_.constraints();
+    for (int i = layout.first_balance(); i < layout.size(); ++i)
+      series.columns.push_back("g_" + layout.names()[static_cast<std::size_t>(i)]);
   }
   for (const auto& t : s.tasks) series.columns.push_back("alpha_" + t.name);
   for (const auto& t : s.tasks) series.columns.push_back("err_" + t.name);
@@ -406,6 +427,10 @@ void Rollout::record(TimeSeries& series, const Eigen::VectorXd& u) const {
                              std::atan2(sole.rotation(1, 0), sole.rotation(0, 0))})
         v.push_back(x);
     }
+    // The balance values of this sample, written by record_balance after the
+    // step (NaN when the step ends the rollout with a non-finite state).
+    v.insert(v.end(), static_cast<std::size_t>(model_.constraints().balance_count()),
+             std::numeric_limits<double>::quiet_NaN());
   }
   for (double a : alpha_) v.push_back(a);
   Eigen::VectorXd e(error_.size());

@@ -127,6 +127,7 @@ RunResult parse_run_result(const std::string& json_text, const std::string& sour
   r.seed = jf::unsigned_integer(j, "seed", source);
   r.start_fitness = jf::number(j, "start_fitness", source);
   r.best_fitness = jf::number(j, "best_fitness", source);
+  if (j.contains("best_status")) r.best_status = jf::string(j, "best_status", source);
   if (j.contains("constraints") && j["constraints"].is_array()) {
     for (const auto& v : j["constraints"]) r.constraints.push_back(jf::as_double(v, source + ": 'constraints'"));
   }

@@ -2,7 +2,9 @@
 // files): each foot's centre of pressure in its sole, the CoM's ground
 // projection in the support polygon, the feet's normal and tangential forces
 // against the friction cone, and the base height, over time, with the margins
-// and thresholds of constraints.balance and the samples that violate them.
+// and thresholds of constraints.balance and the samples that violate them:
+// the balance constraint values g the rollout recorded (the g_NAME columns,
+// the engine's own values), never computed again here.
 #include "figures/run_panels.hpp"
 #include "data/series.hpp"
 
@@ -14,8 +16,6 @@ namespace safeprio::reports {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-// What a diverged rollout sets every constraint to (docs/SCENARIOS.md "Standing").
-constexpr double kDivergedViolation = 1e6;
 const Color kSoleFill{225, 225, 225};
 const Color kTraceColor = colors::kBlue;
 const Color kViolationColor = colors::kVermillion;
@@ -34,9 +34,26 @@ struct Foot {
   bool sole() const { return sole_x && sole_y && sole_yaw; }
 };
 
-// Everything the panels share: the series, the feet, the limits, and the
-// first row that holds a measured wrench (the recorder writes the wrench of
-// the previous step: zero in the row at t = 0, before any step).
+// One balance constraint's recorded values g (g ≤ 0 safe), per row of the
+// series: its g_NAME column, the engine's value of the sample at that row
+// (its state x_k and the wrench of the step from x_k, docs/FORMATS.md).
+struct Check {
+  std::string name;  // as ConstraintLayout names it, e.g. "cop_x:r_sole_contact"
+  const std::vector<double>* g = nullptr;
+  long violated() const {
+    return std::count_if(g->begin(), g->end(), [](double v) { return v > 0; });
+  }
+  double first_violation(const std::vector<double>& time) const {
+    for (std::size_t k = 0; k < g->size(); ++k)
+      if ((*g)[k] > 0) return time[k];
+    return kNaN;
+  }
+};
+
+// Everything the panels share: the series, the feet, the limits, the
+// recorded balance constraints, and the first row that holds a measured
+// wrench (the recorder writes the wrench of the previous step: zero in the
+// row at t = 0, before any step).
 struct Balance {
   const CsvTable* t = nullptr;
   const std::vector<double>* time = nullptr;
@@ -46,6 +63,12 @@ struct Balance {
   std::optional<BalanceLimits> limits;
   std::size_t first = 0;
   const std::vector<double>*com_x = nullptr, *com_y = nullptr;
+  std::vector<Check> checks;  // every g_NAME column, in file order
+  const Check* check(const std::string& name) const {
+    for (const auto& c : checks)
+      if (c.name == name) return &c;
+    return nullptr;
+  }
   bool soles() const {
     return std::all_of(feet.begin(), feet.end(), [](const Foot& f) { return f.sole() && f.info; });
   }
@@ -86,12 +109,7 @@ Balance balance_of(const RunData& run, const std::optional<BalanceLimits>& limit
   }
   b.com_x = column(*b.t, "com_x");
   b.com_y = column(*b.t, "com_y");
-  bool unmeasured = b.t->rows() > 1;
-  for (const auto& f : b.feet) {
-    if (!f.wrench()) continue;
-    for (const auto* c : {f.fn, f.ft, f.cop_x, f.cop_y}) unmeasured = unmeasured && (*c)[0] == 0.0;
-  }
-  b.first = unmeasured ? 1 : 0;
+  for (const auto& name : series::names_between(*b.t, "g_")) b.checks.push_back({name, &b.t->column("g_" + name)});
   return b;
 }
 
@@ -178,28 +196,6 @@ void filled(Axes& ax, const std::vector<Eigen::Vector2d>& pts, Color fill, Color
 
 // --- violations -------------------------------------------------------------
 
-// One balance constraint's per-sample value g (g ≤ 0 safe, like the
-// engine's), NaN where it is not measured.
-struct Check {
-  std::string name;  // as ConstraintLayout names it, e.g. "cop_x:r_sole_contact"
-  std::vector<double> g;
-  long violated() const {
-    return std::count_if(g.begin(), g.end(), [](double v) { return v > 0; });
-  }
-  double first_violation(const std::vector<double>& time) const {
-    for (std::size_t k = 0; k < g.size(); ++k)
-      if (g[k] > 0) return time[k];
-    return kNaN;
-  }
-};
-
-template <class F>
-Check check(const Balance& b, std::string name, F&& g_at) {
-  Check c{std::move(name), std::vector<double>(b.t->rows(), kNaN)};
-  for (std::size_t k = b.first; k < b.t->rows(); ++k) c.g[k] = g_at(k);
-  return c;
-}
-
 // A limit of constraints.balance, NaN when not given (drawn and checked only when finite).
 double limit(const Balance& b, std::optional<double> BalanceLimits::*key) {
   return b.limits && (*b.limits).*key ? *((*b.limits).*key) : kNaN;
@@ -218,8 +214,15 @@ std::vector<std::size_t> rows_where(const std::vector<double>& g) {
   return rows;
 }
 
-void mark(Axes& ax, const std::vector<double>& xs, const std::vector<double>& ys, const std::vector<double>& g,
-          const std::string& what) {
+// Crosses on the samples whose recorded g of any of `checks` is > 0.
+void mark(Axes& ax, const std::vector<double>& xs, const std::vector<double>& ys,
+          const std::vector<const Check*>& checks, const std::string& what) {
+  std::vector<double> g(xs.size(), kNaN);
+  for (const Check* c : checks) {
+    if (!c) continue;
+    for (std::size_t k = 0; k < g.size() && k < c->g->size(); ++k)
+      if (!(g[k] >= (*c->g)[k])) g[k] = (*c->g)[k];
+  }
   const auto rows = rows_where(g);
   if (rows.empty()) return;
   ax.markers(picked(xs, rows), picked(ys, rows),
@@ -244,7 +247,7 @@ std::vector<double> from_first(const std::vector<double>& v, std::size_t first) 
 
 // --- panels -----------------------------------------------------------------
 
-void cop_panel(Axes& ax, const Balance& b, const Foot& f, std::vector<Check>& checks, panels::Numbers& numbers) {
+void cop_panel(Axes& ax, const Balance& b, const Foot& f, panels::Numbers& numbers) {
   ax.title("CoP of " + f.frame + " in its sole").xlabel("sole x (m)").ylabel("sole y (m)").equal_aspect();
   const double margin = limit(b, &BalanceLimits::cop_margin_m);
   if (f.info) {
@@ -263,15 +266,12 @@ void cop_panel(Axes& ax, const Balance& b, const Foot& f, std::vector<Check>& ch
     ax.message(b.t->source() + ": no fn_/ft_/cop_x_/cop_y_" + f.frame + " columns");
     return;
   }
-  // A foot without contact (no normal force) has no CoP: not drawn, and
-  // its CoP constraints are violated by the sole's half size, as the
-  // engine counts them (docs/ENGINE.md "Balance constraints").
+  // A foot without contact (no normal force) has no CoP: not drawn (the
+  // engine counts its CoP constraints violated by the sole's half size,
+  // docs/ENGINE.md "Balance constraints").
   auto x = from_first(*f.cop_x, b.first), y = from_first(*f.cop_y, b.first);
-  std::vector<bool> lifted(x.size(), false);
   for (std::size_t k = b.first; k < x.size(); ++k) {
-    if (!((*f.fn)[k] <= 0.0)) continue;
-    lifted[k] = true;
-    x[k] = y[k] = kNaN;
+    if ((*f.fn)[k] <= 0.0) x[k] = y[k] = kNaN;
   }
   ax.line(x, y, {kTraceColor, 1.8, false, "CoP over time"});
   ends(ax, x, y, b.first, kTraceColor);
@@ -288,21 +288,12 @@ void cop_panel(Axes& ax, const Balance& b, const Foot& f, std::vector<Check>& ch
     if (std::isfinite(closest))
       numbers.emplace_back("CoP closest to the sole's edge, " + f.frame,
                            format_number(closest) + " m inside (" + at_time(when) + ")");
-    if (std::isfinite(margin)) {
-      checks.push_back(check(b, "cop_x:" + f.frame,
-                             [&](std::size_t k) { return lifted[k] ? hx : std::abs(x[k]) - (hx - margin); }));
-      checks.push_back(check(b, "cop_y:" + f.frame,
-                             [&](std::size_t k) { return lifted[k] ? hy : std::abs(y[k]) - (hy - margin); }));
-      std::vector<double> g(x.size(), kNaN);
-      for (std::size_t k = 0; k < g.size(); ++k)
-        g[k] = std::max(checks[checks.size() - 2].g[k], checks.back().g[k]);
-      mark(ax, x, y, g, "CoP margin");
-    }
   }
+  mark(ax, x, y, {b.check("cop_x:" + f.frame), b.check("cop_y:" + f.frame)}, "CoP margin");
   ax.include_y(0.0);
 }
 
-void forces_panel(Axes& ax, const Balance& b, const Foot& f, std::vector<Check>& checks, panels::Numbers& numbers) {
+void forces_panel(Axes& ax, const Balance& b, const Foot& f, panels::Numbers& numbers) {
   ax.title("Contact forces on " + f.frame).xlabel("time t (s)").ylabel("force (N)");
   if (!f.wrench()) {
     ax.message(b.t->source() + ": no fn_/ft_" + f.frame + " columns");
@@ -332,17 +323,11 @@ void forces_panel(Axes& ax, const Balance& b, const Foot& f, std::vector<Check>&
   if (std::isfinite(low)) numbers.emplace_back("least normal force, " + f.frame, format_number(low) + " N (" + at_time(low_t) + ")");
   if (std::isfinite(ratio))
     numbers.emplace_back("largest f_t / (μ f_n), " + f.frame, format_number(ratio) + " (" + at_time(ratio_t) + ")");
-  if (b.limits && b.limits->friction_cone) {
-    checks.push_back(check(b, "friction:" + f.frame, [&](std::size_t k) { return ft[k] - b.friction * fn[k]; }));
-    mark(ax, *b.time, ft, checks.back().g, "friction cone");
-  }
-  if (std::isfinite(least)) {
-    checks.push_back(check(b, "normal_force:" + f.frame, [&](std::size_t k) { return least - fn[k]; }));
-    mark(ax, *b.time, fn, checks.back().g, "minimum normal force");
-  }
+  mark(ax, *b.time, ft, {b.check("friction:" + f.frame)}, "friction cone");
+  mark(ax, *b.time, fn, {b.check("normal_force:" + f.frame)}, "minimum normal force");
 }
 
-void com_panel(Axes& ax, const Balance& b, std::vector<Check>& checks, panels::Numbers& numbers) {
+void com_panel(Axes& ax, const Balance& b, panels::Numbers& numbers) {
   ax.title("CoM ground projection in the support polygon").xlabel("world x (m)").ylabel("world y (m)").equal_aspect();
   const double margin = limit(b, &BalanceLimits::com_margin_m);
   const bool soles = !b.feet.empty() && b.soles();
@@ -382,6 +367,7 @@ void com_panel(Axes& ax, const Balance& b, std::vector<Check>& checks, panels::N
   const auto& y = *b.com_y;
   ax.line(x, y, {kTraceColor, 1.8, false, "CoM projection over time"});
   ends(ax, x, y, 0, kTraceColor);
+  mark(ax, x, y, {b.check("com_support")}, "CoM margin");
   if (!soles) return;
   std::vector<double> depth(x.size(), kNaN);
   double closest = std::numeric_limits<double>::infinity(), when = kNaN;
@@ -395,15 +381,9 @@ void com_panel(Axes& ax, const Balance& b, std::vector<Check>& checks, panels::N
   if (std::isfinite(closest))
     numbers.emplace_back("CoM closest to the support polygon's edge",
                          format_number(closest) + " m " + (closest >= 0 ? "inside" : "OUTSIDE") + " (" + at_time(when) + ")");
-  if (std::isfinite(margin)) {
-    Check c{"com_support", std::vector<double>(x.size(), kNaN)};
-    for (std::size_t k = 0; k < x.size(); ++k) c.g[k] = margin - depth[k];
-    mark(ax, x, y, c.g, "CoM margin");
-    checks.push_back(std::move(c));
-  }
 }
 
-void height_panel(Axes& ax, const Balance& b, std::vector<Check>& checks, panels::Numbers& numbers) {
+void height_panel(Axes& ax, const Balance& b, panels::Numbers& numbers) {
   ax.title("Base height above the ground").xlabel("time t (s)").ylabel("root link height z − z_ground (m)");
   const std::vector<double>* z = column(*b.t, "base_z");
   if (!z) {
@@ -429,48 +409,57 @@ void height_panel(Axes& ax, const Balance& b, std::vector<Check>& checks, panels
     }
   }
   if (std::isfinite(low)) numbers.emplace_back("lowest base height", format_number(low) + " m (" + at_time(low_t) + ")");
-  if (std::isfinite(least)) {
-    Check c{"base_height", std::vector<double>(h.size(), kNaN)};
-    for (std::size_t k = 0; k < h.size(); ++k) c.g[k] = least - h[k];
-    mark(ax, *b.time, h, c.g, "base height");
-    checks.push_back(std::move(c));
-  }
+  mark(ax, *b.time, h, {b.check("base_height")}, "base height");
 }
 
-// What went wrong, said plainly: a fall, a foot that lifts, a rollout that
-// ended early (diverged). Empty when none.
-std::string verdict(const RunData& run, const Balance& b, const std::vector<Check>& checks) {
+// The foot a status names as lost: "… foot 'FRAME' lost contact …" (the
+// rollout's words, engine/rollout), or "".
+std::string lost_foot_in(const std::string& status) {
+  const std::string open = "foot '", close = "' lost contact";
+  const std::size_t end = status.find(close);
+  if (end == std::string::npos) return {};
+  const std::size_t start = status.rfind(open, end);
+  return start == std::string::npos ? std::string() : status.substr(start + open.size(), end - start - open.size());
+}
+
+// The time a status gives, "… at t = T s…", as printed, or "".
+std::string time_in(const std::string& status) {
+  const std::string key = "at t = ";
+  const std::size_t at = status.find(key);
+  if (at == std::string::npos) return {};
+  const std::size_t end = status.find(" s", at + key.size());
+  return end == std::string::npos ? std::string() : status.substr(at + key.size(), end - at - key.size());
+}
+
+// What went wrong, said plainly: a fall (the base below the threshold), a
+// foot that lost contact or a rollout that ended early, as result.json's
+// best_status (the re-simulated best's status) names them. Empty when none.
+std::string verdict(const RunData& run, const Balance& b) {
   std::vector<std::string> parts;
-  for (const auto& c : checks) {
-    if (c.name == "base_height" && c.violated() > 0)
-      parts.push_back("THE ROBOT FALLS at " + at_time(c.first_violation(*b.time)) + " (base below the threshold)");
+  if (const Check* c = b.check("base_height"); c && c->violated() > 0)
+    parts.push_back("THE ROBOT FALLS at " + at_time(c->first_violation(*b.time)) + " (base below the threshold)");
+  const std::string status = run.result && run.result->best_status ? *run.result->best_status : std::string();
+  const std::string when = time_in(status);
+  if (const std::string foot = lost_foot_in(status); !foot.empty()) {
+    parts.push_back("FOOT " + foot + " LOST CONTACT" + (when.empty() ? "" : " at t = " + when + " s") +
+                    " (result.json best_status: " + status + ")");
+  } else if (status.rfind("diverged", 0) == 0) {
+    parts.push_back("THE ROLLOUT DIVERGED" + (when.empty() ? "" : " at t = " + when + " s") +
+                    " (result.json best_status: " + status + ")");
+  } else if (!status.empty()) {
+    parts.push_back("THE ROLLOUT ENDED EARLY" + (when.empty() ? "" : " at t = " + when + " s") +
+                    " (result.json best_status: " + status + ")");
+  } else if (!run.result || !run.result->best_status) {
+    // No status to read (a series without its result.json): a series that
+    // stops before the episode's end says only that the rollout ended early.
+    const auto& time = *b.time;
+    const double end = time.back();
+    const double stride = time.size() > 1 ? time[time.size() - 1] - time[time.size() - 2] : 0.0;
+    if (run.scenario && std::isfinite(run.scenario->duration_s) && end + 1.5 * stride < run.scenario->duration_s)
+      parts.push_back("THE ROLLOUT ENDED EARLY at t ≈ " + format_number(end) + " s of " +
+                      format_number(run.scenario->duration_s) + " s (no best_status in result.json to say why; "
+                      "`safeprio simulate` prints it)");
   }
-  for (const auto& f : b.feet) {
-    if (!f.wrench()) continue;
-    for (std::size_t k = b.first; k < f.fn->size(); ++k) {
-      if ((*f.fn)[k] <= 0.0) {
-        parts.push_back("FOOT " + f.frame + " LIFTS at " + at_time((*b.time)[k]) + " (no normal force)");
-        break;
-      }
-    }
-  }
-  // A rollout that diverged (a foot lost contact, the robot fell, the state
-  // turned non-finite) ends early, and result.json's best has every
-  // constraint at the divergence value.
-  const auto& time = *b.time;
-  const double end = time.back();
-  const double stride = time.size() > 1 ? time[time.size() - 1] - time[time.size() - 2] : 0.0;
-  const bool early = run.scenario && std::isfinite(run.scenario->duration_s) &&
-                     end + 1.5 * stride < run.scenario->duration_s;
-  const bool diverged = run.result && !run.result->constraints.empty() &&
-                        std::all_of(run.result->constraints.begin(), run.result->constraints.end(),
-                                    [](double g) { return g >= kDivergedViolation; });
-  if (early || diverged)
-    parts.push_back("THE ROLLOUT DIVERGED" +
-                    (early ? " at t ≈ " + format_number(end) + " s of " + format_number(run.scenario->duration_s) + " s"
-                           : std::string()) +
-                    " (a foot lost contact, the robot fell or the state turned non-finite; `safeprio simulate` "
-                    "prints why)");
   std::string out;
   for (const auto& p : parts) out += (out.empty() ? "" : "; ") + p;
   return out;
@@ -501,16 +490,16 @@ ReportFigure balance_figure(const RunData& run, const std::optional<BalanceLimit
                  "against μ times the normal force, and the base height, over time; dashed: the margins and "
                  "thresholds of constraints.balance, crosses: the samples that violate them.",
                  Figure(FigureOptions::grid(std::max(1200, 520 * cols), 1000, 2, cols)), {}, {}};
-  std::vector<Check> checks;
   for (int i = 0; i < n; ++i) {
     const Foot& foot = b.feet[static_cast<std::size_t>(i)];
-    cop_panel(f.figure.at(0, i), b, foot, checks, f.numbers);
-    forces_panel(f.figure.at(1, i), b, foot, checks, f.numbers);
+    cop_panel(f.figure.at(0, i), b, foot, f.numbers);
+    forces_panel(f.figure.at(1, i), b, foot, f.numbers);
   }
-  com_panel(f.figure.at(0, n), b, checks, f.numbers);
-  height_panel(f.figure.at(1, n), b, checks, f.numbers);
+  com_panel(f.figure.at(0, n), b, f.numbers);
+  height_panel(f.figure.at(1, n), b, f.numbers);
 
-  const std::string what = verdict(run, b, checks);
+  const std::string what = verdict(run, b);
+  const std::vector<Check>& checks = b.checks;
   std::string title = "Balance — " + (run.result ? run.result->scenario + ", " + run.result->algo
                                                  : run.scenario && !run.scenario->name.empty() ? run.scenario->name
                                                                                                : run.dir.filename().string());
@@ -523,7 +512,7 @@ ReportFigure balance_figure(const RunData& run, const std::optional<BalanceLimit
   }
   std::string summary = what;
   if (summary.empty()) {
-    if (checks.empty()) summary = "no fall, no foot lifts (no balance limits to check)";
+    if (checks.empty()) summary = "no fall, no foot lifts (no balance constraints recorded to check)";
     else if (violated == 0) summary = "kept: no fall, no foot lifts, no balance constraint violated";
     else summary = std::to_string(violated) + " balance constraint(s) violated; no fall, no foot lifts";
   }
@@ -542,7 +531,10 @@ ReportFigure balance_figure(const RunData& run, const std::optional<BalanceLimit
   f.figure.title(title + ": " + headline);
   f.numbers.emplace_back("balance", summary);
   std::vector<std::string> notes;
-  if (!limits) notes.push_back("config.yaml has no constraints.balance: no margins or thresholds, no violations marked");
+  if (!limits) notes.push_back("config.yaml has no constraints.balance: no margins or thresholds drawn");
+  if (limits && checks.empty())
+    notes.push_back("no g_<constraint> columns (a series recorded without them): no violations marked");
+  if (!limits && checks.empty()) notes.back() += ", no violations marked";
   if (!b.com_x || !b.com_y) notes.push_back("no com_x/com_y columns");
   if (!b.feet.empty() && !std::all_of(b.feet.begin(), b.feet.end(), [](const Foot& ft) { return ft.sole(); }))
     notes.push_back("no sole_x/sole_y/sole_yaw columns");

@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -230,6 +231,78 @@ TEST(BalanceRollout, ALargePushBreaksTheCopConstraintAndSaysWhich) {
       << ::testing::PrintToString(violated);
   for (const auto& name : violated)
     EXPECT_EQ(model.constraints().families()[static_cast<std::size_t>(index_of(model, name))], "balance") << name;
+}
+
+// The series records the balance values the rollout computed (g_NAME, one
+// per balance constraint, in the layout's order). Read back: at the
+// samples they are the values it aggregated (their max with margins, their
+// sum of max(0, g) with the integral, bit for bit), a row between samples
+// has its own state's values, and a row's wrench is the one of the step
+// from it (the next row's fn_ column).
+TEST(BalanceRollout, TheRecordedBalanceColumnsAreTheValuesTheRolloutAggregates) {
+  // Limits the steady state breaks (each sole carries ~160 N < 200 N) and keeps.
+  const ScenarioModel model = at_rest_model(
+      "0.5", "{cop_margin: 0.01, min_normal_force: 200, com_margin: 0.01, min_base_height: 0.45}, aggregation: integral");
+  const ConstraintLayout& layout = model.constraints();
+  const int first = layout.first_balance();
+  std::vector<std::size_t> columns;
+  auto run = [&](RolloutOptions options, std::vector<std::size_t>& out) {
+    Rollout rollout(model);
+    RolloutResult r = rollout.run_fixed_alpha(kHold, options);
+    out.clear();
+    for (int i = first; i < layout.size(); ++i)
+      out.push_back(r.series.column("g_" + layout.names()[static_cast<std::size_t>(i)]));
+    return r;
+  };
+  RolloutOptions every_sample;
+  every_sample.record_stride = 10;  // the sample stride: every row a sample
+  const RolloutResult integral = run(every_sample, columns);
+  ASSERT_FALSE(integral.diverged) << integral.status;
+  ASSERT_EQ(columns.size(), 10u);
+  // Right after the sole columns, in the layout's order.
+  EXPECT_EQ(integral.series.columns[columns[0] - 1], "sole_yaw_l_sole_contact");
+  for (std::size_t j = 1; j < columns.size(); ++j) EXPECT_EQ(columns[j], columns[0] + j);
+  ASSERT_EQ(integral.series.rows(), 50u);
+  bool some_violated = false;
+  for (std::size_t j = 0; j < columns.size(); ++j) {
+    double sum = 0.0;
+    for (std::size_t row = 0; row < integral.series.rows(); ++row) sum += std::max(0.0, integral.series.at(row, columns[j]));
+    EXPECT_EQ(sum, integral.constraints[static_cast<std::size_t>(first) + j]) << layout.names()[static_cast<std::size_t>(first) + j];
+    some_violated = some_violated || sum > 0.0;
+  }
+  EXPECT_TRUE(some_violated);  // normal_force: 200 N is more than a sole carries
+  RolloutOptions margins = every_sample;
+  margins.margins = true;
+  const RolloutResult max = run(margins, columns);
+  for (std::size_t j = 0; j < columns.size(); ++j) {
+    double largest = -std::numeric_limits<double>::infinity();
+    for (std::size_t row = 0; row < max.series.rows(); ++row) largest = std::max(largest, max.series.at(row, columns[j]));
+    EXPECT_EQ(largest, max.constraints[static_cast<std::size_t>(first) + j]) << layout.names()[static_cast<std::size_t>(first) + j];
+  }
+  // Every step recorded: the samples' rows are the same doubles, and every row has finite values.
+  RolloutOptions every_step;
+  every_step.record_stride = 1;
+  const RolloutResult all = run(every_step, columns);
+  ASSERT_EQ(all.series.rows(), 500u);
+  EXPECT_EQ(all.constraints, integral.constraints);  // recording changes nothing
+  const std::size_t fn_r = all.series.column("fn_r_sole_contact"), base_z = all.series.column("base_z");
+  const std::size_t normal_r = all.series.column("g_normal_force:r_sole_contact");
+  const std::size_t height = all.series.column("g_base_height");
+  for (std::size_t row = 0; row < all.series.rows(); ++row) {
+    for (std::size_t j = 0; j < columns.size(); ++j) {
+      ASSERT_TRUE(std::isfinite(all.series.at(row, columns[j]))) << "row " << row;
+      if (row % 10 == 0) EXPECT_EQ(all.series.at(row, columns[j]), integral.series.at(row / 10, columns[j])) << row;
+    }
+    // The state's own base height (ground at 0) and the next row's wrench.
+    EXPECT_EQ(all.series.at(row, height), 0.45 - all.series.at(row, base_z)) << "row " << row;
+    if (row + 1 < all.series.rows())
+      EXPECT_EQ(all.series.at(row, normal_r), 200.0 - all.series.at(row + 1, fn_r)) << "row " << row;
+  }
+  // A fixed-base series and a floating one without balance constraints have no g_ columns.
+  const ScenarioModel plain = at_rest_model("0.01", "false");
+  Rollout rollout(plain);
+  const RolloutResult r = rollout.run_fixed_alpha(kHold, every_step);
+  for (const auto& c : r.series.columns) EXPECT_NE(c.rfind("g_", 0), 0u) << c;
 }
 
 // The reader refuses robustness with a floating base; a Perturbation built

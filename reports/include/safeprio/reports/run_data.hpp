@@ -54,6 +54,11 @@ struct RunResult {
   std::string scenario, algo, version;
   std::uint64_t seed = 0;
   double start_fitness = 0, best_fitness = 0;
+  /// How the re-simulated best ended: "" (its whole episode), "diverged at
+  /// t = … s: …" (a foot lost contact, a non-finite state, …) or "stopped at
+  /// first violation at t = … s", the engine's RolloutResult::status;
+  /// nullopt when result.json has no best_status.
+  std::optional<std::string> best_status;
   std::vector<double> constraints;
   std::vector<std::string> constraint_names;
   long violations = 0, evaluations = 0, objective_evaluations = 0;

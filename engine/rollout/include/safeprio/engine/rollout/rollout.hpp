@@ -112,9 +112,13 @@ class Rollout {
   /// The values of one sample into sample_ (the balance part: its state at
   /// x_k; the feet's wrenches come with finish_balance after the step).
   void sample_constraints(const Eigen::VectorXd& u, const std::vector<double>& g, bool cull);
-  /// The balance values of the sample: the state of sample_constraints and
+  /// The balance part of a sample's state x_k (CoM, soles, base height).
+  void start_balance();
+  /// The balance values of the sample: the state of start_balance and
   /// the wrenches of the step just taken.
   void finish_balance();
+  /// The balance values of sample_ into the g_ columns of the series' last row.
+  void record_balance(TimeSeries& series) const;
   /// Adds sample_ to the aggregate g; true when a value is violated (or NaN).
   bool aggregate(bool integral, std::vector<double>& g) const;
   double finish_fitness(bool diverged) const;
