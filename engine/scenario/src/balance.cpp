@@ -1,5 +1,7 @@
 #include "safeprio/engine/scenario/balance.hpp"
 
+#include "safeprio/engine/model/planar_hull.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -25,23 +27,9 @@ double convex_hull_depth(const Eigen::Vector2d* points, int n, const Eigen::Vect
   constexpr int kMost = 4 * kMostFeet;
   if (n <= 0) return -std::numeric_limits<double>::infinity();
   n = std::min(n, kMost);
-  // Andrew's monotone chain: the hull counter-clockwise, collinear points dropped.
-  std::array<Eigen::Vector2d, kMost> sorted;
-  std::copy(points, points + n, sorted.begin());
-  std::sort(sorted.begin(), sorted.begin() + n, [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
+  std::array<Eigen::Vector2d, kMost> scratch;
   std::array<Eigen::Vector2d, 2 * kMost> hull;
-  int h = 0;
-  for (int i = 0; i < n; ++i) {
-    while (h >= 2 && cross(hull[h - 2], hull[h - 1], sorted[i]) <= 0.0) --h;
-    hull[h++] = sorted[i];
-  }
-  for (int i = n - 2, lower = h + 1; i >= 0; --i) {
-    while (h >= lower && cross(hull[h - 2], hull[h - 1], sorted[i]) <= 0.0) --h;
-    hull[h++] = sorted[i];
-  }
-  if (h > 1) --h;  // the last point repeats the first
+  const int h = planar_convex_hull(points, n, scratch.data(), hull.data());
   if (h < 3) return -(h == 1 ? (hull[0] - p).norm() : segment_distance(hull[0], hull[1], p));
   // Inside: the smallest distance to an edge's line; outside: to the boundary.
   double inside = std::numeric_limits<double>::infinity();

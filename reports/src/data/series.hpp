@@ -3,7 +3,6 @@
 
 #include "safeprio/reports/csv.hpp"
 
-#include <Eigen/Core>
 
 #include <limits>
 #include <string>
@@ -38,10 +37,6 @@ struct Quartiles {
 /// quartile that lands on an infinite value is infinite and is not drawn.
 Quartiles quartiles_across(const std::vector<std::vector<double>>& curves,
                            double missing = std::numeric_limits<double>::quiet_NaN());
-
-/// Convex hull of points in the plane, counter-clockwise from the lowest-x
-/// point (monotone chain); collinear points are dropped.
-std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> points);
 
 /// Finite min / max of v; NaN when none.
 double finite_min(const std::vector<double>& v);

@@ -8,6 +8,9 @@
 #include "figures/run_panels.hpp"
 #include "data/series.hpp"
 
+#include "safeprio/engine/model/planar_hull.hpp"
+#include "safeprio/engine/scenario/balance.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -132,22 +135,15 @@ std::vector<Eigen::Vector2d> support_polygon(const Balance& b, std::size_t k) {
       if (c.allFinite()) corners.push_back(c);
     }
   }
-  return series::convex_hull(corners);
+  return engine::planar_convex_hull(corners);
 }
 
-// Signed depth of p in the convex counter-clockwise polygon: the distance
-// to the nearest edge inside, minus the distance to the polygon outside.
+// Signed depth of p in the convex polygon (the engine's com_support
+// geometry, engine::convex_hull_depth): the distance to the nearest edge
+// inside, minus the distance to the polygon outside; NaN for fewer than 3 corners.
 double depth_in(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& p) {
   if (polygon.size() < 3) return kNaN;
-  double inside = std::numeric_limits<double>::infinity(), outside = inside;
-  for (std::size_t i = 0; i < polygon.size(); ++i) {
-    const Eigen::Vector2d a = polygon[i], e = polygon[(i + 1) % polygon.size()] - a;
-    const double n2 = e.squaredNorm();
-    if (!(n2 > 0)) continue;
-    inside = std::min(inside, (e.x() * (p - a).y() - e.y() * (p - a).x()) / std::sqrt(n2));
-    outside = std::min(outside, (a + std::clamp((p - a).dot(e) / n2, 0.0, 1.0) * e - p).norm());
-  }
-  return inside >= 0 ? inside : -outside;
+  return engine::convex_hull_depth(polygon.data(), static_cast<int>(polygon.size()), p);
 }
 
 // The polygon moved inward by `margin` (each edge's line shifted, neighbours

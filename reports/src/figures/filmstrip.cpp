@@ -4,6 +4,8 @@
 // animated WebP (the paper's video).
 #include "figures/run_panels.hpp"
 #include "data/series.hpp"
+
+#include "safeprio/engine/model/planar_hull.hpp"
 #include "plot/mp4_video.hpp"
 #include "plot/webp_animation.hpp"
 
@@ -175,7 +177,7 @@ Stage make_stage(const RunData& run, const CsvTable& t, const RobotGeometry* rob
           on_ground(centre.translation());
           std::vector<Eigen::Vector2d> corners;
           for (const auto& v : soles[f].vertices_m) corners.push_back(view.project(centre * v));
-          st.soles.back().push_back(series::convex_hull(std::move(corners)));
+          st.soles.back().push_back(engine::planar_convex_hull(corners));
         }
       }
     }

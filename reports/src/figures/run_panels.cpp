@@ -2,6 +2,8 @@
 
 #include "data/series.hpp"
 
+#include "safeprio/engine/model/planar_hull.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -433,7 +435,7 @@ std::vector<Eigen::Vector2d> obstacle_outline(const ObstacleInfo& o, const View&
                                 (i & 4 ? 1 : -1) * o.half_extents_m.z());
     corners.push_back(view.project(o.center_m + o.rotation * local));
   }
-  return series::convex_hull(std::move(corners));
+  return engine::planar_convex_hull(corners);
 }
 
 }  // namespace
