@@ -38,6 +38,7 @@ using ::testing::HasSubstr;
 struct Columns {
   bool com = true, soles = true, g = true;
   double min_base_height = 0.45;
+  bool push = false;  // push_fx/fy/fz: (20, −5, 0) N on the rows t ∈ [0.2, 0.3) s, else 0
 };
 
 std::string floating_csv(const Columns& c) {
@@ -52,6 +53,7 @@ std::string floating_csv(const Columns& c) {
       for (const char* g : {"cop_x:", "cop_y:", "friction:", "normal_force:"}) s << ",g_" << g << f;
     s << ",g_com_support,g_base_height";
   }
+  if (c.push) s << ",push_fx,push_fy,push_fz";
   s << "\n";
   using testing::num;
   for (int k = 0; k <= 100; ++k) {
@@ -74,6 +76,7 @@ std::string floating_csv(const Columns& c) {
       s << "," << num(0.01 - (0.1 - (0.15 * t + 0.001)));
       s << "," << num(c.min_base_height - (0.601 - 0.5 * std::max(0.0, t - 0.5)));
     }
+    if (c.push) s << (k >= 20 && k < 30 ? ",20,-5,0" : ",0,0,0");
     s << "\n";
   }
   return s.str();
@@ -266,6 +269,33 @@ TEST(BalanceFigure, TheLostFootIsTheOneBestStatusNames) {
   const std::string kept = number(balance_figure(whole, whole.scenario->balance), "balance");
   EXPECT_THAT(kept, ::testing::Not(HasSubstr("DIVERGED")));
   EXPECT_THAT(kept, ::testing::Not(HasSubstr("LOST")));
+}
+
+// The disturbance's force (push_ columns): a shaded span over the time
+// panels while it acts, t ∈ [0.2, 0.3) s, and its size in the numbers.
+TEST(BalanceFigure, APushIsShadedWhileItActs) {
+  Columns columns;
+  columns.push = true;
+  const RunData run = floating_run("balance_push", columns);
+  ReportFigure f = balance_figure(run, run.scenario->balance);
+  EXPECT_EQ(number(f, "push from t = 0.2 s to t = 0.3 s"), "20.62 N at most: (20, -5, 0) N, world");
+  const cv::Mat img = testing::decode(f.figure.png());
+  const Color shade{255, 228, 170};
+  // The base height panel (0.601 m until 0.5 s): below the trace, inside the span and outside it.
+  const Mapping& height = f.figure.at(1, 2).mapping();
+  EXPECT_TRUE(testing::near(img, col_of(height, 0.25), row_of(height, 0.2), shade, 0, 12));
+  EXPECT_FALSE(testing::near(img, col_of(height, 0.15), row_of(height, 0.2), shade, 1, 12));
+  EXPECT_FALSE(testing::near(img, col_of(height, 0.35), row_of(height, 0.2), shade, 1, 12));
+  // The forces of r_sole (150 N): below them, in the span.
+  const Mapping& forces = f.figure.at(1, 0).mapping();
+  EXPECT_TRUE(testing::near(img, col_of(forces, 0.25), row_of(forces, 100.0), shade, 0, 12));
+  EXPECT_FALSE(testing::near(img, col_of(forces, 0.6), row_of(forces, 100.0), shade, 1, 12));
+  // Without the columns, or with a zero force, nothing is shaded.
+  const RunData plain = floating_run("balance_no_push");
+  ReportFigure g = balance_figure(plain, plain.scenario->balance);
+  const cv::Mat none = testing::decode(g.figure.png());
+  EXPECT_FALSE(testing::near(none, col_of(g.figure.at(1, 2).mapping(), 0.25), row_of(g.figure.at(1, 2).mapping(), 0.2), shade, 1, 12));
+  for (const auto& [what, value] : g.numbers) EXPECT_THAT(what, ::testing::Not(HasSubstr("push")));
 }
 
 TEST(BalanceFigure, AFixedBaseRunHasNoBalanceFigure) {

@@ -295,7 +295,7 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
       }
     }
     const bool recorded = options.record_stride > 0 && k % options.record_stride == 0;
-    if (recorded) record(result.series, u_);
+    if (recorded) record(result.series, u_, k);
     // A recorded row between samples gets the balance values of its state too.
     if (recorded && balance && !sampled) start_balance();
     for (const Push& push : pushes_)
@@ -386,6 +386,8 @@ void Rollout::start_series(TimeSeries& series) const {
     for (int i = layout.first_balance(); i < layout.size(); ++i)
       series.columns.push_back("g_" + layout.names()[static_cast<std::size_t>(i)]);
   }
+  if (push_columns())
+    for (const char* c : {"push_fx", "push_fy", "push_fz"}) series.columns.push_back(c);
   for (const auto& t : s.tasks) series.columns.push_back("alpha_" + t.name);
   for (const auto& t : s.tasks) series.columns.push_back("err_" + t.name);
   for (const auto& cp : model_.check_point_labels())
@@ -400,7 +402,7 @@ void Rollout::start_series(TimeSeries& series) const {
   series.values.reserve(series.columns.size() * static_cast<std::size_t>(s.episode.steps() / 10 + 2));
 }
 
-void Rollout::record(TimeSeries& series, const Eigen::VectorXd& u) const {
+void Rollout::record(TimeSeries& series, const Eigen::VectorXd& u, int k) const {
   auto& v = series.values;
   v.push_back(view_.time_s);
   for (const auto* x : {&view_.q, &view_.qd, &u})
@@ -431,6 +433,13 @@ void Rollout::record(TimeSeries& series, const Eigen::VectorXd& u) const {
     // step (NaN when the step ends the rollout with a non-finite state).
     v.insert(v.end(), static_cast<std::size_t>(model_.constraints().balance_count()),
              std::numeric_limits<double>::quiet_NaN());
+  }
+  if (push_columns()) {
+    // The disturbances' force on the step from x_k (world, N), summed.
+    Eigen::Vector3d force = Eigen::Vector3d::Zero();
+    for (const Push& push : pushes_)
+      if (k >= push.first_step && k < push.end_step) force += push.force_N;
+    for (int a = 0; a < 3; ++a) v.push_back(force(a));
   }
   for (double a : alpha_) v.push_back(a);
   Eigen::VectorXd e(error_.size());

@@ -23,6 +23,7 @@ const Color kSoleFill{225, 225, 225};
 const Color kTraceColor = colors::kBlue;
 const Color kViolationColor = colors::kVermillion;
 const Color kLimitColor = colors::kVermillion;
+const Color kPushColor{255, 228, 170};  // the shaded spans while a push acts
 
 const std::vector<double>* column(const CsvTable& t, const std::string& name) {
   return t.has(name) ? &t.column(name) : nullptr;
@@ -67,6 +68,14 @@ struct Balance {
   std::size_t first = 0;
   const std::vector<double>*com_x = nullptr, *com_y = nullptr;
   std::vector<Check> checks;  // every g_NAME column, in file order
+  // The disturbances' force on the step from each row (push_fx, push_fy,
+  // push_fz, world N): the spans [t_first, t_end) of consecutive rows with a
+  // force, t_end the next row's time, and the largest |F| in each.
+  struct Push {
+    double from_s, to_s, peak_N;
+    Eigen::Vector3d at_peak_N;
+  };
+  std::vector<Push> pushes;
   const Check* check(const std::string& name) const {
     for (const auto& c : checks)
       if (c.name == name) return &c;
@@ -113,6 +122,31 @@ Balance balance_of(const RunData& run, const std::optional<BalanceLimits>& limit
   b.com_x = column(*b.t, "com_x");
   b.com_y = column(*b.t, "com_y");
   for (const auto& name : series::names_between(*b.t, "g_")) b.checks.push_back({name, &b.t->column("g_" + name)});
+  const auto *fx = column(*b.t, "push_fx"), *fy = column(*b.t, "push_fy"), *fz = column(*b.t, "push_fz");
+  if (fx && fy && fz) {
+    const auto& time = *b.time;
+    const double stride = time.size() > 1 ? time[1] - time[0] : 0.0;
+    for (std::size_t k = 0; k < time.size(); ++k) {
+      const Eigen::Vector3d f((*fx)[k], (*fy)[k], (*fz)[k]);
+      if (!(f.norm() > 0.0)) continue;
+      const double end = k + 1 < time.size() ? time[k + 1] : time[k] + stride;
+      if (!b.pushes.empty() && b.pushes.back().to_s == time[k]) {
+        b.pushes.back().to_s = end;
+      } else {
+        b.pushes.push_back({time[k], end, 0.0, Eigen::Vector3d::Zero()});
+      }
+      if (f.norm() > b.pushes.back().peak_N) {
+        b.pushes.back().peak_N = f.norm();
+        b.pushes.back().at_peak_N = f;
+      }
+    }
+  }
+  bool unmeasured = b.t->rows() > 1;
+  for (const auto& f : b.feet) {
+    if (!f.wrench()) continue;
+    for (const auto* c : {f.fn, f.ft, f.cop_x, f.cop_y}) unmeasured = unmeasured && (*c)[0] == 0.0;
+  }
+  b.first = unmeasured ? 1 : 0;
   return b;
 }
 
@@ -241,6 +275,17 @@ std::vector<double> from_first(const std::vector<double>& v, std::size_t first) 
   return out;
 }
 
+// The spans while a push acts, shaded from 0 to `top` under the traces (drawn first).
+void shade_pushes(Axes& ax, const Balance& b, double top) {
+  if (!std::isfinite(top) || !(top > 0.0)) return;
+  bool labelled = false;
+  for (const auto& p : b.pushes) {
+    ax.polygon({p.from_s, p.to_s, p.to_s, p.from_s}, {0.0, 0.0, top, top}, kPushColor, std::nullopt, 1.0,
+               labelled ? std::string() : "a push acts (disturbances)");
+    labelled = true;
+  }
+}
+
 // --- panels -----------------------------------------------------------------
 
 void cop_panel(Axes& ax, const Balance& b, const Foot& f, panels::Numbers& numbers) {
@@ -298,6 +343,7 @@ void forces_panel(Axes& ax, const Balance& b, const Foot& f, panels::Numbers& nu
   const auto fn = from_first(*f.fn, b.first), ft = from_first(*f.ft, b.first);
   std::vector<double> cone(fn.size());
   for (std::size_t k = 0; k < fn.size(); ++k) cone[k] = b.friction * fn[k];
+  shade_pushes(ax, b, std::max(series::finite_max(fn), series::finite_max(ft)));
   ax.line(*b.time, fn, {colors::kBlue, 2.0, false, "normal force f_n"});
   ax.line(*b.time, ft, {colors::kOrange, 2.0, false, "tangential force f_t"});
   ax.line(*b.time, cone, {colors::kBluishGreen, 1.5, true, "μ f_n (μ = " + format_number(b.friction) + ")"});
@@ -388,6 +434,7 @@ void height_panel(Axes& ax, const Balance& b, panels::Numbers& numbers) {
   }
   std::vector<double> h(z->size());
   for (std::size_t k = 0; k < h.size(); ++k) h[k] = (*z)[k] - b.ground_m;
+  shade_pushes(ax, b, series::finite_max(h));
   ax.line(*b.time, h, {kTraceColor, 2.0, false, "base height"});
   // Unset in constraints.balance: half the height at the (seated) start, as the rollout resolves it.
   double least = limit(b, &BalanceLimits::min_base_height_m);
@@ -494,6 +541,12 @@ ReportFigure balance_figure(const RunData& run, const std::optional<BalanceLimit
   com_panel(f.figure.at(0, n), b, f.numbers);
   height_panel(f.figure.at(1, n), b, f.numbers);
 
+  for (const auto& p : b.pushes) {
+    const Eigen::Vector3d& force = p.at_peak_N;
+    f.numbers.emplace_back("push from " + at_time(p.from_s) + " to " + at_time(p.to_s),
+                           format_number(p.peak_N) + " N at most: (" + format_number(force.x()) + ", " +
+                               format_number(force.y()) + ", " + format_number(force.z()) + ") N, world");
+  }
   const std::string what = verdict(run, b);
   const std::vector<Check>& checks = b.checks;
   std::string title = "Balance — " + (run.result ? run.result->scenario + ", " + run.result->algo

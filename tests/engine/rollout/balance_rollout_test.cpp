@@ -196,7 +196,31 @@ TEST(BalanceRollout, TheDisturbancesKeyPushesAsTheHookDoes) {
   ASSERT_FALSE(by_key.diverged) << by_key.status;
   EXPECT_EQ(by_key.constraints, hooked.constraints);
   EXPECT_EQ(by_key.fitness, hooked.fitness);
-  EXPECT_EQ(by_key.series.values, hooked.series.values);
+  // The series are the same doubles but for the push_ columns: the key's
+  // push is recorded (10 N along x in the rows t = 0.2 … 0.29 s, whose steps
+  // it acts on), the test hook's is not.
+  const TimeSeries& a = by_key.series;
+  const TimeSeries& b = hooked.series;
+  ASSERT_EQ(a.columns, b.columns);
+  ASSERT_EQ(a.rows(), b.rows());
+  const std::size_t fx = a.column("push_fx");
+  ASSERT_EQ(a.column("push_fy"), fx + 1);
+  ASSERT_EQ(a.column("push_fz"), fx + 2);
+  int pushed_rows = 0;
+  for (std::size_t row = 0; row < a.rows(); ++row) {
+    for (std::size_t c = 0; c < a.columns.size(); ++c) {
+      if (c >= fx && c < fx + 3) continue;
+      ASSERT_EQ(a.at(row, c), b.at(row, c)) << a.columns[c] << " row " << row;
+    }
+    const double t = a.at(row, a.column("t"));
+    const bool on = t >= 0.2 - 1e-9 && t < 0.3 - 1e-9;
+    EXPECT_EQ(a.at(row, fx), on ? 10.0 : 0.0) << "t = " << t;
+    EXPECT_EQ(a.at(row, fx + 1), 0.0);
+    EXPECT_EQ(a.at(row, fx + 2), 0.0);
+    EXPECT_EQ(b.at(row, fx), 0.0);
+    pushed_rows += on ? 1 : 0;
+  }
+  EXPECT_EQ(pushed_rows, 10);
   const RolloutResult still = Rollout(model).run_fixed_alpha(kHold, margins_recorded());
   EXPECT_NE(by_key.series.values, still.series.values);  // it did push
   // A link the robot does not have is refused, with its line.

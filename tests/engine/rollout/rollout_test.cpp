@@ -149,6 +149,32 @@ TEST(Rollout, MaxAggregationIsTheSignedWorstCase) {
   for (double g : r.constraints) EXPECT_LT(g, 0.0);
 }
 
+// The disturbances' force is a series column (push_fx, push_fy, push_fz,
+// world N): the sum of the pushes acting on the step from each row. A
+// fixed base without disturbances records no such columns.
+TEST(Rollout, TheDisturbancesForceIsRecordedSummedOverThePushesActing) {
+  const std::string text = testing::short_rb("rb1", "0.1");
+  const ScenarioModel short_rb1(parse_text(text));
+  const RolloutResult plain = Rollout(short_rb1).run(short_rb1.scenario().optimizer.start, {false, 1});
+  for (const auto& c : plain.series.columns) EXPECT_NE(c.rfind("push_", 0), 0u) << c;
+  // Two pushes on link_4: [0.02, 0.06) s and [0.04, 0.08) s, overlapping on [0.04, 0.06).
+  const ScenarioModel pushed(parse_text(
+      text +
+      "disturbances:\n"
+      "  - {link: link_4, force: [1, -2, 0.5], start: 0.02, duration: 0.04}\n"
+      "  - {link: link_4, force: [0.25, 3, 0], start: 0.04, duration: 0.04}\n"));
+  const RolloutResult r = Rollout(pushed).run(pushed.scenario().optimizer.start, {false, 1});
+  ASSERT_EQ(r.series.rows(), 100u);
+  const std::size_t fx = r.series.column("push_fx");
+  EXPECT_EQ(r.series.column("push_fz"), fx + 2);
+  for (std::size_t k = 0; k < r.series.rows(); ++k) {
+    const bool first = k >= 20 && k < 60, second = k >= 40 && k < 80;
+    const Eigen::Vector3d expected = (first ? Eigen::Vector3d(1, -2, 0.5) : Eigen::Vector3d::Zero()) +
+                                     (second ? Eigen::Vector3d(0.25, 3, 0) : Eigen::Vector3d::Zero());
+    for (int a = 0; a < 3; ++a) EXPECT_EQ(r.series.at(k, fx + static_cast<std::size_t>(a)), expected(a)) << "step " << k;
+  }
+}
+
 TEST(Rollout, RejectsBadParameters) {
   Rollout rollout(rb("rb1"));
   EXPECT_THROW(rollout.run(Eigen::VectorXd::Zero(14)), std::invalid_argument);

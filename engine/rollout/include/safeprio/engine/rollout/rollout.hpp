@@ -123,7 +123,10 @@ class Rollout {
   bool aggregate(bool integral, std::vector<double>& g) const;
   double finish_fitness(bool diverged) const;
   void start_series(TimeSeries& series) const;
-  void record(TimeSeries& series, const Eigen::VectorXd& u) const;
+  void record(TimeSeries& series, const Eigen::VectorXd& u, int k) const;
+  /// The series has push_fx, push_fy, push_fz: a floating base, or a
+  /// fixed one with disturbances (a fixed base's series is otherwise unchanged).
+  bool push_columns() const { return world_->floating_base() || !pushes_.empty(); }
   /// A floating base: the index of the first foot without a contact point, or −1.
   int lost_foot() const;
 
