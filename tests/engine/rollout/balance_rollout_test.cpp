@@ -315,12 +315,15 @@ TEST(BalanceRollout, TheRecordedBalanceColumnsAreTheValuesTheRolloutAggregates) 
   for (std::size_t row = 0; row < all.series.rows(); ++row) {
     for (std::size_t j = 0; j < columns.size(); ++j) {
       ASSERT_TRUE(std::isfinite(all.series.at(row, columns[j]))) << "row " << row;
-      if (row % 10 == 0) EXPECT_EQ(all.series.at(row, columns[j]), integral.series.at(row / 10, columns[j])) << row;
+      if (row % 10 == 0) {
+        EXPECT_EQ(all.series.at(row, columns[j]), integral.series.at(row / 10, columns[j])) << row;
+      }
     }
     // The state's own base height (ground at 0) and the next row's wrench.
     EXPECT_EQ(all.series.at(row, height), 0.45 - all.series.at(row, base_z)) << "row " << row;
-    if (row + 1 < all.series.rows())
+    if (row + 1 < all.series.rows()) {
       EXPECT_EQ(all.series.at(row, normal_r), 200.0 - all.series.at(row + 1, fn_r)) << "row " << row;
+    }
   }
   // A fixed-base series and a floating one without balance constraints have no g_ columns.
   const ScenarioModel plain = at_rest_model("0.01", "false");
