@@ -1,5 +1,12 @@
 #include "safeprio/engine/sim/sim_world.hpp"
 
+// GroundShape derives btBoxShape, so its inline virtual functions are
+// compiled here, where GCC's -Wmaybe-uninitialized flags a btVector4 in
+// Bullet's own btBoxShape::getPlane.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
 #include <BulletCollision/CollisionDispatch/btCollisionDispatcher.h>
 #include <BulletCollision/CollisionDispatch/btDefaultCollisionConfiguration.h>
@@ -12,6 +19,9 @@
 #include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 
 #include <Eigen/Eigenvalues>
 
@@ -24,6 +34,34 @@
 
 namespace safeprio::engine {
 namespace {
+
+// The ground slab: a box whose bounding box reaches `reach_m` above its top
+// face. A sole is a box in a compound shape on its link, and Bullet's
+// compound algorithm frees a child's collision algorithm, and with it the
+// child's contact manifold, in the step its bounding box stops overlapping
+// the other object's (btCompoundCollisionAlgorithm::processCollision). With
+// exact boxes (margin 0) that is the step a sole's four corners are all above
+// the ground, by however little: a loaded sole lost every contact point for
+// a step when its corners rose by nanometres (docs/ENGINE.md "Floating base",
+// "Why a pushed sole lost its contact"). The reach is the soles' contact
+// breaking threshold, the separation up to which a manifold keeps its points
+// (btPersistentManifold): a sole's manifold now lives as long as its points
+// may, and a point above the ground acts as Bullet's speculative contact (it
+// pushes only if the gap would close within the step).
+class GroundShape final : public btBoxShape {
+ public:
+  explicit GroundShape(const btVector3& half_extents) : btBoxShape(half_extents) {}
+  void getAabb(const btTransform& t, btVector3& aabb_min, btVector3& aabb_max) const override {
+    btBoxShape::getAabb(t, aabb_min, aabb_max);
+    aabb_max.setZ(aabb_max.z() + reach_m);  // the slab is never turned: its top face is world +z
+  }
+  btScalar reach_m = 0.0;
+};
+
+// How far above the ground a sole's contact points persist: its manifold's
+// contact breaking threshold (the dispatcher takes the smaller of the two
+// shapes'; the 100 m slab's is far larger).
+btScalar sole_reach(const btCompoundShape& sole) { return sole.getContactBreakingThreshold(gContactBreakingThreshold); }
 
 // Bullet wants each link frame at its centre of mass with principal axes.
 struct PrincipalFrame {
@@ -79,7 +117,7 @@ struct SimWorld::BulletWorld {
   // Floating base: the root link's COM frame (Bullet's base frame), the
   // ground and the feet's colliders, and the scratch of the collider update.
   PrincipalFrame base_frame;
-  std::unique_ptr<btBoxShape> ground_shape;
+  std::unique_ptr<GroundShape> ground_shape;
   std::unique_ptr<btCollisionObject> ground;
   std::vector<std::unique_ptr<btBoxShape>> foot_boxes;
   std::vector<std::unique_ptr<btCompoundShape>> foot_shapes;
@@ -429,8 +467,9 @@ void SimWorld::add_ground(double friction, double height_m) {
   // A slab 100 m wide, its top face the ground: box against box, Bullet's
   // box–box detector clips the whole face contact (up to 4 points of a sole)
   // in one step, where a btStaticPlaneShape gives one new point per step.
-  b.ground_shape = std::make_unique<btBoxShape>(btVector3(50.0, 50.0, 0.5));
+  b.ground_shape = std::make_unique<GroundShape>(btVector3(50.0, 50.0, 0.5));
   b.ground_shape->setMargin(0.0);
+  for (const auto& sole : b.foot_shapes) b.ground_shape->reach_m = std::max(b.ground_shape->reach_m, sole_reach(*sole));
   b.ground = std::make_unique<btCollisionObject>();
   b.ground->setCollisionShape(b.ground_shape.get());
   b.ground->setWorldTransform(btTransform(btMatrix3x3::getIdentity(), btVector3(0.0, 0.0, height_m - 0.5)));
@@ -491,6 +530,7 @@ int SimWorld::add_foot(const std::string& contact_frame, const Eigen::Vector3d& 
   collider->setRestitution(0.0);
   b.world.addCollisionObject(collider.get(), btBroadphaseProxy::DefaultFilter, btBroadphaseProxy::AllFilter);
   b.body->getLink(j).m_collider = collider.get();
+  if (b.ground_shape) b.ground_shape->reach_m = std::max(b.ground_shape->reach_m, sole_reach(*compound));
   b.foot_boxes.push_back(std::move(box));
   b.foot_shapes.push_back(std::move(compound));
   b.foot_colliders.push_back(std::move(collider));

@@ -180,6 +180,25 @@ TEST(BalanceRollout, ASmallPushIsRejected) {
   EXPECT_LT(offset(s.rows() - 1), 1e-3);  // and it came back within 1 mm
 }
 
+// Pushes of 12-50 N for 0.1 s tilt the soles by nanometres: a sole whose four
+// corners all rose above the ground (by 1-9 nm, 160 N on it) used to lose
+// every contact point for a step, because Bullet freed its manifold with
+// its bounding box's overlap (docs/ENGINE.md "Why a pushed sole lost its
+// contact"). The ground's bounding box now reaches a contact breaking
+// threshold above it: each push is rejected, both soles stay loaded (the
+// least normal force at any step above 100 N) and the base returns.
+TEST(BalanceRollout, PushesThatTiltTheSolesByNanometresAreRejected) {
+  const ScenarioModel model = at_rest_model("1.5", std::string(kBalance) + ", sample_stride: 1");
+  for (const double force : {12.0, 20.0, -15.0, -50.0}) {
+    const RolloutResult r = pushed(model, Push{force}, margins_recorded());
+    ASSERT_FALSE(r.diverged) << force << " N: " << r.status;
+    for (const char* foot : {"r_sole_contact", "l_sole_contact"})
+      EXPECT_LT(r.constraints[static_cast<std::size_t>(index_of(model, std::string("normal_force:") + foot))], 10.0 - 100.0)
+          << force << " N, " << foot;
+    EXPECT_LT(r.constraints[static_cast<std::size_t>(index_of(model, "base_height"))], 0.0) << force << " N";
+  }
+}
+
 // The scenario's `disturbances` apply the same push as the test hook, bit for
 // bit (the force at the root link's origin during the steps from
 // t = 0.2 s to 0.3 s).

@@ -59,8 +59,10 @@ TEST(FloatingRollout, StandingRobotReachesKeepsItsFeetAndRecordsTheBase) {
 }
 
 // The paper's stiffness on a far target: the first step's whole-body
-// acceleration asks a sole to pull on the ground, it lifts, and the rollout
-// ends as diverged (every constraint violated) with a status naming the foot.
+// acceleration asks a sole to pull on the ground, the robot tips and the
+// rollout ends as diverged within 20 ms (every constraint violated), with
+// a status that says why (a joint faster than 100 rad/s; a foot that lost
+// all its contact points would be named).
 TEST(FloatingRollout, AFallingRobotIsAViolatedRolloutNotACrash) {
   Eigen::Vector3d hand, com;
   start_of(hand, com);
@@ -68,8 +70,9 @@ TEST(FloatingRollout, AFallingRobotIsAViolatedRolloutNotACrash) {
   Rollout rollout(model);
   const RolloutResult r = rollout.run_fixed_alpha(Eigen::Vector3d(1.0, 0.0, 0.0));
   EXPECT_TRUE(r.diverged);
-  EXPECT_LT(r.steps, 1000);
-  EXPECT_NE(r.status.find("lost contact"), std::string::npos) << r.status;
+  EXPECT_LT(r.steps, 20);
+  EXPECT_EQ(r.status.rfind("diverged at t = ", 0), 0u) << r.status;
+  EXPECT_NE(r.status.find("joint velocity above"), std::string::npos) << r.status;
   EXPECT_FALSE(r.feasible());
   for (double g : r.constraints) EXPECT_EQ(g, kDivergedViolation);
   EXPECT_TRUE(std::isfinite(r.fitness));
