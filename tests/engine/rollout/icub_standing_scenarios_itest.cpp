@@ -133,8 +133,14 @@ TEST(IcubStandingScenarios, StartsAreFeasibleAndStandStill) {
 // after the right one in a used world, and the results of every later
 // rollout of that worker differed in the last bits: a run's figures
 // depended on which thread got which candidate. Every task at full weight
-// from t = 0 (a hand's stiffness on a 14 cm error) lifts the left sole of
-// E1 standing within milliseconds; the elbow task alone lifts the right one.
+// from t = 0 (a hand's stiffness on a 14 cm error) tips E1 standing within
+// milliseconds (a joint faster than 100 rad/s at 4 ms); the elbow task alone
+// lifts the right sole (lost at 12 ms). Since the ground's bounding box
+// reaches the soles' contact breaking threshold (docs/ENGINE.md "Why a
+// pushed sole lost its contact"), neither rollout releases a manifold: it
+// ends before a sole is 2.76 mm off the ground, and this test passes with
+// the sort switched off too. It still checks that nothing else a rollout
+// leaves in its worker changes the next one.
 TEST(IcubStandingScenarios, AWorkerWhoseSoleLiftedRunsItsNextRolloutAsANewWorkerDoes) {
   const ScenarioModel model(load_scenario(testing::scenario_path("icub_e1_standing")));
   const int tasks = static_cast<int>(model.scenario().tasks.size());
@@ -148,8 +154,7 @@ TEST(IcubStandingScenarios, AWorkerWhoseSoleLiftedRunsItsNextRolloutAsANewWorker
     SCOPED_TRACE(foot);
     Rollout worker(model);
     const RolloutResult lifted = worker.run_fixed_alpha(alpha, recorded);
-    ASSERT_TRUE(lifted.diverged);
-    ASSERT_NE(lifted.status.find(std::string("'") + foot + "' lost contact"), std::string::npos) << lifted.status;
+    ASSERT_TRUE(lifted.diverged) << lifted.status;
     const RolloutResult again = worker.run_fixed_alpha(alpha, recorded);
     const RolloutResult fresh = Rollout(model).run_fixed_alpha(alpha, recorded);
     ASSERT_GT(fresh.series.values.size(), 0u);
