@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -179,6 +180,25 @@ TEST(BalanceRollout, ASmallPushIsRejected) {
   EXPECT_LT(offset(s.rows() - 1), 1e-3);  // and it came back within 1 mm
 }
 
+// Pushes of 12-50 N for 0.1 s tilt the soles by nanometres: a sole whose four
+// corners all rose above the ground (by 1-9 nm, 160 N on it) used to lose
+// every contact point for a step, because Bullet freed its manifold with
+// its bounding box's overlap (docs/ENGINE.md "Why a pushed sole lost its
+// contact"). The ground's bounding box now reaches a contact breaking
+// threshold above it: each push is rejected, both soles stay loaded (the
+// least normal force at any step above 100 N) and the base returns.
+TEST(BalanceRollout, PushesThatTiltTheSolesByNanometresAreRejected) {
+  const ScenarioModel model = at_rest_model("1.5", std::string(kBalance) + ", sample_stride: 1");
+  for (const double force : {12.0, 20.0, -15.0, -50.0}) {
+    const RolloutResult r = pushed(model, Push{force}, margins_recorded());
+    ASSERT_FALSE(r.diverged) << force << " N: " << r.status;
+    for (const char* foot : {"r_sole_contact", "l_sole_contact"})
+      EXPECT_LT(r.constraints[static_cast<std::size_t>(index_of(model, std::string("normal_force:") + foot))], 10.0 - 100.0)
+          << force << " N, " << foot;
+    EXPECT_LT(r.constraints[static_cast<std::size_t>(index_of(model, "base_height"))], 0.0) << force << " N";
+  }
+}
+
 // The scenario's `disturbances` apply the same push as the test hook, bit for
 // bit (the force at the root link's origin during the steps from
 // t = 0.2 s to 0.3 s).
@@ -195,7 +215,31 @@ TEST(BalanceRollout, TheDisturbancesKeyPushesAsTheHookDoes) {
   ASSERT_FALSE(by_key.diverged) << by_key.status;
   EXPECT_EQ(by_key.constraints, hooked.constraints);
   EXPECT_EQ(by_key.fitness, hooked.fitness);
-  EXPECT_EQ(by_key.series.values, hooked.series.values);
+  // The series are the same doubles but for the push_ columns: the key's
+  // push is recorded (10 N along x in the rows t = 0.2 … 0.29 s, whose steps
+  // it acts on), the test hook's is not.
+  const TimeSeries& a = by_key.series;
+  const TimeSeries& b = hooked.series;
+  ASSERT_EQ(a.columns, b.columns);
+  ASSERT_EQ(a.rows(), b.rows());
+  const std::size_t fx = a.column("push_fx");
+  ASSERT_EQ(a.column("push_fy"), fx + 1);
+  ASSERT_EQ(a.column("push_fz"), fx + 2);
+  int pushed_rows = 0;
+  for (std::size_t row = 0; row < a.rows(); ++row) {
+    for (std::size_t c = 0; c < a.columns.size(); ++c) {
+      if (c >= fx && c < fx + 3) continue;
+      ASSERT_EQ(a.at(row, c), b.at(row, c)) << a.columns[c] << " row " << row;
+    }
+    const double t = a.at(row, a.column("t"));
+    const bool on = t >= 0.2 - 1e-9 && t < 0.3 - 1e-9;
+    EXPECT_EQ(a.at(row, fx), on ? 10.0 : 0.0) << "t = " << t;
+    EXPECT_EQ(a.at(row, fx + 1), 0.0);
+    EXPECT_EQ(a.at(row, fx + 2), 0.0);
+    EXPECT_EQ(b.at(row, fx), 0.0);
+    pushed_rows += on ? 1 : 0;
+  }
+  EXPECT_EQ(pushed_rows, 10);
   const RolloutResult still = Rollout(model).run_fixed_alpha(kHold, margins_recorded());
   EXPECT_NE(by_key.series.values, still.series.values);  // it did push
   // A link the robot does not have is refused, with its line.
@@ -230,6 +274,81 @@ TEST(BalanceRollout, ALargePushBreaksTheCopConstraintAndSaysWhich) {
       << ::testing::PrintToString(violated);
   for (const auto& name : violated)
     EXPECT_EQ(model.constraints().families()[static_cast<std::size_t>(index_of(model, name))], "balance") << name;
+}
+
+// The series records the balance values the rollout computed (g_NAME, one
+// per balance constraint, in the layout's order). Read back: at the
+// samples they are the values it aggregated (their max with margins, their
+// sum of max(0, g) with the integral, bit for bit), a row between samples
+// has its own state's values, and a row's wrench is the one of the step
+// from it (the next row's fn_ column).
+TEST(BalanceRollout, TheRecordedBalanceColumnsAreTheValuesTheRolloutAggregates) {
+  // Limits the steady state breaks (each sole carries ~160 N < 200 N) and keeps.
+  const ScenarioModel model = at_rest_model(
+      "0.5", "{cop_margin: 0.01, min_normal_force: 200, com_margin: 0.01, min_base_height: 0.45}, aggregation: integral");
+  const ConstraintLayout& layout = model.constraints();
+  const int first = layout.first_balance();
+  std::vector<std::size_t> columns;
+  auto run = [&](RolloutOptions options, std::vector<std::size_t>& out) {
+    Rollout rollout(model);
+    RolloutResult r = rollout.run_fixed_alpha(kHold, options);
+    out.clear();
+    for (int i = first; i < layout.size(); ++i)
+      out.push_back(r.series.column("g_" + layout.names()[static_cast<std::size_t>(i)]));
+    return r;
+  };
+  RolloutOptions every_sample;
+  every_sample.record_stride = 10;  // the sample stride: every row a sample
+  const RolloutResult integral = run(every_sample, columns);
+  ASSERT_FALSE(integral.diverged) << integral.status;
+  ASSERT_EQ(columns.size(), 10u);
+  // Right after the sole columns, in the layout's order.
+  EXPECT_EQ(integral.series.columns[columns[0] - 1], "sole_yaw_l_sole_contact");
+  for (std::size_t j = 1; j < columns.size(); ++j) EXPECT_EQ(columns[j], columns[0] + j);
+  ASSERT_EQ(integral.series.rows(), 50u);
+  bool some_violated = false;
+  for (std::size_t j = 0; j < columns.size(); ++j) {
+    double sum = 0.0;
+    for (std::size_t row = 0; row < integral.series.rows(); ++row) sum += std::max(0.0, integral.series.at(row, columns[j]));
+    EXPECT_EQ(sum, integral.constraints[static_cast<std::size_t>(first) + j]) << layout.names()[static_cast<std::size_t>(first) + j];
+    some_violated = some_violated || sum > 0.0;
+  }
+  EXPECT_TRUE(some_violated);  // normal_force: 200 N is more than a sole carries
+  RolloutOptions margins = every_sample;
+  margins.margins = true;
+  const RolloutResult max = run(margins, columns);
+  for (std::size_t j = 0; j < columns.size(); ++j) {
+    double largest = -std::numeric_limits<double>::infinity();
+    for (std::size_t row = 0; row < max.series.rows(); ++row) largest = std::max(largest, max.series.at(row, columns[j]));
+    EXPECT_EQ(largest, max.constraints[static_cast<std::size_t>(first) + j]) << layout.names()[static_cast<std::size_t>(first) + j];
+  }
+  // Every step recorded: the samples' rows are the same doubles, and every row has finite values.
+  RolloutOptions every_step;
+  every_step.record_stride = 1;
+  const RolloutResult all = run(every_step, columns);
+  ASSERT_EQ(all.series.rows(), 500u);
+  EXPECT_EQ(all.constraints, integral.constraints);  // recording changes nothing
+  const std::size_t fn_r = all.series.column("fn_r_sole_contact"), base_z = all.series.column("base_z");
+  const std::size_t normal_r = all.series.column("g_normal_force:r_sole_contact");
+  const std::size_t height = all.series.column("g_base_height");
+  for (std::size_t row = 0; row < all.series.rows(); ++row) {
+    for (std::size_t j = 0; j < columns.size(); ++j) {
+      ASSERT_TRUE(std::isfinite(all.series.at(row, columns[j]))) << "row " << row;
+      if (row % 10 == 0) {
+        EXPECT_EQ(all.series.at(row, columns[j]), integral.series.at(row / 10, columns[j])) << row;
+      }
+    }
+    // The state's own base height (ground at 0) and the next row's wrench.
+    EXPECT_EQ(all.series.at(row, height), 0.45 - all.series.at(row, base_z)) << "row " << row;
+    if (row + 1 < all.series.rows()) {
+      EXPECT_EQ(all.series.at(row, normal_r), 200.0 - all.series.at(row + 1, fn_r)) << "row " << row;
+    }
+  }
+  // A fixed-base series and a floating one without balance constraints have no g_ columns.
+  const ScenarioModel plain = at_rest_model("0.01", "false");
+  Rollout rollout(plain);
+  const RolloutResult r = rollout.run_fixed_alpha(kHold, every_step);
+  for (const auto& c : r.series.columns) EXPECT_NE(c.rfind("g_", 0), 0u) << c;
 }
 
 // The reader refuses robustness with a floating base; a Perturbation built
