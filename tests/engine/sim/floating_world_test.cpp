@@ -12,6 +12,7 @@
 #include <cmath>
 #include <algorithm>
 #include <random>
+#include <string>
 
 #include "engine/standing_support.hpp"
 
@@ -196,6 +197,49 @@ TEST(FloatingWorld, SeatedSolesTouchWithAllFourCornersOnTheFirstStep) {
   EXPECT_NEAR(lowest, 0.25 - SimWorld::kSeatDepth_m, 1e-12);
   EXPECT_EQ(right, 0);
   EXPECT_THROW(s.world.seat_on_ground(Pose{}, Eigen::VectorXd::Zero(3)), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace safeprio::engine
+
+namespace safeprio::engine {
+namespace {
+
+// A world one of whose soles left the ground steps, once reset to the
+// seated start, bit for bit as a new world. Bullet's contact solve visits
+// the contacts in the order of the dispatcher's manifolds; a lifted sole's
+// manifold is released (its bounding box no longer reaches the ground's)
+// and a new one is appended when it lands. Standing adds the right sole
+// first, so lifting the right one put its manifold after the left one's,
+// where a new world has it first: without SimWorld's canonical order (the
+// manifolds sorted by their objects' places in the world before every
+// solve, docs/ENGINE.md "A canonical contact order") this case fails from
+// the first step. Lifting the left sole keeps the order either way.
+TEST(FloatingWorld, AWorldWhoseSoleLeftTheGroundStepsAsANewWorldOnceReset) {
+  for (const char* lifted : {"l", "r"}) {
+    SCOPED_TRACE(lifted);
+    test::Standing fresh, used;
+    const BaseState seated = used.world.seat_on_ground(Pose{}, used.q0);  // as Standing seats it
+    // Hip pitch and knee fold the leg: the sole rises some 10 cm.
+    Eigen::VectorXd q = used.q0;
+    q[used.model.joint_index(std::string(lifted) + "_hip_pitch")] = 0.8;
+    q[used.model.joint_index(std::string(lifted) + "_knee")] = -1.2;
+    used.world.reset(seated, q, Eigen::VectorXd::Zero(used.n));
+    for (int k = 0; k < 3; ++k) used.world.step(Eigen::VectorXd::Zero(used.n));
+    const int foot = lifted[0] == 'l' ? used.left : used.right;
+    ASSERT_EQ(used.world.foot_wrench(foot).points, 0);
+    ASSERT_GT(used.world.foot_wrench(foot == used.left ? used.right : used.left).points, 0);
+    used.world.reset(seated, used.q0, used.q0);
+    for (int k = 0; k < 200; ++k) {
+      ASSERT_NO_FATAL_FAILURE(fresh.step());
+      ASSERT_NO_FATAL_FAILURE(used.step());
+      ASSERT_EQ(used.world.q(), fresh.world.q()) << "step " << k;
+      ASSERT_EQ(used.world.qd(), fresh.world.qd()) << "step " << k;
+      ASSERT_EQ(used.world.base().pose.translation_m, fresh.world.base().pose.translation_m) << "step " << k;
+      ASSERT_EQ(used.world.foot_wrench(used.left).normal_N, fresh.world.foot_wrench(fresh.left).normal_N) << k;
+      ASSERT_EQ(used.world.foot_wrench(used.right).normal_N, fresh.world.foot_wrench(fresh.right).normal_N) << k;
+    }
+  }
 }
 
 }  // namespace
