@@ -147,6 +147,9 @@ Rollout::Rollout(const ScenarioModel& model, const Perturbation& perturbation) :
   skip_from_ = Eigen::MatrixXd::Zero(world_->n_link_checks(), static_cast<Eigen::Index>(s.obstacles.size()));
   self_ = Eigen::VectorXd::Zero(world_->n_self_pairs());
   self_skip_from_ = Eigen::VectorXd::Zero(world_->n_self_pairs());
+  record_error_ = Eigen::VectorXd::Zero(error_.size());
+  record_distances_ = Eigen::MatrixXd::Zero(distances_.rows(), distances_.cols());
+  record_self_ = Eigen::VectorXd::Zero(self_.size());
   for (const auto& term : s.fitness.terms) {
     std::vector<int> indices;
     for (const auto& name : term.tasks)
@@ -242,7 +245,7 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
   const bool integral = s.constraints.aggregation == Aggregation::kIntegral && !options.margins;
   result.constraints.assign(sample_.size(), integral ? 0.0 : -std::numeric_limits<double>::infinity());
   std::fill(term_sums_.begin(), term_sums_.end(), 0.0);
-  if (options.record_stride > 0) start_series(result.series);
+  if (options.record_stride > 0) start_series(result.series, options.record_stride);
 
   if (world_->floating_base()) world_->reset(start_base_, q0_, s.qd0);
   else world_->reset(q0_, s.qd0);
@@ -357,8 +360,8 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
 void Rollout::record_balance(TimeSeries& series) const {
   const ConstraintLayout& layout = model_.constraints();
   const std::size_t row = series.values.size() - series.columns.size();
-  const std::size_t first = series.column("g_" + layout.names()[static_cast<std::size_t>(layout.first_balance())]);
-  std::copy(sample_.begin() + layout.first_balance(), sample_.end(), series.values.begin() + static_cast<std::ptrdiff_t>(row + first));
+  std::copy(sample_.begin() + layout.first_balance(), sample_.end(),
+            series.values.begin() + static_cast<std::ptrdiff_t>(row + balance_column_));
 }
 
 int Rollout::lost_foot() const {
@@ -367,7 +370,7 @@ int Rollout::lost_foot() const {
   return -1;
 }
 
-void Rollout::start_series(TimeSeries& series) const {
+void Rollout::start_series(TimeSeries& series, int stride) {
   const Scenario& s = model_.scenario();
   series.columns = {"t"};
   const auto joints = model_.robot().joint_names();
@@ -383,6 +386,7 @@ void Rollout::start_series(TimeSeries& series) const {
     for (const auto& foot : s.contacts.feet)
       for (const char* c : {"sole_x_", "sole_y_", "sole_yaw_"}) series.columns.push_back(c + foot.frame);
     const ConstraintLayout& layout = model_.constraints();
+    balance_column_ = series.columns.size();
     for (int i = layout.first_balance(); i < layout.size(); ++i)
       series.columns.push_back("g_" + layout.names()[static_cast<std::size_t>(i)]);
   }
@@ -399,13 +403,15 @@ void Rollout::start_series(TimeSeries& series) const {
     if (t.type != TaskType::kCartesianPosition) continue;
     for (const char* axis : {"_x", "_y", "_z"}) series.columns.push_back("pos_" + t.frame + axis);
   }
-  series.values.reserve(series.columns.size() * static_cast<std::size_t>(s.episode.steps() / 10 + 2));
+  // Every row the rollout can record (k = 0, stride, 2 stride, … < steps):
+  // recording allocates nothing per row.
+  series.values.reserve(series.columns.size() * static_cast<std::size_t>(s.episode.steps() / stride + 1));
 }
 
-void Rollout::record(TimeSeries& series, const Eigen::VectorXd& u, int k) const {
+void Rollout::record(TimeSeries& series, const Eigen::VectorXd& u, int k) {
   auto& v = series.values;
   v.push_back(view_.time_s);
-  for (const auto* x : {&view_.q, &view_.qd, &u})
+  for (const Eigen::VectorXd* x : std::initializer_list<const Eigen::VectorXd*>{&view_.q, &view_.qd, &u})
     for (double value : *x) v.push_back(value);
   if (world_->floating_base()) {
     // The view's base state: the state x_k the controller saw, as q and q̇.
@@ -442,22 +448,20 @@ void Rollout::record(TimeSeries& series, const Eigen::VectorXd& u, int k) const 
     for (int a = 0; a < 3; ++a) v.push_back(force(a));
   }
   for (double a : alpha_) v.push_back(a);
-  Eigen::VectorXd e(error_.size());
   for (int i = 0; i < controller_->task_count(); ++i) {
-    auto head = e.head(controller_->task(i).dimension());
+    auto head = record_error_.head(controller_->task(i).dimension());
     controller_->task(i).error(view_, head);
     v.push_back(head.norm());
   }
-  // Recording only: allocation is fine here, and every pair is measured.
-  Eigen::MatrixXd d(distances_.rows(), distances_.cols());
+  // Every pair is measured (no culling): the series shows each distance.
+  Eigen::MatrixXd& d = record_distances_;
   const int n_points = world_->n_check_points();
   if (d.cols() > 0 && n_points > 0) world_->check_point_distances(d.topRows(n_points));
   if (d.cols() > 0 && world_->n_link_checks() > 0) world_->link_distances(d.bottomRows(world_->n_link_checks()));
   for (Eigen::Index cp = 0; cp < d.rows(); ++cp)
     for (Eigen::Index o = 0; o < d.cols(); ++o) v.push_back(d(cp, o));
-  Eigen::VectorXd self(world_->n_self_pairs());
-  if (self.size() > 0) world_->self_distances(self);
-  for (double x : self) v.push_back(x);
+  if (record_self_.size() > 0) world_->self_distances(record_self_);
+  for (double x : record_self_) v.push_back(x);
   const auto& tasks = model_.scenario().tasks;
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     if (tasks[i].type != TaskType::kCartesianPosition) continue;

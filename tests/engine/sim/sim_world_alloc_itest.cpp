@@ -33,11 +33,11 @@ struct CountedRun {
 
 /// Runs alpha once (the caches warm up), then counts the allocations of the
 /// same run again, which must take as many steps.
-CountedRun count_second_run(Rollout& rollout, const Eigen::VectorXd& alpha) {
-  CountedRun c{rollout.run_fixed_alpha(alpha), 0};
+CountedRun count_second_run(Rollout& rollout, const Eigen::VectorXd& alpha, const RolloutOptions& options = {}) {
+  CountedRun c{rollout.run_fixed_alpha(alpha, options), 0};
   g_allocations = 0;
   g_counting = true;
-  const RolloutResult r = rollout.run_fixed_alpha(alpha);
+  const RolloutResult r = rollout.run_fixed_alpha(alpha, options);
   g_counting = false;
   EXPECT_EQ(r.steps, c.warm.steps);
   c.allocations = g_allocations.load();
@@ -179,6 +179,43 @@ TEST(RolloutAllocations, APerturbedRolloutDoesNotAllocatePerStep) {
     return count_second_run(rollout, Eigen::VectorXd::Constant(3, 0.5)).allocations;
   };
   expect_no_allocation_per_step(allocations_of, "");
+}
+
+// A recorded rollout (every step a row: the state, torques, priorities,
+// task errors, every check-point, link and self distance, the Cartesian
+// positions; standing: the base, the feet's wrenches, the CoM, the soles and
+// the balance values) allocates nothing per row either: the series is
+// reserved once for every row, and the row's scratch is the worker's.
+// Per rollout, the series' column names allocate (at most one string each,
+// beyond the short-string buffer): they are not counted against the 20.
+TEST(RolloutAllocations, ARecordedRolloutAllocatesNothingPerRow) {
+  if (!SAFEPRIO_COUNT_ALLOCATIONS) GTEST_SKIP() << "sanitizer build: malloc is the sanitizer's";
+  RolloutOptions every_step;
+  every_step.record_stride = 1;
+  for (const char* name : {"rb2", "rb1_geometry"}) {
+    auto allocations_of = [&](const std::string& duration_s) {
+      const ScenarioModel model(testing::parse_text(testing::short_rb(name, duration_s)));
+      Rollout rollout(model);
+      const Eigen::VectorXd alpha = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(model.scenario().tasks.size()), 0.5);
+      const CountedRun c = count_second_run(rollout, alpha, every_step);
+      EXPECT_FALSE(c.warm.diverged) << c.warm.status;
+      EXPECT_EQ(c.warm.series.rows(), static_cast<std::size_t>(c.warm.steps));
+      return c.allocations - static_cast<long>(c.warm.series.columns.size());
+    };
+    expect_no_allocation_per_step(allocations_of, std::string(name) + " recorded: ");
+  }
+  Eigen::Vector3d hand, com;
+  testing::start_of(hand, com);
+  auto standing_allocations_of = [&](const std::string& duration_s) {
+    const ScenarioModel model(testing::parse_text(testing::standing_text(
+        10, hand, com, duration_s, ", balance: {cop_margin: 0.01, min_base_height: 0.45}")));
+    Rollout rollout(model);
+    const CountedRun c = count_second_run(rollout, Eigen::Vector3d(0.0, 1.0, 1.0), every_step);
+    EXPECT_FALSE(c.warm.diverged) << c.warm.status;
+    EXPECT_EQ(c.warm.series.rows(), static_cast<std::size_t>(c.warm.steps));
+    return c.allocations - static_cast<long>(c.warm.series.columns.size());
+  };
+  expect_no_allocation_per_step(standing_allocations_of, "standing recorded: ");
 }
 
 }  // namespace

@@ -122,8 +122,10 @@ class Rollout {
   /// Adds sample_ to the aggregate g; true when a value is violated (or NaN).
   bool aggregate(bool integral, std::vector<double>& g) const;
   double finish_fitness(bool diverged) const;
-  void start_series(TimeSeries& series) const;
-  void record(TimeSeries& series, const Eigen::VectorXd& u, int k) const;
+  /// The series' columns, and room for every row of a rollout recorded every `stride` steps.
+  void start_series(TimeSeries& series, int stride);
+  /// Appends the row of step k; allocates nothing (start_series reserved it).
+  void record(TimeSeries& series, const Eigen::VectorXd& u, int k);
   /// The series has push_fx, push_fy, push_fz: a floating base, or a
   /// fixed one with disturbances (a fixed base's series is otherwise unchanged).
   bool push_columns() const { return world_->floating_base() || !pushes_.empty(); }
@@ -147,6 +149,11 @@ class Rollout {
   Eigen::MatrixXd distances_;          ///< (check points, then links) × obstacles
   Eigen::MatrixXd skip_from_;          ///< links × obstacles: culling thresholds
   Eigen::VectorXd self_, self_skip_from_;
+  /// Recording's scratch, sized once: the task errors, every check-point,
+  /// link and self distance, and the series' first balance column.
+  Eigen::VectorXd record_error_, record_self_;
+  Eigen::MatrixXd record_distances_;
+  std::size_t balance_column_ = 0;
   std::vector<std::vector<int>> tracking_tasks_;  ///< per fitness term: task indices (empty: effort)
   std::vector<double> term_sums_;
   std::vector<double> sample_;          ///< constraint values at one sample
