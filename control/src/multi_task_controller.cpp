@@ -39,12 +39,22 @@ MultiTaskController::MultiTaskController(int dof, std::vector<std::unique_ptr<Ta
     b_.emplace_back(Eigen::VectorXd::Zero(m));
     task_torques_.emplace_back(Eigen::VectorXd::Zero(dof));
     task_accelerations_.emplace_back(Eigen::VectorXd::Zero(columns));
+    const int frame = tasks_[i]->view_frame();
+    task_frame_bits_.push_back(frame >= 0 && frame < 64 ? std::uint64_t{1} << frame : 0);
+    frames_of_no_task_ &= ~task_frame_bits_.back();
   }
 }
 
 ViewRequest MultiTaskController::view_request(bool view_has_inverse_dynamics) const {
   if (view_has_inverse_dynamics && all_act_through_mass_matrix_ && !floating_) return {false, false};
   return {};
+}
+
+void MultiTaskController::request_frames(const Eigen::VectorXd& alpha, ViewRequest& request) const {
+  std::uint64_t needed = frames_of_no_task_;
+  for (std::size_t i = 0; i < tasks_.size(); ++i)
+    if (task_frame_bits_[i] != 0 && alpha(static_cast<Eigen::Index>(i)) != 0.0) needed |= task_frame_bits_[i];
+  request.frame_jacobians = needed;
 }
 
 const Eigen::VectorXd& MultiTaskController::floating_acceleration() const {

@@ -26,6 +26,7 @@ PriorityProfile::PriorityProfile(int n_tasks, int n_rbf, double duration_s, doub
   centres_s_.resize(n_rbf);
   for (int k = 0; k < n_rbf; ++k) centres_s_(k) = n_rbf > 1 ? k * duration_s / (n_rbf - 1) : 0.0;
   params_ = Eigen::VectorXd::Zero(parameter_count());
+  zero_task_.assign(static_cast<std::size_t>(n_tasks), 1);
   basis_.resize(n_rbf);
 }
 
@@ -35,6 +36,9 @@ void PriorityProfile::set_parameters(const Eigen::VectorXd& params) {
                                 " parameters, got " + std::to_string(params.size()));
   if (!params.allFinite()) throw std::invalid_argument("priority profile: parameters must be finite");
   params_ = params;
+  const int n_r = rbf_count();
+  for (int i = 0; i < n_tasks_; ++i)
+    zero_task_[static_cast<std::size_t>(i)] = (params_.segment(i * n_r, n_r).array() == 0.0).all() ? 1 : 0;
 }
 
 void PriorityProfile::basis(double t_s, Eigen::Ref<Eigen::VectorXd> weights) const {
@@ -56,7 +60,9 @@ void PriorityProfile::basis(double t_s, Eigen::Ref<Eigen::VectorXd> weights) con
 
 void PriorityProfile::blend(Eigen::Ref<Eigen::VectorXd> alpha) const {
   const int n_r = rbf_count();
-  for (int i = 0; i < n_tasks_; ++i) alpha(i) = authors_sigmoid(params_.segment(i * n_r, n_r).dot(basis_));
+  for (int i = 0; i < n_tasks_; ++i)
+    alpha(i) = zero_task_[static_cast<std::size_t>(i)] ? alpha_at_zero_
+                                                       : authors_sigmoid(params_.segment(i * n_r, n_r).dot(basis_));
 }
 
 void PriorityProfile::evaluate(double t_s, Eigen::Ref<Eigen::VectorXd> alpha) {

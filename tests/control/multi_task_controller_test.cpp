@@ -112,6 +112,29 @@ struct ViewInverseDynamics final : InverseDynamics {
   }
 };
 
+// The frames whose Jacobians compute() reads: those of the Cartesian tasks
+// with α ≠ 0, and every frame no task reads (the request never hides a
+// frame from another reader).
+TEST(MultiTaskController, RequestsTheJacobiansOfTheTasksThatAreOn) {
+  std::vector<std::unique_ptr<Task>> tasks;
+  const Eigen::Vector3d gain = Eigen::Vector3d::Constant(10);
+  tasks.push_back(std::make_unique<CartesianPositionTask>("a", 2, kTarget, gain, gain));
+  tasks.push_back(std::make_unique<PostureTask>("posture", Eigen::Vector2d(0.5, 0.5), Eigen::Vector2d(40, 40),
+                                                Eigen::Vector2d(90, 90)));
+  tasks.push_back(std::make_unique<CartesianPositionTask>("b", 0, kTarget, gain, gain));
+  tasks.push_back(std::make_unique<CartesianPositionTask>("far", 70, kTarget, gain, gain));  // beyond the mask
+  const MultiTaskController controller(2, std::move(tasks), std::vector<TaskTorqueSettings>(4));
+  const std::uint64_t others = ~((std::uint64_t{1} << 2) | std::uint64_t{1});
+  ViewRequest request;
+  controller.request_frames(Eigen::Vector4d(0.0, 0.5, 0.0, 0.0), request);
+  EXPECT_EQ(request.frame_jacobians, others);
+  controller.request_frames(Eigen::Vector4d(0.2, 0.0, 0.0, 0.0), request);
+  EXPECT_EQ(request.frame_jacobians, others | std::uint64_t{1} << 2);
+  controller.request_frames(Eigen::Vector4d(0.0, 0.0, -0.1, 1.0), request);
+  EXPECT_EQ(request.frame_jacobians, others | std::uint64_t{1});
+  EXPECT_EQ(ViewRequest{}.frame_jacobians, ~std::uint64_t{0});  // by default every frame
+}
+
 TEST(MultiTaskController, InverseDynamicsPathEqualsMassMatrixPath) {
   const PlanarArm arm;
   DynamicsView view;

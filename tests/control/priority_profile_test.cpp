@@ -103,6 +103,49 @@ TEST(PriorityProfile, TimeGridGivesTheBitsOfEvaluateAtEveryStep) {
   EXPECT_THROW(profile.set_time_grid(-1, 0.001), std::invalid_argument);
 }
 
+// A task whose parameters are all (±)zero skips its dot product and sigmoid:
+// its α must still be, bit for bit, σ(Σ w_k ψ_k) computed here from the
+// basis, and a task with a single nonzero parameter must not be skipped.
+TEST(PriorityProfile, AZeroTaskHasTheBitsOfItsSigmoid) {
+  const double dt = 0.001;
+  const int steps = 2000, n_rbf = 5;
+  PriorityProfile profile(3, n_rbf, steps * dt);
+  profile.set_time_grid(steps, dt);
+  Eigen::VectorXd params = Eigen::VectorXd::Zero(3 * n_rbf);
+  params(n_rbf + 1) = -0.0;  // task 1: a negative zero among zeros
+  params(2 * n_rbf + 3) = 1e-6;  // task 2: one small nonzero weight
+  Eigen::VectorXd alpha(3), psi(n_rbf);
+  for (const double sign : {1.0, -1.0}) {
+    profile.set_parameters(sign * params);
+    int differing = 0;
+    for (int k = 0; k < steps; k += 7) {
+      profile.evaluate_step(k, alpha);
+      profile.basis(k * dt, psi);
+      for (int i = 0; i < 3; ++i) {
+        const double expected = authors_sigmoid((sign * params).segment(i * n_rbf, n_rbf).dot(psi));
+        differing += alpha(i) != expected ? 1 : 0;
+      }
+    }
+    EXPECT_EQ(differing, 0);
+    EXPECT_EQ(alpha(0), 0.0);
+    EXPECT_EQ(alpha(1), 0.0);
+  }
+  // Task 2 is on: σ(r) − σ(0) ≈ σ'(0) r with σ'(0) = e⁻⁶ / (1 + e⁻⁶)².
+  profile.set_parameters(params);
+  profile.evaluate_step(1500, alpha);  // t = 1.5 s, next to the centre at 1.5 s
+  profile.basis(1.5, psi);
+  EXPECT_GT(alpha(2), 0.0);
+  const double slope = std::exp(-6.0) / std::pow(1.0 + std::exp(-6.0), 2);
+  EXPECT_NEAR(alpha(2) / (1e-6 * psi(3)), slope, 1e-4 * slope);
+  // New parameters reset the skip: task 0 on.
+  params(0) = 3.0;
+  profile.set_parameters(params);
+  profile.evaluate(0.0, alpha);
+  profile.basis(0.0, psi);
+  EXPECT_EQ(alpha(0), authors_sigmoid(3.0 * psi(0)));
+  EXPECT_GT(alpha(0), 0.0);
+}
+
 TEST(PriorityProfile, RejectsBadInput) {
   EXPECT_THROW(PriorityProfile(0, 5, 20.0), std::invalid_argument);
   EXPECT_THROW(PriorityProfile(1, 0, 20.0), std::invalid_argument);

@@ -501,6 +501,21 @@ void inverse_dynamics(const RobotModel& model, DynamicsWorkspace& ws, const Eige
   newton_euler(model, ws, gravity_mps2, &qdd, tau);
 }
 
+// point_kinematics' first lines: the same operations, so the same bits.
+SAFEPRIO_KERNEL void point_motion(const RobotModel& model, const DynamicsWorkspace& ws, const BodyPoint& point,
+                                  Eigen::Vector3d& position_m, Eigen::Vector3d& velocity_mps) {
+  if (point.body < 0) {
+    position_m = model.base_pose().apply(point.offset_m);
+    velocity_mps.setZero();
+    return;
+  }
+  const PackedBody& s = ws.packed[static_cast<std::size_t>(point.body)];
+  const V4 r = mul(get(s.rotation), of(point.offset_m));
+  const V4 position = get(s.origin) + r, omega = get(s.omega);
+  put3(position_m.data(), position);
+  put3(velocity_mps.data(), get(s.velocity) + cross(omega, r));
+}
+
 Eigen::Vector3d point_position(const DynamicsWorkspace& ws, const BodyPoint& point) {
   if (point.body < 0) return ws.base_pose.apply(point.offset_m);
   const BodyState& s = ws.bodies[static_cast<std::size_t>(point.body)];

@@ -259,11 +259,14 @@ RolloutResult Rollout::simulate(const Eigen::VectorXd* fixed_alpha, const Rollou
   std::string failure;
   int k = 0;
   for (; k < steps; ++k) {
+    // α(t), t = k·dt, first: the view skips the Jacobians of the frames
+    // that only tasks with α_i = 0 read.
+    if (fixed_alpha) alpha_ = *fixed_alpha;
+    else profile_->evaluate_step(k, alpha_);
+    controller_->request_frames(alpha_, view_request_);
     world_->update_view(view_, view_request_);
     const double t = k * dt;
     view_.time_s = t;
-    if (fixed_alpha) alpha_ = *fixed_alpha;
-    else profile_->evaluate_step(k, alpha_);  // α(t), t = k·dt
     if (!controller_->compute(view_, alpha_, u_)) {
       failure = world_->floating_base() ? "the contacts cannot hold the base" : "the inertia matrix is not positive definite";
       break;

@@ -706,18 +706,22 @@ void SimWorld::update_view(control::DynamicsView& view, const control::ViewReque
   view.dynamics = this;
   if (request.mass_matrix) mass_matrix(model_, workspace_, view.mass_matrix);
   if (request.bias) bias_forces(model_, workspace_, options_.gravity_mps2, view.bias);
-  fill_frames(view);
+  fill_frames(view, request.frame_jacobians);
 }
 
 // The requested frames, orientations and centre of mass, with the fixed
-// base's n-column or the floating base's (6 + n)-column Jacobians.
-void SimWorld::fill_frames(control::DynamicsView& view) {
+// base's n-column or the floating base's (6 + n)-column Jacobians; a fixed
+// base's frame k < 64 whose bit of frame_jacobians is clear gets its
+// position and velocity only (ViewRequest::frame_jacobians).
+void SimWorld::fill_frames(control::DynamicsView& view, std::uint64_t frame_jacobians) {
   const bool floating = floating_base();
   for (std::size_t k = 0; k < frames_.size(); ++k) {
     control::FrameState& f = view.frames[k];
     if (floating)
       point_kinematics_floating(model_, workspace_, frames_[k], f.position_m, f.velocity_mps, f.jacobian,
                                 f.jdot_qdot_mps2);
+    else if (k < 64 && !(frame_jacobians >> k & 1))
+      point_motion(model_, workspace_, frames_[k], f.position_m, f.velocity_mps);
     else
       point_kinematics(model_, workspace_, frames_[k], f.position_m, f.velocity_mps, f.jacobian, f.jdot_qdot_mps2);
   }

@@ -9,6 +9,8 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 
 #include "engine/engine_test_support.hpp"
 
@@ -71,6 +73,42 @@ TEST(SimWorld, ViewFramesMatchBulletLinkPositions) {
               1e-12)
         << "body " << i;
   }
+}
+
+// A frame whose ViewRequest bit is clear gets the position and velocity of a
+// full fill, bit for bit, and keeps its earlier Jacobian and J̇ q̇ (here NaN,
+// so a fill would show); the other frames are filled in full.
+TEST(SimWorld, AFrameWithoutItsJacobianBitGetsPositionAndVelocityOnly) {
+  const RobotModel model = load_urdf(test::lwr_urdf());
+  SimWorld world(model);
+  const int ee = world.request_frame("ee"), elbow = world.request_frame("dh_frame_4");
+  auto full = world.make_view(), lean = world.make_view();
+  std::mt19937 rng(5);
+  world.set_state(test::random_vector(rng, model.dof(), 1.0), test::random_vector(rng, model.dof(), 1.5));
+  world.update_view(full);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (auto& f : lean.frames) {
+    f.jacobian.setConstant(nan);
+    f.jdot_qdot_mps2.setConstant(nan);
+  }
+  control::ViewRequest request;
+  request.frame_jacobians = ~(std::uint64_t{1} << ee);
+  world.update_view(lean, request);
+  for (const int k : {ee, elbow}) {
+    const auto& a = full.frames[static_cast<std::size_t>(k)];
+    const auto& b = lean.frames[static_cast<std::size_t>(k)];
+    EXPECT_EQ(a.position_m, b.position_m) << k;
+    EXPECT_EQ(a.velocity_mps, b.velocity_mps) << k;
+    EXPECT_TRUE(a.jacobian.allFinite());
+  }
+  const auto& skipped = lean.frames[static_cast<std::size_t>(ee)];
+  EXPECT_TRUE(skipped.jacobian.array().isNaN().all());
+  EXPECT_TRUE(skipped.jdot_qdot_mps2.array().isNaN().all());
+  const auto& filled = lean.frames[static_cast<std::size_t>(elbow)];
+  EXPECT_EQ(filled.jacobian, full.frames[static_cast<std::size_t>(elbow)].jacobian);
+  EXPECT_EQ(filled.jdot_qdot_mps2, full.frames[static_cast<std::size_t>(elbow)].jdot_qdot_mps2);
+  // The elbow's velocity is its Jacobian times q̇ (an independent check of the fill).
+  EXPECT_LT((filled.jacobian * world.qd() - filled.velocity_mps).norm(), 1e-12);
 }
 
 TEST(SimWorld, ResetRestoresTheStateAndReplaysBitwise) {

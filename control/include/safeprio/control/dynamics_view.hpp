@@ -7,6 +7,8 @@
 
 #include <Eigen/Core>
 
+#include <cstdint>
+
 #include <vector>
 
 namespace safeprio::control {
@@ -39,10 +41,15 @@ class InverseDynamics {
 };
 
 /// Which of the view's dynamics terms a filler must compute this step;
-/// q, q̇ and the frames are always filled.
+/// q, q̇ and the frames' positions and velocities are always filled.
 struct ViewRequest {
   bool mass_matrix = true;
   bool bias = true;
+  /// Bit k: frame k's Jacobian and J̇ q̇ (a fixed base's frames 0 … 63; the
+  /// others, and a floating base's, always). A frame whose bit is clear
+  /// keeps the Jacobian and J̇ q̇ of an earlier fill: only a task with
+  /// α_i = 0 this step, which reads neither, may leave its bit clear.
+  std::uint64_t frame_jacobians = ~std::uint64_t{0};
 };
 
 /// Joint-space dynamics M(q) q̈ + f(q, q̇) = τ and the requested frames.

@@ -26,6 +26,7 @@
 #include "safeprio/control/task.hpp"
 #include "safeprio/control/unified_framework.hpp"
 
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -67,6 +68,10 @@ class MultiTaskController {
   /// What a view filler must compute for compute(): nothing but the frames
   /// when the view will carry InverseDynamics and the path applies.
   ViewRequest view_request(bool view_has_inverse_dynamics) const;
+  /// Clears in request.frame_jacobians the bits of the frames that only
+  /// tasks with α_i = 0 read (compute() skips those tasks), and sets the
+  /// others: the frame Jacobians compute(view, alpha, …) needs.
+  void request_frames(const Eigen::VectorXd& alpha, ViewRequest& request) const;
 
   /// u_i of the last compute() on the mass-matrix path (zero when skipped),
   /// dim dof. The inverse-dynamics path leaves it zero and fills
@@ -91,6 +96,10 @@ class MultiTaskController {
   InertiaFactor factor_;
   bool task_torques_zero_ = true;  ///< every task_torques_[i] is zero
   bool any_needs_factor_ = false;
+  /// Per task, the bit of the view frame it reads (0: none); the bits of
+  /// the frames no task reads (request_frames always sets them).
+  std::vector<std::uint64_t> task_frame_bits_;
+  std::uint64_t frames_of_no_task_ = ~std::uint64_t{0};
   bool all_act_through_mass_matrix_ = true;
   struct Floating {
     ProjectedInverseDynamics contacts;

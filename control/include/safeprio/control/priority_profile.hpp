@@ -9,6 +9,8 @@
 
 #include <Eigen/Core>
 
+#include <vector>
+
 namespace safeprio::control {
 
 /// The authors' sigmoid S(r) = 1/(1 + e^{−(r−6)}) − 1/(1 + e^{6}): S(0) = 0
@@ -46,7 +48,9 @@ class PriorityProfile {
   /// on the parameters, so one grid serves every rollout of a scenario.
   void set_time_grid(int steps, double dt_s);
   /// α_i(k·dt): the same bits as evaluate(k·dt), at the cost of one dot
-  /// product and one sigmoid per task when the grid is cached. No allocation.
+  /// product and one sigmoid per task when the grid is cached (none for a
+  /// task whose parameters are all zero: its α is σ(0) at every t, and σ(0)
+  /// is computed once). No allocation.
   void evaluate_step(int k, Eigen::Ref<Eigen::VectorXd> alpha);
   /// Cache bound, in basis values: 2 MB, e.g. 5 s at 1 ms with 50 RBFs.
   static constexpr long kMostGridValues = 1L << 18;
@@ -59,6 +63,10 @@ class PriorityProfile {
   Eigen::VectorXd basis_;  ///< scratch for evaluate
   double grid_dt_s_ = 0.0;
   Eigen::MatrixXd grid_basis_;  ///< column k: basis(k·dt); empty when not cached
+  /// Per task: its parameters are all (±)zero, so Σ w_k ψ_k = ±0 exactly
+  /// (the basis is finite) and α = authors_sigmoid(0) = alpha_at_zero_.
+  std::vector<char> zero_task_;
+  double alpha_at_zero_ = authors_sigmoid(0.0);
 
   void blend(Eigen::Ref<Eigen::VectorXd> alpha) const;
 };

@@ -45,6 +45,9 @@ class Task {
     return false;
   }
   /// The view's own matrix that compute() copies into A, or nullptr.
+  /// The index of the view frame whose Jacobian compute() reads, or −1
+  /// (none, or not a view frame).
+  virtual int view_frame() const { return -1; }
   virtual const Eigen::Matrix<double, 3, Eigen::Dynamic>* view_jacobian(const DynamicsView& view) const {
     (void)view;
     return nullptr;
@@ -71,6 +74,7 @@ class CartesianPositionTask final : public Task {
   void error(const DynamicsView& view, Eigen::Ref<Eigen::VectorXd> e) const override;
   bool compute_rhs(const DynamicsView& view, Eigen::Ref<Eigen::VectorXd> b) const override;
   const Eigen::Matrix<double, 3, Eigen::Dynamic>* view_jacobian(const DynamicsView& view) const override;
+  int view_frame() const override { return frame_index_; }
 
   /// Reference velocity and acceleration (zero for regulation to a fixed goal).
   void set_reference(const Eigen::Vector3d& target_m, const Eigen::Vector3d& velocity_mps,

@@ -126,6 +126,9 @@ Eigen::Vector3d point_position(const DynamicsWorkspace& ws, const BodyPoint& poi
 void point_kinematics(const RobotModel& model, const DynamicsWorkspace& ws, const BodyPoint& point,
                       Eigen::Vector3d& position_m, Eigen::Vector3d& velocity_mps,
                       Eigen::Matrix<double, 3, Eigen::Dynamic>& jacobian, Eigen::Vector3d& jdot_qdot_mps2);
+/// Position and velocity of a point: point_kinematics' values, bit for bit.
+void point_motion(const RobotModel& model, const DynamicsWorkspace& ws, const BodyPoint& point,
+                  Eigen::Vector3d& position_m, Eigen::Vector3d& velocity_mps);
 
 /// Orientation (R = R_body · in_body), angular velocity, 3 × dof angular
 /// Jacobian (already sized) and J̇_ω q̇ of a frame fixed on `body` (−1: the base).

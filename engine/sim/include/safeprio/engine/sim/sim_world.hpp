@@ -278,7 +278,7 @@ class SimWorld final : public control::InverseDynamics {
   void write_base_to_bullet();
   void measure_contacts();
   void update_floating_view(control::DynamicsView& view);
-  void fill_frames(control::DynamicsView& view);
+  void fill_frames(control::DynamicsView& view, std::uint64_t frame_jacobians = ~std::uint64_t{0});
   void ensure_kinematics();
 
   const RobotModel& model_;
