@@ -47,6 +47,21 @@ Digest digest(const RolloutResult& r, const char* what) {
   return d;
 }
 
+// The same worker run again: nothing carries over between rollouts.
+void expect_same_rollout(const Digest& again, const Digest& first) {
+  EXPECT_EQ(again.fitness, first.fitness);
+  EXPECT_EQ(again.steps, first.steps);
+  EXPECT_EQ(again.constraints, first.constraints);
+  EXPECT_EQ(again.series, first.series);
+}
+
+// A digest against the values this build recorded (the printed line).
+void expect_recorded(const Digest& d, double fitness, std::uint64_t constraints, std::uint64_t series) {
+  EXPECT_EQ(d.fitness, fitness);
+  EXPECT_EQ(d.constraints, constraints);
+  EXPECT_EQ(d.series, series);
+}
+
 bool reference_platform() {
 #if defined(__GNUC__) && !defined(__clang__) && __GNUC__ == 12 && defined(__x86_64__) && !defined(__FMA__) && \
     defined(NDEBUG)
@@ -69,11 +84,7 @@ TEST(IcubBitwise, E2RolloutsAreTheRecordedOnes) {
   record.record_stride = 50;
   const Digest optimized = digest(rollout.run(params, record), "baseline params");
   const Digest fixed = digest(rollout.run_fixed_alpha(Eigen::VectorXd::Constant(5, 0.5), record), "alpha 0.5");
-  // The same worker again: nothing carries over between rollouts.
-  const Digest again = digest(rollout.run(params, record), "baseline params again");
-  EXPECT_EQ(again.fitness, optimized.fitness);
-  EXPECT_EQ(again.constraints, optimized.constraints);
-  EXPECT_EQ(again.series, optimized.series);
+  expect_same_rollout(digest(rollout.run(params, record), "baseline params again"), optimized);
   EXPECT_EQ(optimized.steps, 20000);
   EXPECT_EQ(fixed.steps, 20000);
   if (!reference_platform()) GTEST_SKIP() << "recorded with GCC 12, x86-64, no FMA, Release";
@@ -91,12 +102,8 @@ TEST(IcubBitwise, E2RolloutsAreTheRecordedOnes) {
   // 3 × 3 products summed the third row as p0 + (p1 + p2)): the optimized
   // fitness kept its bits, the α = 0.5 one moved by one unit in the last
   // place; every baseline replays within 1.5e-14 of its stored fitness.
-  EXPECT_EQ(optimized.fitness, -0x1.9026875bcfce2p-3);
-  EXPECT_EQ(optimized.constraints, 0x4080ad07535cbe63ULL);
-  EXPECT_EQ(optimized.series, 0xa80e341d02cf8e77ULL);
-  EXPECT_EQ(fixed.fitness, -0x1.a70476bb0d0f6p-3);
-  EXPECT_EQ(fixed.constraints, 0x4080ad07535cbe63ULL);
-  EXPECT_EQ(fixed.series, 0x2249841da060c41eULL);
+  expect_recorded(optimized, -0x1.9026875bcfce2p-3, 0x4080ad07535cbe63ULL, 0xa80e341d02cf8e77ULL);
+  expect_recorded(fixed, -0x1.a70476bb0d0f6p-3, 0x4080ad07535cbe63ULL, 0x2249841da060c41eULL);
 }
 
 // The RB1 arm (the fixed-base LWR the speed target is set on): the start
@@ -109,10 +116,7 @@ TEST(Rb1Bitwise, StartAndAllTaskRolloutsAreTheRecordedOnes) {
   record.record_stride = 50;
   const Digest start = digest(rollout.run(model.scenario().optimizer.start, record), "rb1 start");
   const Digest all = digest(rollout.run_fixed_alpha(Eigen::VectorXd::Constant(3, 0.5), record), "rb1 alpha 0.5");
-  const Digest again = digest(rollout.run(model.scenario().optimizer.start, record), "rb1 start again");
-  EXPECT_EQ(again.fitness, start.fitness);
-  EXPECT_EQ(again.constraints, start.constraints);
-  EXPECT_EQ(again.series, start.series);
+  expect_same_rollout(digest(rollout.run(model.scenario().optimizer.start, record), "rb1 start again"), start);
   EXPECT_EQ(start.steps, 20000);
   EXPECT_EQ(all.steps, 20000);
   if (!reference_platform()) GTEST_SKIP() << "recorded with GCC 12, x86-64, no FMA, Release";
@@ -121,12 +125,8 @@ TEST(Rb1Bitwise, StartAndAllTaskRolloutsAreTheRecordedOnes) {
   // kinematics (see the E2 test): the start fitness moved by 29 units in the
   // last place (1.6e-15), the α = 0.5 one by one; the α = 0.5 rollout
   // violates a constraint, so its constraint digest changed too.
-  EXPECT_EQ(start.fitness, -0x1.0cad643f97fcep-2);
-  EXPECT_EQ(start.constraints, 0xdce53c1df8560f83ULL);
-  EXPECT_EQ(start.series, 0xfbcef8f60bf3d172ULL);
-  EXPECT_EQ(all.fitness, -0x1.ed5d9ea0436b4p-3);
-  EXPECT_EQ(all.constraints, 0xcedd50d513289a8fULL);
-  EXPECT_EQ(all.series, 0xa59447ec1b4e8d6fULL);
+  expect_recorded(start, -0x1.0cad643f97fcep-2, 0xdce53c1df8560f83ULL, 0xfbcef8f60bf3d172ULL);
+  expect_recorded(all, -0x1.ed5d9ea0436b4p-3, 0xcedd50d513289a8fULL, 0xa59447ec1b4e8d6fULL);
 }
 
 }  // namespace

@@ -124,24 +124,19 @@ TEST(IcubStandingScenarios, StartsAreFeasibleAndStandStill) {
   }
 }
 
-// A worker whose last rollout lost a sole runs its next one bit for bit as a
-// new worker does. Bullet's contact solve depends on the order of the
-// dispatcher's manifolds; a sole's manifold is released the step its box
-// leaves the ground and a new one is appended when it touches again, so
-// without the world's canonical order (SimWorld sorts them by their
-// objects' places in the world) the left sole, first in a new world, came
-// after the right one in a used world, and the results of every later
-// rollout of that worker differed in the last bits: a run's figures
-// depended on which thread got which candidate. Every task at full weight
-// from t = 0 (a hand's stiffness on a 14 cm error) tips E1 standing within
-// milliseconds (a joint faster than 100 rad/s at 4 ms); the elbow task alone
-// lifts the right sole (lost at 12 ms). Since the ground's bounding box
-// reaches the soles' contact breaking threshold (docs/ENGINE.md "Why a
-// pushed sole lost its contact"), neither rollout releases a manifold: it
-// ends before a sole is 2.76 mm off the ground, and this test passes with
-// the sort switched off too. It still checks that nothing else a rollout
-// leaves in its worker changes the next one.
-TEST(IcubStandingScenarios, AWorkerWhoseSoleLiftedRunsItsNextRolloutAsANewWorkerDoes) {
+// A worker whose last rollout tipped the robot runs its next one bit for bit
+// as a new worker does: nothing a rollout leaves in its worker (the Bullet
+// world's contact cache and solver state, the controller's workspace, the
+// recorder) changes the next one. Every task at full weight from t = 0 (a
+// hand's stiffness on a 14 cm error) tips E1 standing within milliseconds (a
+// joint faster than 100 rad/s at 4 ms); the elbow task alone tips it onto
+// the left sole (the right sole's contact lost at 12 ms). Both end before a
+// sole is 2.76 mm off the ground, the soles' contact breaking threshold, so
+// neither releases a contact manifold: the canonical manifold order that
+// makes a released and re-made manifold harmless is checked at the world's
+// level, by FloatingWorld.AWorldWhoseSoleLeftTheGroundStepsAsANewWorldOnceReset
+// (tests/engine/sim/floating_world_test.cpp).
+TEST(IcubStandingScenarios, AWorkerThatTippedTheRobotRunsItsNextRolloutAsANewWorkerDoes) {
   const ScenarioModel model(load_scenario(testing::scenario_path("icub_e1_standing")));
   const int tasks = static_cast<int>(model.scenario().tasks.size());
   ASSERT_EQ(model.scenario().tasks[1].name, "right_elbow");
