@@ -18,7 +18,9 @@
 //                 the bounds certify, not only the balls), and (c) a trust
 //                 radius that starts small and doubles after every generation
 //                 without an unsafe evaluation (halves after one), the safe
-//                 counterpart of cmaes11-calibrated's step-size calibration.
+//                 counterpart of cmaes11-calibrated's step-size calibration;
+//                 optionally (d) a directional certificate (an ellipsoid of
+//                 gradients per constraint, option "directional", off by default).
 //
 // Both evaluate with EvaluationMode::kMargins (each g_j the worst value the
 // constraint reached, so a safe point's margin −g_j is known), start from the
@@ -59,6 +61,8 @@ struct SafeParams {
   double trust_growth = 2.0;     ///< safe-trust: trust radius × this after a safe generation ["trust_growth"]
   double trust_shrink = 0.5;     ///< safe-trust: × this after an unsafe one ["trust_shrink"]
   bool gp_bound = false;  ///< safe-trust: the GP bound may extend the balls (1) or not (0, default) ["gp_bound"]
+  bool directional = false;  ///< safe-trust: the directional certificate tightens the Lipschitz one (1) or not (0, default) ["directional"]
+  double directional_safety = 1.0;  ///< safe-trust: the ellipsoid of gradients widened by this factor ["directional_safety"]
   double unsafe_probability = 0.01;  ///< safe-trust: δ, the GP's chance of an unsafe evaluation in a run ["unsafe_probability"]
   double ucb_beta = 0.0;  ///< safe-trust: β of the bound μ + β κ s, default Φ⁻¹(1 − δ / (max_evaluations · m)) ["ucb_beta"]
   std::vector<Eigen::VectorXd> seeds;  ///< known-safe points besides x0 ["safe_seeds"]
@@ -80,7 +84,7 @@ double normal_upper_quantile(double tail) {
 
 SafeParams safe_params(const OptimizerSettings& s, const std::string& method, bool trust) {
   std::vector<std::string> known = {"lambda", "sigma0", "window", "initial_radius", "max_radius"};
-  if (trust) known.insert(known.end(), {"trust_growth", "trust_shrink", "gp_bound", "unsafe_probability", "ucb_beta"});
+  if (trust) known.insert(known.end(), {"trust_growth", "trust_shrink", "gp_bound", "directional", "directional_safety", "unsafe_probability", "ucb_beta"});
   json numbers = s.options;  // every key but the list of seeds is a number
   if (numbers.is_object()) numbers.erase("safe_seeds");
   const detail::Options o(numbers, method, known);
@@ -99,6 +103,10 @@ SafeParams safe_params(const OptimizerSettings& s, const std::string& method, bo
   const double gp_bound = o.number("gp_bound", 0.0);
   if (gp_bound != 0.0 && gp_bound != 1.0) throw std::invalid_argument(method + " options: 'gp_bound' must be 0 or 1");
   p.gp_bound = gp_bound == 1.0;
+  const double directional = o.number("directional", 0.0);
+  if (directional != 0.0 && directional != 1.0) throw std::invalid_argument(method + " options: 'directional' must be 0 or 1");
+  p.directional = directional == 1.0;
+  p.directional_safety = o.number("directional_safety", p.directional_safety);
   p.unsafe_probability = o.number("unsafe_probability", p.unsafe_probability);
   if (!(p.unsafe_probability > 0.0 && p.unsafe_probability < 1.0))
     throw std::invalid_argument(method + " options: 'unsafe_probability' must lie in (0, 1)");
@@ -111,6 +119,7 @@ SafeParams safe_params(const OptimizerSettings& s, const std::string& method, bo
   if (p.window < 2 || p.window > 100000) fail("'window' must be an integer in [2, 100000]");
   if (!positive(p.initial_radius)) fail("'initial_radius' must be positive and finite");
   if (!positive(p.max_radius)) fail("'max_radius' must be positive and finite");
+  if (!(p.directional_safety >= 1.0 && std::isfinite(p.directional_safety))) fail("'directional_safety' must be finite and >= 1");
   if (!(p.trust_growth >= 1.0 && std::isfinite(p.trust_growth))) fail("'trust_growth' must be finite and >= 1");
   if (!(p.trust_shrink > 0.0 && p.trust_shrink <= 1.0)) fail("'trust_shrink' must lie in (0, 1]");
   if (!(p.ucb_beta >= 0.0 && std::isfinite(p.ucb_beta))) fail("'ucb_beta' must be finite and >= 0");
@@ -155,6 +164,8 @@ struct SafetyModel {
   std::vector<int> gp_correlation;   ///< GP → its entry of `correlations`
   std::vector<double> gp_inflation;  ///< GP → κ >= 1, its leave-one-out calibration of s (safe-trust)
   std::vector<int> gp_of;            ///< constraint j → its GP, −1: none (constant so far)
+  std::vector<DirectionalBound> directions;  ///< per constraint (safe-trust, directional); empty: none
+  std::shared_ptr<const DirectionalCertificate> certificate;  ///< the balls, margins, L and directions
 };
 
 // Common part: archive, seeds, screening, bookkeeping, state.
@@ -306,6 +317,8 @@ class SafeSearch : public Optimizer {
   /// GP prior mean and signal variance by maximum likelihood (else the data's
   /// mean and variance, the baseline's choice).
   virtual bool maximum_likelihood_gp() const { return false; }
+  /// The Lipschitz bounds are tightened by directional ones (fit_directional_bound).
+  virtual bool directional_certificate() const { return false; }
   /// Cap on the radius of every ball in u-units.
   virtual double radius_cap() const { return p_.max_radius; }
 
@@ -429,7 +442,19 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
       }
     }
     if (!std::isfinite(best_ll)) continue;
-    double l = lipschitz_estimate(gp, at);
+    double l = 0.0;
+    Eigen::MatrixXd gradients;
+    if (directional_certificate()) {
+      // The GP mean's gradients, kept as evidence of the directions (their
+      // largest norm is lipschitz_estimate's, computed the same way).
+      gradients.resize(static_cast<Eigen::Index>(at.size()), n());
+      for (std::size_t k = 0; k < at.size(); ++k) {
+        gradients.row(static_cast<Eigen::Index>(k)) = gp.mean_gradient(at[k]).transpose();
+        l = std::max(l, gradients.row(static_cast<Eigen::Index>(k)).norm());
+      }
+    } else {
+      l = lipschitz_estimate(gp, at);
+    }
     if (empirical_slopes()) {
       // Observed slopes between a safe point and any other: lower bounds on
       // the true constant (a stopped rollout's value is a lower bound on its
@@ -446,6 +471,15 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
       }
     }
     model.lipschitz[j] = l;
+    // The directional bound needs data that span every direction (n + 1 points at least).
+    if (directional_certificate() && gradients.rows() > 0 && count > n()) {
+      if (model.directions.empty()) model.directions.resize(static_cast<std::size_t>(m()));
+      std::vector<bool> safe(static_cast<std::size_t>(count));
+      for (Eigen::Index i = 0; i < count; ++i) safe[static_cast<std::size_t>(i)] = data[static_cast<std::size_t>(i)]->safe;
+      DirectionalBound& bound = model.directions[static_cast<std::size_t>(j)];
+      bound = fit_directional_bound(gradients, u, y, safe);
+      bound.root *= p_.directional_safety;
+    }
     model.gp_of[static_cast<std::size_t>(j)] = static_cast<int>(model.gps.size());
     model.gps.push_back(gp);
     model.gp_correlation.push_back(best_correlation);
@@ -478,6 +512,8 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
     sum += r;
   }
   model.mean_radius = sum / static_cast<double>(model.balls.size());
+  model.certificate =
+      std::make_shared<const DirectionalCertificate>(model.balls, model.margins, model.lipschitz, model.directions);
   return model;
 }
 
@@ -649,6 +685,7 @@ class SafeTrust final : public SafeSearch {
   bool empirical_slopes() const override { return true; }
   bool maximum_likelihood_gp() const override { return true; }
   double radius_cap() const override { return std::min(trust_, p_.max_radius); }
+  bool directional_certificate() const override { return p_.directional; }
 
   /// SafeOpt's test: every constraint's upper confidence bound μ + β s <= 0
   /// (one without a GP, constant so far, by its value at the best point).
@@ -691,8 +728,11 @@ class SafeTrust final : public SafeSearch {
     u = in_trust;
     const Eigen::VectorXd certain = project_into_balls(u, model.balls);
     if (certain == u) return projected ? from_u(model, u) : x;
+    // A point the bounds certify needs no path: each bound holds from its
+    // own safe centre (the GP bound, which does not, is read along the segment).
+    if (p_.directional && model.certificate->certified(u)) return projected ? from_u(model, u) : x;
     auto accepted = [&](const Eigen::VectorXd& v) {
-      return lipschitz_certified(v, model.balls, model.margins, model.lipschitz) || (p_.gp_bound && ucb_safe(model, v));
+      return model.certificate->certified(v) || (p_.gp_bound && ucb_safe(model, v));
     };
     constexpr int kSegmentChecks = 8, kBisections = 5;
     double lo = 0.0, hi = 1.0;  // certain + t (u − certain): [0, lo] certified

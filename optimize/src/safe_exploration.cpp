@@ -158,4 +158,104 @@ bool lipschitz_certified(const Eigen::VectorXd& v, const std::vector<SafeBall>& 
   return true;
 }
 
+DirectionalBound fit_directional_bound(const Eigen::MatrixXd& gradients, const Eigen::MatrixXd& points,
+                                       const Eigen::VectorXd& values, const std::vector<bool>& safe) {
+  const Eigen::Index k = gradients.rows(), n = gradients.cols(), count = points.rows();
+  if (k == 0) throw std::invalid_argument("fit_directional_bound: no gradient");
+  if (count > 0 && points.cols() != n)
+    throw std::invalid_argument("fit_directional_bound: the points and the gradients differ in dimension");
+  if (values.size() != count || static_cast<Eigen::Index>(safe.size()) != count)
+    throw std::invalid_argument("fit_directional_bound: " + std::to_string(count) + " points but " +
+                                std::to_string(values.size()) + " values and " + std::to_string(safe.size()) +
+                                " safety flags");
+  DirectionalBound bound;
+  bound.center = gradients.colwise().mean().transpose();
+  const Eigen::MatrixXd spread = gradients.rowwise() - bound.center.transpose();
+  Eigen::MatrixXd a = spread.transpose() * spread / static_cast<double>(k);
+  const double scale = a.trace() + bound.center.squaredNorm();
+  a.diagonal().array() += a.trace() / static_cast<double>(n) + 1e-12 * scale / static_cast<double>(n) + 1e-300;
+  const Eigen::LLT<Eigen::MatrixXd> llt(a);
+  if (llt.info() != Eigen::Success) throw std::invalid_argument("fit_directional_bound: the gradients are not finite");
+  // E must contain every gradient: c >= (g − g₀)ᵀ A⁻¹ (g − g₀) = ‖L⁻¹ (g − g₀)‖².
+  double c = 0.0;
+  const Eigen::MatrixXd whitened = llt.matrixL().solve(spread.transpose());
+  for (Eigen::Index i = 0; i < k; ++i) c = std::max(c, whitened.col(i).squaredNorm());
+  // And explain every observed difference: ΔᵀAΔ from the Gram matrix U A Uᵀ.
+  if (count >= 2) {
+    const Eigen::MatrixXd ua = points * a;
+    const Eigen::VectorXd self = (ua.cwiseProduct(points)).rowwise().sum();
+    const Eigen::MatrixXd gram = ua * points.transpose();
+    const Eigen::VectorXd along = points * bound.center;
+    for (Eigen::Index i = 0; i < count; ++i) {
+      if (!safe[static_cast<std::size_t>(i)]) continue;
+      for (Eigen::Index j = 0; j < count; ++j) {
+        if (j == i || (safe[static_cast<std::size_t>(j)] && j < i)) continue;
+        const double r = values[j] - values[i] - (along[j] - along[i]);
+        const double excess = safe[static_cast<std::size_t>(j)] ? std::abs(r) : std::max(0.0, r);
+        if (!(excess > 0.0)) continue;
+        const double quad = self[i] + self[j] - 2.0 * gram(i, j);
+        if (!(quad > 0.0)) continue;  // the same point twice
+        c = std::max(c, excess * excess / quad);
+      }
+    }
+  }
+  bound.root = std::sqrt(c) * Eigen::MatrixXd(llt.matrixU());
+  return bound;
+}
+
+DirectionalCertificate::DirectionalCertificate(const std::vector<SafeBall>& balls, const Eigen::MatrixXd& margins,
+                                               const Eigen::VectorXd& lipschitz,
+                                               const std::vector<DirectionalBound>& bounds)
+    : balls_(balls), margins_(margins), lipschitz_(lipschitz), bounds_(bounds) {
+  if (margins.rows() != static_cast<Eigen::Index>(balls.size()) || margins.cols() != lipschitz.size())
+    throw std::invalid_argument("DirectionalCertificate: margins must be " + std::to_string(balls.size()) + " × " +
+                                std::to_string(lipschitz.size()));
+  if (!bounds.empty() && static_cast<Eigen::Index>(bounds.size()) != lipschitz.size())
+    throw std::invalid_argument("DirectionalCertificate: " + std::to_string(lipschitz.size()) +
+                                " constraints but " + std::to_string(bounds.size()) + " directional bounds");
+  bounds_.resize(static_cast<std::size_t>(lipschitz.size()));
+  root_centers_.resize(bounds_.size());
+  center_dots_.resize(bounds_.size());
+  if (balls.empty()) return;
+  Eigen::MatrixXd centers(balls.front().center.size(), static_cast<Eigen::Index>(balls.size()));
+  for (std::size_t b = 0; b < balls.size(); ++b) centers.col(static_cast<Eigen::Index>(b)) = balls[b].center;
+  for (std::size_t j = 0; j < bounds_.size(); ++j) {
+    if (bounds_[j].empty()) continue;
+    if (bounds_[j].root.cols() != centers.rows() || bounds_[j].center.size() != centers.rows())
+      throw std::invalid_argument("DirectionalCertificate: a directional bound differs from the balls in dimension");
+    root_centers_[j] = bounds_[j].root * centers;
+    center_dots_[j] = centers.transpose() * bounds_[j].center;
+  }
+}
+
+bool DirectionalCertificate::certified(const Eigen::VectorXd& v) const {
+  if (balls_.empty() || !(lipschitz_.array() > 0.0).any()) return false;
+  constexpr double kInside = 1.0 - 1e-12;  // as project_into_balls: round-off keeps it inside
+  const auto count = static_cast<Eigen::Index>(balls_.size());
+  Eigen::VectorXd d(count);
+  for (Eigen::Index b = 0; b < count; ++b) d[b] = (v - balls_[static_cast<std::size_t>(b)].center).norm();
+  Eigen::VectorXd rv;
+  for (Eigen::Index j = 0; j < lipschitz_.size(); ++j) {
+    const double l = lipschitz_[j];
+    if (!(l > 0.0)) continue;
+    const DirectionalBound& bound = bounds_[static_cast<std::size_t>(j)];
+    const bool directional = !bound.empty();
+    double gv = 0.0;
+    if (directional) {
+      rv = bound.root * v;
+      gv = bound.center.dot(v);
+    }
+    bool covered = false;
+    for (Eigen::Index b = 0; b < count && !covered; ++b) {
+      double rise = l * d[b];
+      if (directional && rise > margins_(b, j) * kInside)
+        rise = std::min(rise, gv - center_dots_[static_cast<std::size_t>(j)][b] +
+                                  (rv - root_centers_[static_cast<std::size_t>(j)].col(b)).norm());
+      covered = rise <= margins_(b, j) * kInside;
+    }
+    if (!covered) return false;
+  }
+  return true;
+}
+
 }  // namespace safeprio::optimize

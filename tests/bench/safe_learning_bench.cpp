@@ -34,11 +34,12 @@ void evaluate(const Eigen::VectorXd& x, int m, optimize::Evaluation& e) {
   e.objective_evaluated = true;
 }
 
-void per_candidate(benchmark::State& state, const char* algo) {
+void per_candidate(benchmark::State& state, const char* algo, const char* options) {
   const engine::ScenarioModel& model = rb1();
   const int m = model.constraint_count();
   optimize::OptimizerSettings s = engine::optimizer_settings(model.scenario(), m);
   s.max_evaluations = 300;
+  s.options = nlohmann::json::parse(options);
   const long warm = state.range(0);
   long candidates = 0;
   std::vector<optimize::Evaluation> es;
@@ -69,8 +70,12 @@ void per_candidate(benchmark::State& state, const char* algo) {
   state.counters["constraints"] = m;
 }
 
-BENCHMARK_CAPTURE(per_candidate, safe_trust, "safe-trust")->Arg(0)->Arg(150)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(per_candidate, safe_cmaes, "safe-cmaes")->Arg(0)->Arg(150)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(per_candidate, safe_trust, "safe-trust", "{}")->Arg(0)->Arg(150)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(per_candidate, safe_trust_directional, "safe-trust", R"({"directional": 1})")
+    ->Arg(0)
+    ->Arg(150)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(per_candidate, safe_cmaes, "safe-cmaes", "{}")->Arg(0)->Arg(150)->Unit(benchmark::kMillisecond);
 
 // One RB1 rollout from its start (what each candidate costs to evaluate).
 void BM_Rb1Rollout(benchmark::State& state) {

@@ -351,6 +351,155 @@ TEST(SafeExploration, LipschitzCertificateIsSoundOnLinearFunctionsAndHoldsTheBal
   EXPECT_GT(certified_outside_balls, 0) << "of " << certified;
 }
 
+// h(u) = u₁² − 1 on R², gradients (2u₁, 0) known at u₁ = −½, 0, ½: (−1, 0),
+// (0, 0), (1, 0). By hand: g₀ = 0, S = diag(2/3, 0), A = S + (tr S / 2) I =
+// diag(1, 1/3), c = max_k g_kᵀA⁻¹g_k = 1, so H = diag(1, 1/3): the rise from
+// s along d is at most √(d₁² + d₂²/3). From s = 0 (margin 1) the certified
+// reach is 1 along ±e₁ (where the true boundary lies) and √3 along e₂ (h does
+// not depend on u₂), against 1 for the isotropic bound (L = 1) everywhere.
+// The values h at the three points (−¾, −1, −¾) are explained (r² / ΔᵀAΔ =
+// 1/16 / ¼ = ¼ < 1) and leave c at 1.
+TEST(SafeExploration, DirectionalBoundOfAKnownGradientQuadraticByHand) {
+  Eigen::MatrixXd gradients(3, 2), points(3, 2);
+  gradients << -1, 0, 0, 0, 1, 0;
+  points << -0.5, 0, 0, 0, 0.5, 0;
+  const Eigen::Vector3d values(-0.75, -1.0, -0.75);
+  const DirectionalBound bound = fit_directional_bound(gradients, points, values, {true, true, true});
+  const Eigen::MatrixXd h = bound.root.transpose() * bound.root;
+  EXPECT_NEAR(h(0, 0), 1.0, 1e-9);
+  EXPECT_NEAR(h(1, 1), 1.0 / 3.0, 1e-9);
+  EXPECT_NEAR(h(0, 1), 0.0, 1e-12);
+  EXPECT_NEAR(bound.center.norm(), 0.0, 1e-15);
+  EXPECT_NEAR(bound.rise(Eigen::Vector2d(0.0, std::sqrt(3.0))), 1.0, 1e-9);
+  EXPECT_NEAR(bound.rise(Eigen::Vector2d(-1.0, 0.0)), 1.0, 1e-9);
+
+  const std::vector<SafeBall> balls = {{Eigen::Vector2d::Zero(), 1.0}};
+  const Eigen::MatrixXd margins = Eigen::MatrixXd::Constant(1, 1, 1.0);
+  const Eigen::VectorXd lipschitz = Eigen::VectorXd::Constant(1, 1.0);
+  const DirectionalCertificate directional(balls, margins, lipschitz, {bound});
+  const DirectionalCertificate isotropic(balls, margins, lipschitz, {});
+  EXPECT_TRUE(directional.certified(Eigen::Vector2d(0.0, 1.7)));
+  EXPECT_FALSE(directional.certified(Eigen::Vector2d(0.0, 1.75)));
+  EXPECT_FALSE(isotropic.certified(Eigen::Vector2d(0.0, 1.7)));
+  EXPECT_TRUE(directional.certified(Eigen::Vector2d(-0.99, 0.0)));
+  EXPECT_FALSE(directional.certified(Eigen::Vector2d(1.01, 0.0)));
+  // On the ellipse d₁² + d₂²/3 = 1 and just outside it.
+  EXPECT_TRUE(directional.certified(Eigen::Vector2d(0.6, 0.8 * std::sqrt(3.0)) * 0.999));
+  EXPECT_FALSE(directional.certified(Eigen::Vector2d(0.6, 0.8 * std::sqrt(3.0)) * 1.001));
+  // Every certified point is safe for the function itself.
+  for (double a = 0.0; a < 2.0 * std::numbers::pi; a += 0.01)
+    for (double r = 0.05; r < 2.0; r += 0.05) {
+      const Eigen::Vector2d v(r * std::cos(a), r * std::sin(a));
+      if (directional.certified(v)) {
+        EXPECT_LE(v[0] * v[0] - 1.0, 0.0) << v.transpose();
+      }
+    }
+}
+
+// The same gradients with observed differences that the gradients do not
+// explain. A safe pair (0, 0) → (0, 1) rising by 1: r = 1, ΔᵀAΔ = A₂₂ = 1/3,
+// so c = 3 and H = diag(3, 1), the rise along e₂ exactly the observed one. A
+// fall towards an unsafe point (its value a lower bound) explains nothing and
+// leaves c = 1; a rise towards it does (c = 3 again).
+TEST(SafeExploration, DirectionalBoundCoversTheObservedDifferencesByHand) {
+  Eigen::MatrixXd gradients(3, 2), points(2, 2);
+  gradients << -1, 0, 0, 0, 1, 0;
+  points << 0, 0, 0, 1;
+  auto h_of = [](const DirectionalBound& b) { return Eigen::MatrixXd(b.root.transpose() * b.root); };
+  const Eigen::MatrixXd rise = h_of(fit_directional_bound(gradients, points, Eigen::Vector2d(-1.0, 0.0), {true, true}));
+  EXPECT_NEAR(rise(0, 0), 3.0, 1e-9);
+  EXPECT_NEAR(rise(1, 1), 1.0, 1e-9);
+  const Eigen::MatrixXd fall = h_of(fit_directional_bound(gradients, points, Eigen::Vector2d(0.0, -1.0), {true, true}));
+  EXPECT_NEAR(fall(1, 1), 1.0, 1e-9);  // |r| for two safe points
+  const Eigen::MatrixXd unsafe_fall =
+      h_of(fit_directional_bound(gradients, points, Eigen::Vector2d(0.0, -1.0), {true, false}));
+  EXPECT_NEAR(unsafe_fall(0, 0), 1.0, 1e-9);
+  EXPECT_NEAR(unsafe_fall(1, 1), 1.0 / 3.0, 1e-9);
+  const Eigen::MatrixXd unsafe_rise =
+      h_of(fit_directional_bound(gradients, points, Eigen::Vector2d(-1.0, 0.0), {true, false}));
+  EXPECT_NEAR(unsafe_rise(1, 1), 1.0, 1e-9);
+  // A linear function h = 2u₁ − 1, every gradient (2, 0): E is the point g₀,
+  // the bound the function itself. From s = 0 (margin 1) the reach is ½ along
+  // e₁ and unbounded along e₂ and −e₁.
+  Eigen::MatrixXd same(4, 2), at(3, 2);
+  same << 2, 0, 2, 0, 2, 0, 2, 0;
+  at << 0, 0, 0.3, 0.1, -0.2, 0.4;
+  Eigen::Vector3d lin;
+  for (int i = 0; i < 3; ++i) lin[i] = 2.0 * at(i, 0) - 1.0;
+  const DirectionalBound linear = fit_directional_bound(same, at, lin, {true, true, true});
+  EXPECT_NEAR(linear.center[0], 2.0, 1e-15);
+  EXPECT_LT(linear.root.norm(), 1e-5);
+  const DirectionalCertificate c({{Eigen::Vector2d::Zero(), 0.5}}, Eigen::MatrixXd::Constant(1, 1, 1.0),
+                                 Eigen::VectorXd::Constant(1, 2.0), {linear});
+  EXPECT_TRUE(c.certified(Eigen::Vector2d(0.49, 0.0)));
+  EXPECT_FALSE(c.certified(Eigen::Vector2d(0.51, 0.0)));
+  EXPECT_TRUE(c.certified(Eigen::Vector2d(0.0, 10.0)));
+  EXPECT_TRUE(c.certified(Eigen::Vector2d(-10.0, 3.0)));
+  EXPECT_FALSE(c.certified(Eigen::Vector2d(0.51, 3.0)));
+
+  EXPECT_THROW(fit_directional_bound(Eigen::MatrixXd(0, 2), points, Eigen::Vector2d::Zero(), {true, true}),
+               std::invalid_argument);
+  EXPECT_THROW(fit_directional_bound(gradients, points, Eigen::Vector3d::Zero(), {true, true}), std::invalid_argument);
+  EXPECT_THROW(DirectionalCertificate({{Eigen::Vector2d::Zero(), 0.5}}, Eigen::MatrixXd::Constant(1, 1, 1.0),
+                                      Eigen::VectorXd::Constant(1, 2.0), {linear, linear}),
+               std::invalid_argument);
+}
+
+// Random linear functions h_j = a_jᵀu + c_j, safe at every centre, the
+// directional bound fitted to their exact gradient (repeated) and values:
+// every certified point is safe, every point the isotropic certificate
+// accepts is certified, the certificate without directions is
+// lipschitz_certified's, and points far outside every ball are certified.
+TEST(SafeExploration, DirectionalCertificateIsSoundOnLinearFunctionsAndHoldsTheLipschitzOne) {
+  std::mt19937 rng(29);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  int beyond = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = 1 + trial % 5, m = 1 + trial % 3, count = 1 + trial % 6;
+    std::vector<SafeBall> balls(static_cast<std::size_t>(count));
+    Eigen::MatrixXd centers(count, n);
+    for (int b = 0; b < count; ++b) {
+      for (int i = 0; i < n; ++i) centers(b, i) = normal(rng);
+      balls[static_cast<std::size_t>(b)].center = centers.row(b).transpose();
+    }
+    Eigen::MatrixXd a(m, n), margins(count, m);
+    Eigen::VectorXd lipschitz(m), c(m);
+    std::vector<DirectionalBound> bounds;
+    for (int j = 0; j < m; ++j) {
+      for (int i = 0; i < n; ++i) a(j, i) = normal(rng);
+      lipschitz[j] = a.row(j).norm();
+      c[j] = -(centers * a.row(j).transpose()).maxCoeff() - 0.5 * uniform(rng);
+      const Eigen::VectorXd values = centers * a.row(j).transpose() + Eigen::VectorXd::Constant(count, c[j]);
+      margins.col(j) = -values;
+      bounds.push_back(fit_directional_bound(a.row(j).replicate(3, 1), centers, values,
+                                             std::vector<bool>(static_cast<std::size_t>(count), true)));
+    }
+    for (int b = 0; b < count; ++b)
+      balls[static_cast<std::size_t>(b)].radius = (margins.row(b).transpose().array() / lipschitz.array()).minCoeff();
+    const DirectionalCertificate directional(balls, margins, lipschitz, bounds);
+    const DirectionalCertificate isotropic(balls, margins, lipschitz, {});
+    for (int probe = 0; probe < 20; ++probe) {
+      const SafeBall& near = balls[static_cast<std::size_t>(probe % count)];
+      Eigen::VectorXd dir(n);
+      for (int i = 0; i < n; ++i) dir[i] = normal(rng);
+      dir.normalize();
+      const Eigen::VectorXd v = near.center + 8.0 * uniform(rng) * (near.radius + 0.1) * dir;
+      const bool safe = ((a * v + c).array() <= 0.0).all();
+      const bool yes = directional.certified(v), iso = isotropic.certified(v);
+      EXPECT_EQ(iso, lipschitz_certified(v, balls, margins, lipschitz)) << trial << " " << probe;
+      if (yes) {
+        EXPECT_TRUE(safe) << trial << " " << probe;
+      }
+      if (iso) {
+        EXPECT_TRUE(yes) << trial << " " << probe;
+      }
+      beyond += yes && !iso ? 1 : 0;
+    }
+  }
+  EXPECT_GT(beyond, 100);
+}
+
 // minimize Σ x_i on [-5, 5]^n subject to g(x) = aᵀx − 1 <= 0 (a linear
 // safety function), from the safe start 0.
 class LinearSafety final : public Problem {
@@ -391,11 +540,14 @@ OptimizerSettings linear_settings(int n, std::uint64_t seed, long budget) {
 std::vector<std::pair<std::string, nlohmann::json>> method_variants() {
   return {{"safe-cmaes", nlohmann::json::object()},
           {"safe-trust", nlohmann::json::object()},
+          {"safe-trust", {{"directional", 1}}},
+          {"safe-trust", {{"directional", 1}, {"directional_safety", 2}}},
           {"safe-trust", {{"gp_bound", 1}}}};
 }
 
 // Both methods: safe-cmaes by its Lipschitz balls, safe-trust by its balls
-// alone (the default) and with its calibrated GP bound (gp_bound: 1;
+// alone (the default), with its directional certificate (directional: 1, and
+// widened by 2) and with its calibrated GP bound (gp_bound: 1;
 // docs/SAFE_LEARNING.md; before the GPs' prior mean and variance were fitted
 // by maximum likelihood, 468 of 12 000 were unsafe).
 TEST(SafeCmaes, NoUnsafeEvaluationInFortyRunsOnALinearSafetyFunction) {
@@ -520,6 +672,12 @@ TEST(SafeCmaes, AsksForSeveralCandidatesAndRejectsAnUnsafeStart) {
   s.options = {{"unsafe_probability", 0.05}};
   EXPECT_NO_THROW(make_optimizer("safe-trust", s));
   s.options = {{"gp_bound", 0.5}};
+  EXPECT_THROW(make_optimizer("safe-trust", s), std::invalid_argument);
+  s.options = {{"directional", 2}};
+  EXPECT_THROW(make_optimizer("safe-trust", s), std::invalid_argument);
+  s.options = {{"directional", 1}};
+  EXPECT_THROW(make_optimizer("safe-cmaes", s), std::invalid_argument);  // safe-trust's option only
+  s.options = {{"directional_safety", 0.5}};
   EXPECT_THROW(make_optimizer("safe-trust", s), std::invalid_argument);
 
   s.options = nlohmann::json::object();

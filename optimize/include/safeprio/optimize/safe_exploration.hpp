@@ -135,4 +135,60 @@ Eigen::VectorXd project_into_balls(const Eigen::VectorXd& x, const std::vector<S
 bool lipschitz_certified(const Eigen::VectorXd& v, const std::vector<SafeBall>& balls, const Eigen::MatrixXd& margins,
                          const Eigen::VectorXd& lipschitz);
 
+/// A directional bound on a safety function's rise (safe-trust's
+/// directional certificate, docs/SAFE_LEARNING.md): if every gradient of h on
+/// the segment from s to s + d lies in the ellipsoid
+/// E = {g : (g − g₀)ᵀ H⁻¹ (g − g₀) <= 1}, H = RᵀR, then by the mean value
+/// theorem h(s + d) − h(s) <= max_{g ∈ E} gᵀd = g₀ᵀd + ‖R d‖. A margin that
+/// rises steeply along few directions and is flat along the others has a
+/// thin E, and the bound allows long steps along the flat directions and
+/// along those where h falls. An empty `root` means no bound (infinite).
+struct DirectionalBound {
+  Eigen::VectorXd center;  ///< g₀
+  Eigen::MatrixXd root;    ///< R, H = RᵀR
+  bool empty() const { return root.size() == 0; }
+  double rise(const Eigen::VectorXd& d) const { return center.dot(d) + (root * d).norm(); }
+};
+
+/// Fits E to the evidence of one safety function in the model's coordinates:
+/// `gradients` (rows, e.g. the GP mean's gradient at the data and probes) and
+/// the observed differences of `values` between the rows of `points` (a pair
+/// (a, b) with a safe: by the mean value theorem some gradient on the segment
+/// has gᵀ(u_b − u_a) = h_b − h_a; when b is unsafe its value is only a lower
+/// bound on h there, so only the rise is required). g₀ = the mean gradient,
+/// S = their covariance, A = S + (tr S / n) I (no direction is assumed
+/// flatter than the average spread; plus 1e-12 of the scale against a
+/// singular A), and H = c A with the smallest c for which E contains every
+/// gradient and explains every difference: c = max(max_k (g_k − g₀)ᵀ A⁻¹
+/// (g_k − g₀), max_pairs r² / ΔᵀAΔ), r = h_b − h_a − g₀ᵀΔ (|r| for two safe
+/// points, max(0, r) else). Throws std::invalid_argument for no gradient or
+/// mismatching sizes.
+DirectionalBound fit_directional_bound(const Eigen::MatrixXd& gradients, const Eigen::MatrixXd& points,
+                                       const Eigen::VectorXd& values, const std::vector<bool>& safe);
+
+/// The Lipschitz certificate of lipschitz_certified, tightened constraint by
+/// constraint by a directional bound: v is certified when for every
+/// constraint j with L_j > 0 some ball's centre s has
+/// min(L_j ‖v − s‖, rise_j(v − s)) <= m_j(s) (rise_j from bounds[j], L_j
+/// alone when it is empty). Sound when every gradient of h_j lies in the
+/// ball of radius L_j and in E_j (the support function of their
+/// intersection is at most the minimum). The balls' centres are transformed
+/// once at construction, so a check costs O(n² m + n m balls).
+class DirectionalCertificate {
+ public:
+  /// Throws std::invalid_argument when margins is not balls × lipschitz.size()
+  /// or bounds is neither empty nor of lipschitz.size().
+  DirectionalCertificate(const std::vector<SafeBall>& balls, const Eigen::MatrixXd& margins,
+                         const Eigen::VectorXd& lipschitz, const std::vector<DirectionalBound>& bounds);
+  bool certified(const Eigen::VectorXd& v) const;
+
+ private:
+  std::vector<SafeBall> balls_;
+  Eigen::MatrixXd margins_;
+  Eigen::VectorXd lipschitz_;
+  std::vector<DirectionalBound> bounds_;
+  std::vector<Eigen::MatrixXd> root_centers_;  ///< per constraint: R_j s_b, one column per ball
+  std::vector<Eigen::VectorXd> center_dots_;   ///< per constraint: g₀_jᵀ s_b
+};
+
 }  // namespace safeprio::optimize
