@@ -44,10 +44,10 @@ class Task {
     (void)b;
     return false;
   }
-  /// The view's own matrix that compute() copies into A, or nullptr.
   /// The index of the view frame whose Jacobian compute() reads, or −1
   /// (none, or not a view frame).
   virtual int view_frame() const { return -1; }
+  /// The view's own matrix that compute() copies into A, or nullptr.
   virtual const Eigen::Matrix<double, 3, Eigen::Dynamic>* view_jacobian(const DynamicsView& view) const {
     (void)view;
     return nullptr;
