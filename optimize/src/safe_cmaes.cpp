@@ -20,7 +20,9 @@
 //                 without an unsafe evaluation (halves after one), the safe
 //                 counterpart of cmaes11-calibrated's step-size calibration;
 //                 optionally (d) a directional certificate (an ellipsoid of
-//                 gradients per constraint, option "directional", off by default).
+//                 gradients per constraint, option "directional", off by default)
+//                 or (e) local Lipschitz constants per safe point, valid within
+//                 a reach around it (option "local_lipschitz", off by default).
 //
 // Both evaluate with EvaluationMode::kMargins (each g_j the worst value the
 // constraint reached, so a safe point's margin −g_j is known), start from the
@@ -64,6 +66,10 @@ struct SafeParams {
   bool directional = false;  ///< safe-trust: the directional certificate tightens the Lipschitz one (1) or not (0, default) ["directional"]
   double directional_safety = 1.0;  ///< safe-trust: the ellipsoid of gradients widened by this factor ["directional_safety"]
   double unsafe_probability = 0.01;  ///< safe-trust: δ, the GP's chance of an unsafe evaluation in a run ["unsafe_probability"]
+  bool local_lipschitz = false;  ///< safe-trust: local Lipschitz constants per safe point (1) or the global ones alone (0, default) ["local_lipschitz"]
+  int local_neighbours = 0;  ///< safe-trust: k, the reach is local_reach × the distance to the k-th nearest data point, default n + 1 ["local_neighbours"]
+  double local_reach = 2.0;  ///< safe-trust: the reach factor ["local_reach"]
+  double local_floor = 0.1;  ///< safe-trust: a local constant is never below this fraction of the global one ["local_floor"]
   double ucb_beta = 0.0;  ///< safe-trust: β of the bound μ + β κ s, default Φ⁻¹(1 − δ / (max_evaluations · m)) ["ucb_beta"]
   std::vector<Eigen::VectorXd> seeds;  ///< known-safe points besides x0 ["safe_seeds"]
 };
@@ -84,7 +90,8 @@ double normal_upper_quantile(double tail) {
 
 SafeParams safe_params(const OptimizerSettings& s, const std::string& method, bool trust) {
   std::vector<std::string> known = {"lambda", "sigma0", "window", "initial_radius", "max_radius"};
-  if (trust) known.insert(known.end(), {"trust_growth", "trust_shrink", "gp_bound", "directional", "directional_safety", "unsafe_probability", "ucb_beta"});
+  if (trust) known.insert(known.end(), {"trust_growth", "trust_shrink", "gp_bound", "directional", "directional_safety", "unsafe_probability", "ucb_beta",
+                                     "local_lipschitz", "local_neighbours", "local_reach", "local_floor"});
   json numbers = s.options;  // every key but the list of seeds is a number
   if (numbers.is_object()) numbers.erase("safe_seeds");
   const detail::Options o(numbers, method, known);
@@ -107,6 +114,14 @@ SafeParams safe_params(const OptimizerSettings& s, const std::string& method, bo
   if (directional != 0.0 && directional != 1.0) throw std::invalid_argument(method + " options: 'directional' must be 0 or 1");
   p.directional = directional == 1.0;
   p.directional_safety = o.number("directional_safety", p.directional_safety);
+  const double local = o.number("local_lipschitz", 0.0);
+  if (local != 0.0 && local != 1.0) throw std::invalid_argument(method + " options: 'local_lipschitz' must be 0 or 1");
+  p.local_lipschitz = local == 1.0;
+  if (p.local_lipschitz && p.directional)
+    throw std::invalid_argument(method + " options: 'local_lipschitz' and 'directional' cannot be combined");
+  p.local_neighbours = static_cast<int>(o.integer("local_neighbours", n + 1));
+  p.local_reach = o.number("local_reach", p.local_reach);
+  p.local_floor = o.number("local_floor", p.local_floor);
   p.unsafe_probability = o.number("unsafe_probability", p.unsafe_probability);
   if (!(p.unsafe_probability > 0.0 && p.unsafe_probability < 1.0))
     throw std::invalid_argument(method + " options: 'unsafe_probability' must lie in (0, 1)");
@@ -120,6 +135,9 @@ SafeParams safe_params(const OptimizerSettings& s, const std::string& method, bo
   if (!positive(p.initial_radius)) fail("'initial_radius' must be positive and finite");
   if (!positive(p.max_radius)) fail("'max_radius' must be positive and finite");
   if (!(p.directional_safety >= 1.0 && std::isfinite(p.directional_safety))) fail("'directional_safety' must be finite and >= 1");
+  if (p.local_neighbours < 1 || p.local_neighbours > 100000) fail("'local_neighbours' must be an integer in [1, 100000]");
+  if (!(p.local_reach >= 1.0 && std::isfinite(p.local_reach))) fail("'local_reach' must be finite and >= 1");
+  if (!(p.local_floor > 0.0 && p.local_floor <= 1.0)) fail("'local_floor' must lie in (0, 1]");
   if (!(p.trust_growth >= 1.0 && std::isfinite(p.trust_growth))) fail("'trust_growth' must be finite and >= 1");
   if (!(p.trust_shrink > 0.0 && p.trust_shrink <= 1.0)) fail("'trust_shrink' must lie in (0, 1]");
   if (!(p.ucb_beta >= 0.0 && std::isfinite(p.ucb_beta))) fail("'ucb_beta' must be finite and >= 0");
@@ -166,6 +184,12 @@ struct SafetyModel {
   std::vector<int> gp_of;            ///< constraint j → its GP, −1: none (constant so far)
   std::vector<DirectionalBound> directions;  ///< per constraint (safe-trust, directional); empty: none
   std::shared_ptr<const DirectionalCertificate> certificate;  ///< the balls, margins, L and directions
+  bool local = false;  ///< safe-trust, local_lipschitz: `local_constants` certify too
+  LocalLipschitz local_constants;  ///< per ball; reach 0: none
+  /// The Lipschitz certificate of v, with the local constants when there are.
+  bool certified(const Eigen::VectorXd& v) const {
+    return local ? local_lipschitz_certified(v, balls, margins, lipschitz, local_constants) : certificate->certified(v);
+  }
 };
 
 // Common part: archive, seeds, screening, bookkeeping, state.
@@ -319,6 +343,8 @@ class SafeSearch : public Optimizer {
   virtual bool maximum_likelihood_gp() const { return false; }
   /// The Lipschitz bounds are tightened by directional ones (fit_directional_bound).
   virtual bool directional_certificate() const { return false; }
+  /// Local Lipschitz constants around the safe points of the GP data.
+  virtual bool local_certificate() const { return false; }
   /// Cap on the radius of every ball in u-units.
   virtual double radius_cap() const { return p_.max_radius; }
 
@@ -418,8 +444,15 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
   }
   Eigen::VectorXd y(count);
   GaussianProcess gp, candidate;
+  const bool local_on = local_certificate();
+  Eigen::MatrixXd gradient_norms, values;
+  if (local_on) {
+    gradient_norms = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(at.size()), m());
+    values.resize(count, m());
+  }
   for (int j = 0; j < m(); ++j) {
     for (Eigen::Index i = 0; i < count; ++i) y[i] = data[static_cast<std::size_t>(i)]->e.g[static_cast<std::size_t>(j)];
+    if (local_on) values.col(j) = y;
     if (count < 2) continue;
     const double mean = y.mean();
     const double variance = (y.array() - mean).square().mean();
@@ -444,7 +477,13 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
     if (!std::isfinite(best_ll)) continue;
     double l = 0.0;
     Eigen::MatrixXd gradients;
-    if (directional_certificate()) {
+    if (local_on) {
+      // The gradient norms per point, for the local constants too.
+      for (std::size_t k = 0; k < at.size(); ++k) {
+        gradient_norms(static_cast<Eigen::Index>(k), j) = gp.mean_gradient(at[k]).norm();
+        l = std::max(l, gradient_norms(static_cast<Eigen::Index>(k), j));
+      }
+    } else if (directional_certificate()) {
       // The GP mean's gradients, kept as evidence of the directions (their
       // largest norm is lipschitz_estimate's, computed the same way).
       gradients.resize(static_cast<Eigen::Index>(at.size()), n());
@@ -510,6 +549,53 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
       if (model.lipschitz[j] > 0.0) r = std::min(r, std::max(0.0, -p.e.g[static_cast<std::size_t>(j)]) / model.lipschitz[j]);
     model.balls.push_back({model.t_inv * (p.x - center), r});
     sum += r;
+  }
+  if (local_on && count > 0) {
+    // Local constants for the balls around the safe points of the GP data
+    // (elsewhere there is no evidence nearby): the data, the balls' centres
+    // and the gradient points, all in u-space.
+    std::vector<SafeBall> near_balls;
+    std::vector<Eigen::Index> near_index;
+    std::vector<bool> safe(static_cast<std::size_t>(count));
+    for (Eigen::Index i = 0; i < count; ++i) safe[static_cast<std::size_t>(i)] = data[static_cast<std::size_t>(i)]->safe;
+    Eigen::Index ball = 0;
+    std::size_t next = 0;  // data are in archive order
+    for (const auto& p : archive_) {
+      if (!p.safe) continue;
+      while (next < data.size() && data[next] < &p) ++next;
+      if (next < data.size() && data[next] == &p) {
+        near_balls.push_back(model.balls[static_cast<std::size_t>(ball)]);
+        near_index.push_back(ball);
+      }
+      ++ball;
+    }
+    Eigen::MatrixXd near_margins(static_cast<Eigen::Index>(near_index.size()), m());
+    for (std::size_t b = 0; b < near_index.size(); ++b) near_margins.row(static_cast<Eigen::Index>(b)) = model.margins.row(near_index[b]);
+    Eigen::MatrixXd gradient_points(static_cast<Eigen::Index>(at.size()), n());
+    for (std::size_t k = 0; k < at.size(); ++k) gradient_points.row(static_cast<Eigen::Index>(k)) = at[k].transpose();
+    const LocalLipschitz near = local_lipschitz_constants(near_balls, near_margins, u, values, safe, gradient_points,
+                                                          gradient_norms, model.lipschitz, p_.local_neighbours,
+                                                          p_.local_reach, p_.local_floor);
+    LocalLipschitz& local = model.local_constants;
+    local.constants = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(model.balls.size()), m());
+    local.reach = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.balls.size()));
+    for (std::size_t b = 0; b < near_index.size(); ++b) {
+      local.constants.row(near_index[b]) = near.constants.row(static_cast<Eigen::Index>(b));
+      local.reach[near_index[b]] = near.reach[static_cast<Eigen::Index>(b)];
+    }
+    model.local = true;
+    // The ball a safe point certifies alone: its local radius, within its reach.
+    for (std::size_t b = 0; b < model.balls.size(); ++b) {
+      const auto bi = static_cast<Eigen::Index>(b);
+      if (!(local.reach[bi] > 0.0)) continue;
+      double r = std::min(cap, local.reach[bi]);
+      for (int j = 0; j < m(); ++j)
+        if (model.lipschitz[j] > 0.0) r = std::min(r, model.margins(bi, j) / local.constants(bi, j));
+      if (r > model.balls[b].radius) {
+        sum += r - model.balls[b].radius;
+        model.balls[b].radius = r;
+      }
+    }
   }
   model.mean_radius = sum / static_cast<double>(model.balls.size());
   model.certificate =
@@ -686,6 +772,7 @@ class SafeTrust final : public SafeSearch {
   bool maximum_likelihood_gp() const override { return true; }
   double radius_cap() const override { return std::min(trust_, p_.max_radius); }
   bool directional_certificate() const override { return p_.directional; }
+  bool local_certificate() const override { return p_.local_lipschitz; }
 
   /// SafeOpt's test: every constraint's upper confidence bound μ + β s <= 0
   /// (one without a GP, constant so far, by its value at the best point).
@@ -732,7 +819,7 @@ class SafeTrust final : public SafeSearch {
     // own safe centre (the GP bound, which does not, is read along the segment).
     if (p_.directional && model.certificate->certified(u)) return projected ? from_u(model, u) : x;
     auto accepted = [&](const Eigen::VectorXd& v) {
-      return model.certificate->certified(v) || (p_.gp_bound && ucb_safe(model, v));
+      return model.certified(v) || (p_.gp_bound && ucb_safe(model, v));
     };
     constexpr int kSegmentChecks = 8, kBisections = 5;
     double lo = 0.0, hi = 1.0;  // certain + t (u − certain): [0, lo] certified

@@ -158,6 +158,103 @@ bool lipschitz_certified(const Eigen::VectorXd& v, const std::vector<SafeBall>& 
   return true;
 }
 
+LocalLipschitz local_lipschitz_constants(const std::vector<SafeBall>& balls, const Eigen::MatrixXd& margins,
+                                         const Eigen::MatrixXd& points, const Eigen::MatrixXd& values,
+                                         const std::vector<bool>& safe, const Eigen::MatrixXd& gradient_points,
+                                         const Eigen::MatrixXd& gradient_norms, const Eigen::VectorXd& lipschitz,
+                                         int k, double reach_factor, double floor) {
+  const auto nb = static_cast<Eigen::Index>(balls.size());
+  const Eigen::Index m = lipschitz.size(), count = points.rows();
+  auto fail = [](const std::string& what) { throw std::invalid_argument("local_lipschitz_constants: " + what); };
+  if (margins.rows() != nb || margins.cols() != m) fail("margins must be balls × constraints");
+  if (values.rows() != count || (count > 0 && values.cols() != m) || static_cast<Eigen::Index>(safe.size()) != count)
+    fail("values and safety flags must have one row per point and one column per constraint");
+  if (gradient_norms.rows() != gradient_points.rows() || (gradient_norms.rows() > 0 && gradient_norms.cols() != m))
+    fail("gradient norms must have one row per gradient point and one column per constraint");
+  if (k < 1 || !(reach_factor >= 1.0 && std::isfinite(reach_factor)) || !(floor > 0.0 && floor <= 1.0))
+    fail("k must be >= 1, the reach factor finite and >= 1, the floor in (0, 1]");
+  LocalLipschitz out;
+  out.constants = Eigen::MatrixXd::Zero(nb, m);
+  out.reach = Eigen::VectorXd::Zero(nb);
+  if (nb == 0 || count < k) return out;
+  // Slopes between the data points, per constraint (a safe; towards an unsafe
+  // point only the rise), stored symmetrically: pair (a, c) at (a, c) and (c, a).
+  std::vector<Eigen::MatrixXd> slopes(static_cast<std::size_t>(m), Eigen::MatrixXd::Zero(count, count));
+  for (Eigen::Index a = 0; a < count; ++a) {
+    if (!safe[static_cast<std::size_t>(a)]) continue;
+    for (Eigen::Index c = 0; c < count; ++c) {
+      if (c == a || (safe[static_cast<std::size_t>(c)] && c < a)) continue;
+      const double d = (points.row(a) - points.row(c)).norm();
+      if (!(d > 0.0)) continue;
+      for (Eigen::Index j = 0; j < m; ++j) {
+        const double rise = safe[static_cast<std::size_t>(c)] ? std::abs(values(c, j) - values(a, j))
+                                                               : std::max(0.0, values(c, j) - values(a, j));
+        slopes[static_cast<std::size_t>(j)](a, c) = slopes[static_cast<std::size_t>(j)](c, a) = rise / d;
+      }
+    }
+  }
+  std::vector<double> sorted;
+  std::vector<Eigen::Index> near;
+  for (Eigen::Index b = 0; b < nb; ++b) {
+    const Eigen::VectorXd& s = balls[static_cast<std::size_t>(b)].center;
+    const Eigen::VectorXd d = (points.rowwise() - s.transpose()).rowwise().norm();
+    sorted.clear();
+    for (Eigen::Index i = 0; i < count; ++i)
+      if (d[i] > 0.0) sorted.push_back(d[i]);
+    if (static_cast<int>(sorted.size()) < k) continue;
+    std::nth_element(sorted.begin(), sorted.begin() + (k - 1), sorted.end());
+    const double reach = reach_factor * sorted[static_cast<std::size_t>(k - 1)];
+    near.clear();
+    for (Eigen::Index i = 0; i < count; ++i)
+      if (d[i] <= reach) near.push_back(i);
+    out.reach[b] = reach;
+    for (Eigen::Index j = 0; j < m; ++j) {
+      if (!(lipschitz[j] > 0.0)) continue;
+      double l = floor * lipschitz[j];
+      const Eigen::MatrixXd& slope = slopes[static_cast<std::size_t>(j)];
+      for (const Eigen::Index a : near)
+        for (const Eigen::Index c : near) l = std::max(l, slope(a, c));
+      // The centre with its neighbours (the centre is safe, h_j(s) = −m_j(s)).
+      const double hs = -margins(b, j);
+      for (const Eigen::Index c : near) {
+        if (!(d[c] > 0.0)) continue;
+        const double rise = safe[static_cast<std::size_t>(c)] ? std::abs(values(c, j) - hs) : std::max(0.0, values(c, j) - hs);
+        l = std::max(l, rise / d[c]);
+      }
+      for (Eigen::Index g = 0; g < gradient_points.rows(); ++g)
+        if ((gradient_points.row(g).transpose() - s).norm() <= reach) l = std::max(l, gradient_norms(g, j));
+      out.constants(b, j) = l;
+    }
+  }
+  return out;
+}
+
+bool local_lipschitz_certified(const Eigen::VectorXd& v, const std::vector<SafeBall>& balls,
+                               const Eigen::MatrixXd& margins, const Eigen::VectorXd& lipschitz,
+                               const LocalLipschitz& local) {
+  const auto nb = static_cast<Eigen::Index>(balls.size());
+  if (margins.rows() != nb || margins.cols() != lipschitz.size() || local.reach.size() != nb ||
+      local.constants.rows() != nb || local.constants.cols() != lipschitz.size())
+    throw std::invalid_argument("local_lipschitz_certified: margins and local constants must be " +
+                                std::to_string(balls.size()) + " × " + std::to_string(lipschitz.size()) +
+                                ", one reach per ball");
+  if (balls.empty() || !(lipschitz.array() > 0.0).any()) return false;
+  constexpr double kInside = 1.0 - 1e-12;  // as project_into_balls: round-off keeps it inside
+  Eigen::VectorXd d(nb);
+  for (Eigen::Index b = 0; b < nb; ++b) d[b] = (v - balls[static_cast<std::size_t>(b)].center).norm();
+  for (Eigen::Index j = 0; j < lipschitz.size(); ++j) {
+    const double l = lipschitz[j];
+    if (!(l > 0.0)) continue;
+    bool covered = false;
+    for (Eigen::Index b = 0; b < nb && !covered; ++b) {
+      const double margin = margins(b, j) * kInside;
+      covered = l * d[b] <= margin || (d[b] <= local.reach[b] * kInside && local.constants(b, j) * d[b] <= margin);
+    }
+    if (!covered) return false;
+  }
+  return true;
+}
+
 DirectionalBound fit_directional_bound(const Eigen::MatrixXd& gradients, const Eigen::MatrixXd& points,
                                        const Eigen::VectorXd& values, const std::vector<bool>& safe) {
   const Eigen::Index k = gradients.rows(), n = gradients.cols(), count = points.rows();

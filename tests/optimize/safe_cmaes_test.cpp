@@ -351,6 +351,164 @@ TEST(SafeExploration, LipschitzCertificateIsSoundOnLinearFunctionsAndHoldsTheBal
   EXPECT_GT(certified_outside_balls, 0) << "of " << certified;
 }
 
+// Local constants by hand, 1-D, one constraint: safe data at u = 0, 1, 2
+// (h = −1, −0.9, −0.8: slope 0.1) and an unsafe one at u = 10 (h = 3; the
+// rise towards it from 2 is 3.8 / 8 = 0.475, the global L). GP gradient
+// norms 0.12 at u = 0.5 and 0.9 at u = 6.5. Balls at 0 and 2; k = 2, reach
+// factor 2, floor 0.1. Ball 0: nearest data at 1, 2 (then 10): d₂ = 2, R = 4,
+// neighbourhood {0, 1, 2} (10 is outside), slopes 0.1, gradient 0.12 at 0.5
+// (6.5 outside), floor 0.0475: L(0) = 0.12. Ball 2: data at 1, 2 (u = 1, 0),
+// R = 4, the same neighbourhood, 6.5 lies 4.5 away: L(2) = 0.12. With k = 4
+// (only 3 other points) neither ball has a local constant.
+TEST(SafeExploration, LocalLipschitzConstantsByHandInOneDimension) {
+  Eigen::MatrixXd points(4, 1), values(4, 1), gradient_points(2, 1), gradient_norms(2, 1);
+  points << 0, 1, 2, 10;
+  values << -1.0, -0.9, -0.8, 3.0;
+  gradient_points << 0.5, 6.5;
+  gradient_norms << 0.12, 0.9;
+  const std::vector<bool> safe = {true, true, true, false};
+  const std::vector<SafeBall> balls = {{Eigen::VectorXd::Constant(1, 0.0), 0.0}, {Eigen::VectorXd::Constant(1, 2.0), 0.0}};
+  Eigen::MatrixXd margins(2, 1);
+  margins << 1.0, 0.8;
+  const Eigen::VectorXd global = Eigen::VectorXd::Constant(1, 0.475);
+  const LocalLipschitz local =
+      local_lipschitz_constants(balls, margins, points, values, safe, gradient_points, gradient_norms, global, 2, 2.0, 0.1);
+  EXPECT_DOUBLE_EQ(local.reach[0], 4.0);
+  EXPECT_DOUBLE_EQ(local.reach[1], 4.0);
+  EXPECT_NEAR(local.constants(0, 0), 0.12, 1e-15);
+  EXPECT_NEAR(local.constants(1, 0), 0.12, 1e-15);
+  // Without the gradient points: the slopes 0.1; with a floor of ½: 0.2375.
+  const LocalLipschitz slopes = local_lipschitz_constants(balls, margins, points, values, safe, Eigen::MatrixXd(0, 1),
+                                                          Eigen::MatrixXd(0, 1), global, 2, 2.0, 0.1);
+  EXPECT_NEAR(slopes.constants(0, 0), 0.1, 1e-12);
+  const LocalLipschitz floored = local_lipschitz_constants(balls, margins, points, values, safe, Eigen::MatrixXd(0, 1),
+                                                           Eigen::MatrixXd(0, 1), global, 2, 2.0, 0.5);
+  EXPECT_NEAR(floored.constants(0, 0), 0.2375, 1e-15);
+  // Reach factor 5: R = 10 takes in the unsafe point: the rise 0.475 from u = 2.
+  const LocalLipschitz wide = local_lipschitz_constants(balls, margins, points, values, safe, Eigen::MatrixXd(0, 1),
+                                                        Eigen::MatrixXd(0, 1), global, 2, 5.0, 0.1);
+  EXPECT_NEAR(wide.constants(0, 0), 0.475, 1e-15);
+  const LocalLipschitz few =
+      local_lipschitz_constants(balls, margins, points, values, safe, gradient_points, gradient_norms, global, 4, 2.0, 0.1);
+  EXPECT_EQ(few.reach[0], 0.0);
+  EXPECT_EQ(few.reach[1], 0.0);
+  // The certificate: from 0 the global ball reaches 1 / 0.475 = 2.105, the
+  // local one 1 / 0.12 = 8.33 but only within R = 4; from 2 to 2 + 4.
+  auto at = [&](double v, const LocalLipschitz& l) {
+    return local_lipschitz_certified(Eigen::VectorXd::Constant(1, v), balls, margins, global, l);
+  };
+  EXPECT_TRUE(at(-2.0, local));  // the global ball
+  EXPECT_TRUE(at(-3.9, local));  // local only: 0.468 <= 1, within R
+  EXPECT_FALSE(at(-3.9, few));   // no local constant: the global L alone
+  EXPECT_FALSE(at(-4.1, local));  // beyond the reach
+  EXPECT_TRUE(at(5.9, local));    // from 2: 0.12 · 3.9 <= 0.8
+  EXPECT_FALSE(at(6.1, local));
+  EXPECT_THROW(local_lipschitz_constants(balls, margins, points, values, safe, gradient_points, gradient_norms, global,
+                                         0, 2.0, 0.1),
+               std::invalid_argument);
+  EXPECT_THROW(local_lipschitz_constants(balls, margins, points, values, safe, gradient_points, gradient_norms, global,
+                                         2, 0.5, 0.1),
+               std::invalid_argument);
+  EXPECT_THROW(local_lipschitz_constants(balls, margins, points, values, safe, gradient_points, gradient_norms, global,
+                                         2, 2.0, 0.0),
+               std::invalid_argument);
+  EXPECT_THROW(local_lipschitz_certified(Eigen::VectorXd::Zero(1), balls, margins, global, LocalLipschitz{}),
+               std::invalid_argument);
+}
+
+// h(u) = −1 + a u₁ + b max(0, u₁ − c): flat (slope a) for u₁ <= c, steep
+// (a + b) beyond, so its Lipschitz constant on a ball B(s, R) is a when
+// s₁ + R <= c, else a + b (the global one). With these true local constants
+// no point the certificate accepts is unsafe, and points beyond the global
+// balls are accepted. The estimate from dense data: never above the true
+// constant of its ball (only pairs inside the ball are read, and a pair's
+// slope inside a convex set is at most the set's constant) and never below
+// floor · global.
+TEST(SafeExploration, LocalLipschitzCertificateIsSoundOnAPiecewiseLinearFunction) {
+  const double a = 0.5, b = 4.5, c = 1.0;
+  auto h = [&](const Eigen::VectorXd& u) { return -1.0 + a * u[0] + b * std::max(0.0, u[0] - c); };
+  std::mt19937 rng(29);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  int beyond_global = 0, accepted = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = 1 + trial % 4, count = 1 + trial % 5;
+    std::vector<SafeBall> balls(static_cast<std::size_t>(count));
+    Eigen::MatrixXd margins(count, 1);
+    LocalLipschitz local{Eigen::MatrixXd(count, 1), Eigen::VectorXd(count)};
+    for (int k = 0; k < count; ++k) {
+      Eigen::VectorXd s(n);
+      for (int i = 0; i < n; ++i) s[i] = normal(rng);
+      s[0] = std::min(s[0], 1.5) - 0.5 * uniform(rng);  // h(s) < 0 needs s₁ < 1.2
+      if (h(s) >= 0.0) s[0] = -1.0;
+      balls[static_cast<std::size_t>(k)] = {s, 0.0};
+      margins(k, 0) = -h(s);
+      local.reach[k] = 3.0 * uniform(rng);
+      local.constants(k, 0) = s[0] + local.reach[k] <= c ? a : a + b;
+    }
+    const Eigen::VectorXd global = Eigen::VectorXd::Constant(1, a + b);
+    for (int probe = 0; probe < 30; ++probe) {
+      const SafeBall& near = balls[static_cast<std::size_t>(probe % count)];
+      Eigen::VectorXd dir(n);
+      for (int i = 0; i < n; ++i) dir[i] = normal(rng);
+      const Eigen::VectorXd v = near.center + 4.0 * uniform(rng) * dir.normalized();
+      const bool yes = local_lipschitz_certified(v, balls, margins, global, local);
+      if (yes) {
+        EXPECT_LE(h(v), 0.0) << trial << " " << probe;
+      }
+      bool in_global = false;
+      for (int k = 0; k < count; ++k)
+        in_global = in_global || (a + b) * (v - balls[static_cast<std::size_t>(k)].center).norm() <= margins(k, 0);
+      accepted += yes ? 1 : 0;
+      beyond_global += yes && !in_global ? 1 : 0;
+    }
+  }
+  EXPECT_GT(beyond_global, 100) << "of " << accepted;
+
+  // The estimate: a 2-D grid of spacing 0.25 on [−2, 2]², every grid point a ball.
+  std::vector<Eigen::VectorXd> grid;
+  for (int i = 0; i <= 16; ++i)
+    for (int j = 0; j <= 16; ++j) grid.push_back(Eigen::Vector2d(-2.0 + 0.25 * i, -2.0 + 0.25 * j));
+  const auto count = static_cast<Eigen::Index>(grid.size());
+  Eigen::MatrixXd points(count, 2), values(count, 1);
+  std::vector<bool> safe(static_cast<std::size_t>(count));
+  std::vector<SafeBall> balls;
+  std::vector<Eigen::Index> ball_point;
+  for (Eigen::Index i = 0; i < count; ++i) {
+    points.row(i) = grid[static_cast<std::size_t>(i)].transpose();
+    values(i, 0) = h(grid[static_cast<std::size_t>(i)]);
+    safe[static_cast<std::size_t>(i)] = values(i, 0) <= 0.0;
+    if (safe[static_cast<std::size_t>(i)]) {
+      balls.push_back({grid[static_cast<std::size_t>(i)], 0.0});
+      ball_point.push_back(i);
+    }
+  }
+  Eigen::MatrixXd margins(static_cast<Eigen::Index>(balls.size()), 1);
+  for (std::size_t k = 0; k < balls.size(); ++k) margins(static_cast<Eigen::Index>(k), 0) = -values(ball_point[k], 0);
+  const Eigen::VectorXd global = Eigen::VectorXd::Constant(1, a + b);
+  const LocalLipschitz estimate = local_lipschitz_constants(balls, margins, points, values, safe, Eigen::MatrixXd(0, 2),
+                                                            Eigen::MatrixXd(0, 1), global, 3, 2.0, 0.05);
+  int flat = 0, steep = 0, steep_seen = 0;
+  for (std::size_t k = 0; k < balls.size(); ++k) {
+    const auto kk = static_cast<Eigen::Index>(k);
+    // 2 × the distance to the 3rd nearest grid point: 0.25, at a corner √(2 · 0.25²).
+    const bool corner = std::abs(balls[k].center[0]) == 2.0 && std::abs(balls[k].center[1]) == 2.0;
+    ASSERT_NEAR(estimate.reach[kk], corner ? 2.0 * std::sqrt(0.125) : 0.5, 1e-12) << k;
+    const bool flat_ball = balls[k].center[0] + estimate.reach[kk] <= c;
+    if (flat_ball) {
+      ++flat;
+      EXPECT_NEAR(estimate.constants(kk, 0), a, 1e-12) << k;  // the flat slope, seen along u₁
+    } else {
+      ++steep;
+      EXPECT_LE(estimate.constants(kk, 0), (a + b) * (1.0 + 1e-12)) << k;
+      steep_seen += estimate.constants(kk, 0) > 2.0 * a ? 1 : 0;
+    }
+  }
+  EXPECT_GT(flat, 100);
+  EXPECT_GT(steep, 0);
+  EXPECT_EQ(steep_seen, steep);  // a ball that reaches the steep part sees it on this grid
+}
+
 // h(u) = u₁² − 1 on R², gradients (2u₁, 0) known at u₁ = −½, 0, ½: (−1, 0),
 // (0, 0), (1, 0). By hand: g₀ = 0, S = diag(2/3, 0), A = S + (tr S / 2) I =
 // diag(1, 1/3), c = max_k g_kᵀA⁻¹g_k = 1, so H = diag(1, 1/3): the rise from
@@ -542,7 +700,8 @@ std::vector<std::pair<std::string, nlohmann::json>> method_variants() {
           {"safe-trust", nlohmann::json::object()},
           {"safe-trust", {{"directional", 1}}},
           {"safe-trust", {{"directional", 1}, {"directional_safety", 2}}},
-          {"safe-trust", {{"gp_bound", 1}}}};
+          {"safe-trust", {{"gp_bound", 1}}},
+          {"safe-trust", {{"local_lipschitz", 1}}}};
 }
 
 // Both methods: safe-cmaes by its Lipschitz balls, safe-trust by its balls
@@ -679,6 +838,17 @@ TEST(SafeCmaes, AsksForSeveralCandidatesAndRejectsAnUnsafeStart) {
   EXPECT_THROW(make_optimizer("safe-cmaes", s), std::invalid_argument);  // safe-trust's option only
   s.options = {{"directional_safety", 0.5}};
   EXPECT_THROW(make_optimizer("safe-trust", s), std::invalid_argument);
+  for (const auto& bad_options : std::vector<nlohmann::json>{{{"local_lipschitz", 2}},
+                                                             {{"local_lipschitz", 1}, {"directional", 1}},
+                                                             {{"local_floor", 0}},
+                                                             {{"local_floor", 1.5}},
+                                                             {{"local_reach", 0.5}},
+                                                             {{"local_neighbours", 0}}}) {
+    s.options = bad_options;
+    EXPECT_THROW(make_optimizer("safe-trust", s), std::invalid_argument) << bad_options.dump();
+  }
+  s.options = {{"local_lipschitz", 1}};
+  EXPECT_THROW(make_optimizer("safe-cmaes", s), std::invalid_argument);  // safe-trust's option only
 
   s.options = nlohmann::json::object();
   s.x0 = Eigen::VectorXd::Constant(3, -3.0);  // aᵀx0 − 1 > 0

@@ -135,6 +135,46 @@ Eigen::VectorXd project_into_balls(const Eigen::VectorXd& x, const std::vector<S
 bool lipschitz_certified(const Eigen::VectorXd& v, const std::vector<SafeBall>& balls, const Eigen::MatrixXd& margins,
                          const Eigen::VectorXd& lipschitz);
 
+/// Local Lipschitz constants (safe-trust's option "local_lipschitz",
+/// docs/SAFE_LEARNING.md): per ball b (an evaluated safe point s_b) and
+/// constraint j a constant L_j(s_b) estimated from the evidence in the ball's
+/// neighbourhood B(s_b, R_b) only, valid (by assumption) on that ball alone.
+/// reach_b = R_b = reach_factor · (distance from s_b to its k-th nearest data
+/// point), 0 when fewer than k data points lie at a positive distance (then
+/// the ball has no local constant: the global one alone). Evidence: the
+/// observed slopes of the pairs of points of B(s_b, R_b) ∪ {s_b} (a safe, b
+/// any: |h_b − h_a| / ‖u_b − u_a‖ for two safe points, the rise
+/// max(0, h_b − h_a) / ‖u_b − u_a‖ towards an unsafe one) and the GP mean's
+/// gradient norms at the gradient points inside B(s_b, R_b);
+/// L_j(s_b) = max(that, floor · L_j) with L_j the global estimate (0 where
+/// L_j = 0: the constraint has no slope and is ignored).
+struct LocalLipschitz {
+  Eigen::MatrixXd constants;  ///< balls × constraints, L_j(s_b)
+  Eigen::VectorXd reach;      ///< per ball, R_b; 0: none
+};
+
+/// Computes LocalLipschitz for `balls` (centres s_b; their values h_j(s_b) =
+/// −margins(b, j)) from the data `points` (rows, u-space) with `values`
+/// (points × constraints, g_j) and `safe` flags, and the GP mean's gradient
+/// norms `gradient_norms` (rows × constraints) at `gradient_points` (rows).
+/// Throws std::invalid_argument for mismatching sizes, k < 1, reach_factor
+/// < 1 or floor outside (0, 1].
+LocalLipschitz local_lipschitz_constants(const std::vector<SafeBall>& balls, const Eigen::MatrixXd& margins,
+                                         const Eigen::MatrixXd& points, const Eigen::MatrixXd& values,
+                                         const std::vector<bool>& safe, const Eigen::MatrixXd& gradient_points,
+                                         const Eigen::MatrixXd& gradient_norms, const Eigen::VectorXd& lipschitz,
+                                         int k, double reach_factor, double floor);
+
+/// The certificate of lipschitz_certified with local constants as well: v is
+/// certified when for every constraint j with L_j > 0 some ball b has
+/// L_j ‖v − s_b‖ <= m_j(s_b), or ‖v − s_b‖ <= R_b and
+/// L_j(s_b) ‖v − s_b‖ <= m_j(s_b). Sound when every h_j is L_j-Lipschitz and
+/// L_j(s_b)-Lipschitz on B(s_b, R_b). Throws std::invalid_argument for
+/// mismatching sizes.
+bool local_lipschitz_certified(const Eigen::VectorXd& v, const std::vector<SafeBall>& balls,
+                               const Eigen::MatrixXd& margins, const Eigen::VectorXd& lipschitz,
+                               const LocalLipschitz& local);
+
 /// A directional bound on a safety function's rise (safe-trust's
 /// directional certificate, docs/SAFE_LEARNING.md): if every gradient of h on
 /// the segment from s to s + d lies in the ellipsoid
