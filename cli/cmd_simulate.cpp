@@ -1,5 +1,6 @@
-// `safeprio simulate SCENARIO --params v1,... | --result FILE [--out CSV]`:
-// one recorded rollout of given priority parameters.
+// `safeprio simulate SCENARIO --params v1,... | --result FILE [--repetition K]
+// [--out CSV]`: one recorded rollout of given priority parameters (a run's
+// best, or the best of its repetition K).
 #include "assets.hpp"
 #include "command.hpp"
 #include "options.hpp"
@@ -18,6 +19,7 @@ struct SimulateOptions {
   std::string scenario;
   std::vector<double> params;
   std::string result;
+  int repetition = -1;  ///< -1: the run's best_params
   std::string out;
   int record_stride = 10;
 };
@@ -25,9 +27,15 @@ struct SimulateOptions {
 int run_simulate(const SimulateOptions& o) {
   const engine::ScenarioModel model(engine::load_scenario(o.scenario));
   const auto& s = model.scenario();
-  const Eigen::VectorXd params =
-      o.result.empty() ? checked_params(s, o.params, "--params")
-                       : checked_params(s, best_params_of(read_json_file(o.result), o.result), o.result + ": best_params");
+  Eigen::VectorXd params;
+  if (o.result.empty()) {
+    params = checked_params(s, o.params, "--params");
+  } else if (o.repetition < 0) {
+    params = checked_params(s, best_params_of(read_json_file(o.result), o.result), o.result + ": best_params");
+  } else {
+    const std::string where = o.result + ": repetitions[" + std::to_string(o.repetition) + "].best_params";
+    params = checked_params(s, repetition_best_params_of(read_json_file(o.result), o.repetition, o.result), where);
+  }
   const engine::RolloutProblem problem(model);
   const engine::RolloutResult r = problem.rollout(params, {false, o.record_stride});
   std::cout << std::setprecision(10) << "fitness " << r.fitness << ", " << r.violated_count() << " of "
@@ -47,6 +55,9 @@ RunFunction setup_simulate(CLI::App& app) {
   auto* params = app.add_option("--params", o->params, "Priority parameters v1,v2,... (task-major)")->delimiter(',');
   auto* result = app.add_option("--result", o->result, "Take best_params from a result.json")->check(CLI::ExistingFile);
   params->excludes(result);
+  app.add_option("--repetition", o->repetition, "With --result: the best of this repetition (0-based) instead of the run's")
+      ->check(CLI::Range(0, std::numeric_limits<int>::max()))
+      ->needs(result);
   app.add_option("--out", o->out, "Time-series CSV to write");
   app.add_option("--record-stride", o->record_stride, "Record every n-th control step")
       ->check(positive_integer(std::numeric_limits<int>::max()))

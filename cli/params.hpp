@@ -22,6 +22,11 @@ nlohmann::json read_json_file(const std::string& path);
 /// throws std::invalid_argument "FILE: best_params[i]: ...".
 std::vector<double> best_params_of(const nlohmann::json& result, const std::string& file);
 
+/// The `best_params` of repetition `rep` (0-based, `repetitions[rep]`) of a
+/// parsed result.json, checked as best_params_of; a missing list or a `rep`
+/// out of its range throws std::invalid_argument "FILE: repetitions...".
+std::vector<double> repetition_best_params_of(const nlohmann::json& result, int rep, const std::string& file);
+
 /// The scenario check of parameters (engine/scenario/params.hpp).
 using engine::checked_params;
 

@@ -6,9 +6,11 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sys/wait.h>
 
 namespace safeprio::engine {
@@ -135,6 +137,44 @@ TEST(OptimizeCli, StopAfterExitsWithSeventyFiveAndResumeFinishesTheSameRun) {
   const CommandRun missing = run_cli(run + "--resume " + (split / "no_such_run").string());
   EXPECT_EQ(missing.exit_code, 2) << missing.output;
   EXPECT_NE(missing.output.find("no checkpoint to resume from"), std::string::npos) << missing.output;
+}
+
+// `simulate --result FILE --repetition K` re-simulates repetition K's best:
+// its fitness is the one the run stored for that repetition (to the 10
+// digits simulate prints), and a repetition the run does not have is bad
+// input naming it.
+double printed_fitness(const std::string& output) {
+  const auto at = output.find("fitness ");
+  if (at == std::string::npos) return std::numeric_limits<double>::quiet_NaN();
+  return std::stod(output.substr(at + 8));
+}
+
+TEST(OptimizeCli, SimulateARepetitionsBestReproducesItsStoredFitness) {
+  const fs::path path = write_scenario("reps_rb1.yaml", testing::short_rb("rb1", "2"));
+  const fs::path dir = out_dir("simulate_repetition");
+  ASSERT_EQ(run_cli("optimize " + path.string() + " --algo cmaes --budget 24 --reps 2 --seed 4 --quiet --no-report --out " +
+                    dir.string())
+                .exit_code,
+            0);
+  const auto result = nlohmann::json::parse(std::ifstream(dir / "result.json"));
+  const std::string file = (dir / "result.json").string();
+  std::vector<double> fitness;
+  for (int k : {0, 1}) {
+    const double stored = result["repetitions"][static_cast<std::size_t>(k)]["best_fitness"].get<double>();
+    const CommandRun sim = run_cli("simulate " + path.string() + " --result " + file + " --repetition " + std::to_string(k));
+    ASSERT_EQ(sim.exit_code, 0) << sim.output;
+    fitness.push_back(printed_fitness(sim.output));
+    EXPECT_NEAR(fitness.back(), stored, 1e-9 * std::abs(stored)) << sim.output;
+  }
+  ASSERT_NE(result["repetitions"][0]["best_params"], result["repetitions"][1]["best_params"]);
+  EXPECT_NE(fitness[0], fitness[1]);
+
+  const CommandRun missing = run_cli("simulate " + path.string() + " --result " + file + " --repetition 2");
+  EXPECT_EQ(missing.exit_code, 2) << missing.output;
+  EXPECT_NE(missing.output.find(file + ": repetitions[2]: no such repetition (the run has 2, numbered from 0)"),
+            std::string::npos)
+      << missing.output;
+  EXPECT_EQ(run_cli("simulate " + path.string() + " --repetition 0").exit_code, 2);
 }
 
 // Ctrl-C: the run checkpoints at the next iteration boundary and exits with
