@@ -584,8 +584,10 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
       local.reach[near_index[b]] = near.reach[static_cast<Eigen::Index>(b)];
     }
     model.local = true;
-    // The ball a safe point certifies alone: its local radius, within its reach.
-    for (std::size_t b = 0; b < model.balls.size(); ++b) {
+    // The ball a safe point certifies alone: its local radius, within its
+    // reach (none while no constraint has shown a slope: then the balls keep
+    // initial_radius, nothing being known).
+    for (std::size_t b = 0; b < model.balls.size() && any_slope; ++b) {
       const auto bi = static_cast<Eigen::Index>(b);
       if (!(local.reach[bi] > 0.0)) continue;
       double r = std::min(cap, local.reach[bi]);
