@@ -35,8 +35,9 @@ cd "$(dirname "$0")/.."
 build=${BUILD_DIR:-build}
 jobs=${JOBS:-2}
 fuzz_targets=(scenario urdf mesh checkpoint baseline)
-# FUZZ_RUNS=ci: executions per target, about 15 s each on a CI core.
-declare -A fuzz_ci_runs=([scenario]=25000 [urdf]=14000 [mesh]=900 [checkpoint]=75000 [baseline]=250000)
+# FUZZ_RUNS=ci: executions per target, about 15 s each on a CI core (the
+# scenario target reads every mesh of a valid scenario's robot: ~330 per s).
+declare -A fuzz_ci_runs=([scenario]=5000 [urdf]=14000 [mesh]=900 [checkpoint]=75000 [baseline]=250000)
 
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0"
 export LSAN_OPTIONS="suppressions=$PWD/ci/lsan.supp"
