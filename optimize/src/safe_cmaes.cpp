@@ -408,10 +408,13 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
   model.t_inv = t.inverse();
   // The GP data: the most recent `window` points whose margins are all finite.
   std::vector<const Point*> data;
-  for (auto it = archive_.rbegin(); it != archive_.rend() && static_cast<long>(data.size()) < p_.window; ++it) {
+  std::vector<bool> in_data(archive_.size(), false);  // per archive point
+  for (std::size_t k = archive_.size(); k-- > 0 && static_cast<long>(data.size()) < p_.window;) {
     bool finite = true;
-    for (double g : it->e.g) finite = finite && std::isfinite(g);
-    if (finite) data.push_back(&*it);
+    for (double g : archive_[k].e.g) finite = finite && std::isfinite(g);
+    if (!finite) continue;
+    data.push_back(&archive_[k]);
+    in_data[k] = true;
   }
   std::reverse(data.begin(), data.end());
   const Eigen::Index count = static_cast<Eigen::Index>(data.size());
@@ -558,12 +561,10 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
     std::vector<Eigen::Index> near_index;
     std::vector<bool> safe(static_cast<std::size_t>(count));
     for (Eigen::Index i = 0; i < count; ++i) safe[static_cast<std::size_t>(i)] = data[static_cast<std::size_t>(i)]->safe;
-    Eigen::Index ball = 0;
-    std::size_t next = 0;  // data are in archive order
-    for (const auto& p : archive_) {
-      if (!p.safe) continue;
-      while (next < data.size() && data[next] < &p) ++next;
-      if (next < data.size() && data[next] == &p) {
+    Eigen::Index ball = 0;  // the balls are the safe archive points, in order
+    for (std::size_t k = 0; k < archive_.size(); ++k) {
+      if (!archive_[k].safe) continue;
+      if (in_data[k]) {
         near_balls.push_back(model.balls[static_cast<std::size_t>(ball)]);
         near_index.push_back(ball);
       }
@@ -573,7 +574,7 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
     for (std::size_t b = 0; b < near_index.size(); ++b) near_margins.row(static_cast<Eigen::Index>(b)) = model.margins.row(near_index[b]);
     Eigen::MatrixXd gradient_points(static_cast<Eigen::Index>(at.size()), n());
     for (std::size_t k = 0; k < at.size(); ++k) gradient_points.row(static_cast<Eigen::Index>(k)) = at[k].transpose();
-    const LocalLipschitz near = local_lipschitz_constants(near_balls, near_margins, u, values, safe, gradient_points,
+    const LocalLipschitz near = local_lipschitz_constants(near_balls, near_margins, u, distances, values, safe, gradient_points,
                                                           gradient_norms, model.lipschitz, p_.local_neighbours,
                                                           p_.local_reach, p_.local_floor);
     LocalLipschitz& local = model.local_constants;

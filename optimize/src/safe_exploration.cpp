@@ -163,10 +163,24 @@ LocalLipschitz local_lipschitz_constants(const std::vector<SafeBall>& balls, con
                                          const std::vector<bool>& safe, const Eigen::MatrixXd& gradient_points,
                                          const Eigen::MatrixXd& gradient_norms, const Eigen::VectorXd& lipschitz,
                                          int k, double reach_factor, double floor) {
+  const Eigen::Index count = points.rows();
+  Eigen::MatrixXd distances(count, count);
+  for (Eigen::Index a = 0; a < count; ++a)
+    for (Eigen::Index c = 0; c < count; ++c) distances(a, c) = (points.row(a) - points.row(c)).norm();
+  return local_lipschitz_constants(balls, margins, points, distances, values, safe, gradient_points, gradient_norms,
+                                   lipschitz, k, reach_factor, floor);
+}
+
+LocalLipschitz local_lipschitz_constants(const std::vector<SafeBall>& balls, const Eigen::MatrixXd& margins,
+                                         const Eigen::MatrixXd& points, const Eigen::MatrixXd& distances,
+                                         const Eigen::MatrixXd& values, const std::vector<bool>& safe,
+                                         const Eigen::MatrixXd& gradient_points, const Eigen::MatrixXd& gradient_norms,
+                                         const Eigen::VectorXd& lipschitz, int k, double reach_factor, double floor) {
   const auto nb = static_cast<Eigen::Index>(balls.size());
   const Eigen::Index m = lipschitz.size(), count = points.rows();
   auto fail = [](const std::string& what) { throw std::invalid_argument("local_lipschitz_constants: " + what); };
   if (margins.rows() != nb || margins.cols() != m) fail("margins must be balls × constraints");
+  if (distances.rows() != count || distances.cols() != count) fail("distances must be points × points");
   if (values.rows() != count || (count > 0 && values.cols() != m) || static_cast<Eigen::Index>(safe.size()) != count)
     fail("values and safety flags must have one row per point and one column per constraint");
   if (gradient_norms.rows() != gradient_points.rows() || (gradient_norms.rows() > 0 && gradient_norms.cols() != m))
@@ -177,22 +191,17 @@ LocalLipschitz local_lipschitz_constants(const std::vector<SafeBall>& balls, con
   out.constants = Eigen::MatrixXd::Zero(nb, m);
   out.reach = Eigen::VectorXd::Zero(nb);
   if (nb == 0 || count < k) return out;
-  // Slopes between the data points, per constraint (a safe; towards an unsafe
-  // point only the rise), stored symmetrically: pair (a, c) at (a, c) and (c, a).
-  std::vector<Eigen::MatrixXd> slopes(static_cast<std::size_t>(m), Eigen::MatrixXd::Zero(count, count));
-  for (Eigen::Index a = 0; a < count; ++a) {
-    if (!safe[static_cast<std::size_t>(a)]) continue;
-    for (Eigen::Index c = 0; c < count; ++c) {
-      if (c == a || (safe[static_cast<std::size_t>(c)] && c < a)) continue;
-      const double d = (points.row(a) - points.row(c)).norm();
-      if (!(d > 0.0)) continue;
-      for (Eigen::Index j = 0; j < m; ++j) {
-        const double rise = safe[static_cast<std::size_t>(c)] ? std::abs(values(c, j) - values(a, j))
-                                                               : std::max(0.0, values(c, j) - values(a, j));
-        slopes[static_cast<std::size_t>(j)](a, c) = slopes[static_cast<std::size_t>(j)](c, a) = rise / d;
-      }
-    }
-  }
+  // The observed slope of constraint j between data points a and c: a pair
+  // needs a safe end (towards an unsafe point only the rise counts, its value
+  // being a lower bound on the violation there).
+  auto pair_slope = [&](Eigen::Index a, Eigen::Index c, Eigen::Index j) {
+    const bool sa = safe[static_cast<std::size_t>(a)], sc = safe[static_cast<std::size_t>(c)];
+    const double d = distances(a, c);
+    if (!(sa || sc) || !(d > 0.0)) return 0.0;
+    const double rise = sa && sc ? std::abs(values(c, j) - values(a, j))
+                                 : std::max(0.0, sa ? values(c, j) - values(a, j) : values(a, j) - values(c, j));
+    return rise / d;
+  };
   std::vector<double> sorted;
   std::vector<Eigen::Index> near;
   for (Eigen::Index b = 0; b < nb; ++b) {
@@ -211,9 +220,8 @@ LocalLipschitz local_lipschitz_constants(const std::vector<SafeBall>& balls, con
     for (Eigen::Index j = 0; j < m; ++j) {
       if (!(lipschitz[j] > 0.0)) continue;
       double l = floor * lipschitz[j];
-      const Eigen::MatrixXd& slope = slopes[static_cast<std::size_t>(j)];
-      for (const Eigen::Index a : near)
-        for (const Eigen::Index c : near) l = std::max(l, slope(a, c));
+      for (std::size_t a = 0; a < near.size(); ++a)
+        for (std::size_t c = a + 1; c < near.size(); ++c) l = std::max(l, pair_slope(near[a], near[c], j));
       // The centre with its neighbours (the centre is safe, h_j(s) = −m_j(s)).
       const double hs = -margins(b, j);
       for (const Eigen::Index c : near) {

@@ -392,6 +392,25 @@ TEST(SafeExploration, LocalLipschitzConstantsByHandInOneDimension) {
       local_lipschitz_constants(balls, margins, points, values, safe, gradient_points, gradient_norms, global, 4, 2.0, 0.1);
   EXPECT_EQ(few.reach[0], 0.0);
   EXPECT_EQ(few.reach[1], 0.0);
+  // The data's order does not matter: the unsafe point first gives the same
+  // rise towards it, and the given pairwise distances the same constants.
+  Eigen::MatrixXd permuted_points(4, 1), permuted_values(4, 1), distances(4, 4);
+  permuted_points << 10, 2, 0, 1;
+  permuted_values << 3.0, -0.8, -1.0, -0.9;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) distances(i, j) = std::abs(permuted_points(i, 0) - permuted_points(j, 0));
+  const std::vector<bool> permuted_safe = {false, true, true, true};
+  const LocalLipschitz permuted = local_lipschitz_constants(balls, margins, permuted_points, distances, permuted_values,
+                                                            permuted_safe, Eigen::MatrixXd(0, 1), Eigen::MatrixXd(0, 1),
+                                                            global, 2, 5.0, 0.1);
+  EXPECT_NEAR(permuted.constants(0, 0), 0.475, 1e-15);
+  EXPECT_EQ(permuted.constants, local_lipschitz_constants(balls, margins, permuted_points, permuted_values, permuted_safe,
+                                                          Eigen::MatrixXd(0, 1), Eigen::MatrixXd(0, 1), global, 2, 5.0,
+                                                          0.1)
+                                    .constants);
+  EXPECT_THROW(local_lipschitz_constants(balls, margins, permuted_points, Eigen::MatrixXd::Zero(3, 3), permuted_values,
+                                         permuted_safe, Eigen::MatrixXd(0, 1), Eigen::MatrixXd(0, 1), global, 2, 5.0, 0.1),
+               std::invalid_argument);
   // The certificate: from 0 the global ball reaches 1 / 0.475 = 2.105, the
   // local one 1 / 0.12 = 8.33 but only within R = 4; from 2 to 2 + 4.
   auto at = [&](double v, const LocalLipschitz& l) {

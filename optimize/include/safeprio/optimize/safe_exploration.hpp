@@ -165,6 +165,16 @@ LocalLipschitz local_lipschitz_constants(const std::vector<SafeBall>& balls, con
                                          const Eigen::MatrixXd& gradient_norms, const Eigen::VectorXd& lipschitz,
                                          int k, double reach_factor, double floor);
 
+/// The same with the data's pairwise distances given (`distances`, points ×
+/// points, e.g. the ones the caller computed for the global constants), so
+/// that they are not computed again. Throws std::invalid_argument as above,
+/// and when `distances` is not points × points.
+LocalLipschitz local_lipschitz_constants(const std::vector<SafeBall>& balls, const Eigen::MatrixXd& margins,
+                                         const Eigen::MatrixXd& points, const Eigen::MatrixXd& distances,
+                                         const Eigen::MatrixXd& values, const std::vector<bool>& safe,
+                                         const Eigen::MatrixXd& gradient_points, const Eigen::MatrixXd& gradient_norms,
+                                         const Eigen::VectorXd& lipschitz, int k, double reach_factor, double floor);
+
 /// The certificate of lipschitz_certified with local constants as well: v is
 /// certified when for every constraint j with L_j > 0 some ball b has
 /// L_j ‖v − s_b‖ <= m_j(s_b), or ‖v − s_b‖ <= R_b and
