@@ -440,11 +440,7 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
   std::vector<Eigen::VectorXd> inverse_diagonals(model.correlations.size());
   // Pairwise distances of the data, for the observed slopes of every constraint.
   Eigen::MatrixXd distances;
-  if (empirical_slopes()) {
-    distances.resize(count, count);
-    for (Eigen::Index a = 0; a < count; ++a)
-      for (Eigen::Index b = 0; b < count; ++b) distances(a, b) = (u.row(a) - u.row(b)).norm();
-  }
+  if (empirical_slopes()) distances = pairwise_distances(u);
   Eigen::VectorXd y(count);
   GaussianProcess gp, candidate;
   const bool local_on = local_certificate();

@@ -158,17 +158,21 @@ bool lipschitz_certified(const Eigen::VectorXd& v, const std::vector<SafeBall>& 
   return true;
 }
 
+Eigen::MatrixXd pairwise_distances(const Eigen::MatrixXd& points) {
+  const Eigen::Index count = points.rows();
+  Eigen::MatrixXd distances(count, count);
+  for (Eigen::Index a = 0; a < count; ++a)
+    for (Eigen::Index c = 0; c < count; ++c) distances(a, c) = (points.row(a) - points.row(c)).norm();
+  return distances;
+}
+
 LocalLipschitz local_lipschitz_constants(const std::vector<SafeBall>& balls, const Eigen::MatrixXd& margins,
                                          const Eigen::MatrixXd& points, const Eigen::MatrixXd& values,
                                          const std::vector<bool>& safe, const Eigen::MatrixXd& gradient_points,
                                          const Eigen::MatrixXd& gradient_norms, const Eigen::VectorXd& lipschitz,
                                          int k, double reach_factor, double floor) {
-  const Eigen::Index count = points.rows();
-  Eigen::MatrixXd distances(count, count);
-  for (Eigen::Index a = 0; a < count; ++a)
-    for (Eigen::Index c = 0; c < count; ++c) distances(a, c) = (points.row(a) - points.row(c)).norm();
-  return local_lipschitz_constants(balls, margins, points, distances, values, safe, gradient_points, gradient_norms,
-                                   lipschitz, k, reach_factor, floor);
+  return local_lipschitz_constants(balls, margins, points, pairwise_distances(points), values, safe, gradient_points,
+                                   gradient_norms, lipschitz, k, reach_factor, floor);
 }
 
 LocalLipschitz local_lipschitz_constants(const std::vector<SafeBall>& balls, const Eigen::MatrixXd& margins,
@@ -203,7 +207,7 @@ LocalLipschitz local_lipschitz_constants(const std::vector<SafeBall>& balls, con
     return rise / d;
   };
   std::vector<double> sorted;
-  std::vector<Eigen::Index> near;
+  std::vector<Eigen::Index> near, near_gradients;
   for (Eigen::Index b = 0; b < nb; ++b) {
     const Eigen::VectorXd& s = balls[static_cast<std::size_t>(b)].center;
     const Eigen::VectorXd d = (points.rowwise() - s.transpose()).rowwise().norm();
@@ -217,6 +221,9 @@ LocalLipschitz local_lipschitz_constants(const std::vector<SafeBall>& balls, con
     for (Eigen::Index i = 0; i < count; ++i)
       if (d[i] <= reach) near.push_back(i);
     out.reach[b] = reach;
+    near_gradients.clear();
+    for (Eigen::Index g = 0; g < gradient_points.rows(); ++g)
+      if ((gradient_points.row(g).transpose() - s).norm() <= reach) near_gradients.push_back(g);
     for (Eigen::Index j = 0; j < m; ++j) {
       if (!(lipschitz[j] > 0.0)) continue;
       double l = floor * lipschitz[j];
@@ -229,8 +236,7 @@ LocalLipschitz local_lipschitz_constants(const std::vector<SafeBall>& balls, con
         const double rise = safe[static_cast<std::size_t>(c)] ? std::abs(values(c, j) - hs) : std::max(0.0, values(c, j) - hs);
         l = std::max(l, rise / d[c]);
       }
-      for (Eigen::Index g = 0; g < gradient_points.rows(); ++g)
-        if ((gradient_points.row(g).transpose() - s).norm() <= reach) l = std::max(l, gradient_norms(g, j));
+      for (const Eigen::Index g : near_gradients) l = std::max(l, gradient_norms(g, j));
       out.constants(b, j) = l;
     }
   }

@@ -399,6 +399,7 @@ TEST(SafeExploration, LocalLipschitzConstantsByHandInOneDimension) {
   permuted_values << 3.0, -0.8, -1.0, -0.9;
   for (int i = 0; i < 4; ++i)
     for (int j = 0; j < 4; ++j) distances(i, j) = std::abs(permuted_points(i, 0) - permuted_points(j, 0));
+  EXPECT_EQ(pairwise_distances(permuted_points), distances);
   const std::vector<bool> permuted_safe = {false, true, true, true};
   const LocalLipschitz permuted = local_lipschitz_constants(balls, margins, permuted_points, distances, permuted_values,
                                                             permuted_safe, Eigen::MatrixXd(0, 1), Eigen::MatrixXd(0, 1),

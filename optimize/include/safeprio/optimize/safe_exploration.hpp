@@ -153,6 +153,9 @@ struct LocalLipschitz {
   Eigen::VectorXd reach;      ///< per ball, R_b; 0: none
 };
 
+/// The Euclidean distances between the rows of `points` (points × points).
+Eigen::MatrixXd pairwise_distances(const Eigen::MatrixXd& points);
+
 /// Computes LocalLipschitz for `balls` (centres s_b; their values h_j(s_b) =
 /// −margins(b, j)) from the data `points` (rows, u-space) with `values`
 /// (points × constraints, g_j) and `safe` flags, and the GP mean's gradient
