@@ -7,7 +7,7 @@ import numpy.typing as npt
 
 __version__: str
 
-Mode = Literal["full", "constraints_first"]
+Mode = Literal["full", "constraints_first", "margins"]
 FloatArray = npt.NDArray[np.float64]
 ArrayLike = npt.ArrayLike
 

@@ -60,7 +60,7 @@ Array to_array(const Eigen::MatrixXd& m);
 py::object to_python(const nlohmann::json& j);
 nlohmann::json to_json(const py::handle& object);
 
-/// "full" / "constraints_first" ↔ optimize::EvaluationMode.
+/// "full" / "constraints_first" / "margins" ↔ optimize::EvaluationMode.
 optimize::EvaluationMode parse_mode(const std::string& mode);
 const char* mode_name(optimize::EvaluationMode mode);
 

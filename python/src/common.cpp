@@ -101,11 +101,17 @@ nlohmann::json to_json(const py::handle& object) {
 optimize::EvaluationMode parse_mode(const std::string& mode) {
   if (mode == "full") return optimize::EvaluationMode::kFull;
   if (mode == "constraints_first") return optimize::EvaluationMode::kConstraintsFirst;
-  throw std::invalid_argument("mode: expected 'full' or 'constraints_first', got '" + mode + "'");
+  if (mode == "margins") return optimize::EvaluationMode::kMargins;
+  throw std::invalid_argument("mode: expected 'full', 'constraints_first' or 'margins', got '" + mode + "'");
 }
 
 const char* mode_name(optimize::EvaluationMode mode) {
-  return mode == optimize::EvaluationMode::kFull ? "full" : "constraints_first";
+  switch (mode) {
+    case optimize::EvaluationMode::kFull: return "full";
+    case optimize::EvaluationMode::kConstraintsFirst: return "constraints_first";
+    case optimize::EvaluationMode::kMargins: return "margins";
+  }
+  return "full";  // unreachable: every mode is named above
 }
 
 void run_interruptible(const std::function<void()>& work, std::atomic<bool>& cancel) {

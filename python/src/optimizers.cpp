@@ -152,7 +152,7 @@ A loop with ``Problem.evaluate(X, mode=opt.mode)`` and ``tell`` until
       .def_property_readonly("seed", [](const OptimizerHandle& h) { return h.seed; },
                              "The repetition's seed the method was given.")
       .def_property_readonly("mode", [](const OptimizerHandle& h) { return mode_name(h.optimizer->evaluation_mode()); },
-                             "How to evaluate the next candidates: 'full' or 'constraints_first'.")
+                             "How to evaluate the next candidates: 'full', 'constraints_first' or 'margins' (the safe methods).")
       .def_property_readonly("needs_feasible_start",
                              [](const OptimizerHandle& h) { return h.optimizer->needs_feasible_start(); })
       .def(

@@ -258,7 +258,10 @@ CLI's early stop for methods that need feasibility first: with the
 scenario's ``episode.stop_at_first_violation`` a rollout stops at its first
 violated sample; phi is then NaN and G holds lower bounds (the violated ones
 > 0). Robust scenarios then run their rollouts in chunks and stop after a
-violated chunk.
+violated chunk. ``"margins"``: as ``"constraints_first"``, and every G[i, j]
+the signed worst value constraint j reached over the rollout's samples
+(whatever the scenario's aggregation), so that a safe point tells how far it
+is from each limit: the mode of the safe-exploration methods.
 )doc")
       .def(
           "rollout",

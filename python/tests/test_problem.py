@@ -52,6 +52,31 @@ def test_constraints_first_stops_violating_rollouts_early(rb1, rb1_problem):
     assert status_full == [""] * len(X) or all(s == "" or s.startswith("diverged") for s in status_full)
 
 
+def test_margins_are_the_worst_recorded_values(rb1, rb1_problem):
+    """mode="margins": each G[j] the worst value over the rollout's samples, read
+    independently off the recorded rollout for the joint limits and the wall."""
+    X = np.vstack([rb1.start, random_points(rb1, 3, seed=12)])
+    phi_full, G_full = rb1_problem.evaluate(X)
+    phi, G, status = rb1_problem.evaluate(X, mode="margins", status=True)
+    names = rb1.constraint_names
+    upper6 = names.index("q_upper_joint_6")
+    walls = [j for j, name in enumerate(names) if name.startswith("dist_")]
+    q6_max = 2.0943951023931953  # the KUKA LWR's joint 6 limit (its URDF)
+    for i in range(len(X)):
+        safe = not (G_full[i] > 0).any()
+        if not safe:  # stopped at its first violation: lower bounds, one > 0
+            assert np.isnan(phi[i]) and (G[i] > 0).any() and status[i].startswith("stopped at first violation")
+            continue
+        assert phi[i] == phi_full[i] and (G[i] <= 0).all() and (G[i] < 0).any()
+        view = rb1_problem.rollout(X[i], record_stride=10)  # the constraints' sample stride
+        q6 = view.column("q_joint_6")
+        assert G[i][upper6] == pytest.approx(q6.max() - q6_max, abs=1e-12)
+        for j, column in zip(walls, ["dist_ee__wall", "dist_dh_frame_6__wall", "dist_dh_frame_5__wall",
+                                     "dist_dh_frame_4__wall"]):
+            assert G[i][j] == pytest.approx(0.01 - view.column(column).min(), abs=1e-12)  # clearance 0.01 m
+    assert G[0][upper6] == pytest.approx(-0.5236, abs=1e-4)  # 0.52 rad to spare at the start
+
+
 def test_robust_scenario_aggregates_as_the_cli(tmp_path):
     """Problem.evaluate of a robust run's best equals the aggregate the CLI ranked it by."""
     from conftest import cli
@@ -104,7 +129,7 @@ def test_bad_arrays_raise_value_error(rb1_problem, bad, message):
 
 
 def test_other_bad_arguments(rb1, rb1_problem):
-    with pytest.raises(ValueError, match="mode: expected 'full' or 'constraints_first', got 'fast'"):
+    with pytest.raises(ValueError, match="mode: expected 'full', 'constraints_first' or 'margins', got 'fast'"):
         rb1_problem.evaluate(rb1.start, mode="fast")
     with pytest.raises(ValueError, match="k: expected a rollout index from 0 to 0, got 1"):
         rb1_problem.rollout(rb1.start, k=1)

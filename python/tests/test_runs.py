@@ -79,6 +79,26 @@ def test_ask_tell_loop_reproduces_a_cli_repetition(cli_run, rb1, rb1_problem):
     assert "sigma" in opt.diagnostics()
 
 
+def test_safe_method_ask_tell_loop_reproduces_a_cli_repetition(rb1, rb1_problem, tmp_path):
+    """safe-trust reads margins (opt.mode "margins"); the replayed repetition is the CLI's."""
+    out = tmp_path / "safe"
+    cli("optimize", "rb1", "--algo", "safe-trust", "--budget", 19, "--reps", 2, "--threads", 2, "--seed", 5,
+        "--quiet", "--no-report", "--out", out)
+    opt = safeprio.Optimizer(rb1, algo="safe-trust", rep=1, seed=5, budget=19)
+    assert opt.mode == "margins" and opt.needs_feasible_start
+    unsafe = 0
+    while not opt.stop():
+        X = opt.ask()
+        phi, G, status = rb1_problem.evaluate(X, mode=opt.mode, status=True)
+        unsafe += int((G > 0).any(axis=1).sum())
+        opt.tell(X, phi, G, status)
+    best = opt.result()
+    rep = [r for r in json.loads((out / "result.json").read_text())["repetitions"] if r["rep"] == 1][0]
+    assert best["evaluations"] == rep["evaluations"] == 19
+    assert best["fitness_best"] == rep["best_fitness"] and best["x_best"].tolist() == rep["best_params"]
+    assert unsafe == rep["unsafe_evaluations"]
+
+
 def test_optimizer_state_round_trip(rb1, rb1_problem):
     a = safeprio.Optimizer(rb1, algo="cmaes", seed=3, budget=40)
     X = a.ask()
