@@ -8,6 +8,7 @@
 #include <condition_variable>
 #include <exception>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 
 namespace safeprio::python {
@@ -111,7 +112,7 @@ const char* mode_name(optimize::EvaluationMode mode) {
     case optimize::EvaluationMode::kConstraintsFirst: return "constraints_first";
     case optimize::EvaluationMode::kMargins: return "margins";
   }
-  return "full";  // unreachable: every mode is named above
+  throw std::logic_error("mode_name: an EvaluationMode without a name");
 }
 
 void run_interruptible(const std::function<void()>& work, std::atomic<bool>& cancel) {

@@ -61,6 +61,7 @@ def test_margins_are_the_worst_recorded_values(rb1, rb1_problem):
     names = rb1.constraint_names
     upper6 = names.index("q_upper_joint_6")
     walls = [j for j, name in enumerate(names) if name.startswith("dist_")]
+    assert len(walls) == 4  # the four check points against the wall
     q6_max = 2.0943951023931953  # the KUKA LWR's joint 6 limit (its URDF)
     for i in range(len(X)):
         safe = not (G_full[i] > 0).any()
@@ -71,9 +72,8 @@ def test_margins_are_the_worst_recorded_values(rb1, rb1_problem):
         view = rb1_problem.rollout(X[i], record_stride=10)  # the constraints' sample stride
         q6 = view.column("q_joint_6")
         assert G[i][upper6] == pytest.approx(q6.max() - q6_max, abs=1e-12)
-        for j, column in zip(walls, ["dist_ee__wall", "dist_dh_frame_6__wall", "dist_dh_frame_5__wall",
-                                     "dist_dh_frame_4__wall"]):
-            assert G[i][j] == pytest.approx(0.01 - view.column(column).min(), abs=1e-12)  # clearance 0.01 m
+        for j in walls:  # the recorded column of a distance is named as its constraint
+            assert G[i][j] == pytest.approx(0.01 - view.column(names[j]).min(), abs=1e-12)  # clearance 0.01 m
     assert G[0][upper6] == pytest.approx(-0.5236, abs=1e-4)  # 0.52 rad to spare at the start
 
 
