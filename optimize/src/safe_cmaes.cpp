@@ -345,6 +345,9 @@ class SafeSearch : public Optimizer {
   virtual bool directional_certificate() const { return false; }
   /// Local Lipschitz constants around the safe points of the GP data.
   virtual bool local_certificate() const { return false; }
+  /// The GPs' length scales follow the data's spread (gp_length_scales), not
+  /// only the start's unit step.
+  virtual bool data_length_scales() const { return false; }
   /// Cap on the radius of every ball in u-units.
   virtual double radius_cap() const { return p_.max_radius; }
 
@@ -427,20 +430,23 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
   model.lipschitz = Eigen::VectorXd::Zero(m());
   model.gp_of.assign(static_cast<std::size_t>(m()), -1);
   const double root_n = std::sqrt(static_cast<double>(n()));
+  // Pairwise distances of the data, for the observed slopes of every
+  // constraint and safe-trust's length scales.
+  Eigen::MatrixXd distances;
+  if (empirical_slopes() || data_length_scales()) distances = pairwise_distances(u);
   // Length scales (u-units) tried by marginal likelihood; the correlation
   // matrix depends on the points only, so one factorization per length
   // scale serves every constraint.
+  const std::vector<double> scales =
+      data_length_scales() ? gp_length_scales(distances, root_n) : std::vector<double>{0.5 * root_n, root_n, 2.0 * root_n};
   if (count >= 2)
-    for (const double factor : {0.5, 1.0, 2.0}) {
+    for (const double scale : scales) {
       try {
-        model.correlations.push_back(std::make_shared<const GpCorrelation>(u, factor * root_n, 1e-8));
+        model.correlations.push_back(std::make_shared<const GpCorrelation>(u, scale, 1e-8));
       } catch (const std::invalid_argument&) {
       }
     }
   std::vector<Eigen::VectorXd> inverse_diagonals(model.correlations.size());
-  // Pairwise distances of the data, for the observed slopes of every constraint.
-  Eigen::MatrixXd distances;
-  if (empirical_slopes()) distances = pairwise_distances(u);
   Eigen::VectorXd y(count);
   GaussianProcess gp, candidate;
   const bool local_on = local_certificate();
@@ -769,6 +775,7 @@ class SafeTrust final : public SafeSearch {
   Eigen::VectorXd best_safe_or_start() const { return archive_.empty() ? settings_.x0 : best_safe().x; }
   bool empirical_slopes() const override { return true; }
   bool maximum_likelihood_gp() const override { return true; }
+  bool data_length_scales() const override { return true; }
   double radius_cap() const override { return std::min(trust_, p_.max_radius); }
   bool directional_certificate() const override { return p_.directional; }
   bool local_certificate() const override { return p_.local_lipschitz; }

@@ -114,6 +114,24 @@ double lipschitz_estimate(const GaussianProcess& gp, const std::vector<Eigen::Ve
   return l;
 }
 
+std::vector<double> gp_length_scales(const Eigen::MatrixXd& distances, double largest) {
+  if (!(largest > 0.0)) throw std::invalid_argument("gp_length_scales: the largest length scale must be positive");
+  if (distances.rows() != distances.cols()) throw std::invalid_argument("gp_length_scales: the distances must be square");
+  double base = largest;
+  const Eigen::Index count = distances.rows();
+  if (count >= 2) {
+    std::vector<double> d;
+    d.reserve(static_cast<std::size_t>(count * (count - 1) / 2));
+    for (Eigen::Index a = 0; a < count; ++a)
+      for (Eigen::Index b = a + 1; b < count; ++b) d.push_back(distances(a, b));
+    const auto middle = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
+    std::nth_element(d.begin(), middle, d.end());
+    const double median = *middle;
+    if (median > 0.0) base = std::min(base, median / std::sqrt(2.0 * kResolvedCorrelationGap));
+  }
+  return {0.5 * base, base, 2.0 * base};
+}
+
 Eigen::VectorXd project_into_balls(const Eigen::VectorXd& x, const std::vector<SafeBall>& balls, int* ball) {
   if (balls.empty()) throw std::invalid_argument("project_into_balls: no safe ball");
   constexpr double kInside = 1.0 - 1e-12;

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <random>
@@ -228,6 +229,67 @@ TEST(SafeExploration, LipschitzEstimateOfAQuadraticIsItsLargestGradientNorm) {
   EXPECT_NEAR(lipschitz_estimate(gp, inner), std::sqrt(5.0), 0.05 * std::sqrt(5.0));
   // At the origin alone the gradient vanishes.
   EXPECT_NEAR(lipschitz_estimate(gp, {Eigen::Vector2d::Zero()}), 0.0, 0.05);
+}
+
+TEST(SafeExploration, GpLengthScalesFollowTheDataByHand) {
+  // Three points on a line at 0, 1 and 3: pairwise distances 1, 3 and 2, median 2.
+  Eigen::MatrixXd points(3, 1);
+  points << 0.0, 1.0, 3.0;
+  const Eigen::MatrixXd d = pairwise_distances(points);
+  const double l0 = 2.0 / std::sqrt(2.0 * 1e-4);  // 141.42...: d_med²/(2ℓ₀²) = 10⁻⁴
+  const std::vector<double> close = gp_length_scales(d, 1000.0);
+  ASSERT_EQ(close.size(), 3u);
+  EXPECT_NEAR(close[0], 0.5 * l0, 1e-12 * l0);
+  EXPECT_NEAR(close[1], l0, 1e-12 * l0);
+  EXPECT_NEAR(close[2], 2.0 * l0, 1e-12 * l0);
+  // Data the unit-step grid resolves: that grid.
+  EXPECT_EQ(gp_length_scales(d, 10.0), (std::vector<double>{5.0, 10.0, 20.0}));
+  // One point, or points that coincide, say nothing of a spread.
+  EXPECT_EQ(gp_length_scales(pairwise_distances(Eigen::MatrixXd::Zero(1, 2)), 4.0), (std::vector<double>{2.0, 4.0, 8.0}));
+  EXPECT_EQ(gp_length_scales(pairwise_distances(Eigen::MatrixXd::Zero(4, 2)), 4.0), (std::vector<double>{2.0, 4.0, 8.0}));
+  EXPECT_THROW(gp_length_scales(d, 0.0), std::invalid_argument);
+  EXPECT_THROW(gp_length_scales(Eigen::MatrixXd::Zero(2, 3), 1.0), std::invalid_argument);
+}
+
+// Late in a run the data sit in a cloud far smaller than the start's unit
+// step. A GP with the unit-step length scales (½, 1, 2 × √n) sees every
+// correlation as 1 to within 10⁻⁹, below its noise ratio of 10⁻⁸: its mean
+// is flattened, and the Lipschitz estimate from its gradient falls below the
+// gradient norm (here 3.7 for 5), so the balls reach past the boundary. With
+// the length scales of the data (gp_length_scales) the estimate is the
+// gradient norm again.
+TEST(SafeExploration, LipschitzEstimateOfALinearFunctionOnATinyCloud) {
+  const int n = 15, count = 150;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> normal;
+  Eigen::VectorXd g(n);
+  for (int i = 0; i < n; ++i) g[i] = normal(rng);
+  g *= 5.0 / g.norm();
+  Eigen::MatrixXd u(count, n);
+  Eigen::VectorXd y(count);
+  std::vector<Eigen::VectorXd> at;
+  for (int k = 0; k < count; ++k) {
+    Eigen::VectorXd z(n);
+    for (int i = 0; i < n; ++i) z[i] = normal(rng);
+    u.row(k) = (1e-4 * z / std::sqrt(static_cast<double>(n))).transpose();
+    y[k] = -0.01 + g.dot(u.row(k).transpose());
+    at.push_back(u.row(k).transpose());
+  }
+  auto estimate = [&](const std::vector<double>& scales) {
+    GaussianProcess best, candidate;
+    double best_ll = -std::numeric_limits<double>::infinity();
+    for (const double l : scales) {
+      candidate.fit_max_likelihood(std::make_shared<const GpCorrelation>(u, l, 1e-8), y);
+      if (candidate.log_marginal_likelihood() > best_ll) {
+        best_ll = candidate.log_marginal_likelihood();
+        best = candidate;
+      }
+    }
+    return lipschitz_estimate(best, at);
+  };
+  const double root_n = std::sqrt(static_cast<double>(n));
+  EXPECT_NEAR(estimate(gp_length_scales(pairwise_distances(u), root_n)), 5.0, 0.05 * 5.0);
+  EXPECT_LT(estimate({0.5 * root_n, root_n, 2.0 * root_n}), 0.9 * 5.0);
 }
 
 TEST(SafeExploration, ProjectionNeverLeavesTheSafeBalls) {
@@ -714,6 +776,21 @@ OptimizerSettings linear_settings(int n, std::uint64_t seed, long budget) {
   return s;
 }
 
+/// Runs `optimizer` on `problem` to its stop, adding every executed
+/// evaluation to `total` and the unsafe ones to `unsafe`.
+void run_counting(Optimizer& optimizer, const Problem& problem, long& unsafe, long& total) {
+  while (optimizer.stop().empty()) {
+    const auto xs = optimizer.ask();
+    std::vector<Evaluation> es;
+    for (const auto& x : xs) {
+      es.push_back(problem.evaluate(x, optimizer.evaluation_mode()));
+      unsafe += es.back().unsafe() ? 1 : 0;
+      ++total;
+    }
+    optimizer.tell(xs, es);
+  }
+}
+
 // The methods and modes the run-level tests cover.
 std::vector<std::pair<std::string, nlohmann::json>> method_variants() {
   return {{"safe-cmaes", nlohmann::json::object()},
@@ -740,16 +817,7 @@ TEST(SafeCmaes, NoUnsafeEvaluationInFortyRunsOnALinearSafetyFunction) {
       OptimizerSettings settings = linear_settings(5, 100 + run, 300);
       settings.options = options;
       auto counting = make_optimizer(method, settings);
-      while (counting->stop().empty()) {
-        const auto xs = counting->ask();
-        std::vector<Evaluation> es;
-        for (const auto& x : xs) {
-          es.push_back(problem.evaluate(x, counting->evaluation_mode()));
-          unsafe += es.back().unsafe() ? 1 : 0;
-          ++total;
-        }
-        counting->tell(xs, es);
-      }
+      run_counting(*counting, problem, unsafe, total);
       const OptimizerResult rc = counting->result();
       EXPECT_TRUE(rc.feasible);
       worst_best = std::max(worst_best, rc.f_best);
@@ -758,6 +826,30 @@ TEST(SafeCmaes, NoUnsafeEvaluationInFortyRunsOnALinearSafetyFunction) {
     EXPECT_EQ(total, 40 * 300);
     // And it learns: from f = 0 at the start well into the negative.
     EXPECT_LT(worst_best, -1.0);
+  }
+}
+
+// Long runs converge onto the boundary aᵀx = 1, and the data with them into
+// a cloud far smaller than the start's step. With the GPs' length scales
+// fixed to that step, the Lipschitz estimate fell to the largest slope seen
+// between pairs, below the gradient norm, and certified points beyond the
+// boundary: 70 (n = 5) and 493 (n = 15) of 7 500 evaluations were unsafe in
+// 5 runs × 1500 each. With the length scales of the data (gp_length_scales)
+// none are.
+TEST(SafeCmaes, NoUnsafeEvaluationWhenLongRunsClusterOnTheBoundary) {
+  for (const int n : {5, 15}) {
+    SCOPED_TRACE(n);
+    long unsafe = 0, total = 0;
+    double worst_best = -1e300;
+    for (int run = 0; run < 4; ++run) {
+      const LinearSafety problem(n);
+      auto counting = make_optimizer("safe-trust", linear_settings(n, 300 + run, 1500));
+      run_counting(*counting, problem, unsafe, total);
+      worst_best = std::max(worst_best, counting->result().f_best);
+    }
+    EXPECT_EQ(unsafe, 0) << "of " << total;
+    EXPECT_EQ(total, 4 * 1500);
+    EXPECT_LT(worst_best, -2.0);
   }
 }
 

@@ -110,6 +110,23 @@ class GaussianProcess {
 /// Safe CMA-ES's Lipschitz estimate: the largest ‖∇μ(x)‖ over `points` (0 when empty).
 double lipschitz_estimate(const GaussianProcess& gp, const std::vector<Eigen::VectorXd>& points);
 
+/// The correlation 1 − ρ that two points at the data's median distance must
+/// stay below for a length scale to resolve the data:
+/// 1 − exp(−d²/(2ℓ²)) ≈ d²/(2ℓ²) ≥ ρ = 10⁻⁴, four orders of magnitude above
+/// the GPs' noise ratio of 10⁻⁸.
+inline constexpr double kResolvedCorrelationGap = 1e-4;
+
+/// The length scales the GPs of safe-trust choose from by maximum
+/// likelihood: {½, 1, 2} × ℓ₀ with ℓ₀ = min(`largest`, d_med / √(2ρ)),
+/// d_med the median of the off-diagonal `distances` (the data's pairwise
+/// distances) and ρ = kResolvedCorrelationGap; ℓ₀ = `largest` when there are
+/// fewer than two points or d_med = 0. A length scale much longer than the
+/// data's spread makes every correlation 1 to within the noise ratio, and the
+/// GP's mean is then flattened: its gradient, and the Lipschitz estimate taken
+/// from it, fall below the data's slope (docs/SAFE_LEARNING.md, "The length
+/// scales follow the data").
+std::vector<double> gp_length_scales(const Eigen::MatrixXd& distances, double largest);
+
 /// A ball of points certified safe: centre an evaluated safe point, radius its
 /// margin over the Lipschitz constant.
 struct SafeBall {
