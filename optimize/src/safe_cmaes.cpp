@@ -15,14 +15,18 @@
 //                 the largest slope observed between evaluated points, a
 //                 lower bound on the true constant, (b) the Lipschitz
 //                 certificate taken constraint by constraint (the whole set
-//                 the bounds certify, not only the balls), and (c) a trust
+//                 the bounds certify, not only the balls), (c) a trust
 //                 radius that starts small and doubles after every generation
 //                 without an unsafe evaluation (halves after one), the safe
-//                 counterpart of cmaes11-calibrated's step-size calibration;
-//                 optionally (d) a directional certificate (an ellipsoid of
-//                 gradients per constraint, option "directional", off by default)
-//                 or (e) local Lipschitz constants per safe point, valid within
-//                 a reach around it (option "local_lipschitz", off by default).
+//                 counterpart of cmaes11-calibrated's step-size calibration,
+//                 and (d) GP length scales that follow the data (the grid
+//                 shrinks with the median distance between the GP's points,
+//                 so a window clustered onto a boundary is not flattened
+//                 below the jitter, see gp_length_scales); optionally (e) a
+//                 directional certificate (an ellipsoid of gradients per
+//                 constraint, option "directional", off by default) or (f)
+//                 local Lipschitz constants per safe point, valid within a
+//                 reach around it (option "local_lipschitz", off by default).
 //
 // Both evaluate with EvaluationMode::kMargins (each g_j the worst value the
 // constraint reached, so a safe point's margin −g_j is known), start from the
