@@ -387,15 +387,24 @@ std::string unsafe_csv_cells(const BenchmarkSummaryRow& r) {
          format_number(r.unsafe_fraction.q3, 10) + ',' + format_number(r.unsafe_fraction_pooled, 10);
 }
 
+NameColumns name_columns(const std::vector<BenchmarkSummaryRow>& rows, NameColumns least) {
+  for (const auto& r : rows) {
+    least.problem = std::max(least.problem, static_cast<int>(r.problem.size()) + 2);
+    least.algo = std::max(least.algo, static_cast<int>(r.algo.size()) + 2);
+  }
+  return least;
+}
+
 std::string summary_table(const std::vector<BenchmarkSummaryRow>& rows) {
+  const NameColumns w = name_columns(rows, {6, 21});
   std::ostringstream out;
-  out << std::left << std::setw(6) << "prob" << std::setw(21) << "algo" << std::right << std::setw(9) << "success"
+  out << std::left << std::setw(w.problem) << "prob" << std::setw(w.algo) << "algo" << std::right << std::setw(9) << "success"
       << std::setw(11) << "m1 med" << std::setw(11) << "m2 med" << std::setw(8) << "m3 med" << std::setw(15)
       << "m4 med" << std::setw(9) << "f-evals" << std::setw(9) << "g-evals" << std::setw(10) << "wall ms"
       << std::setw(9) << "unsafe" << '\n';
   for (const auto& r : rows) {
     const int successes = static_cast<int>(std::lround(r.success_rate * r.n));
-    out << std::left << std::setw(6) << r.problem << std::setw(21) << r.algo << std::right << std::setw(9)
+    out << std::left << std::setw(w.problem) << r.problem << std::setw(w.algo) << r.algo << std::right << std::setw(9)
         << (std::to_string(successes) + "/" + std::to_string(r.n)) << std::setw(11) << format_cell(r.m1.median, 3)
         << std::setw(11) << format_cell(r.m2.median, 3) << std::setw(8) << format_cell(r.m3.median, 6)
         << std::setw(15) << format_cell(r.m4.median, 10) << std::setw(9)

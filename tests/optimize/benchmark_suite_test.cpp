@@ -402,5 +402,33 @@ TEST(BenchmarkSuite, SummaryTablePrintsNaForMissingMetrics) {
   EXPECT_EQ(format_cell(-kNaN, 3), "n/a");
 }
 
+// A name longer than its column widens the column: every row still reads
+// as separate fields (was "rb1_geometrysafe-trust" in `bench robot`).
+TEST(BenchmarkSuite, LongNamesWidenTheirColumns) {
+  BenchmarkSummaryRow short_row, long_row;
+  short_row.problem = "g07";
+  short_row.algo = "slsqp";
+  long_row.problem = "icub_e1_geometry";
+  long_row.algo = "a-method-with-a-long-registry-name";
+  const NameColumns w = name_columns({short_row, long_row}, {6, 21});
+  EXPECT_EQ(w.problem, 18);
+  EXPECT_EQ(w.algo, 36);
+  const NameColumns least = name_columns({short_row}, {6, 21});
+  EXPECT_EQ(least.problem, 6);
+  EXPECT_EQ(least.algo, 21);
+
+  std::istringstream table(summary_table({short_row, long_row}));
+  std::string header, first, second;
+  std::getline(table, header);
+  std::getline(table, first);
+  std::getline(table, second);
+  EXPECT_EQ(second.rfind("icub_e1_geometry  a-method-with-a-long-registry-name  ", 0), 0u) << second;
+  // Both rows (unset metrics read n/a) end where the header does: the
+  // columns after the names line up.
+  EXPECT_EQ(first.size(), header.size()) << header << '\n' << first;
+  EXPECT_EQ(second.size(), header.size()) << header << '\n' << second;
+  EXPECT_EQ(header.find("success") + 7, first.find("0/0") + 3) << header << '\n' << first;
+}
+
 }  // namespace
 }  // namespace safeprio::optimize

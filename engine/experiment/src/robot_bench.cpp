@@ -200,8 +200,9 @@ std::string robot_summary_csv(const std::vector<optimize::BenchmarkSummaryRow>& 
 
 std::string robot_summary_table(const std::vector<optimize::BenchmarkSummaryRow>& rows,
                                 const std::vector<optimize::BenchmarkRun>& runs) {
+  const optimize::NameColumns w = optimize::name_columns(rows, {10, 22});
   std::ostringstream out;
-  out << std::left << std::setw(10) << "scenario" << std::setw(22) << "algo" << std::right << std::setw(10)
+  out << std::left << std::setw(w.problem) << "scenario" << std::setw(w.algo) << "algo" << std::right << std::setw(10)
       << "feasible" << std::setw(11) << "m2 med" << std::setw(8) << "m3 med" << std::setw(12) << "m4 med"
       << std::setw(12) << "phi best" << std::setw(9) << "unsafe" << '\n';
   for (const auto& r : rows) {
@@ -212,7 +213,7 @@ std::string robot_summary_table(const std::vector<optimize::BenchmarkSummaryRow>
       feasible += run.result.feasible;
       if (run.result.feasible) best_phi = std::max(best_phi, -run.result.f_best);
     }
-    out << std::left << std::setw(10) << r.problem << std::setw(22) << r.algo << std::right << std::setw(10)
+    out << std::left << std::setw(w.problem) << r.problem << std::setw(w.algo) << r.algo << std::right << std::setw(10)
         << (std::to_string(feasible) + "/" + std::to_string(r.n)) << std::setw(11) << format_cell(r.m2.median, 4)
         << std::setw(8) << format_cell(r.m3.median, 4) << std::setw(12) << format_cell(r.m4.median, 4)
         << std::setw(12) << format_cell(best_phi, 4) << std::setw(8) << format_cell(100.0 * r.unsafe_fraction_pooled, 3)

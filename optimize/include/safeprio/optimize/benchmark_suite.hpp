@@ -120,6 +120,13 @@ std::string summary_csv(const std::vector<BenchmarkSummaryRow>& rows);
 /// before wall_s_median (the last column, the only nondeterministic one) in
 /// both benchmarks' summary.csv.
 std::string unsafe_csv_cells(const BenchmarkSummaryRow& row);
+/// Widths of the summary tables' name columns (problem, algo): at least the
+/// given ones, and two more than the longest name, so a long scenario or
+/// method name never runs into the next column.
+struct NameColumns {
+  int problem = 0, algo = 0;
+};
+NameColumns name_columns(const std::vector<BenchmarkSummaryRow>& rows, NameColumns least);
 /// Aligned human-readable table of the summary (medians and success rates).
 std::string summary_table(const std::vector<BenchmarkSummaryRow>& rows);
 

@@ -8,6 +8,7 @@
 #include "safeprio/optimize/optimizer.hpp"
 #include "safeprio/optimize/problem.hpp"
 
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -51,9 +52,12 @@ bool is_success(double f_best, double violation, double f_star, double feasibili
 
 /// Median and quartiles by linear interpolation between order statistics
 /// (Hyndman & Fan type 7, as NumPy's default): q(p) = x_(⌊h⌋) + (h − ⌊h⌋)(x_(⌊h⌋+1) − x_(⌊h⌋)),
-/// h = p·(n − 1), zero-based. NaN entries are ignored; all NaN or empty gives NaN.
+/// h = p·(n − 1), zero-based. NaN entries are ignored; all NaN or empty gives
+/// NaN, as does a default-constructed Quartiles (no values yet).
 struct Quartiles {
-  double q1, median, q3;
+  double q1 = std::numeric_limits<double>::quiet_NaN();
+  double median = std::numeric_limits<double>::quiet_NaN();
+  double q3 = std::numeric_limits<double>::quiet_NaN();
 };
 Quartiles quartiles(std::vector<double> values);
 
