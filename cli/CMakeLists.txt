@@ -11,7 +11,7 @@ if(NOT safeprio_git_status EQUAL 0 OR NOT SAFEPRIO_GIT_COMMIT)
 endif()
 configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/safeprio/version.hpp @ONLY)
 file(GLOB SAFEPRIO_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_executable(safeprio main.cpp assets.cpp audit_file.cpp options.cpp params.cpp ${SAFEPRIO_CLI_COMMANDS})
+add_executable(safeprio main.cpp assets.cpp options.cpp params.cpp ${SAFEPRIO_CLI_COMMANDS})
 target_include_directories(safeprio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                                             ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(safeprio PRIVATE safeprio::warnings CLI11::CLI11)

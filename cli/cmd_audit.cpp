@@ -5,7 +5,7 @@
 // and when. Prints the JSON (or writes it to --out and prints a summary);
 // exit 1 when any link touches or penetrates an obstacle, so CI can gate on
 // it; 2 on bad input.
-#include "audit_file.hpp"
+#include "safeprio/engine/experiment/audit_document.hpp"
 #include "command.hpp"
 #include "params.hpp"
 #include "safeprio/engine/experiment/regression.hpp"
@@ -61,7 +61,7 @@ Target target_of(const AuditOptions& o) {
 
 int run_audit(const AuditOptions& o) {
   const Target t = target_of(o);
-  nlohmann::json out = audit_document(engine::load_scenario(t.scenario), t.solutions, o.input);
+  nlohmann::json out = engine::audit_document(engine::load_scenario(t.scenario), t.solutions, o.input, /*threads=*/0, &std::cerr);
   out["scenario_file"] = t.scenario;
   out["input"] = o.input;
   const int touching = out["touching"].get<int>();

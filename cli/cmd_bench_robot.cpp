@@ -77,6 +77,21 @@ int report_outcome(const BenchRobotOptions& o, const engine::RobotBenchOutcome& 
   }
   std::cout << outcome.summary_table
             << "feasible: every constraint value of a full rollout of the best <= 0 (tolerance 0)\n"
+            << "touching: bests whose geometry touches or penetrates an obstacle (the whole-geometry audit of "
+               "every link, cells/*/audit.json), of those audited\n";
+  for (const auto& cell : outcome.results["cells"]) {
+    const nlohmann::json& t = cell["bests_touching"];
+    if (t.is_number_integer() && t.get<int>() > 0)
+      std::cerr << "WARNING: " << t.get<int>() << " of " << o.config.reps << " bests of " << cell["algo"].get<std::string>()
+                << " on " << cell["problem"].get<std::string>()
+                << " touch an obstacle with their geometry, though the scenario's constraints may call them feasible "
+                   "(cells/" << cell["problem"].get<std::string>() << "__" << cell["algo"].get<std::string>()
+                << "/audit.json)\n";
+    else if (t.is_null())
+      std::cerr << "note: " << cell["problem"].get<std::string>() << " with " << cell["algo"].get<std::string>() << ": "
+                << cell.value("audit_error", std::string("not audited")) << "\n";
+  }
+  std::cout
             << "wrote " << o.out << "/results.json and summary.csv (" << outcome.results["runs"].size() << " runs)\n";
   if (!o.no_report) {
     const auto files = reports::write_report(o.out);

@@ -1,7 +1,7 @@
 // `safeprio optimize SCENARIO`: learn safe task priorities for a scenario
 // (engine/experiment/experiment.hpp) and write the run directory (docs/FORMATS.md).
 #include "assets.hpp"
-#include "audit_file.hpp"
+#include "safeprio/engine/experiment/audit_document.hpp"
 #include "command.hpp"
 #include "options.hpp"
 #include "params.hpp"
@@ -143,7 +143,7 @@ int run_optimize(const OptimizeOptions& o, const engine::ScenarioModel& model, c
     const std::vector<double> best(params.data(), params.data() + params.size());
     std::optional<nlohmann::json> audit;
     try {
-      audit = audit_document(s, {{"best", best}}, out + "/result.json");
+      audit = engine::audit_document(s, {{"best", best}}, out + "/result.json", 1, &std::cerr);
     } catch (const std::invalid_argument& e) {
       std::cerr << "audit: not run (the robot's collision geometry did not load): " << e.what() << "\n";
     }

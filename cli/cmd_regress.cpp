@@ -179,6 +179,10 @@ RunFunction setup_regress(CLI::App& app) {
       ->check(finite_number(0.0))
       ->capture_default_str()
       ->needs(create);
+  app.add_flag("--clear-geometry", o->tolerances.clear_geometry,
+               "With --create: every check also fails when a link of its solution touches an obstacle (the "
+               "whole-geometry audit, docs/GEOMETRY.md)")
+      ->needs(create);
   app.add_flag("--force", o->force, "With --create: replace an existing BASELINE file")->needs(create);
   create->excludes(replay_only)->excludes(out)->excludes(update)->excludes(report)->excludes(junit);
   return [o] { return run_regress(*o); };

@@ -3,7 +3,7 @@
 // bitwise equal to the stored ones (exit 1 if not); --audit adds the
 // whole-geometry audit (docs/GEOMETRY.md; exit 1 when a link touches).
 #include "assets.hpp"
-#include "audit_file.hpp"
+#include "safeprio/engine/experiment/audit_document.hpp"
 #include "command.hpp"
 #include "params.hpp"
 #include "safeprio/engine/batch/rollout_problem.hpp"
@@ -55,7 +55,7 @@ int run_replay(const ReplayOptions& o) {
   bool clear = true;
   if (o.audit) {
     const std::vector<double> values(params.data(), params.data() + params.size());
-    const nlohmann::json audit = audit_document(model.scenario(), {{"best", values}}, o.result);
+    const nlohmann::json audit = engine::audit_document(model.scenario(), {{"best", values}}, o.result, 1, &std::cerr);
     clear = audit["touching"].get<int>() == 0;
     std::cout << "audit: " << audit["audits"][0]["summary"].get<std::string>() << "\n";
   }

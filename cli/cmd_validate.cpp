@@ -6,7 +6,7 @@
 // safe fraction is below --threshold or the nominal geometry touches an
 // obstacle, 2 on bad input, 74 when a file cannot be written.
 #include "assets.hpp"
-#include "audit_file.hpp"
+#include "safeprio/engine/experiment/audit_document.hpp"
 #include "command.hpp"
 #include "options.hpp"
 #include "safeprio/engine/experiment/validation.hpp"
@@ -54,7 +54,7 @@ int run_validate(const ValidateOptions& o) {
   // the nominal motion also by every link's shapes.
   std::optional<nlohmann::json> audit;
   try {
-    audit = audit_document(s, {{"best", std::vector<double>(params.data(), params.data() + params.size())}}, o.result);
+    audit = engine::audit_document(s, {{"best", std::vector<double>(params.data(), params.data() + params.size())}}, o.result, 1, &std::cerr);
     json["audit"] = (*audit)["audits"][0];
   } catch (const std::invalid_argument& e) {
     std::cerr << "audit: not run (the robot's collision geometry did not load): " << e.what() << "\n";

@@ -2,6 +2,7 @@
 // the problem; the record fields; bitwise-identical results for one and two
 // threads; kill -9 then --resume ends with the same files.
 #include "common/command_run.hpp"
+#include "engine/scenario_support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,8 +13,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -105,6 +108,26 @@ TEST(BenchRobot, RecordsAndThreadIndependence) {
     // m4 is f = −φ of the best.
     EXPECT_EQ(r["m4"].get<double>(), -r["fitness"].get<double>());
   }
+  // Every best is audited with the whole geometry (a best feasible by the
+  // check points may still touch: cmaes-vanilla's penalty lets the links
+  // into the wall within 16 rollouts); a cell counts its touching bests.
+  std::map<std::string, int> touching;
+  for (const auto& r : a["runs"]) {
+    ASSERT_TRUE(r["geometry"].is_object()) << r.dump();
+    EXPECT_EQ(r["geometry"]["closest_obstacle"], "wall");
+    const bool touches = r["geometry"]["touches"].get<bool>();
+    EXPECT_EQ(touches, r["geometry"]["closest_m"].get<double>() <= 0.0) << r["geometry"].dump();
+    touching[r["algo"].get<std::string>()] += touches ? 1 : 0;
+  }
+  for (const auto& c : a["cells"]) {
+    const std::string algo = c["algo"].get<std::string>();
+    EXPECT_EQ(c["bests_touching"], touching[algo]) << algo;
+    const fs::path audit = one / "cells" / ("rb1__" + algo) / "audit.json";
+    ASSERT_TRUE(fs::exists(audit)) << audit;
+    const nlohmann::json doc = nlohmann::json::parse(read_bytes(audit));
+    EXPECT_EQ(doc["audits"].size(), 2u);
+    EXPECT_EQ(doc["touching"], touching[algo]) << algo;
+  }
   // The (1+1) with covariance constrained adaptation keeps a feasible best.
   for (const auto& r : a["runs"])
     if (r["algo"] == "cmaes11-constrained") {
@@ -113,6 +136,58 @@ TEST(BenchRobot, RecordsAndThreadIndependence) {
   EXPECT_TRUE(fs::exists(one / "bench_rb1_metrics.png"));
   EXPECT_TRUE(fs::exists(one / "bench_rb1_convergence.png"));
   EXPECT_NE(read_bytes(one / "report.md").find("| rb1 | cmaes11-constrained | 2 |"), std::string::npos);
+}
+
+TEST(BenchRobot, ABestWhoseGeometryTouchesIsCountedAndSaidPlainly) {
+  // E1 started from the stored E1 baseline's priorities, whose right hand
+  // ends inside the wall; with a budget of 1 the start is the best.
+  const fs::path file = safeprio::engine::testing::write_scenario_file(
+                     kOutRoot / "icub_e1_touching_start.yaml", safeprio::engine::testing::icub_e1_touching_start()),
+                 out = kOutRoot / "touching";
+  fs::remove_all(out);
+  const Outcome o = bench_robot("--scenarios " + file.string() +
+                                    " --algos cmaes11-constrained --reps 1 --budget 1 --quiet --out " + out.string(),
+                                "touching");
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  EXPECT_NE(o.err.find("WARNING: 1 of 1 bests of cmaes11-constrained on icub_e1 touch an obstacle"), std::string::npos)
+      << o.err;
+  const nlohmann::json j = nlohmann::json::parse(read_bytes(out / "results.json"));
+  ASSERT_EQ(j["runs"].size(), 1u);
+  const nlohmann::json& run = j["runs"][0];
+  EXPECT_EQ(run["feasible"], true);  // by the scenario's own constraints
+  EXPECT_EQ(run["geometry"]["touches"], true);
+  EXPECT_EQ(run["geometry"]["closest_link"], "r_hand");
+  EXPECT_LT(run["geometry"]["closest_m"].get<double>(), -0.001);
+  EXPECT_GT(run["geometry"]["closest_m"].get<double>(), -0.006);
+  EXPECT_EQ(j["cells"][0]["bests_touching"], 1);
+  // summary.csv: the bests_touching column.
+  const std::string csv = read_bytes(out / "summary.csv");
+  const std::string header = csv.substr(0, csv.find('\n')), row = csv.substr(csv.find('\n') + 1);
+  auto column = [](const std::string& line, const std::string& name_or_index, const std::string& head) {
+    std::vector<std::string> names, cells;
+    std::stringstream h(head), l(line);
+    for (std::string c; std::getline(h, c, ',');) names.push_back(c);
+    for (std::string c; std::getline(l, c, ',');) cells.push_back(c);
+    for (std::size_t i = 0; i < names.size() && i < cells.size(); ++i)
+      if (names[i] == name_or_index) return cells[i];
+    return std::string("(no column)");
+  };
+  EXPECT_EQ(column(row.substr(0, row.find('\n')), "bests_touching", header), "1");
+  // The report says it plainly.
+  const std::string report = read_bytes(out / "report.md");
+  EXPECT_NE(report.find("UNSAFE GEOMETRY"), std::string::npos);
+  EXPECT_NE(report.find("| 0 of 1 (0 %) | 1 of 1 |"), std::string::npos) << report;
+  // The cell's audit.json is what `safeprio audit` finds for its repetition.
+  const fs::path cell = out / "cells" / "icub_e1__cmaes11-constrained";
+  const nlohmann::json stored = nlohmann::json::parse(read_bytes(cell / "audit.json"));
+  const auto again = safeprio::test::run_split(std::string("\"") + SAFEPRIO_EXE + "\" audit " + cell.string() +
+                                                   " --all-repetitions --out " + (out / "again.json").string(),
+                                               kOutRoot / "touching_audit");
+  EXPECT_EQ(again.exit_code, 1) << again.err;
+  const nlohmann::json fresh = nlohmann::json::parse(read_bytes(out / "again.json"));
+  ASSERT_EQ(fresh["audits"].size(), 2u);  // the best and repetition 0
+  EXPECT_EQ(stored["audits"][0]["obstacles"].dump(), fresh["audits"][1]["obstacles"].dump());
+  EXPECT_EQ(stored["touching"], 1);
 }
 
 TEST(BenchRobot, KillThenResumeEndsWithTheSameFiles) {

@@ -2,6 +2,7 @@
 // against assets/schemas/junit.xsd), report.html rendered by a real browser
 // (headless Chromium), and `safeprio compare` of two real RB1 runs.
 #include "common/command_run.hpp"
+#include "engine/scenario_support.hpp"
 #include "reports/test_images.hpp"
 
 #include <gmock/gmock.h>
@@ -21,6 +22,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::Not;
 using safeprio::test::run_command;
 using safeprio::test::run_safeprio;
 using reports::testing::read_all;
@@ -224,12 +226,16 @@ TEST(Compare, TwoRealRb1RunsOfDifferentSeedsAndARunWithItself) {
   const auto b = nlohmann::json::parse(read_all(dir / "seed2" / "result.json"));
   const auto cmp = run_safeprio("compare " + (dir / "seed1").string() + " " + (dir / "seed2").string() + " --out " +
                                 (dir / "out").string());
-  // Worse: φ below A's by more than the default tolerance 1e-6, or a constraint newly violated.
+  // Worse: φ below A's by more than the default tolerance 1e-6, a constraint newly violated,
   bool newly_violated = false;
   for (std::size_t i = 0; i < a["constraints"].size(); ++i) {
     newly_violated = newly_violated || (b["constraints"][i].get<double>() > 0 && !(a["constraints"][i].get<double>() > 0));
   }
-  const bool worse = b["best_fitness"].get<double>() < a["best_fitness"].get<double>() - 1e-6 || newly_violated;
+  // or B's best touches an obstacle with its geometry and A's does not (audit.json).
+  const bool newly_touching = nlohmann::json::parse(read_all(dir / "seed2" / "audit.json"))["touching"] == 1 &&
+                              nlohmann::json::parse(read_all(dir / "seed1" / "audit.json"))["touching"] == 0;
+  const bool worse =
+      b["best_fitness"].get<double>() < a["best_fitness"].get<double>() - 1e-6 || newly_violated || newly_touching;
   EXPECT_EQ(cmp.exit_code, worse ? 1 : 0) << cmp.output;
   EXPECT_THAT(cmp.output, HasSubstr("| best fitness φ |"));
   EXPECT_THAT(cmp.output, HasSubstr("| evaluations | " + std::to_string(a["evaluations"].get<long>()) + " | " +
@@ -251,6 +257,40 @@ TEST(Compare, TwoRealRb1RunsOfDifferentSeedsAndARunWithItself) {
   EXPECT_EQ(same.exit_code, 0) << same.output;
   EXPECT_THAT(same.output, HasSubstr("compare: no difference"));
   EXPECT_THAT(same.output, HasSubstr("| best fitness φ | " ));
+}
+
+TEST(Compare, ABestWhoseGeometryNewlyTouchesIsWorseEvenWithABetterFitness) {
+  // A: E1 from its own start (only the posture task on: the arms stay clear
+  // of the wall); B: E1 from the stored E1 best, whose right hand ends inside
+  // the wall although no constraint of the scenario is violated. B's φ is
+  // higher; the audit alone makes it worse.
+  const fs::path dir = fresh_dir("compare_touching");
+  const fs::path touching =
+      engine::testing::write_scenario_file(dir / "icub_e1_touching.yaml", engine::testing::icub_e1_touching_start());
+  for (const auto& [name, scenario] : {std::pair<std::string, std::string>{"a", "icub_e1"}, {"b", touching.string()}}) {
+    const auto r = run_safeprio("optimize " + scenario + " --budget 1 --reps 1 --threads 1 --quiet --no-report --out " +
+                                (dir / name).string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  const auto a = nlohmann::json::parse(read_all(dir / "a" / "audit.json"));
+  const auto b = nlohmann::json::parse(read_all(dir / "b" / "audit.json"));
+  ASSERT_EQ(a["touching"], 0);
+  ASSERT_EQ(b["touching"], 1);
+  const auto cmp = run_safeprio("compare " + (dir / "a").string() + " " + (dir / "b").string());
+  EXPECT_EQ(cmp.exit_code, 1) << cmp.output;
+  EXPECT_THAT(cmp.output, HasSubstr("B's best touches an obstacle with its geometry and A's does not"));
+  EXPECT_THAT(cmp.output, HasSubstr("| whole geometry of the best (audit.json) | clear: geometry clear"));
+  EXPECT_THAT(cmp.output, HasSubstr("| **touches**: GEOMETRY TOUCHES: closest r_hand to wall"));
+  EXPECT_THAT(cmp.output, Not(HasSubstr("best fitness φ -")));  // B's φ is not the reason
+  // The other way round the audit is no reason (A touches, B is clear), but B's φ is lower.
+  const auto back = run_safeprio("compare " + (dir / "b").string() + " " + (dir / "a").string());
+  EXPECT_EQ(back.exit_code, 1) << back.output;
+  EXPECT_THAT(back.output, Not(HasSubstr("geometry and A's does not")));
+  // Without audit.json (optimize --no-audit, older runs): said so, no verdict from it.
+  fs::remove(dir / "b" / "audit.json");
+  const auto unaudited = run_safeprio("compare " + (dir / "a").string() + " " + (dir / "b").string());
+  EXPECT_EQ(unaudited.exit_code, 0) << unaudited.output;
+  EXPECT_THAT(unaudited.output, HasSubstr("| not audited |"));
 }
 
 TEST(Compare, RegressDirectoriesAndBadInput) {

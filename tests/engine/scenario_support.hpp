@@ -65,4 +65,21 @@ inline std::string short_rb(const std::string& name, const std::string& duration
   return text;
 }
 
+/// E1 started from the stored E1 baseline's priorities (assets/baselines/
+/// icub_e1.json): safe at the paper's check points, yet its right hand ends
+/// 1-6 mm inside the wall (the whole-geometry audit, docs/GEOMETRY.md). The
+/// scenario keeps its name and constraints, so its runs compare with E1's.
+inline std::string icub_e1_touching_start() {
+  const std::string baseline = read_text(SAFEPRIO_SOURCE_DIR "/assets/baselines/icub_e1.json");
+  const auto solution = baseline.find("\"solution\"");
+  const auto open = baseline.find('[', baseline.find("\"params\"", solution));
+  const auto close = baseline.find(']', open);
+  if (solution == std::string::npos || open == std::string::npos || close == std::string::npos)
+    throw std::logic_error("test fixture: no solution.params in assets/baselines/icub_e1.json");
+  std::string text = read_text(scenario_path("icub_e1"));
+  const auto at = text.find("  start: [");
+  if (at == std::string::npos) throw std::logic_error("test fixture: no optimizer start in icub_e1.yaml");
+  return text.replace(at, text.find('\n', at) - at, "  start: " + baseline.substr(open, close - open + 1));
+}
+
 }  // namespace safeprio::engine::testing

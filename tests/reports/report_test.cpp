@@ -14,6 +14,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 const std::vector<std::string> kRunFigures{"convergence.png", "priorities.png",  "torques.png",
                                            "joints.png",      "errors_distances.png", "paths.png",
@@ -242,6 +243,41 @@ TEST(Report, TraceRowsAreFeasibleByTheStatedTolerance) {
   j.erase("feasibility_tolerance");   // an older file: g <= 0 exactly
   EXPECT_EQ(final_median(j), "no feasible point in half the runs");
   EXPECT_TRUE(std::isnan(parse_bench_results(j.dump(), "results.json").feasibility_tolerance));
+}
+
+TEST(Report, BenchmarkTableCountsUnsafeEvaluationsAndTouchingBests) {
+  testing::SyntheticBench cfg;
+  cfg.problems = {"rb1"};
+  cfg.algos = {"m"};
+  auto j = testing::bench_results_json(cfg);
+  j["kind"] = "robot";
+  ASSERT_GE(j["runs"].size(), 2u);
+  long evaluations = 0;
+  for (std::size_t i = 0; i < j["runs"].size(); ++i) {
+    auto& run = j["runs"][i];
+    run["unsafe_evaluations"] = static_cast<long>(i);
+    evaluations += run["evaluations"].get<long>();
+    run["geometry"] = i == 1 ? nlohmann::json{{"touches", true}, {"summary", "GEOMETRY TOUCHES: closest link_6"}}
+                             : nlohmann::json{{"touches", false}, {"summary", "geometry clear"}};
+  }
+  const long n = static_cast<long>(j["runs"].size());
+  const fs::path dir = fresh_dir("bench_touching");
+  testing::write_file(dir / "results.json", j.dump());
+  write_report(dir);
+  const std::string md = slurp(dir / "report.md");
+  const std::string unsafe = std::to_string(n * (n - 1) / 2) + " of " + std::to_string(evaluations);
+  EXPECT_THAT(md, HasSubstr("| " + unsafe));
+  EXPECT_THAT(md, HasSubstr("| 1 of " + std::to_string(n) + " |"));
+  EXPECT_THAT(md, HasSubstr("UNSAFE GEOMETRY.** 1 of " + std::to_string(n) + " bests of m on rb1"));
+  EXPECT_THAT(md, HasSubstr("repetition " + j["runs"][1]["rep"].dump() + ": GEOMETRY TOUCHES: closest link_6"));
+  // Not audited (an older file, or a robot whose geometry did not load): said so, no warning.
+  for (auto& run : j["runs"]) run["geometry"] = nullptr;
+  testing::write_file(dir / "results.json", j.dump());
+  write_report(dir);
+  EXPECT_THAT(slurp(dir / "report.md"), HasSubstr("| not audited |"));
+  EXPECT_THAT(slurp(dir / "report.md"), Not(HasSubstr("UNSAFE GEOMETRY")));
+  j["runs"][0]["geometry"] = 3;
+  EXPECT_THROW(parse_bench_results(j.dump(), "results.json"), InputError);
 }
 
 TEST(Report, InfeasibleTracesCountAsWorstNotAsConverged) {

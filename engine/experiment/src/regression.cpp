@@ -1,6 +1,7 @@
 #include "safeprio/engine/experiment/regression.hpp"
 
 #include "safeprio/engine/batch/rollout_problem.hpp"
+#include "safeprio/engine/rollout/geometry_audit.hpp"
 #include "safeprio/optimize/file_output.hpp"
 #include "safeprio/optimize/json_number.hpp"
 #include "safeprio/optimize/text.hpp"
@@ -114,6 +115,12 @@ class Reader {
     return j.get<std::uint64_t>();
   }
 
+  bool boolean(const json& parent, const std::string& path, const std::string& key) const {
+    const json& j = require(parent, path, key);
+    if (!j.is_boolean()) fail(join(path, key), "expected true or false, got " + (j.is_number() ? j.dump() : type_of(j)));
+    return j.get<bool>();
+  }
+
   std::vector<double> numbers(const json& parent, const std::string& path, const std::string& key) const {
     const json& j = require(parent, path, key);
     if (!j.is_array()) fail(join(path, key), "expected an array of numbers, got " + type_of(j));
@@ -222,7 +229,8 @@ Baseline baseline_from_json(const json& j, const std::string& file) {
 
   const json& tolerances = r.object(j, "", "tolerances");
   if (optimization) {
-    r.check_keys(tolerances, "tolerances", {"replay_rel_tol", "fitness_drop_tol", "max_unsafe_fraction"});
+    r.check_keys(tolerances, "tolerances",
+                 {"replay_rel_tol", "fitness_drop_tol", "max_unsafe_fraction", "clear_geometry"});
     b.tolerances.fitness_drop_tol = r.non_negative(tolerances, "tolerances", "fitness_drop_tol");
     if (tolerances.contains("max_unsafe_fraction")) {
       const double bound = r.non_negative(tolerances, "tolerances", "max_unsafe_fraction");
@@ -231,9 +239,11 @@ Baseline baseline_from_json(const json& j, const std::string& file) {
       b.tolerances.max_unsafe_fraction = bound;
     }
   } else {
-    r.check_keys(tolerances, "tolerances", {"replay_rel_tol"});
+    r.check_keys(tolerances, "tolerances", {"replay_rel_tol", "clear_geometry"});
   }
   b.tolerances.replay_rel_tol = r.non_negative(tolerances, "tolerances", "replay_rel_tol");
+  if (tolerances.contains("clear_geometry"))
+    b.tolerances.clear_geometry = r.boolean(tolerances, "tolerances", "clear_geometry");
   return b;
 }
 
@@ -278,6 +288,7 @@ ordered_json to_json(const Baseline& b) {
   if (optimization) j["tolerances"]["fitness_drop_tol"] = b.tolerances.fitness_drop_tol;
   if (optimization && b.tolerances.max_unsafe_fraction)
     j["tolerances"]["max_unsafe_fraction"] = *b.tolerances.max_unsafe_fraction;
+  if (b.tolerances.clear_geometry) j["tolerances"]["clear_geometry"] = true;
   return j;
 }
 
@@ -389,8 +400,31 @@ bool BaselineOutcome::passed() const {
   return std::all_of(checks.begin(), checks.end(), [](const CheckResult& c) { return c.passed; });
 }
 
+namespace {
+
+/// With tolerances.clear_geometry: the whole-geometry audit of `params`
+/// (docs/GEOMETRY.md) recorded in `check`, and its failure when a link
+/// touches an obstacle (or the geometry cannot be loaded: the baseline asked
+/// for the audit). Runs only on a check that passed so far.
+void audit_check(const Baseline& b, std::unique_ptr<ScenarioModel>& geometry, const Eigen::VectorXd& params,
+                 const char* whose, CheckResult& check) {
+  if (!b.tolerances.clear_geometry || !check.reason.empty()) return;
+  try {
+    if (!geometry) geometry = std::make_unique<ScenarioModel>(load_baseline_scenario(b).scenario(), true);
+    const GeometryAudit audit = audit_geometry(*geometry, params);
+    check.geometry = audit.summary();
+    check.touches = audit.touches() ? 1 : 0;
+    if (audit.touches()) check.reason = std::string(whose) + " touches an obstacle with its geometry (clear_geometry)";
+  } catch (const std::invalid_argument& e) {
+    check.reason = std::string("clear_geometry: the audit could not run: ") + e.what();
+  }
+}
+
+}  // namespace
+
 BaselineOutcome check_baseline(const Baseline& b, const RegressionOptions& options) {
   auto model = std::make_shared<const ScenarioModel>(load_baseline_scenario(b));
+  std::unique_ptr<ScenarioModel> geometry;  // loaded once, when clear_geometry asks for the audit
   BaselineOutcome out;
   out.file = b.file;
   out.scenario = b.scenario_path();
@@ -413,6 +447,7 @@ BaselineOutcome check_baseline(const Baseline& b, const RegressionOptions& optio
     rc.reason = "fitness differs by more than replay_rel_tol";
   else if (rc.violations != rc.stored_violations)
     rc.reason = "violation count changed";
+  audit_check(b, geometry, params, "the stored solution", rc);
   rc.passed = rc.reason.empty();
   out.checks.push_back(rc);
   out.params = b.params;
@@ -455,6 +490,7 @@ BaselineOutcome check_baseline(const Baseline& b, const RegressionOptions& optio
       oc.reason = "learning was less safe than max_unsafe_fraction " +
                   format_number(*b.tolerances.max_unsafe_fraction, 6) + ": " + std::to_string(oc.unsafe_evaluations) +
                   " unsafe rollouts, fraction " + format_number(oc.unsafe_fraction, 6);
+    audit_check(b, geometry, run.best_params, "the new best", oc);
     out.run_dir = options.run_dir;
     out.params = to_vector(run.best_params);
     out.fitness = run.best.fitness;
@@ -492,6 +528,7 @@ std::string describe(const BaselineOutcome& outcome, const CheckResult& c) {
          << format_number(c.wall_s, 3) << " s";
   }
   if (!c.status.empty()) line << ", " << c.status;
+  if (!c.geometry.empty()) line << ", " << c.geometry;
   if (!c.reason.empty()) line << ": " << c.reason;
   return line.str();
 }
@@ -514,6 +551,10 @@ ordered_json regression_json(const std::vector<BaselineOutcome>& outcomes, const
                    {"violations", c.violations},
                    {"status", c.status},
                    {"reason", c.reason}};
+      if (c.touches >= 0) {
+        item["geometry_touches"] = c.touches == 1;
+        item["geometry"] = c.geometry;
+      }
       if (c.kind == CheckKind::kOptimization) {
         item["improved"] = c.improved;
         item["evaluations"] = c.evaluations;

@@ -4,9 +4,11 @@
 #include "safeprio/optimize/fork_join.hpp"
 
 #include "safeprio/engine/batch/rollout_problem.hpp"
+#include "safeprio/engine/experiment/audit_document.hpp"
 #include "safeprio/engine/experiment/checkpoint.hpp"
 #include "safeprio/engine/experiment/experiment.hpp"
 #include "safeprio/optimize/benchmark_suite.hpp"
+#include "safeprio/optimize/file_output.hpp"
 #include "safeprio/optimize/json_number.hpp"
 #include "safeprio/optimize/text.hpp"
 
@@ -178,12 +180,73 @@ std::vector<optimize::BenchmarkRun> cell_runs(const ScenarioModel& model, const 
   return runs;
 }
 
+/// The whole-geometry audit of a finished cell (docs/GEOMETRY.md): every
+/// repetition's best re-simulated with every link's collision shapes against
+/// every obstacle, whatever the scenario constrains. `audits` is empty and
+/// `error` says why when the robot's geometry cannot be loaded (a mesh the
+/// rollouts never needed): the cell is then not audited, not failed.
+struct CellAudit {
+  std::vector<GeometryAudit> audits;  ///< one per run, in the runs' order
+  std::string error;
+  bool audited() const { return error.empty(); }
+  int touching() const {
+    int n = 0;
+    for (const auto& a : audits) n += a.touches() ? 1 : 0;
+    return n;
+  }
+};
+
+/// Audits the runs' bests and writes the cell's audit.json (the document of
+/// `safeprio audit CELL --all-repetitions` without the overall best; a
+/// deterministic function of result.json, written again by every judging).
+CellAudit audit_cell(const Scenario& s, const fs::path& dir, const std::vector<optimize::BenchmarkRun>& runs,
+                     int threads) {
+  CellAudit cell;
+  std::vector<LabelledParams> solutions;
+  for (const auto& run : runs)
+    solutions.emplace_back("repetition " + std::to_string(run.rep),
+                           std::vector<double>(run.result.x_best.data(), run.result.x_best.data() + run.result.x_best.size()));
+  std::unique_ptr<ScenarioModel> model;
+  try {
+    model = std::make_unique<ScenarioModel>(s, /*with_geometry=*/true);
+  } catch (const std::invalid_argument& e) {
+    cell.error = std::string("not audited: the robot's collision geometry did not load: ") + e.what();
+    return cell;
+  }
+  const std::string source = (dir / "result.json").string();
+  cell.audits = audit_solutions(*model, solutions, source, threads);
+  json doc = audit_document(s.name, solutions, cell.audits);
+  doc["scenario_file"] = (dir / "config.yaml").string();
+  doc["input"] = source;
+  optimize::write_file_atomic((dir / "audit.json").string(), doc.dump(2) + "\n");
+  return cell;
+}
+
+/// A run's line in results.json: its best's closest approach to an obstacle.
+json geometry_json(const GeometryAudit& a) {
+  json j = {{"touches", a.touches()}, {"summary", a.summary()}};
+  if (const ClosestApproach* c = a.closest()) {
+    j["closest_m"] = optimize::number_or_null(c->distance_m);
+    j["closest_link"] = c->link;
+    j["closest_obstacle"] = c->other;
+    j["closest_time_s"] = c->time_s;
+  }
+  return j;
+}
+
+/// Per (scenario, method): how many bests touch, of how many audited (-1: not audited).
+struct Touching {
+  int touching = -1, audited = 0;
+};
+using TouchingByCell = std::map<std::pair<std::string, std::string>, Touching>;
+
 std::string robot_summary_csv(const std::vector<optimize::BenchmarkSummaryRow>& rows,
-                              const std::vector<optimize::BenchmarkRun>& runs) {
+                              const std::vector<optimize::BenchmarkRun>& runs, const TouchingByCell& touching) {
   std::ostringstream out;
   out << "problem,algo,n,feasible_rate,m2_q1,m2_median,m2_q3,m3_q1,m3_median,m3_q3,m4_q1,m4_median,m4_q3,"
          "objective_evaluations_median,constraint_evaluations_median,"
-         "unsafe_fraction_q1,unsafe_fraction_median,unsafe_fraction_q3,unsafe_fraction_pooled,wall_s_median\n";
+         "unsafe_fraction_q1,unsafe_fraction_median,unsafe_fraction_q3,unsafe_fraction_pooled,bests_touching,"
+         "wall_s_median\n";
   for (const auto& r : rows) {
     int feasible = 0;
     for (const auto& run : runs) feasible += run.problem == r.problem && run.algo == r.algo && run.result.feasible;
@@ -192,19 +255,25 @@ std::string robot_summary_csv(const std::vector<optimize::BenchmarkSummaryRow>& 
     for (const optimize::Quartiles& q : {r.m2, r.m3, r.m4})
       out << ',' << format_number(q.q1, 10) << ',' << format_number(q.median, 10) << ',' << format_number(q.q3, 10);
     out << ',' << format_number(r.objective_evaluations_median, 10) << ','
-        << format_number(r.constraint_evaluations_median, 10) << optimize::unsafe_csv_cells(r) << ','
-        << format_number(r.wall_s_median, 10) << '\n';
+        << format_number(r.constraint_evaluations_median, 10) << optimize::unsafe_csv_cells(r) << ',';
+    const auto t = touching.find({r.problem, r.algo});
+    if (t != touching.end() && t->second.touching >= 0) {
+      out << t->second.touching;
+    } else {
+      out << "nan";
+    }
+    out << ',' << format_number(r.wall_s_median, 10) << '\n';
   }
   return out.str();
 }
 
 std::string robot_summary_table(const std::vector<optimize::BenchmarkSummaryRow>& rows,
-                                const std::vector<optimize::BenchmarkRun>& runs) {
+                                const std::vector<optimize::BenchmarkRun>& runs, const TouchingByCell& touching) {
   const optimize::NameColumns w = optimize::name_columns(rows, {10, 22});
   std::ostringstream out;
   out << std::left << std::setw(w.problem) << "scenario" << std::setw(w.algo) << "algo" << std::right << std::setw(10)
       << "feasible" << std::setw(11) << "m2 med" << std::setw(8) << "m3 med" << std::setw(12) << "m4 med"
-      << std::setw(12) << "phi best" << std::setw(9) << "unsafe" << '\n';
+      << std::setw(12) << "phi best" << std::setw(9) << "unsafe" << std::setw(10) << "touching" << '\n';
   for (const auto& r : rows) {
     int feasible = 0;
     double best_phi = -std::numeric_limits<double>::infinity();
@@ -217,7 +286,13 @@ std::string robot_summary_table(const std::vector<optimize::BenchmarkSummaryRow>
         << (std::to_string(feasible) + "/" + std::to_string(r.n)) << std::setw(11) << format_cell(r.m2.median, 4)
         << std::setw(8) << format_cell(r.m3.median, 4) << std::setw(12) << format_cell(r.m4.median, 4)
         << std::setw(12) << format_cell(best_phi, 4) << std::setw(8) << format_cell(100.0 * r.unsafe_fraction_pooled, 3)
-        << '%' << '\n';
+        << '%';
+    const auto t = touching.find({r.problem, r.algo});
+    out << std::setw(10)
+        << (t != touching.end() && t->second.touching >= 0
+                ? std::to_string(t->second.touching) + "/" + std::to_string(t->second.audited)
+                : std::string("-"))
+        << '\n';
   }
   return out.str();
 }
@@ -385,19 +460,30 @@ RobotBenchOutcome run_robot_bench(const RobotBenchConfig& config, const RobotBen
   bc.threads = options.threads;
   bc.feasibility_tolerance = 0.0;
   json cell_json = json::array();
+  std::vector<json> run_geometry;  // per run, in results.runs order
+  TouchingByCell touching;
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const Scenario& s = cells[i];
     if (i % config.algos.size() == 0) bc.problems.push_back(s.name);
     CellFigures figures;
-    auto runs = cell_runs(*models[i], cells_dir / cell_name(s), options.threads, figures);
+    const fs::path dir = cells_dir / cell_name(s);
+    auto runs = cell_runs(*models[i], dir, options.threads, figures);
+    const CellAudit audit = audit_cell(models[i]->scenario(), dir, runs, options.threads);
+    for (std::size_t k = 0; k < runs.size(); ++k)
+      run_geometry.push_back(audit.audited() ? geometry_json(audit.audits[k]) : json(nullptr));
     for (auto& r : runs) results.runs.push_back(std::move(r));
-    cell_json.push_back({{"problem", s.name},
-                         {"algo", s.optimizer.algorithm},
-                         {"scenario_file", s.source_file},
-                         {"seed", s.seed},
-                         {"start_fitness", optimize::number_or_null(figures.start_fitness)},
-                         {"simulated_steps", figures.simulated_steps},
-                         {"wall_s", figures.wall_s}});
+    json c = {{"problem", s.name},
+              {"algo", s.optimizer.algorithm},
+              {"scenario_file", s.source_file},
+              {"seed", s.seed},
+              {"start_fitness", optimize::number_or_null(figures.start_fitness)},
+              {"bests_touching", audit.audited() ? json(audit.touching()) : json(nullptr)},
+              {"simulated_steps", figures.simulated_steps},
+              {"wall_s", figures.wall_s}};
+    if (!audit.audited()) c["audit_error"] = audit.error;
+    cell_json.push_back(std::move(c));
+    touching[{s.name, s.optimizer.algorithm}] =
+        audit.audited() ? Touching{audit.touching(), static_cast<int>(audit.audits.size())} : Touching{};
   }
   results.wall_s = seconds_since(started);
 
@@ -408,7 +494,9 @@ RobotBenchOutcome run_robot_bench(const RobotBenchConfig& config, const RobotBen
   j["feasibility_rule"] = "a run's best is feasible when every constraint value of a full rollout of it is <= 0";
   j["cells"] = cell_json;
   j["safeprio_version"] = options.version;
-  for (auto& r : j["runs"]) {
+  for (std::size_t k = 0; k < j["runs"].size(); ++k) {
+    json& r = j["runs"][k];
+    r["geometry"] = run_geometry[k];
     r.erase("m1");
     r.erase("f_star");
     r.erase("success");
@@ -419,8 +507,8 @@ RobotBenchOutcome run_robot_bench(const RobotBenchConfig& config, const RobotBen
   const auto rows = optimize::summarize(results);
   outcome.complete = true;
   outcome.results = std::move(j);
-  outcome.summary_csv = robot_summary_csv(rows, results.runs);
-  outcome.summary_table = robot_summary_table(rows, results.runs);
+  outcome.summary_csv = robot_summary_csv(rows, results.runs, touching);
+  outcome.summary_table = robot_summary_table(rows, results.runs, touching);
   optimize::write_text(out / "results.json", outcome.results.dump(1) + "\n");
   optimize::write_text(out / "summary.csv", outcome.summary_csv);
   return outcome;

@@ -56,6 +56,12 @@ BenchData parse_bench_results(const std::string& json_text, const std::string& s
     r.feasible = jf::boolean(e, "feasible", w);
     r.success = jf::boolean(e, "success", w);
     r.wall_s = jf::number(e, "wall_s", w);
+    r.unsafe_evaluations = jf::integer(e, "unsafe_evaluations", w, -1);
+    if (const auto g = e.find("geometry"); g != e.end() && !g->is_null()) {
+      if (!g->is_object()) throw InputError(w + ".geometry: expected an object (the audit of the best) or null");
+      r.geometry_touches = jf::boolean(*g, "touches", w + ".geometry") ? 1 : 0;
+      r.geometry_summary = jf::string(*g, "summary", w + ".geometry");
+    }
     if (const auto t = e.find("trace"); t != e.end() && t->is_array()) {
       for (std::size_t k = 0; k < t->size(); ++k) {
         const auto& row = (*t)[k];

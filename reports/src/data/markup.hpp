@@ -1,4 +1,5 @@
-// Escaping text for XML and HTML (the JUnit files, report.html).
+// Escaping text for XML and HTML (the JUnit files, report.html) and for a
+// Markdown table cell (report.md, compare.md).
 #pragma once
 
 #include <string>
@@ -21,6 +22,18 @@ inline std::string markup_escape(const std::string& s) {
         if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\n' && c != '\r') out += ' ';
         else out += c;
     }
+  }
+  return out;
+}
+
+/// Text for a Markdown table cell: '|' escaped, line breaks as spaces.
+inline std::string md_escape(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (const char c : s) {
+    if (c == '|') out += "\\|";
+    else if (c == '\n') out += ' ';
+    else out += c;
   }
   return out;
 }

@@ -285,6 +285,10 @@ RunData load_run(const std::filesystem::path& dir) {
       info.summary = best.at("summary").get<std::string>();
       info.violated = best.at("violated_constraints").get<int>();
       info.not_checked = best.at("not_checked").get<std::vector<std::string>>();
+      for (const auto& pair : best.at("obstacles")) {
+        const auto& distance = pair.at("distance_m");
+        if (distance.is_number() && !(distance.get<double>() >= info.closest_m)) info.closest_m = distance.get<double>();
+      }
       d.audit = info;
     } catch (const InputError& e) {
       d.audit_error = e.what();

@@ -1,6 +1,8 @@
 // `safeprio compare`: the table, the verdict and compare.md / compare.html.
 #include "safeprio/reports/compare.hpp"
 
+#include "data/markup.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -169,6 +171,18 @@ RunComparison compare_runs(const RunData& a, const RunData& b, const CompareOpti
   c.unsafe_b = rb.unsafe_evaluations;
   c.unsafe_fraction_a = ra.unsafe_fraction;
   c.unsafe_fraction_b = rb.unsafe_fraction;
+  auto geometry = [](const RunData& run, int& touches, double& closest, std::string& line) {
+    closest = std::numeric_limits<double>::quiet_NaN();
+    if (!run.audit) {
+      line = run.audit_error.empty() ? "not audited" : run.audit_error;
+      return;
+    }
+    touches = run.audit->touches ? 1 : 0;
+    closest = run.audit->closest_m;
+    line = run.audit->summary;
+  };
+  geometry(a, c.touches_a, c.closest_a, c.geometry_a);
+  geometry(b, c.touches_b, c.closest_b, c.geometry_b);
   c.identical = same_bits(c.fitness_a, c.fitness_b) && c.violations_a == c.violations_b &&
                 c.evaluations_a == c.evaluations_b && ra.constraints.size() == rb.constraints.size();
   for (std::size_t i = 0; i < ra.constraints.size() && i < rb.constraints.size(); ++i) {
@@ -190,6 +204,8 @@ RunComparison compare_runs(const RunData& a, const RunData& b, const CompareOpti
     for (const auto& n : c.newly_violated) list += (list.empty() ? "" : ", ") + n;
     c.reasons.push_back("B violates " + std::to_string(c.newly_violated.size()) + " constraint(s) A does not: " + list);
   }
+  if (c.touches_b == 1 && c.touches_a == 0)
+    c.reasons.push_back("B's best touches an obstacle with its geometry and A's does not (" + c.geometry_b + ")");
   c.worse = !c.reasons.empty();
   return c;
 }
@@ -265,7 +281,17 @@ std::string run_markdown(const RunComparison& r) {
   md << "| unsafe rollouts while learning | " << unsafe(r.unsafe_a, r.unsafe_fraction_a) << " | "
      << unsafe(r.unsafe_b, r.unsafe_fraction_b) << " | "
      << (r.unsafe_a < 0 || r.unsafe_b < 0 ? std::string("") : signed_number(static_cast<double>(r.unsafe_b - r.unsafe_a)))
-     << " |\n\n";
+     << " |\n";
+  if (r.touches_a >= 0 || r.touches_b >= 0) {
+    auto cell = [](int touches, const std::string& line) {
+      return touches < 0 ? md_escape(line) : (touches ? "**touches**: " : "clear: ") + md_escape(line);
+    };
+    md << "| whole geometry of the best (audit.json) | " << cell(r.touches_a, r.geometry_a) << " | "
+       << cell(r.touches_b, r.geometry_b) << " | "
+       << (r.touches_a >= 0 && r.touches_b >= 0 ? signed_number(r.closest_b - r.closest_a) + " m closest" : "")
+       << " |\n";
+  }
+  md << "\n";
   if (!r.approaches.empty()) {
     md << "Closest approach of the best trajectory to each limit (smallest margin over time; < 0 is beyond it):\n\n"
           "| limit | unit | A | B | B − A |\n|---|---|---|---|---|\n";

@@ -1,6 +1,7 @@
 // `safeprio report DIR`: every figure of a directory plus DIR/report.md.
 #include "safeprio/reports/report.hpp"
 
+#include "data/markup.hpp"
 #include "figures/run_panels.hpp"
 #include "safeprio/reports/model_geometry.hpp"
 #include "safeprio/optimize/file_output.hpp"
@@ -15,15 +16,6 @@
 namespace safeprio::reports {
 namespace {
 
-std::string md_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '|') out += "\\|";
-    else if (c == '\n') out += ' ';
-    else out += c;
-  }
-  return out;
-}
 
 // The animation, shown inline like a PNG (browsers and code-hosting pages play WebP).
 void write_animation(std::ostringstream& md, const ReportAnimation& a, const std::filesystem::path& dir,
@@ -89,16 +81,22 @@ std::string judging_text(const BenchData& b) {
   return md.str();
 }
 
+/// Per (problem, algorithm): the runs, their medians, the unsafe
+/// evaluations pooled and, for `bench robot`, how many bests touch an
+/// obstacle with their geometry, with a plain warning under the table.
 std::string summary_table(const BenchData& b) {
-  std::ostringstream md;
+  std::ostringstream md, warnings;
   const bool robot = b.kind == "robot";
   md << "| problem | algorithm | runs | " << (robot ? "feasible" : "successes")
-     << " | median m1 | median m2 | median m3 | median m4 |\n"
-        "|---|---|---|---|---|---|---|---|\n";
+     << " | median m1 | median m2 | median m3 | median m4 | unsafe evaluations |" << (robot ? " bests touching |" : "")
+     << "\n|---|---|---|---|---|---|---|---|---|" << (robot ? "---|" : "") << "\n";
   for (const auto& p : b.problems) {
     for (const auto& a : b.algos) {
       std::vector<double> m[4];
-      int n = 0, ok = 0;
+      int n = 0, ok = 0, audited = 0, touching = 0;
+      long unsafe = 0, evaluations = 0;
+      bool unsafe_recorded = true;
+      std::string first_touch;
       for (const auto& r : b.runs) {
         if (r.problem != p || r.algo != a) continue;
         ++n;
@@ -107,6 +105,14 @@ std::string summary_table(const BenchData& b) {
         for (int k = 0; k < 4; ++k) {
           if (std::isfinite(v[k])) m[k].push_back(v[k]);
         }
+        unsafe_recorded = unsafe_recorded && r.unsafe_evaluations >= 0;
+        unsafe += std::max(0L, r.unsafe_evaluations);
+        evaluations += r.evaluations;
+        if (r.geometry_touches < 0) continue;
+        ++audited;
+        touching += r.geometry_touches;
+        if (r.geometry_touches == 1 && first_touch.empty())
+          first_touch = "repetition " + std::to_string(r.rep) + ": " + r.geometry_summary;
       }
       if (n == 0) continue;
       md << "| " << p << " | " << a << " | " << n << " | " << ok << " |";
@@ -114,9 +120,30 @@ std::string summary_table(const BenchData& b) {
         std::sort(v.begin(), v.end());
         md << " " << format_number(quantile_sorted(v, 0.5)) << " |";
       }
+      md << " "
+         << (unsafe_recorded ? std::to_string(unsafe) + " of " + std::to_string(evaluations) + " (" +
+                                   format_number(evaluations > 0 ? 100.0 * static_cast<double>(unsafe) /
+                                                                       static_cast<double>(evaluations)
+                                                                 : 0.0) +
+                                   " %)"
+                             : std::string("not recorded"))
+         << " |";
+      if (robot)
+        md << " " << (audited > 0 ? std::to_string(touching) + " of " + std::to_string(audited) : std::string("not audited"))
+           << " |";
       md << "\n";
+      if (touching > 0)
+        warnings << "> **UNSAFE GEOMETRY.** " << touching << " of " << audited << " bests of " << md_escape(a) << " on "
+                 << md_escape(p)
+                 << " touch or penetrate an obstacle with their geometry (the whole-geometry audit of every link, "
+                    "cells/" << md_escape(p) << "__" << md_escape(a) << "/audit.json), feasible by the scenario's "
+                    "constraints or not; e.g. " << md_escape(first_touch) << ".\n>\n";
     }
   }
+  if (!warnings.str().empty())
+    md << "\n" << warnings.str()
+       << "> The check points do not cover the whole robot; constrain the links "
+          "(`constraints.obstacle_distance.links: all`, docs/GEOMETRY.md).\n";
   return md.str();
 }
 

@@ -293,6 +293,53 @@ TEST(Regression, BadBaselinesNameTheFileAndKey) {
   expect_error(with([](auto& j) { j["scenario"] = "broken.yaml"; }), file, {"scenario:", "broken.yaml"});
 }
 
+// clear_geometry: a check also fails when its solution's links touch an
+// obstacle. The stored E1 best is safe at the paper's check points, yet its
+// right hand ends inside the wall (docs/GEOMETRY.md); the RB1 start is clear.
+TEST(Regression, ClearGeometryFailsASolutionWhoseLinksTouchAnObstacle) {
+  const fs::path dir = fs::path(SAFEPRIO_SOURCE_DIR) / "assets" / "baselines";
+  RegressionOptions replay_only;
+  replay_only.replay_only = true;
+  Baseline e1 = read_baseline((dir / "icub_e1.json").string());
+  const BaselineOutcome unchecked = check_baseline(e1, replay_only);
+  EXPECT_TRUE(unchecked.passed()) << describe(unchecked, unchecked.checks[0]);
+  EXPECT_EQ(unchecked.checks[0].touches, -1);  // not asked: not audited
+  e1.tolerances.clear_geometry = true;
+  const BaselineOutcome touching = check_baseline(e1, replay_only);
+  ASSERT_EQ(touching.checks.size(), 1u);
+  EXPECT_FALSE(touching.passed());
+  EXPECT_EQ(touching.checks[0].touches, 1);
+  EXPECT_NE(touching.checks[0].reason.find("the stored solution touches an obstacle"), std::string::npos)
+      << touching.checks[0].reason;
+  EXPECT_NE(describe(touching, touching.checks[0]).find("GEOMETRY TOUCHES: closest r_hand to wall"), std::string::npos);
+  EXPECT_EQ(regression_json({touching}, kProvenance)["baselines"][0]["checks"][0]["geometry_touches"], true);
+
+  Baseline start = read_baseline((dir / "rb1_start.json").string());
+  start.tolerances.clear_geometry = true;
+  const BaselineOutcome clear = check_baseline(start, replay_only);
+  EXPECT_TRUE(clear.passed()) << describe(clear, clear.checks[0]);
+  EXPECT_EQ(clear.checks[0].touches, 0);
+  EXPECT_NE(clear.checks[0].geometry.find("geometry clear"), std::string::npos);
+
+  // The optimization check audits the new best; the flag round-trips.
+  BaselineTolerances tolerances;
+  tolerances.clear_geometry = true;
+  const RunAndBaseline r = make_run("clear_geometry", tolerances);
+  write_baseline(r.baseline);
+  const Baseline back = read_baseline(r.baseline.file);
+  EXPECT_TRUE(back.tolerances.clear_geometry);
+  EXPECT_EQ(to_json(back)["tolerances"]["clear_geometry"], true);
+  RegressionOptions options;
+  options.run_dir = (r.dir / "check").string();
+  const BaselineOutcome o = check_baseline(back, options);
+  const CheckResult& oc = check_of(o, CheckKind::kOptimization);
+  EXPECT_EQ(oc.touches, 0) << describe(o, oc);
+  EXPECT_TRUE(o.passed()) << describe(o, oc);
+  nlohmann::json j = to_json(back);
+  j["tolerances"]["clear_geometry"] = "yes";
+  expect_error(j, back.file, {"tolerances.clear_geometry", "expected true or false"});
+}
+
 void expect_read_error(const fs::path& path, const std::string& needle) {
   try {
     read_baseline(path.string());

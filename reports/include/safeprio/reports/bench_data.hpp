@@ -18,6 +18,14 @@ struct BenchRun {
   long evaluations = 0, objective_evaluations = 0, constraint_evaluations = 0;
   bool feasible = false, success = false;
   double wall_s = 0;
+  /// Unsafe evaluations the method executed (docs/SAFE_LEARNING.md); −1 when
+  /// results.json does not record them.
+  long unsafe_evaluations = -1;
+  /// `bench robot`: the whole-geometry audit of the best (docs/GEOMETRY.md):
+  /// 1 it touches or penetrates an obstacle, 0 clear, −1 not audited (an
+  /// analytic benchmark, a robot whose geometry did not load, an older file).
+  int geometry_touches = -1;
+  std::string geometry_summary;  ///< the audit's one line ("" when not audited)
   /// [evaluations, best feasible f (NaN before the first), violation of the
   /// current best, unsafe evaluations so far (NaN when not recorded)]
   std::vector<std::array<double, 4>> trace;

@@ -39,6 +39,12 @@ struct RunComparison {
   /// (docs/SAFE_LEARNING.md); shown, not part of the verdict.
   long unsafe_a = -1, unsafe_b = -1;
   double unsafe_fraction_a = 0, unsafe_fraction_b = 0;
+  /// The whole-geometry audits of the bests (audit.json, docs/GEOMETRY.md):
+  /// 1 touches an obstacle, 0 clear, −1 not audited; the closest approach
+  /// (m) and the audit's line. B is worse when its best touches and A's does not.
+  int touches_a = -1, touches_b = -1;
+  double closest_a = 0, closest_b = 0;
+  std::string geometry_a, geometry_b;
   std::vector<Approach> approaches;
   /// result.json constraints that B violates (> 0) and A does not.
   std::vector<std::string> newly_violated;

@@ -132,6 +132,9 @@ struct GeometryAuditInfo {
   bool touches = false;
   std::string summary;                   ///< one line, "geometry clear: …" or "GEOMETRY TOUCHES: …"
   int violated = 0;                      ///< the scenario's own constraints the audited rollout violates
+  /// The closest approach of any link to any obstacle (m, < 0 inside it);
+  /// NaN without obstacles or shapes.
+  double closest_m = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::string> not_checked;  ///< moving links without collision geometry
 };
 

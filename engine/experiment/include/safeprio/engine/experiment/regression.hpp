@@ -47,6 +47,10 @@ struct BaselineTolerances {
   /// Optimization also fails when more than this fraction of its rollouts
   /// were unsafe (docs/SAFE_LEARNING.md); absent: not checked.
   std::optional<double> max_unsafe_fraction;
+  /// Every check also fails when the whole-geometry audit (docs/GEOMETRY.md)
+  /// of its solution (the replayed stored one, the re-optimized best) finds
+  /// a link touching an obstacle, whatever the scenario constrains.
+  bool clear_geometry = false;
 };
 
 /// Who produced a baseline (or a check): program version, git commit, UTC date.
@@ -128,6 +132,9 @@ struct CheckResult {
   double unsafe_fraction = std::numeric_limits<double>::quiet_NaN();
   double wall_s = 0.0;
   std::string status;          ///< the rollout's status ("" or why it ended early)
+  /// With clear_geometry: the audit's line and whether a link touches (−1: not audited).
+  std::string geometry;
+  int touches = -1;
   std::string reason;          ///< why it failed ("" when passed)
 };
 
