@@ -4,7 +4,8 @@
 The constraints are handled by ranking (Deb's feasibility rule): a feasible
 candidate's cost is -phi (phi in [-1, 0] on RB1), an infeasible one's
 1 + its summed violation, so every feasible point ranks before every
-infeasible one. Each generation is one batch on the evaluator's threads.
+infeasible one. Each generation is one batch on the evaluator's threads. The
+best is then audited with the robot's whole geometry (Problem.audit).
 
     python3 examples/cmaes_rb1.py --budget 300 --threads 2
 """
@@ -49,6 +50,9 @@ def main():
     print(f"cmaes: {used} rollouts, best feasible phi {best_phi:.6f}")
     if best_x is not None:
         print("best x:", ",".join(repr(float(v)) for v in best_x))
+        # Feasible is judged at the scenario's constraints (on RB1 a few check
+        # points); the audit re-simulates the best with every link's geometry.
+        print("whole geometry:", problem.audit(best_x)["summary"])
 
 
 if __name__ == "__main__":

@@ -1,9 +1,11 @@
 // safeprio.Scenario, safeprio.Problem and safeprio.Rollout.
 #include "bindings.hpp"
 
+#include "safeprio/engine/experiment/audit_document.hpp"
 #include "safeprio/engine/scenario/params.hpp"
 
 #include <limits>
+#include <mutex>
 
 namespace safeprio::python {
 namespace {
@@ -65,10 +67,32 @@ class ProblemHandle {
     return out;
   }
 
+  /// The whole-geometry audits of the rows of X (docs/GEOMETRY.md), on the
+  /// evaluator's threads; the robot's collision geometry is loaded once, on
+  /// the first call.
+  std::vector<engine::GeometryAudit> audit(const Array& x) const {
+    const engine::Scenario& s = scenario_.scenario();
+    std::vector<engine::LabelledParams> solutions;
+    const std::vector<Eigen::VectorXd> rows = rows_of(x, s.parameter_count(), "X");
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      const std::string label = x.ndim() == 1 ? "X" : "X[" + std::to_string(i) + "]";
+      solutions.emplace_back(label, std::vector<double>(rows[i].data(), rows[i].data() + rows[i].size()));
+      engine::checked_params(s, solutions.back().second, label);  // evaluate's message
+    }
+    py::gil_scoped_release release;
+    {
+      const std::lock_guard<std::mutex> lock(geometry_mutex_);
+      if (!geometry_) geometry_ = std::make_unique<engine::ScenarioModel>(s, /*with_geometry=*/true);
+    }
+    return engine::audit_solutions(*geometry_, solutions, "Problem.audit", batch_->threads());
+  }
+
  private:
   ScenarioHandle scenario_;
   std::unique_ptr<engine::RolloutProblem> problem_;
   std::unique_ptr<engine::BatchEvaluator> batch_;
+  mutable std::mutex geometry_mutex_;
+  mutable std::unique_ptr<engine::ScenarioModel> geometry_;
 };
 
 std::vector<std::string> task_names(const engine::Scenario& s) {
@@ -288,6 +312,28 @@ is from each limit: the mode of the safe-exploration methods.
 One full, recorded rollout of x (what ``safeprio simulate --out`` writes and
 a run's best_rollout.csv holds, at the same record_stride 10 by default).
 k: rollout k of a robust scenario (0: the nominal robot).
+)doc")
+      .def(
+          "audit",
+          [](const ProblemHandle& p, const Array& x) -> py::object {
+            const std::vector<engine::GeometryAudit> audits = p.audit(x);
+            if (x.ndim() == 1) return to_python(audits.front().json());
+            py::list out;
+            for (const auto& a : audits) out.append(to_python(a.json()));
+            return out;
+          },
+          py::arg("X"), R"doc(
+The whole-geometry audit of the rows of X (one point: shape (d,)), what
+``safeprio audit`` finds: the nominal rollout re-simulated with every link's
+collision shapes, the closest approach of each link to each obstacle (and
+of the scenario's self pairs) and when, whatever the scenario constrains.
+A dict per point (a list of them for shape (n, d)): ``touches`` (a link at
+distance <= 0), ``summary`` (one line), ``obstacles`` and ``self`` (per
+pair ``link``, ``distance_m`` (< 0 inside), ``time_s``, ``point_m``),
+``not_checked`` (moving links without shapes), ``fitness``,
+``violated_constraints``. Points are checked as for ``evaluate``; a robot
+whose collision geometry does not load raises ``ValueError``. Runs on the
+problem's threads with the GIL released.
 )doc");
 }
 

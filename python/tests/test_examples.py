@@ -24,6 +24,7 @@ def test_cmaes_example():
     assert m and int(m.group(1)) == 24, out
     phi = float(m.group(2))
     assert -1.0 <= phi <= 0.0
+    assert re.search(r"whole geometry: (geometry clear|GEOMETRY TOUCHES): closest link_\d to wall", out), out
 
 
 def test_optuna_example():

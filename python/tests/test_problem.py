@@ -1,9 +1,12 @@
-"""Problem.evaluate against the CLI: bitwise equality, threads, early stop, errors."""
+"""Problem.evaluate and Problem.audit against the CLI: bitwise equality, threads, early stop, errors."""
+import json
+import os
+
 import numpy as np
 import pytest
 
 import safeprio
-from conftest import cli_error, random_points, replay_matches
+from conftest import cli, cli_error, random_points, replay_matches
 
 
 @pytest.mark.parametrize("name,points", [
@@ -141,3 +144,27 @@ def test_other_bad_arguments(rb1, rb1_problem):
         rb1_problem.evaluate("not numbers")
     phi, G = rb1_problem.evaluate(np.zeros((0, 15)))
     assert phi.shape == (0,) and G.shape == (0, rb1.constraint_count)
+
+
+def test_audit_is_the_clis_whole_geometry_audit(tmp_path):
+    """Problem.audit finds what `safeprio audit` finds: the stored E1 best, safe at its check points, has its
+    right hand inside the wall; the E1 start is clear. Bitwise the CLI's distances, for one or two threads."""
+    baseline = os.path.join(safeprio.data_dir(), "baselines", "icub_e1.json")
+    with open(baseline) as f:
+        x = np.array(json.load(f)["solution"]["params"])
+    cli("audit", baseline, "--out", str(tmp_path / "audit.json"), check=False)
+    with open(tmp_path / "audit.json") as f:
+        ref = json.load(f)["audits"][0]
+    scenario = safeprio.Scenario("icub_e1")
+    one = safeprio.Problem(scenario, threads=1).audit(x)
+    assert one["touches"] and ref["touches"]
+    assert one["violated_constraints"] == 0
+    assert one["summary"] == ref["summary"]
+    assert one["obstacles"] == ref["obstacles"]
+    closest = min(one["obstacles"], key=lambda p: p["distance_m"])
+    assert closest["link"] == "r_hand" and -0.006 < closest["distance_m"] < -0.001
+    both = safeprio.Problem(scenario, threads=2).audit(np.vstack([scenario.start, x]))
+    assert [a["touches"] for a in both] == [False, True]
+    assert both[1]["obstacles"] == one["obstacles"]
+    with pytest.raises(ValueError, match=r"X\[1\]\[0\]: nan is outside the search box"):
+        safeprio.Problem(scenario, threads=1).audit(np.vstack([x, np.full(15, np.nan)]))
