@@ -26,7 +26,9 @@
 //                 directional certificate (an ellipsoid of gradients per
 //                 constraint, option "directional", off by default) or (f)
 //                 local Lipschitz constants per safe point, valid within a
-//                 reach around it (option "local_lipschitz", off by default).
+//                 reach around it (option "local_lipschitz", off by default),
+//                 or (g) candidates chosen among more screened draws by a GP
+//                 of the objective (option "select", off by default).
 //
 // Both evaluate with EvaluationMode::kMargins (each g_j the worst value the
 // constraint reached, so a safe point's margin −g_j is known), start from the
@@ -74,6 +76,7 @@ struct SafeParams {
   int local_neighbours = 0;  ///< safe-trust: k, the reach is local_reach × the distance to the k-th nearest data point, default n + 1 ["local_neighbours"]
   double local_reach = 2.0;  ///< safe-trust: the reach factor ["local_reach"]
   double local_floor = 0.1;  ///< safe-trust: a local constant is never below this fraction of the global one ["local_floor"]
+  int select = 1;  ///< safe-trust: draws screened per candidate, the λ of lowest predicted objective kept (1: off) ["select"]
   double ucb_beta = 0.0;  ///< safe-trust: β of the bound μ + β κ s, default Φ⁻¹(1 − δ / (max_evaluations · m)) ["ucb_beta"]
   std::vector<Eigen::VectorXd> seeds;  ///< known-safe points besides x0 ["safe_seeds"]
 };
@@ -95,7 +98,7 @@ double normal_upper_quantile(double tail) {
 SafeParams safe_params(const OptimizerSettings& s, const std::string& method, bool trust) {
   std::vector<std::string> known = {"lambda", "sigma0", "window", "initial_radius", "max_radius"};
   if (trust) known.insert(known.end(), {"trust_growth", "trust_shrink", "gp_bound", "directional", "directional_safety", "unsafe_probability", "ucb_beta",
-                                     "local_lipschitz", "local_neighbours", "local_reach", "local_floor"});
+                                     "local_lipschitz", "local_neighbours", "local_reach", "local_floor", "select"});
   json numbers = s.options;  // every key but the list of seeds is a number
   if (numbers.is_object()) numbers.erase("safe_seeds");
   const detail::Options o(numbers, method, known);
@@ -126,6 +129,8 @@ SafeParams safe_params(const OptimizerSettings& s, const std::string& method, bo
   p.local_neighbours = static_cast<int>(o.integer("local_neighbours", n + 1));
   p.local_reach = o.number("local_reach", p.local_reach);
   p.local_floor = o.number("local_floor", p.local_floor);
+  p.select = trust ? static_cast<int>(o.integer("select", p.select)) : 1;
+  if (p.select < 1 || p.select > 1000) throw std::invalid_argument(method + " options: 'select' must be an integer in [1, 1000]");
   p.unsafe_probability = o.number("unsafe_probability", p.unsafe_probability);
   if (!(p.unsafe_probability > 0.0 && p.unsafe_probability < 1.0))
     throw std::invalid_argument(method + " options: 'unsafe_probability' must lie in (0, 1)");
@@ -385,7 +390,8 @@ class SafeSearch : public Optimizer {
   /// Fills candidates_ with screened x = mirror(center + T z_k), k < count;
   /// the safety model's coordinates are u = M⁻¹ (x − center).
   void propose_around(const Eigen::VectorXd& center, const Eigen::MatrixXd& t, const Eigen::MatrixXd& model_t,
-                      int count);
+                      int count, int select = 1);
+  std::vector<int> chosen_;  // the draws the candidates came from (select > 1: not 0, 1, ...)
 
   const OptimizerSettings settings_;
   const std::string name_;
@@ -621,10 +627,11 @@ Eigen::VectorXd SafeSearch::screen(const SafetyModel& model, const Eigen::Vector
 }
 
 void SafeSearch::propose_around(const Eigen::VectorXd& center, const Eigen::MatrixXd& t,
-                                const Eigen::MatrixXd& model_t, int count) {
+                                const Eigen::MatrixXd& model_t, int count, int select) {
   std::vector<Eigen::VectorXd> raw, probes;
   const Eigen::MatrixXd t_inv = model_t.inverse();
-  for (int k = 0; k < count; ++k) {
+  const int draws = count * std::max(1, select);
+  for (int k = 0; k < draws; ++k) {
     raw.push_back(mirrored_into_box(center + t * draw(k), settings_.bounds));
     probes.push_back(t_inv * (raw.back() - center));
   }
@@ -632,10 +639,59 @@ void SafeSearch::propose_around(const Eigen::VectorXd& center, const Eigen::Matr
   last_lipschitz_ = model.lipschitz.size() ? model.lipschitz.maxCoeff() : 0.0;
   last_radius_ = model.mean_radius;
   last_projected_ = 0;
+  std::vector<Eigen::VectorXd> screened;
+  std::vector<int> moved;
   for (const auto& x : raw) {
     bool projected = false;
-    candidates_.push_back(screen(model, x, projected));
-    last_projected_ += projected ? 1 : 0;
+    screened.push_back(screen(model, x, projected));
+    moved.push_back(projected ? 1 : 0);
+  }
+  chosen_.clear();
+  if (draws == count) {
+    for (int k = 0; k < count; ++k) chosen_.push_back(k);
+  } else {
+    // The objective's GP over the window's safe points (u-coordinates of the
+    // model), its mean at every screened draw; the `count` lowest are kept.
+    std::vector<Eigen::VectorXd> us;
+    std::vector<double> fs;
+    for (std::size_t k = archive_.size(); k-- > 0 && static_cast<long>(us.size()) < p_.window;) {
+      const Point& p = archive_[k];
+      if (!p.safe || !p.e.objective_evaluated || !std::isfinite(p.e.f)) continue;
+      us.push_back(t_inv * (p.x - center));
+      fs.push_back(p.e.f);
+    }
+    std::vector<double> score(raw.size(), 0.0);
+    if (us.size() >= 2) {
+      Eigen::MatrixXd u(static_cast<Eigen::Index>(us.size()), n());
+      Eigen::VectorXd y(static_cast<Eigen::Index>(us.size()));
+      for (std::size_t i = 0; i < us.size(); ++i) {
+        u.row(static_cast<Eigen::Index>(i)) = us[i].transpose();
+        y[static_cast<Eigen::Index>(i)] = fs[i];
+      }
+      GaussianProcess best, candidate;
+      double best_ll = -std::numeric_limits<double>::infinity();
+      for (const double scale : gp_length_scales(pairwise_distances(u), std::sqrt(static_cast<double>(n())))) {
+        try {
+          candidate.fit_max_likelihood(std::make_shared<const GpCorrelation>(u, scale, 1e-8), y);
+        } catch (const std::invalid_argument&) {
+          continue;
+        }
+        if (candidate.log_marginal_likelihood() > best_ll) {
+          best_ll = candidate.log_marginal_likelihood();
+          best = candidate;
+        }
+      }
+      if (std::isfinite(best_ll))
+        for (std::size_t k = 0; k < raw.size(); ++k) score[k] = best.mean(t_inv * (screened[k] - center));
+    }
+    std::vector<int> order(raw.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return score[static_cast<std::size_t>(a)] < score[static_cast<std::size_t>(b)]; });
+    for (int k = 0; k < count; ++k) chosen_.push_back(order[static_cast<std::size_t>(k)]);
+  }
+  for (const int k : chosen_) {
+    candidates_.push_back(screened[static_cast<std::size_t>(k)]);
+    last_projected_ += moved[static_cast<std::size_t>(k)];
   }
 }
 
@@ -863,7 +919,7 @@ class SafeTrust final : public SafeSearch {
   void propose(int count) override {
     const Eigen::MatrixXd a = c_.llt().matrixL();
     const double volume = std::exp(a.diagonal().array().log().sum() / n());
-    propose_around(best_safe().x, sigma_ * scale_.asDiagonal() * a, scale_.asDiagonal() * a / volume, count);
+    propose_around(best_safe().x, sigma_ * scale_.asDiagonal() * a, scale_.asDiagonal() * a / volume, count, p_.select);
   }
 
   void update(std::size_t first) override {
@@ -881,7 +937,9 @@ class SafeTrust final : public SafeSearch {
     const Point* child = nullptr;
     for (std::size_t i = first; i < archive_.size(); ++i) {
       const Point& p = archive_[i];
-      if (mirrored_into_box(parent->x + t_draw * draw(static_cast<int>(i - first)), settings_.bounds) != p.x) continue;
+      const std::size_t k = i - first;
+      const int drawn = k < chosen_.size() ? chosen_[k] : static_cast<int>(k);
+      if (mirrored_into_box(parent->x + t_draw * draw(drawn), settings_.bounds) != p.x) continue;
       if (p.safe && p.e.objective_evaluated && std::isfinite(p.e.f) && p.e.f < parent->e.f &&
           (!child || p.e.f < child->e.f))
         child = &p;
@@ -909,13 +967,25 @@ class SafeTrust final : public SafeSearch {
 
   json own_state() const override {
     using detail::double_to_json;
-    return {{"p_c", detail::vector_to_json(p_c_)}, {"p_succ", double_to_json(p_succ_)}, {"trust", double_to_json(trust_)}};
+    return {{"p_c", detail::vector_to_json(p_c_)},
+            {"p_succ", double_to_json(p_succ_)},
+            {"trust", double_to_json(trust_)},
+            {"chosen", chosen_}};
   }
   void set_own_state(const json& s) override {
     p_c_ = detail::vector_from_json(s.at("p_c"));
     if (p_c_.size() != n()) throw std::invalid_argument(name_ + " set_state: 'p_c' does not match the dimension");
     p_succ_ = detail::double_from_json(s.at("p_succ"));
     trust_ = detail::double_from_json(s.at("trust"));
+    chosen_.clear();
+    if (const auto it = s.find("chosen"); it != s.end()) {
+      if (!it->is_array()) throw std::invalid_argument(name_ + " set_state: 'chosen' must be a list of draw indices");
+      for (const auto& k : *it) {
+        if (!k.is_number_integer() || k.get<long>() < 0 || k.get<long>() >= static_cast<long>(p_.lambda) * p_.select)
+          throw std::invalid_argument(name_ + " set_state: 'chosen' holds a draw index out of range");
+        chosen_.push_back(k.get<int>());
+      }
+    }
   }
 
   double p_target_ = 0, c_p_ = 0, d_ = 0, c_c_ = 0, c_cov_ = 0;

@@ -75,6 +75,10 @@ BENCHMARK_CAPTURE(per_candidate, safe_trust_directional, "safe-trust", R"({"dire
     ->Arg(0)
     ->Arg(150)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(per_candidate, safe_trust_select4, "safe-trust", R"({"select": 4})")
+    ->Arg(0)
+    ->Arg(150)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(per_candidate, safe_cmaes, "safe-cmaes", "{}")->Arg(0)->Arg(150)->Unit(benchmark::kMillisecond);
 
 // One RB1 rollout from its start (what each candidate costs to evaluate).

@@ -798,7 +798,8 @@ std::vector<std::pair<std::string, nlohmann::json>> method_variants() {
           {"safe-trust", {{"directional", 1}}},
           {"safe-trust", {{"directional", 1}, {"directional_safety", 2}}},
           {"safe-trust", {{"gp_bound", 1}}},
-          {"safe-trust", {{"local_lipschitz", 1}}}};
+          {"safe-trust", {{"local_lipschitz", 1}}},
+          {"safe-trust", {{"select", 4}}}};
 }
 
 // Both methods: safe-cmaes by its Lipschitz balls, safe-trust by its balls
@@ -955,7 +956,9 @@ TEST(SafeCmaes, AsksForSeveralCandidatesAndRejectsAnUnsafeStart) {
                                                              {{"local_floor", 0}},
                                                              {{"local_floor", 1.5}},
                                                              {{"local_reach", 0.5}},
-                                                             {{"local_neighbours", 0}}}) {
+                                                             {{"local_neighbours", 0}},
+                                                             {{"select", 0}},
+                                                             {{"select", 2.5}}}) {
     s.options = bad_options;
     EXPECT_THROW(make_optimizer("safe-trust", s), std::invalid_argument) << bad_options.dump();
   }
