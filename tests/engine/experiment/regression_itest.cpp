@@ -47,6 +47,16 @@ TEST(RegressCli, BaselineFromARunPassesAndWritesTheRunDirectory) {
   const CommandRun forced =
       run_safeprio("regress " + baseline.string() + " --create " + (dir / "run").string() + " --force");
   EXPECT_EQ(forced.exit_code, 0) << forced.output;
+  EXPECT_FALSE(read_json(baseline)["tolerances"].contains("clear_geometry"));
+  // --clear-geometry asks every check for the whole-geometry audit too.
+  const fs::path audited = dir / "audited.json";
+  const CommandRun create_audited =
+      run_safeprio("regress " + audited.string() + " --create " + (dir / "run").string() + " --clear-geometry");
+  ASSERT_EQ(create_audited.exit_code, 0) << create_audited.output;
+  EXPECT_EQ(read_json(audited)["tolerances"]["clear_geometry"], true);
+  const CommandRun check_audited = run_safeprio("regress " + audited.string() + " --replay-only");
+  EXPECT_EQ(check_audited.exit_code, 0) << check_audited.output;
+  EXPECT_TRUE(contains(check_audited.output, "geometry clear: closest link_")) << check_audited.output;
 
   const fs::path out = dir / "out";
   const CommandRun r = run_safeprio("regress " + baseline.string() + " --threads 2 --out " + out.string());
