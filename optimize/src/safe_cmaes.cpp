@@ -360,6 +360,33 @@ class SafeSearch : public Optimizer {
   /// Cap on the radius of every ball in u-units.
   virtual double radius_cap() const { return p_.max_radius; }
 
+  /// The largest slope of constraint j observed between a safe point of the
+  /// archive and any other (u-coordinates of `model`; towards an unsafe
+  /// point the rise only): 0 when it never varied.
+  double archive_slope(int j, const SafetyModel& model) const {
+    std::vector<Eigen::VectorXd> u;
+    std::vector<double> y;
+    std::vector<bool> safe;
+    for (const auto& p : archive_) {
+      const double g = p.e.g[static_cast<std::size_t>(j)];
+      if (!std::isfinite(g)) continue;
+      u.push_back(model.t_inv * (p.x - model.center));
+      y.push_back(g);
+      safe.push_back(p.safe);
+    }
+    double l = 0.0;
+    for (std::size_t a = 0; a < u.size(); ++a) {
+      if (!safe[a]) continue;
+      for (std::size_t b = 0; b < u.size(); ++b) {
+        if (b == a || (safe[b] && b < a)) continue;
+        const double d = (u[b] - u[a]).norm();
+        if (!(d > 0.0)) continue;
+        l = std::max(l, (safe[b] ? std::abs(y[b] - y[a]) : std::max(0.0, y[b] - y[a])) / d);
+      }
+    }
+    return l;
+  }
+
   /// The best safe evaluated point (the start at least).
   const Point& best_safe() const {
     const Point* best = nullptr;
@@ -471,7 +498,15 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
     if (count < 2) continue;
     const double mean = y.mean();
     const double variance = (y.array() - mean).square().mean();
-    if (!(variance > 1e-24 * (1.0 + mean * mean))) continue;  // no slope seen
+    if (!(variance > 1e-24 * (1.0 + mean * mean))) {
+      // Constant over the window. A constraint that never varied has shown
+      // no slope and is judged by its value at the best point; one that did
+      // vary earlier has a slope the window no longer resolves (a run
+      // converged onto its boundary: values within round-off of each
+      // other), and keeps the largest slope observed over the whole archive.
+      if (empirical_slopes()) model.lipschitz[j] = archive_slope(j, model);
+      continue;
+    }
     double best_ll = -std::numeric_limits<double>::infinity();
     int best_correlation = -1;
     for (std::size_t c = 0; c < model.correlations.size(); ++c) {

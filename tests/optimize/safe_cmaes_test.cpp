@@ -854,6 +854,42 @@ TEST(SafeCmaes, NoUnsafeEvaluationWhenLongRunsClusterOnTheBoundary) {
   }
 }
 
+// A run that converges onto the boundary until the window's values of a
+// constraint agree to round-off (variance < 1e-24): the window alone shows
+// no slope, and a constraint judged constant is not certified at all. With
+// select: 4 (the objective's GP steers every candidate onto the boundary)
+// that executed 486 unsafe evaluations of 6000 at n = 5; the slope observed
+// over the whole archive keeps the certificate, and what is left is one
+// violation at round-off (a margin of 1e-16 met by a step the bound allows).
+TEST(SafeCmaes, AConvergedWindowKeepsTheSlopeTheArchiveShowed) {
+  const int n = 5;
+  long unsafe = 0, total = 0;
+  double worst_violation = 0.0;
+  for (int run = 0; run < 4; ++run) {
+    const LinearSafety problem(n);
+    OptimizerSettings settings = linear_settings(n, 300 + run, 1500);
+    settings.options = {{"select", 4}};
+    auto o = make_optimizer("safe-trust", settings);
+    while (o->stop().empty()) {
+      const auto xs = o->ask();
+      std::vector<Evaluation> es;
+      for (const auto& x : xs) {
+        es.push_back(problem.evaluate(x, o->evaluation_mode()));
+        ++total;
+        if (es.back().unsafe()) {
+          ++unsafe;
+          for (double g : es.back().g) worst_violation = std::max(worst_violation, g);
+        }
+      }
+      o->tell(xs, es);
+    }
+    EXPECT_LT(o->result().f_best, -2.0);
+  }
+  EXPECT_EQ(total, 4 * 1500);
+  EXPECT_LE(unsafe, 1) << "of " << total;
+  EXPECT_LT(worst_violation, 1e-12);
+}
+
 TEST(SafeCmaes, CheckpointResumeIsBitwise) {
   for (const auto& [method, options] : method_variants()) {
     SCOPED_TRACE(method + " " + options.dump());
