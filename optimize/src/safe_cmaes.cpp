@@ -169,6 +169,27 @@ SafeParams safe_params(const OptimizerSettings& s, const std::string& method, bo
   return p;
 }
 
+/// The largest observed slope of one constraint between a safe point a and
+/// any other b: |y_b − y_a| / d_ab, towards an unsafe b the rise
+/// max(0, y_b − y_a) only (a stopped rollout's value is a lower bound on its
+/// violation). A lower bound on the true Lipschitz constant; 0 when nothing
+/// varied.
+double observed_slope(const Eigen::MatrixXd& distances, const Eigen::VectorXd& y, const std::vector<bool>& safe) {
+  double l = 0.0;
+  const Eigen::Index count = y.size();
+  for (Eigen::Index a = 0; a < count; ++a) {
+    if (!safe[static_cast<std::size_t>(a)]) continue;
+    for (Eigen::Index b = 0; b < count; ++b) {
+      const bool b_safe = safe[static_cast<std::size_t>(b)];
+      if (b == a || (b_safe && b < a)) continue;
+      const double d = distances(a, b);
+      if (!(d > 0.0)) continue;
+      l = std::max(l, (b_safe ? std::abs(y[b] - y[a]) : std::max(0.0, y[b] - y[a])) / d);
+    }
+  }
+  return l;
+}
+
 /// One evaluated point of the archive.
 struct Point {
   Eigen::VectorXd x;
@@ -364,27 +385,18 @@ class SafeSearch : public Optimizer {
   /// archive and any other (u-coordinates of `model`; towards an unsafe
   /// point the rise only): 0 when it never varied.
   double archive_slope(int j, const SafetyModel& model) const {
-    std::vector<Eigen::VectorXd> u;
-    std::vector<double> y;
+    std::vector<const Point*> points;
+    for (const auto& p : archive_)
+      if (std::isfinite(p.e.g[static_cast<std::size_t>(j)])) points.push_back(&p);
+    Eigen::MatrixXd u(static_cast<Eigen::Index>(points.size()), n());
+    Eigen::VectorXd y(u.rows());
     std::vector<bool> safe;
-    for (const auto& p : archive_) {
-      const double g = p.e.g[static_cast<std::size_t>(j)];
-      if (!std::isfinite(g)) continue;
-      u.push_back(model.t_inv * (p.x - model.center));
-      y.push_back(g);
-      safe.push_back(p.safe);
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      u.row(static_cast<Eigen::Index>(i)) = (model.t_inv * (points[i]->x - model.center)).transpose();
+      y[static_cast<Eigen::Index>(i)] = points[i]->e.g[static_cast<std::size_t>(j)];
+      safe.push_back(points[i]->safe);
     }
-    double l = 0.0;
-    for (std::size_t a = 0; a < u.size(); ++a) {
-      if (!safe[a]) continue;
-      for (std::size_t b = 0; b < u.size(); ++b) {
-        if (b == a || (safe[b] && b < a)) continue;
-        const double d = (u[b] - u[a]).norm();
-        if (!(d > 0.0)) continue;
-        l = std::max(l, (safe[b] ? std::abs(y[b] - y[a]) : std::max(0.0, y[b] - y[a])) / d);
-      }
-    }
-    return l;
+    return observed_slope(pairwise_distances(u), y, safe);
   }
 
   /// The best safe evaluated point (the start at least).
@@ -461,6 +473,8 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
   Eigen::MatrixXd u(count, n());
   for (Eigen::Index i = 0; i < count; ++i)
     u.row(i) = (model.t_inv * (data[static_cast<std::size_t>(i)]->x - center)).transpose();
+  std::vector<bool> data_safe(static_cast<std::size_t>(count));
+  for (Eigen::Index i = 0; i < count; ++i) data_safe[static_cast<std::size_t>(i)] = data[static_cast<std::size_t>(i)]->safe;
   std::vector<Eigen::VectorXd> at = probes;
   for (Eigen::Index i = 0; i < count; ++i) at.push_back(u.row(i).transpose());
 
@@ -544,29 +558,14 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
     } else {
       l = lipschitz_estimate(gp, at);
     }
-    if (empirical_slopes()) {
-      // Observed slopes between a safe point and any other: lower bounds on
-      // the true constant (a stopped rollout's value is a lower bound on its
-      // margin's violation, so its slope is one too).
-      for (Eigen::Index a = 0; a < count; ++a) {
-        if (!data[static_cast<std::size_t>(a)]->safe) continue;
-        for (Eigen::Index b = 0; b < count; ++b) {
-          if (b == a || (data[static_cast<std::size_t>(b)]->safe && b < a)) continue;
-          const double d = distances(a, b);
-          if (!(d > 0.0)) continue;
-          const double rise = data[static_cast<std::size_t>(b)]->safe ? std::abs(y[b] - y[a]) : std::max(0.0, y[b] - y[a]);
-          l = std::max(l, rise / d);
-        }
-      }
-    }
+    // Observed slopes between a safe point and any other: lower bounds on the true constant.
+    if (empirical_slopes()) l = std::max(l, observed_slope(distances, y, data_safe));
     model.lipschitz[j] = l;
     // The directional bound needs data that span every direction (n + 1 points at least).
     if (directional_certificate() && gradients.rows() > 0 && count > n()) {
       if (model.directions.empty()) model.directions.resize(static_cast<std::size_t>(m()));
-      std::vector<bool> safe(static_cast<std::size_t>(count));
-      for (Eigen::Index i = 0; i < count; ++i) safe[static_cast<std::size_t>(i)] = data[static_cast<std::size_t>(i)]->safe;
       DirectionalBound& bound = model.directions[static_cast<std::size_t>(j)];
-      bound = fit_directional_bound(gradients, u, y, safe);
+      bound = fit_directional_bound(gradients, u, y, data_safe);
       bound.root *= p_.directional_safety;
     }
     model.gp_of[static_cast<std::size_t>(j)] = static_cast<int>(model.gps.size());
@@ -606,8 +605,6 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
     // and the gradient points, all in u-space.
     std::vector<SafeBall> near_balls;
     std::vector<Eigen::Index> near_index;
-    std::vector<bool> safe(static_cast<std::size_t>(count));
-    for (Eigen::Index i = 0; i < count; ++i) safe[static_cast<std::size_t>(i)] = data[static_cast<std::size_t>(i)]->safe;
     Eigen::Index ball = 0;  // the balls are the safe archive points, in order
     for (std::size_t k = 0; k < archive_.size(); ++k) {
       if (!archive_[k].safe) continue;
@@ -621,7 +618,7 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
     for (std::size_t b = 0; b < near_index.size(); ++b) near_margins.row(static_cast<Eigen::Index>(b)) = model.margins.row(near_index[b]);
     Eigen::MatrixXd gradient_points(static_cast<Eigen::Index>(at.size()), n());
     for (std::size_t k = 0; k < at.size(); ++k) gradient_points.row(static_cast<Eigen::Index>(k)) = at[k].transpose();
-    const LocalLipschitz near = local_lipschitz_constants(near_balls, near_margins, u, distances, values, safe, gradient_points,
+    const LocalLipschitz near = local_lipschitz_constants(near_balls, near_margins, u, distances, values, data_safe, gradient_points,
                                                           gradient_norms, model.lipschitz, p_.local_neighbours,
                                                           p_.local_reach, p_.local_floor);
     LocalLipschitz& local = model.local_constants;

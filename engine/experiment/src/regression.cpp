@@ -406,12 +406,14 @@ namespace {
 /// (docs/GEOMETRY.md) recorded in `check`, and its failure when a link
 /// touches an obstacle (or the geometry cannot be loaded: the baseline asked
 /// for the audit). Runs only on a check that passed so far.
-void audit_check(const Baseline& b, std::unique_ptr<ScenarioModel>& geometry, const Eigen::VectorXd& params,
-                 const char* whose, CheckResult& check) {
+/// `geometry` is the checks' model when it has its geometry (a scenario
+/// that constrains the links), else loaded from its scenario on first use.
+void audit_check(const Baseline& b, const ScenarioModel& model, std::unique_ptr<ScenarioModel>& geometry,
+                 const Eigen::VectorXd& params, const char* whose, CheckResult& check) {
   if (!b.tolerances.clear_geometry || !check.reason.empty()) return;
   try {
-    if (!geometry) geometry = std::make_unique<ScenarioModel>(load_baseline_scenario(b).scenario(), true);
-    const GeometryAudit audit = audit_geometry(*geometry, params);
+    if (!geometry && !model.has_geometry()) geometry = std::make_unique<ScenarioModel>(model.scenario(), true);
+    const GeometryAudit audit = audit_geometry(geometry ? *geometry : model, params);
     check.geometry = audit.summary();
     check.touches = audit.touches() ? 1 : 0;
     if (audit.touches()) check.reason = std::string(whose) + " touches an obstacle with its geometry (clear_geometry)";
@@ -424,7 +426,7 @@ void audit_check(const Baseline& b, std::unique_ptr<ScenarioModel>& geometry, co
 
 BaselineOutcome check_baseline(const Baseline& b, const RegressionOptions& options) {
   auto model = std::make_shared<const ScenarioModel>(load_baseline_scenario(b));
-  std::unique_ptr<ScenarioModel> geometry;  // loaded once, when clear_geometry asks for the audit
+  std::unique_ptr<ScenarioModel> geometry;  // loaded once, when clear_geometry asks for an audit the model cannot make
   BaselineOutcome out;
   out.file = b.file;
   out.scenario = b.scenario_path();
@@ -447,7 +449,7 @@ BaselineOutcome check_baseline(const Baseline& b, const RegressionOptions& optio
     rc.reason = "fitness differs by more than replay_rel_tol";
   else if (rc.violations != rc.stored_violations)
     rc.reason = "violation count changed";
-  audit_check(b, geometry, params, "the stored solution", rc);
+  audit_check(b, *model, geometry, params, "the stored solution", rc);
   rc.passed = rc.reason.empty();
   out.checks.push_back(rc);
   out.params = b.params;
@@ -490,7 +492,7 @@ BaselineOutcome check_baseline(const Baseline& b, const RegressionOptions& optio
       oc.reason = "learning was less safe than max_unsafe_fraction " +
                   format_number(*b.tolerances.max_unsafe_fraction, 6) + ": " + std::to_string(oc.unsafe_evaluations) +
                   " unsafe rollouts, fraction " + format_number(oc.unsafe_fraction, 6);
-    audit_check(b, geometry, run.best_params, "the new best", oc);
+    audit_check(b, *model, geometry, run.best_params, "the new best", oc);
     out.run_dir = options.run_dir;
     out.params = to_vector(run.best_params);
     out.fitness = run.best.fitness;

@@ -199,22 +199,27 @@ struct CellAudit {
 /// Audits the runs' bests and writes the cell's audit.json (the document of
 /// `safeprio audit CELL --all-repetitions` without the overall best; a
 /// deterministic function of result.json, written again by every judging).
-CellAudit audit_cell(const Scenario& s, const fs::path& dir, const std::vector<optimize::BenchmarkRun>& runs,
+/// `model` is the cell's; when it has no geometry (the scenario constrains
+/// check points only) the robot is loaded again with it.
+CellAudit audit_cell(const ScenarioModel& model, const fs::path& dir, const std::vector<optimize::BenchmarkRun>& runs,
                      int threads) {
   CellAudit cell;
+  const Scenario& s = model.scenario();
   std::vector<LabelledParams> solutions;
   for (const auto& run : runs)
     solutions.emplace_back("repetition " + std::to_string(run.rep),
                            std::vector<double>(run.result.x_best.data(), run.result.x_best.data() + run.result.x_best.size()));
-  std::unique_ptr<ScenarioModel> model;
-  try {
-    model = std::make_unique<ScenarioModel>(s, /*with_geometry=*/true);
-  } catch (const std::invalid_argument& e) {
-    cell.error = std::string("not audited: the robot's collision geometry did not load: ") + e.what();
-    return cell;
+  std::unique_ptr<ScenarioModel> loaded;
+  if (!model.has_geometry()) {
+    try {
+      loaded = std::make_unique<ScenarioModel>(s, /*with_geometry=*/true);
+    } catch (const std::invalid_argument& e) {
+      cell.error = std::string("not audited: the robot's collision geometry did not load: ") + e.what();
+      return cell;
+    }
   }
   const std::string source = (dir / "result.json").string();
-  cell.audits = audit_solutions(*model, solutions, source, threads);
+  cell.audits = audit_solutions(loaded ? *loaded : model, solutions, source, threads);
   json doc = audit_document(s.name, solutions, cell.audits);
   doc["scenario_file"] = (dir / "config.yaml").string();
   doc["input"] = source;
@@ -468,7 +473,7 @@ RobotBenchOutcome run_robot_bench(const RobotBenchConfig& config, const RobotBen
     CellFigures figures;
     const fs::path dir = cells_dir / cell_name(s);
     auto runs = cell_runs(*models[i], dir, options.threads, figures);
-    const CellAudit audit = audit_cell(models[i]->scenario(), dir, runs, options.threads);
+    const CellAudit audit = audit_cell(*models[i], dir, runs, options.threads);
     for (std::size_t k = 0; k < runs.size(); ++k)
       run_geometry.push_back(audit.audited() ? geometry_json(audit.audits[k]) : json(nullptr));
     for (auto& r : runs) results.runs.push_back(std::move(r));
