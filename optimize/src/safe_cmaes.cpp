@@ -22,13 +22,17 @@
 //                 and (d) GP length scales that follow the data (the grid
 //                 shrinks with the median distance between the GP's points,
 //                 so a window clustered onto a boundary is not flattened
-//                 below the jitter, see gp_length_scales); optionally (e) a
+//                 below the jitter, see gp_length_scales), (e) a calibrated
+//                 GP upper confidence bound that certifies beyond the
+//                 Lipschitz bound, constraint by constraint, and is
+//                 withdrawn from a constraint while a violation of it is in
+//                 the window (options "gp_bound", "gp_withdraw"), and (f)
+//                 candidates chosen among more screened draws by a GP of the
+//                 objective (option "select", 4); optionally (g) a
 //                 directional certificate (an ellipsoid of gradients per
-//                 constraint, option "directional", off by default) or (f)
+//                 constraint, option "directional", off by default) or (h)
 //                 local Lipschitz constants per safe point, valid within a
-//                 reach around it (option "local_lipschitz", off by default),
-//                 or (g) candidates chosen among more screened draws by a GP
-//                 of the objective (option "select", off by default).
+//                 reach around it (option "local_lipschitz", off by default).
 //
 // Both evaluate with EvaluationMode::kMargins (each g_j the worst value the
 // constraint reached, so a safe point's margin −g_j is known), start from the
@@ -68,7 +72,8 @@ struct SafeParams {
   double max_radius = 0.0;       ///< cap on every radius, default √n ["max_radius"]
   double trust_growth = 2.0;     ///< safe-trust: trust radius × this after a safe generation ["trust_growth"]
   double trust_shrink = 0.5;     ///< safe-trust: × this after an unsafe one ["trust_shrink"]
-  bool gp_bound = false;  ///< safe-trust: the GP bound may extend the balls (1) or not (0, default) ["gp_bound"]
+  bool gp_bound = true;  ///< safe-trust: the GP bound may extend the balls (1, default) or not (0) ["gp_bound"]
+  bool gp_withdraw = true;  ///< safe-trust, gp_bound: a constraint violated within the last `window` evaluations is certified by its Lipschitz bound alone (1, default with gp_bound) ["gp_withdraw"]
   bool directional = false;  ///< safe-trust: the directional certificate tightens the Lipschitz one (1) or not (0, default) ["directional"]
   double directional_safety = 1.0;  ///< safe-trust: the ellipsoid of gradients widened by this factor ["directional_safety"]
   double unsafe_probability = 0.01;  ///< safe-trust: δ, the GP's chance of an unsafe evaluation in a run ["unsafe_probability"]
@@ -76,7 +81,7 @@ struct SafeParams {
   int local_neighbours = 0;  ///< safe-trust: k, the reach is local_reach × the distance to the k-th nearest data point, default n + 1 ["local_neighbours"]
   double local_reach = 2.0;  ///< safe-trust: the reach factor ["local_reach"]
   double local_floor = 0.1;  ///< safe-trust: a local constant is never below this fraction of the global one ["local_floor"]
-  int select = 1;  ///< safe-trust: draws screened per candidate, the λ of lowest predicted objective kept (1: off) ["select"]
+  int select = 4;  ///< safe-trust: draws screened per candidate, the λ of lowest predicted objective kept (default 4; 1: off) ["select"]
   double ucb_beta = 0.0;  ///< safe-trust: β of the bound μ + β κ s, default Φ⁻¹(1 − δ / (max_evaluations · m)) ["ucb_beta"]
   std::vector<Eigen::VectorXd> seeds;  ///< known-safe points besides x0 ["safe_seeds"]
 };
@@ -97,7 +102,7 @@ double normal_upper_quantile(double tail) {
 
 SafeParams safe_params(const OptimizerSettings& s, const std::string& method, bool trust) {
   std::vector<std::string> known = {"lambda", "sigma0", "window", "initial_radius", "max_radius"};
-  if (trust) known.insert(known.end(), {"trust_growth", "trust_shrink", "gp_bound", "directional", "directional_safety", "unsafe_probability", "ucb_beta",
+  if (trust) known.insert(known.end(), {"trust_growth", "trust_shrink", "gp_bound", "gp_withdraw", "directional", "directional_safety", "unsafe_probability", "ucb_beta",
                                      "local_lipschitz", "local_neighbours", "local_reach", "local_floor", "select"});
   json numbers = s.options;  // every key but the list of seeds is a number
   if (numbers.is_object()) numbers.erase("safe_seeds");
@@ -114,9 +119,13 @@ SafeParams safe_params(const OptimizerSettings& s, const std::string& method, bo
   p.max_radius = o.number("max_radius", std::sqrt(static_cast<double>(n)));
   p.trust_growth = o.number("trust_growth", p.trust_growth);
   p.trust_shrink = o.number("trust_shrink", p.trust_shrink);
-  const double gp_bound = o.number("gp_bound", 0.0);
+  const double gp_bound = o.number("gp_bound", trust ? 1.0 : 0.0);
   if (gp_bound != 0.0 && gp_bound != 1.0) throw std::invalid_argument(method + " options: 'gp_bound' must be 0 or 1");
   p.gp_bound = gp_bound == 1.0;
+  const double gp_withdraw = o.number("gp_withdraw", gp_bound);
+  if (gp_withdraw != 0.0 && gp_withdraw != 1.0) throw std::invalid_argument(method + " options: 'gp_withdraw' must be 0 or 1");
+  p.gp_withdraw = gp_withdraw == 1.0;
+  if (p.gp_withdraw && !p.gp_bound) throw std::invalid_argument(method + " options: 'gp_withdraw' needs 'gp_bound: 1'");
   const double directional = o.number("directional", 0.0);
   if (directional != 0.0 && directional != 1.0) throw std::invalid_argument(method + " options: 'directional' must be 0 or 1");
   p.directional = directional == 1.0;
@@ -212,6 +221,7 @@ struct SafetyModel {
   std::vector<int> gp_correlation;   ///< GP → its entry of `correlations`
   std::vector<double> gp_inflation;  ///< GP → κ >= 1, its leave-one-out calibration of s (safe-trust)
   std::vector<int> gp_of;            ///< constraint j → its GP, −1: none (constant so far)
+  std::vector<bool> gp_withdrawn;    ///< constraint j → an executed evaluation violated it (safe-trust, gp_withdraw)
   std::vector<DirectionalBound> directions;  ///< per constraint (safe-trust, directional); empty: none
   std::shared_ptr<const DirectionalCertificate> certificate;  ///< the balls, margins, L and directions
   bool local = false;  ///< safe-trust, local_lipschitz: `local_constants` certify too
@@ -378,6 +388,8 @@ class SafeSearch : public Optimizer {
   /// The GPs' length scales follow the data's spread (gp_length_scales), not
   /// only the start's unit step.
   virtual bool data_length_scales() const { return false; }
+  /// The GP bound of a constraint an executed evaluation violated is withdrawn (gp_withdraw).
+  virtual bool withdraws_gp_bounds() const { return false; }
   /// Cap on the radius of every ball in u-units.
   virtual double radius_cap() const { return p_.max_radius; }
 
@@ -480,6 +492,20 @@ SafetyModel SafeSearch::safety_model(const Eigen::VectorXd& center, const Eigen:
 
   model.lipschitz = Eigen::VectorXd::Zero(m());
   model.gp_of.assign(static_cast<std::size_t>(m()), -1);
+  // A constraint that an executed evaluation of the window violated: its GP
+  // bound missed a point of its own data and is not trusted while that point
+  // is in the window (gp_withdraw). A diverged rollout (values not finite,
+  // so not in the data) violates every constraint.
+  model.gp_withdrawn.assign(static_cast<std::size_t>(m()), false);
+  if (withdraws_gp_bounds()) {
+    long seen = 0;
+    for (std::size_t k = archive_.size(); k-- > 0 && seen < p_.window; ++seen) {
+      const Point& p = archive_[k];
+      if (p.safe || p.e.g.size() != static_cast<std::size_t>(m())) continue;
+      for (int j = 0; j < m(); ++j)
+        if (!(p.e.g[static_cast<std::size_t>(j)] <= 0.0)) model.gp_withdrawn[static_cast<std::size_t>(j)] = true;
+    }
+  }
   const double root_n = std::sqrt(static_cast<double>(n()));
   // Pairwise distances of the data, for the observed slopes of every
   // constraint and safe-trust's length scales.
@@ -872,13 +898,34 @@ class SafeTrust final : public SafeSearch {
   bool directional_certificate() const override { return p_.directional; }
   bool local_certificate() const override { return p_.local_lipschitz; }
 
+  bool withdraws_gp_bounds() const override { return p_.gp_withdraw; }
+
   /// SafeOpt's test: every constraint's upper confidence bound μ + β s <= 0
   /// (one without a GP, constant so far, by its value at the best point).
+  /// With gp_withdraw, constraint by constraint: the Lipschitz bound of j
+  /// (isotropic, `lipschitz_certified` for j alone) or, unless an executed
+  /// evaluation violated j, its upper confidence bound.
   bool ucb_safe(const SafetyModel& model, const Eigen::VectorXd& u) const {
     const Point& best = best_safe();
     std::vector<Eigen::VectorXd> r(model.correlations.size());
     std::vector<double> explained(model.correlations.size(), -1.0);
+    Eigen::VectorXd distance;
+    if (p_.gp_withdraw) {
+      distance.resize(static_cast<Eigen::Index>(model.balls.size()));
+      for (std::size_t b = 0; b < model.balls.size(); ++b) distance[static_cast<Eigen::Index>(b)] = (u - model.balls[b].center).norm();
+    }
+    constexpr double kInside = 1.0 - 1e-12;  // as lipschitz_certified
     for (int j = 0; j < m(); ++j) {
+      if (p_.gp_withdraw) {
+        const double l = model.lipschitz[j];
+        bool covered = model.balls.size() > 0 && l > 0.0;
+        if (covered) {
+          covered = false;
+          for (Eigen::Index b = 0; b < distance.size() && !covered; ++b) covered = l * distance[b] <= model.margins(b, j) * kInside;
+        }
+        if (covered) continue;
+        if (model.gp_withdrawn[static_cast<std::size_t>(j)]) return false;
+      }
       const int k = model.gp_of[static_cast<std::size_t>(j)];
       if (k < 0) {
         if (!(best.e.g[static_cast<std::size_t>(j)] <= 0.0)) return false;

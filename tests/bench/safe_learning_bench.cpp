@@ -71,11 +71,11 @@ void per_candidate(benchmark::State& state, const char* algo, const char* option
 }
 
 BENCHMARK_CAPTURE(per_candidate, safe_trust, "safe-trust", "{}")->Arg(0)->Arg(150)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(per_candidate, safe_trust_directional, "safe-trust", R"({"directional": 1})")
+BENCHMARK_CAPTURE(per_candidate, safe_trust_lipschitz_only, "safe-trust", R"({"gp_bound": 0, "select": 1})")
     ->Arg(0)
     ->Arg(150)
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(per_candidate, safe_trust_select4, "safe-trust", R"({"select": 4})")
+BENCHMARK_CAPTURE(per_candidate, safe_trust_directional, "safe-trust", R"({"directional": 1, "gp_bound": 0, "select": 1})")
     ->Arg(0)
     ->Arg(150)
     ->Unit(benchmark::kMillisecond);

@@ -793,13 +793,19 @@ void run_counting(Optimizer& optimizer, const Problem& problem, long& unsafe, lo
 
 // The methods and modes the run-level tests cover.
 std::vector<std::pair<std::string, nlohmann::json>> method_variants() {
+  const nlohmann::json lipschitz_only = {{"gp_bound", 0}, {"select", 1}};
+  auto with = [&](nlohmann::json more) {
+    more.update(lipschitz_only);
+    return more;
+  };
   return {{"safe-cmaes", nlohmann::json::object()},
           {"safe-trust", nlohmann::json::object()},
-          {"safe-trust", {{"directional", 1}}},
-          {"safe-trust", {{"directional", 1}, {"directional_safety", 2}}},
-          {"safe-trust", {{"gp_bound", 1}}},
-          {"safe-trust", {{"local_lipschitz", 1}}},
-          {"safe-trust", {{"select", 4}}}};
+          {"safe-trust", lipschitz_only},
+          {"safe-trust", with({{"directional", 1}})},
+          {"safe-trust", with({{"directional", 1}, {"directional_safety", 2}})},
+          {"safe-trust", {{"gp_bound", 1}, {"gp_withdraw", 0}, {"select", 1}}},
+          {"safe-trust", with({{"local_lipschitz", 1}})},
+          {"safe-trust", {{"gp_bound", 0}, {"select", 4}}}};
 }
 
 // Both methods: safe-cmaes by its Lipschitz balls, safe-trust by its balls
@@ -868,7 +874,7 @@ TEST(SafeCmaes, AConvergedWindowKeepsTheSlopeTheArchiveShowed) {
   for (int run = 0; run < 4; ++run) {
     const LinearSafety problem(n);
     OptimizerSettings settings = linear_settings(n, 300 + run, 1500);
-    settings.options = {{"select", 4}};
+    settings.options = {{"select", 4}, {"gp_bound", 0}};  // the Lipschitz certificate alone, as when it was found
     auto o = make_optimizer("safe-trust", settings);
     while (o->stop().empty()) {
       const auto xs = o->ask();
@@ -888,6 +894,112 @@ TEST(SafeCmaes, AConvergedWindowKeepsTheSlopeTheArchiveShowed) {
   EXPECT_EQ(total, 4 * 1500);
   EXPECT_LE(unsafe, 1) << "of " << total;
   EXPECT_LT(worst_violation, 1e-12);
+}
+
+// minimize −x on [−5, 5] subject to a hinge g(x) = −1 + 0.1 x + 50 max(0, x − 1):
+// gentle up to x = 1, then steep. A GP fitted to the gentle part extrapolates
+// it, and so does a Lipschitz constant estimated there: both certify points
+// beyond the hinge until a violation shows the steep part.
+class HingeSafety final : public Problem {
+ public:
+  std::string name() const override { return "hinge-safety"; }
+  int dimension() const override { return 1; }
+  int constraint_count() const override { return 1; }
+  Bounds bounds() const override { return {Eigen::VectorXd::Constant(1, -5.0), Eigen::VectorXd::Constant(1, 5.0)}; }
+  Evaluation evaluate(const Eigen::VectorXd& x, EvaluationMode) const override {
+    Evaluation e;
+    e.g = {-1.0 + 0.1 * x[0] + 50.0 * std::max(0.0, x[0] - 1.0)};
+    e.f = -x[0];
+    return e;
+  }
+};
+
+// gp_withdraw: once an executed evaluation violated a constraint, its GP bound
+// is withdrawn and only its Lipschitz bound certifies. Checked from outside,
+// in one dimension, where the model's coordinates are u = (x − parent) / step
+// whatever the covariance: after the first violation every candidate lies
+// within L_obs |u − u_s| <= margin(s) of some earlier safe point s, L_obs the
+// largest rise per unit between an earlier safe point and any other (a lower
+// bound of the method's constant, the window covering the whole run), up to
+// the round-off of mapping the model's coordinates back to x (a few ulps:
+// runs that converge onto the boundary propose points within 1e-16 of a
+// safe point whose margin is 1e-14). With
+// the GP bound alone some candidates do not: the bound is what withdrawing
+// removes.
+TEST(SafeCmaes, AWithdrawnGpBoundLeavesOnlyTheLipschitzCertificate) {
+  const HingeSafety problem;
+  constexpr double kRoundOff = 1e-12;
+  auto outside_lipschitz = [&](const nlohmann::json& options, long& unsafe, long& after, double& worst_after) {
+    long outside = 0;
+    for (int run = 0; run < 10; ++run) {
+      OptimizerSettings s;
+      s.bounds = problem.bounds();
+      s.x0 = Eigen::VectorXd::Zero(1);
+      s.initial_step = Eigen::VectorXd::Constant(1, 1.0);
+      s.constraint_count = 1;
+      s.seed = 700 + run;
+      s.max_evaluations = 120;
+      s.options = options;
+      s.options["window"] = 1000;
+      auto o = make_optimizer("safe-trust", s);
+      std::vector<double> xs_seen, g_seen;
+      bool violated = false;
+      while (o->stop().empty()) {
+        const auto xs = o->ask();
+        // The certificate of this generation is built from the earlier ones.
+        double l_obs = 0.0;
+        for (std::size_t a = 0; a < xs_seen.size(); ++a)
+          for (std::size_t b = 0; b < xs_seen.size(); ++b)
+            if (a != b && g_seen[a] <= 0.0 && xs_seen[a] != xs_seen[b])
+              l_obs = std::max(l_obs, (g_seen[b] - g_seen[a]) / std::abs(xs_seen[b] - xs_seen[a]));
+        std::vector<Evaluation> es;
+        for (const auto& x : xs) {
+          if (violated) {
+            ++after;
+            bool covered = false;
+            for (std::size_t a = 0; a < xs_seen.size() && !covered; ++a)
+              covered = g_seen[a] <= 0.0 && l_obs * (std::abs(x[0] - xs_seen[a]) - kRoundOff) <= -g_seen[a];
+            outside += covered ? 0 : 1;
+          }
+          es.push_back(problem.evaluate(x, o->evaluation_mode()));
+          unsafe += es.back().unsafe() ? 1 : 0;
+          if (violated) worst_after = std::max(worst_after, es.back().g[0]);
+        }
+        for (std::size_t k = 0; k < xs.size(); ++k) {
+          xs_seen.push_back(xs[k][0]);
+          g_seen.push_back(es[k].g[0]);
+          violated = violated || es[k].g[0] > 0.0;
+        }
+        o->tell(xs, es);
+      }
+    }
+    return outside;
+  };
+  long unsafe_bound = 0, after_bound = 0, unsafe_withdrawn = 0, after_withdrawn = 0;
+  double worst_bound = -1e300, worst_withdrawn = -1e300;
+  const long outside_bound =
+      outside_lipschitz({{"gp_bound", 1}, {"gp_withdraw", 0}, {"select", 1}}, unsafe_bound, after_bound, worst_bound);
+  const long outside_withdrawn =
+      outside_lipschitz({{"gp_bound", 1}, {"gp_withdraw", 1}, {"select", 1}}, unsafe_withdrawn, after_withdrawn, worst_withdrawn);
+  // The default (withdrawn bounds, candidates chosen by the objective's GP) the same.
+  long unsafe_default = 0, after_default = 0;
+  double worst_default = -1e300;
+  EXPECT_EQ(outside_lipschitz(nlohmann::json::object(), unsafe_default, after_default, worst_default), 0)
+      << "of " << after_default;
+  EXPECT_LT(worst_default, 1e-12);
+  // The hinge is crossed (the problem exercises the bound) ...
+  EXPECT_GT(unsafe_bound, 0);
+  EXPECT_GT(unsafe_withdrawn, 0);
+  EXPECT_GT(after_withdrawn, 100);
+  // ... and once it was, only the Lipschitz bound certifies.
+  EXPECT_EQ(outside_withdrawn, 0) << "of " << after_withdrawn;
+  EXPECT_GT(outside_bound, 0) << "of " << after_bound;
+  EXPECT_LT(unsafe_withdrawn, unsafe_bound);
+  // What the Lipschitz bound leaves after the first violation (the hinge's
+  // slope 50.1 is below L_obs from then on) is round-off; the GP bound's
+  // violations are the hinge's.
+  EXPECT_LT(worst_withdrawn, 1e-12);
+  EXPECT_GT(worst_bound, 1e-3);
 }
 
 TEST(SafeCmaes, CheckpointResumeIsBitwise) {
@@ -994,7 +1106,9 @@ TEST(SafeCmaes, AsksForSeveralCandidatesAndRejectsAnUnsafeStart) {
                                                              {{"local_reach", 0.5}},
                                                              {{"local_neighbours", 0}},
                                                              {{"select", 0}},
-                                                             {{"select", 2.5}}}) {
+                                                             {{"select", 2.5}},
+                                                             {{"gp_bound", 0}, {"gp_withdraw", 1}},
+                                                             {{"gp_bound", 1}, {"gp_withdraw", 0.5}}}) {
     s.options = bad_options;
     EXPECT_THROW(make_optimizer("safe-trust", s), std::invalid_argument) << bad_options.dump();
   }
