@@ -914,16 +914,10 @@ class SafeTrust final : public SafeSearch {
       distance.resize(static_cast<Eigen::Index>(model.balls.size()));
       for (std::size_t b = 0; b < model.balls.size(); ++b) distance[static_cast<Eigen::Index>(b)] = (u - model.balls[b].center).norm();
     }
-    constexpr double kInside = 1.0 - 1e-12;  // as lipschitz_certified
     for (int j = 0; j < m(); ++j) {
       if (p_.gp_withdraw) {
         const double l = model.lipschitz[j];
-        bool covered = model.balls.size() > 0 && l > 0.0;
-        if (covered) {
-          covered = false;
-          for (Eigen::Index b = 0; b < distance.size() && !covered; ++b) covered = l * distance[b] <= model.margins(b, j) * kInside;
-        }
-        if (covered) continue;
+        if (l > 0.0 && lipschitz_covers(distance, model.margins, j, l)) continue;
         if (model.gp_withdrawn[static_cast<std::size_t>(j)]) return false;
       }
       const int k = model.gp_of[static_cast<std::size_t>(j)];

@@ -163,17 +163,18 @@ bool lipschitz_certified(const Eigen::VectorXd& v, const std::vector<SafeBall>& 
     throw std::invalid_argument("lipschitz_certified: margins must be " + std::to_string(balls.size()) + " × " +
                                 std::to_string(lipschitz.size()));
   if (balls.empty() || !(lipschitz.array() > 0.0).any()) return false;
-  constexpr double kInside = 1.0 - 1e-12;  // as project_into_balls: round-off keeps it inside
   Eigen::VectorXd d(static_cast<Eigen::Index>(balls.size()));
   for (std::size_t b = 0; b < balls.size(); ++b) d[static_cast<Eigen::Index>(b)] = (v - balls[b].center).norm();
-  for (Eigen::Index j = 0; j < lipschitz.size(); ++j) {
-    const double l = lipschitz[j];
-    if (!(l > 0.0)) continue;
-    bool covered = false;
-    for (Eigen::Index b = 0; b < d.size() && !covered; ++b) covered = l * d[b] <= margins(b, j) * kInside;
-    if (!covered) return false;
-  }
+  for (Eigen::Index j = 0; j < lipschitz.size(); ++j)
+    if (lipschitz[j] > 0.0 && !lipschitz_covers(d, margins, j, lipschitz[j])) return false;
   return true;
+}
+
+bool lipschitz_covers(const Eigen::VectorXd& distances, const Eigen::MatrixXd& margins, Eigen::Index j, double l) {
+  constexpr double kInside = 1.0 - 1e-12;  // as project_into_balls: round-off keeps it inside
+  for (Eigen::Index b = 0; b < distances.size(); ++b)
+    if (l * distances[b] <= margins(b, j) * kInside) return true;
+  return false;
 }
 
 Eigen::MatrixXd pairwise_distances(const Eigen::MatrixXd& points) {

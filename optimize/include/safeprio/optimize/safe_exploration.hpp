@@ -152,6 +152,12 @@ Eigen::VectorXd project_into_balls(const Eigen::VectorXd& x, const std::vector<S
 bool lipschitz_certified(const Eigen::VectorXd& v, const std::vector<SafeBall>& balls, const Eigen::MatrixXd& margins,
                          const Eigen::VectorXd& lipschitz);
 
+/// One constraint of lipschitz_certified: true when some ball b has
+/// l · distances[b] <= margins(b, j) (to round-off inside, as
+/// project_into_balls), distances[b] the distance of the point to ball b's
+/// centre, l > 0 constraint j's constant. No check of the sizes.
+bool lipschitz_covers(const Eigen::VectorXd& distances, const Eigen::MatrixXd& margins, Eigen::Index j, double l);
+
 /// Local Lipschitz constants (safe-trust's option "local_lipschitz",
 /// docs/SAFE_LEARNING.md): per ball b (an evaluated safe point s_b) and
 /// constraint j a constant L_j(s_b) estimated from the evidence in the ball's
