@@ -221,7 +221,7 @@ struct SafetyModel {
   std::vector<int> gp_correlation;   ///< GP → its entry of `correlations`
   std::vector<double> gp_inflation;  ///< GP → κ >= 1, its leave-one-out calibration of s (safe-trust)
   std::vector<int> gp_of;            ///< constraint j → its GP, −1: none (constant so far)
-  std::vector<bool> gp_withdrawn;    ///< constraint j → an executed evaluation violated it (safe-trust, gp_withdraw)
+  std::vector<bool> gp_withdrawn;    ///< constraint j → one of the last `window` evaluations violated it (safe-trust, gp_withdraw)
   std::vector<DirectionalBound> directions;  ///< per constraint (safe-trust, directional); empty: none
   std::shared_ptr<const DirectionalCertificate> certificate;  ///< the balls, margins, L and directions
   bool local = false;  ///< safe-trust, local_lipschitz: `local_constants` certify too
@@ -388,7 +388,7 @@ class SafeSearch : public Optimizer {
   /// The GPs' length scales follow the data's spread (gp_length_scales), not
   /// only the start's unit step.
   virtual bool data_length_scales() const { return false; }
-  /// The GP bound of a constraint an executed evaluation violated is withdrawn (gp_withdraw).
+  /// The GP bound of a constraint that one of the last `window` evaluations violated is withdrawn (gp_withdraw).
   virtual bool withdraws_gp_bounds() const { return false; }
   /// Cap on the radius of every ball in u-units.
   virtual double radius_cap() const { return p_.max_radius; }
@@ -903,8 +903,8 @@ class SafeTrust final : public SafeSearch {
   /// SafeOpt's test: every constraint's upper confidence bound μ + β s <= 0
   /// (one without a GP, constant so far, by its value at the best point).
   /// With gp_withdraw, constraint by constraint: the Lipschitz bound of j
-  /// (isotropic, `lipschitz_certified` for j alone) or, unless an executed
-  /// evaluation violated j, its upper confidence bound.
+  /// (isotropic, `lipschitz_covers`) or, unless one of the last `window`
+  /// evaluations violated j, its upper confidence bound.
   bool ucb_safe(const SafetyModel& model, const Eigen::VectorXd& u) const {
     const Point& best = best_safe();
     std::vector<Eigen::VectorXd> r(model.correlations.size());
